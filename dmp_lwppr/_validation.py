@@ -1,0 +1,57 @@
+"""Argument checks shared by the public functions: each error names the argument."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def as_float_array(
+    name: str,
+    value: Any,
+    *,
+    ndim: int | tuple[int, ...] | None = None,
+    min_rows: int = 0,
+    finite: bool = True,
+) -> np.ndarray:
+    """Convert ``value`` to a float64 array, checking dimensions and finiteness.
+
+    Parameters
+    ----------
+    name : str
+        Argument name, used in the error message.
+    value : array_like
+        The input.
+    ndim : int or tuple of int, optional
+        Allowed numbers of dimensions.
+    min_rows : int, default 0
+        Minimum length of the first axis.
+    finite : bool, default True
+        Reject NaN and infinite values.
+
+    Returns
+    -------
+    numpy.ndarray
+        float64 array (a copy only when conversion requires one).
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and what is wrong with it.
+    """
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: cannot be read as numbers ({exc})") from None
+    if ndim is not None:
+        allowed = (ndim,) if isinstance(ndim, int) else tuple(ndim)
+        if arr.ndim not in allowed:
+            want = " or ".join(str(a) for a in allowed)
+            raise ValueError(f"{name}: expected {want} dimension(s), got shape {arr.shape}")
+    if arr.ndim >= 1 and arr.shape[0] < min_rows:
+        raise ValueError(f"{name}: needs at least {min_rows} rows, got {arr.shape[0]}")
+    if finite and arr.size and not np.all(np.isfinite(arr)):
+        bad = tuple(np.argwhere(~np.isfinite(arr))[0].tolist())
+        raise ValueError(f"{name}: non-finite value {arr[bad]!r} at index {bad}")
+    return arr
