@@ -1,0 +1,170 @@
+"""The public suite of synthetic demonstrations (tests, benchmarks and demos use it).
+
+Every demonstration is a triple ``(t, Y, names)``: sample times ``t`` (N,) in seconds,
+joint positions ``Y`` (N, J) in radians, joint names (J,). All start and end at rest
+(zero velocity and acceleration), are deterministic for a given ``seed`` and carry
+Gaussian measurement noise of standard deviation ``noise * range`` per joint (set
+``noise=0`` for the clean curves).
+
+=================  ======  ========  ======  ==================================================
+name               joints  duration  rate    what it exercises
+=================  ======  ========  ======  ==================================================
+``via_points``     7       1.2 s     500 Hz  minimum-jerk through 2-3 via points per joint
+``out_and_back``   6       1.5 s     250 Hz  4 joints end where they start (degenerate ampl.)
+``bumps``          4       2.0 s     1 kHz   minimum-jerk ramp plus 3-4 bumps per joint
+``uneven``         5       0.8 s     ~300 Hz jittered time stamps, starting at t = 3.2 s
+``slow``           3       3.0 s     100 Hz  long and coarsely sampled
+``fast``           2       0.5 s     1 kHz   short, large amplitude
+``forehand30``     30      1.0 s     1 kHz   30-joint swing: mixed point-to-point/out-and-back
+=================  ======  ========  ======  ==================================================
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+#: Default noise standard deviation, as a fraction of each joint's range of motion.
+DEFAULT_NOISE = 1e-3
+
+# name -> (n_joints, duration s, rate Hz, kind, t0)
+_SPECS: dict[str, tuple[int, float, float, str, float]] = {
+    "via_points": (7, 1.2, 500.0, "via", 0.0),
+    "out_and_back": (6, 1.5, 250.0, "out_and_back", 0.0),
+    "bumps": (4, 2.0, 1000.0, "bumps", 0.0),
+    "uneven": (5, 0.8, 300.0, "via_uneven", 3.2),
+    "slow": (3, 3.0, 100.0, "via", 0.0),
+    "fast": (2, 0.5, 1000.0, "via_large", 0.0),
+    "forehand30": (30, 1.0, 1000.0, "mixed", 0.0),
+}
+
+#: Names of the demonstrations of the suite, in a fixed order.
+DEMO_NAMES: tuple[str, ...] = tuple(_SPECS)
+
+_REST = ([(1, 0.0), (2, 0.0)], [(1, 0.0), (2, 0.0)])
+
+
+def minimum_jerk(t: np.ndarray, times: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Minimum-jerk curve through ``values`` at ``times``, at rest at both ends.
+
+    The interpolant minimising ``integral (y''')^2`` is the quintic spline with C^4 joins
+    (Flash & Hogan 1985); with ``y' = y'' = 0`` imposed at both ends.
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Evaluation times, within ``[times[0], times[-1]]``.
+    times, values : ndarray, shape (P,)
+        Increasing knot times and the positions to pass through (P >= 2).
+
+    Returns
+    -------
+    ndarray, shape (N,)
+    """
+    spline = make_interp_spline(np.asarray(times, float), np.asarray(values, float), k=5,
+                                bc_type=_REST)  # fmt: skip
+    return spline(t)
+
+
+def _time_grid(rng: np.random.Generator, duration: float, rate: float, uneven: bool) -> np.ndarray:
+    n = int(round(duration * rate)) + 1
+    t = np.linspace(0.0, duration, n)
+    if uneven:
+        jitter = rng.uniform(-0.4, 0.4, n) / rate
+        jitter[0] = jitter[-1] = 0.0
+        t = t + jitter
+    return t
+
+
+def _via_joint(rng: np.random.Generator, tau: np.ndarray, *, large: bool = False,
+               back: bool = False) -> np.ndarray:  # fmt: skip
+    y0 = rng.uniform(-1.0, 1.0)
+    amp = rng.choice([-1.0, 1.0]) * (rng.uniform(1.0, 2.5) if large else rng.uniform(0.3, 1.5))
+    n_via = int(rng.integers(2, 4))
+    knots = np.sort(rng.uniform(0.15, 0.85, n_via))
+    knots = np.concatenate([[0.0], knots, [1.0]])
+    if back:
+        excursion = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 1.2)
+        inner = excursion * np.sin(np.pi * knots[1:-1]) * rng.uniform(0.7, 1.3, n_via)
+        values = np.concatenate([[y0], y0 + inner, [y0]])
+    else:
+        inner = amp * knots[1:-1] + rng.uniform(-0.35, 0.35, n_via) * abs(amp)
+        values = np.concatenate([[y0], y0 + inner, [y0 + amp]])
+    return minimum_jerk(tau, knots, values)
+
+
+def _bumps_joint(rng: np.random.Generator, tau: np.ndarray) -> np.ndarray:
+    y0 = rng.uniform(-1.0, 1.0)
+    amp = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 1.2)
+    base = y0 + amp * (10 * tau**3 - 15 * tau**4 + 6 * tau**5)
+    window = 64.0 * (tau * (1.0 - tau)) ** 3  # zero value, velocity, acceleration at ends
+    bumps = np.zeros_like(tau)
+    for _ in range(int(rng.integers(3, 5))):
+        c = rng.uniform(0.2, 0.8)
+        w = rng.uniform(0.05, 0.1)
+        bumps += rng.uniform(-0.4, 0.4) * np.exp(-0.5 * ((tau - c) / w) ** 2)
+    return base + window * bumps
+
+
+def make_demo(name: str, *, seed: int = 0, noise: float = DEFAULT_NOISE
+              ) -> tuple[np.ndarray, np.ndarray, tuple[str, ...]]:  # fmt: skip
+    """One synthetic demonstration of the suite.
+
+    Parameters
+    ----------
+    name : str
+        One of :data:`DEMO_NAMES`.
+    seed : int
+        Seed of the shapes, the time jitter and the noise.
+    noise : float
+        Noise standard deviation as a fraction of each joint's range (0: clean).
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+        Sample times in seconds.
+    Y : ndarray, shape (N, J)
+        Joint positions (rad).
+    names : tuple of str, length J
+
+    Raises
+    ------
+    ValueError
+        Unknown ``name`` or negative ``noise``.
+    """
+    if name not in _SPECS:
+        raise ValueError(f"name: unknown demonstration {name!r}, expected one of {DEMO_NAMES}")
+    if not (np.isfinite(noise) and noise >= 0):
+        raise ValueError(f"noise: must be a non-negative number, got {noise!r}")
+    n_joints, duration, rate, kind, t0 = _SPECS[name]
+    # one stream for shapes and timing, another for noise: noise=0 gives the same curves
+    rng = np.random.default_rng([seed, DEMO_NAMES.index(name)])
+    noise_rng = np.random.default_rng([seed, DEMO_NAMES.index(name), 1])
+    t = _time_grid(rng, duration, rate, uneven=kind == "via_uneven")
+    tau = t / duration
+    cols = []
+    for j in range(n_joints):
+        if kind == "bumps":
+            cols.append(_bumps_joint(rng, tau))
+        elif kind == "out_and_back":
+            cols.append(_via_joint(rng, tau, back=j < 4))
+        elif kind == "mixed":
+            choice = j % 3
+            if choice == 2:
+                cols.append(_bumps_joint(rng, tau))
+            else:
+                cols.append(_via_joint(rng, tau, back=choice == 1))
+        else:
+            cols.append(_via_joint(rng, tau, large=kind == "via_large"))
+    Y = np.column_stack(cols)
+    if noise > 0:
+        rom = Y.max(axis=0) - Y.min(axis=0)
+        Y = Y + noise_rng.standard_normal(Y.shape) * (noise * rom)
+    names = tuple(f"{name}_j{j}" for j in range(n_joints))
+    return t + t0, Y, names
+
+
+def suite(*, seed: int = 0, noise: float = DEFAULT_NOISE
+          ) -> dict[str, tuple[np.ndarray, np.ndarray, tuple[str, ...]]]:  # fmt: skip
+    """All demonstrations of the suite, ``{name: (t, Y, names)}`` in :data:`DEMO_NAMES` order."""
+    return {name: make_demo(name, seed=seed, noise=noise) for name in DEMO_NAMES}
