@@ -595,6 +595,11 @@ def _read_index(f: h5py.File, path: str | os.PathLike[str]) -> list[str]:
     if len(set(names)) != len(names):
         raise FileFormatError(f"{label}: dataset '/names' repeats a name: {names}")
     root = _h5.require_group(f, "demonstrations")
+    if set(root) != set(names):
+        raise FileFormatError(
+            f"{label}: dataset '/names' lists {names}, but group '/demonstrations' holds "
+            f"{sorted(root)}"
+        )
     for n in names:
         if not n or "/" in n or n in (".", ".."):
             raise FileFormatError(f"{label}: dataset '/names' holds an invalid name {n!r}")
@@ -772,7 +777,7 @@ def from_csv(
         r, c = bad[0]
         raise FileFormatError(
             f"{label}: line {lines[r + 1][0]}, column {header[c]!r}: non-finite value "
-            f"{data[r, c]!r}"
+            f"{float(data[r, c])!r}"
         )
     return _as_demo(
         label,
