@@ -1,0 +1,306 @@
+"""The dmp-lwppr command line, driven in-process through cli.main and once end to end."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import types
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from dmp_lwppr import cli
+from dmp_lwppr.recording import Demonstration
+
+SUBCOMMANDS = ("record", "fit", "replay", "info", "view", "demo")
+
+
+def run(argv, capsys):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def swing(n: int = 301, duration: float = 1.2) -> tuple[np.ndarray, np.ndarray]:
+    """A smooth 3-joint point-to-point swing (minimum-jerk-like), one joint returning."""
+    t = np.linspace(0.0, duration, n)
+    u = t / duration
+    mj = 10 * u**3 - 15 * u**4 + 6 * u**5
+    y = np.column_stack(
+        [0.2 + 0.8 * mj, -0.5 * mj + 0.1 * np.sin(np.pi * u), 0.3 * np.sin(np.pi * u) ** 2]
+    )
+    return t, y
+
+
+def write_csv(path: Path, names=("shoulder", "elbow", "wrist"), time_header="time") -> Path:
+    t, y = swing()
+    header = ",".join([time_header, *names])
+    np.savetxt(path, np.column_stack([t, y]), delimiter=",", header=header, comments="")
+    return path
+
+
+def assert_user_error(code: int, err: str, *names: str) -> None:
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("dmp-lwppr: error: "), err
+    assert "Traceback" not in err
+    for n in names:
+        assert n in lines[0], (n, err)
+
+
+# ----------------------------------------------------------------------------------------
+# help
+# ----------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("sub", SUBCOMMANDS)
+def test_help_of_each_subcommand_has_an_example(sub, capsys):
+    code, out, _ = run([sub, "--help"], capsys)
+    assert code == 0
+    assert "Example" in out and f"dmp-lwppr {sub}" in out
+
+
+def test_top_level_help_and_no_command(capsys):
+    code, out, _ = run(["--help"], capsys)
+    assert code == 0 and all(s in out for s in SUBCOMMANDS)
+    code, _, err = run([], capsys)
+    assert code == 2 and "usage" in err
+
+
+def test_usage_error_is_one_line(capsys):
+    code, _, err = run(["record", "--csv", "a.csv"], capsys)
+    assert_user_error(code, err, "-o")
+
+
+# ----------------------------------------------------------------------------------------
+# record and info
+# ----------------------------------------------------------------------------------------
+
+
+def test_record_csv_with_selection_trim_resample(tmp_path, capsys):
+    src = write_csv(tmp_path / "swing.csv")
+    out = tmp_path / "demo.h5"
+    code, stdout, err = run(["record", "--csv", src, "-o", out, "--joints", "wrist,shoulder",
+                             "--rename", "shoulder=r_shoulder", "--trim", "0.1:1.1",
+                             "--resample", "200", "--name", "first"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert "wrote" in stdout and "2 joint(s)" in stdout
+    d = Demonstration.load(out)
+    assert d.name == "first" and d.joint_names == ("wrist", "r_shoulder")
+    np.testing.assert_allclose(d.t, 0.1 + np.arange(201) / 200.0, atol=1e-12)
+    # the spline-resampled positions follow the closed form of the recorded curve
+    u = d.t / 1.2
+    shoulder = 0.2 + 0.8 * (10 * u**3 - 15 * u**4 + 6 * u**5)
+    np.testing.assert_allclose(d.positions[:, 1], shoulder, atol=1e-8)
+    assert d.source == "swing.csv"
+
+
+def test_record_npz_and_h5_and_units(tmp_path, capsys):
+    t, y = swing()
+    np.savez(tmp_path / "r.npz", t=t, positions=y, joint_names=np.array(["a", "b", "c"]))
+    code, _, err = run(["record", "--npz", tmp_path / "r.npz", "-o", tmp_path / "n.h5",
+                        "--units", "m"], capsys)  # fmt: skip
+    assert code == 0, err
+    d = Demonstration.load(tmp_path / "n.h5")
+    assert d.units == ("m", "m", "m")
+    np.testing.assert_array_equal(d.positions, y)
+    # HDF5 input: a demonstration file, re-recorded with a rename
+    code, _, err = run(["record", "--h5", tmp_path / "n.h5", "-o", tmp_path / "h.h5",
+                        "--rename", "a=x,b=y", "--units", "rad"], capsys)  # fmt: skip
+    assert code == 0, err
+    h = Demonstration.load(tmp_path / "h.h5")
+    assert h.joint_names == ("x", "y", "c") and h.units == ("rad",) * 3
+    np.testing.assert_array_equal(h.positions, y)
+
+
+def test_record_time_column_option(tmp_path, capsys):
+    src = write_csv(tmp_path / "s.csv", time_header="stamp")
+    code, _, err = run(["record", "--csv", src, "-o", tmp_path / "d.h5"], capsys)
+    assert_user_error(code, err, "s.csv", "no time column")
+    code, _, err = run(["record", "--csv", src, "-o", tmp_path / "d.h5", "--time-column",
+                        "stamp"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert Demonstration.load(tmp_path / "d.h5").n_samples == 301
+
+
+def test_record_teacher_absent_is_a_clean_error(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.teacher", None)
+    code, _, err = run(["record", "--teacher", "forehand", "-o", tmp_path / "f.h5"], capsys)
+    assert_user_error(code, err, "--teacher forehand", "dmp_lwppr.teacher")
+    assert not (tmp_path / "f.h5").exists()
+
+
+def test_record_teacher_passes_seed_and_rate(tmp_path, capsys, monkeypatch):
+    calls = []
+
+    def forehand_demonstration(seed=0, rate_hz=250):
+        calls.append((seed, rate_hz))
+        t = np.arange(0, 0.5, 1.0 / rate_hz)
+        return Demonstration(t, np.column_stack([t, t**2]), ["a", "b"], source="teacher")
+
+    fake = types.ModuleType("dmp_lwppr.teacher")
+    fake.forehand_demonstration = forehand_demonstration
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.teacher", fake)
+    code, _, err = run(["record", "--teacher", "forehand", "--seed", "7", "--rate", "100",
+                        "-o", tmp_path / "f.h5"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert calls == [(7, 100.0)]
+    assert Demonstration.load(tmp_path / "f.h5").n_samples == 50
+
+
+def test_info_demonstration(tmp_path, capsys):
+    src = write_csv(tmp_path / "s.csv")
+    assert run(["record", "--csv", src, "-o", tmp_path / "d.h5"], capsys)[0] == 0
+    code, out, err = run(["info", tmp_path / "d.h5"], capsys)
+    assert code == 0, err
+    assert "demonstration file, schema version 1" in out
+    assert "3 joint(s), 301 samples, 1.2 s at 250 Hz" in out
+    for name in ("shoulder", "elbow", "wrist"):
+        assert name in out
+
+
+def test_info_rollout(tmp_path, capsys):
+    from dmp_lwppr.trajectory import Trajectory
+
+    t, y = swing(n=11)
+    Trajectory(t=t, y=y, yd=np.gradient(y, t, axis=0), ydd=np.zeros_like(y),
+               joint_names=("a", "b", "c"), goal=y[-1], start=y[0], speed=2.0,
+               tau=0.6).save(tmp_path / "r.h5")  # fmt: skip
+    code, out, err = run(["info", tmp_path / "r.h5"], capsys)
+    assert code == 0, err
+    assert "rollout file" in out and "11 samples" in out and "speed 2" in out
+
+
+# ----------------------------------------------------------------------------------------
+# user errors: exit 2, one line, nothing written, input unchanged
+# ----------------------------------------------------------------------------------------
+
+
+def _demo_file(tmp: Path) -> Path:
+    src = write_csv(tmp / "s.csv")
+    cli.main(["record", "--csv", str(src), "-o", str(tmp / "demo.h5")])
+    return tmp / "demo.h5"
+
+
+def _setup_error(case: str, tmp: Path) -> tuple[list, Path, Path | None, str]:
+    """(argv, output that must not appear, input that must stay unchanged, text in message)."""
+    out = tmp / "out.h5"
+    if case == "missing file":
+        return ["record", "--csv", tmp / "nope.csv", "-o", out], out, None, "nope.csv"
+    if case == "not hdf5":
+        p = write_csv(tmp / "text.h5")
+        return ["record", "--h5", p, "-o", out], out, p, "not an HDF5 file"
+    if case == "truncated":
+        demo = _demo_file(tmp)
+        p = tmp / "cut.h5"
+        p.write_bytes(demo.read_bytes()[:1500])
+        return ["record", "--h5", p, "-o", out], out, p, "cut.h5"
+    if case == "wrong schema":
+        demo = _demo_file(tmp)
+        with h5py.File(demo, "r+") as f:
+            f.attrs["schema_version"] = 7
+        return ["record", "--h5", demo, "-o", out], out, demo, "schema_version 7"
+    if case == "wrong kind for info":
+        p = tmp / "foreign.h5"
+        with h5py.File(p, "w") as f:
+            f["x"] = [1.0]
+        return ["info", p], out, p, "attribute 'format'"
+    if case == "unknown joint":
+        demo = _demo_file(tmp)
+        return ["record", "--h5", demo, "-o", out, "--joints", "knee"], out, demo, "'knee'"
+    if case == "nan in data":
+        p = tmp / "nan.csv"
+        p.write_text("t,a\n0,1\n0.1,nan\n0.2,3\n")
+        return ["record", "--csv", p, "-o", out], out, p, "non-finite"
+    if case == "time not increasing":
+        p = tmp / "time.csv"
+        p.write_text("t,a\n0,1\n0.1,2\n0.1,3\n")
+        return ["record", "--csv", p, "-o", out], out, p, "not strictly increasing at index 2"
+    if case == "output is input":
+        demo = _demo_file(tmp)
+        return ["record", "--h5", demo, "-o", demo], None, demo, "overwrite the input"
+    if case == "output is input via another path":
+        demo = _demo_file(tmp)
+        other = tmp / "sub" / ".." / demo.name
+        (tmp / "sub").mkdir()
+        return ["record", "--h5", demo, "-o", other], None, demo, "overwrite the input"
+    if case == "bad NAME=VALUE":
+        demo = _demo_file(tmp)
+        return ["record", "--h5", demo, "-o", out, "--rename", "a"], out, demo, "NAME=VALUE"
+    if case == "bad trim":
+        demo = _demo_file(tmp)
+        return ["record", "--h5", demo, "-o", out, "--trim", "5:9"], out, demo, "keeps 0 sample"
+    if case == "output folder missing":
+        demo = _demo_file(tmp)
+        return (
+            ["record", "--h5", demo, "-o", tmp / "no" / "o.h5"],
+            tmp / "no",
+            demo,
+            "does not exist",
+        )
+    raise AssertionError(case)
+
+
+ERROR_CASES = [
+    "missing file",
+    "not hdf5",
+    "truncated",
+    "wrong schema",
+    "wrong kind for info",
+    "unknown joint",
+    "nan in data",
+    "time not increasing",
+    "output is input",
+    "output is input via another path",
+    "bad NAME=VALUE",
+    "bad trim",
+    "output folder missing",
+]
+
+
+@pytest.mark.parametrize("case", ERROR_CASES)
+def test_user_errors(case, tmp_path, capsys):
+    argv, out, inp, text = _setup_error(case, tmp_path)
+    capsys.readouterr()
+    before = inp.read_bytes() if inp is not None else None
+    listing = sorted(os.listdir(tmp_path))
+    code, stdout, err = run(argv, capsys)
+    assert_user_error(code, err, text)
+    if out is not None:
+        assert not out.exists()
+    if inp is not None:
+        assert inp.read_bytes() == before
+    assert sorted(os.listdir(tmp_path)) == listing  # no staged leftovers
+    assert stdout == ""
+
+
+# ----------------------------------------------------------------------------------------
+# the installed console script
+# ----------------------------------------------------------------------------------------
+
+
+def _script() -> list[str]:
+    exe = shutil.which("dmp-lwppr")
+    return [exe] if exe else [sys.executable, "-m", "dmp_lwppr.cli"]
+
+
+def test_console_script_help_is_fast_and_light():
+    code = ("import sys, dmp_lwppr.cli as c; c.build_parser().format_help(); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+            "('mujoco', 'rerun', 'numba', 'scipy', 'h5py')))")  # fmt: skip
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert res.stdout.strip() == "[]"
+    res = subprocess.run([*_script(), "--help"], capture_output=True, text=True)
+    assert res.returncode == 0 and "record" in res.stdout
+
+
+def test_console_script_user_error(tmp_path):
+    res = subprocess.run([*_script(), "info", str(tmp_path / "missing.h5")], capture_output=True,
+                         text=True)  # fmt: skip
+    assert res.returncode == 2
+    assert res.stderr.strip() == f"dmp-lwppr: error: {tmp_path / 'missing.h5'}: no such file"
