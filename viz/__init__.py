@@ -1,0 +1,16 @@
+"""rerun visualisation of dmp_lwppr: demonstrations, primitives, rollouts, MuJoCo scenes.
+
+- :func:`write_recording`: write an ``.rrd`` file from objects in memory;
+- :func:`view_file`: the same from a demonstration / primitive / rollout HDF5 file;
+- :class:`SceneReplay`: a MuJoCo model moving along a ``qpos`` series, for the 3-D view.
+
+Entity paths: joints under ``/joints/<name>/...``, canonical states under
+``/canonical/...``, receptive fields under ``/lwppr/...``, the scene under ``/world/...``
+(see :mod:`dmp_lwppr.viz.series` and :mod:`dmp_lwppr.viz.scene`), all on the time line
+``time`` in seconds. Open a recording with ``rerun FILE.rrd``.
+"""
+
+from .recording import TIMELINE, rerun_executable, view_file, write_recording
+from .scene import SceneReplay
+
+__all__ = ["SceneReplay", "TIMELINE", "rerun_executable", "view_file", "write_recording"]

@@ -1,0 +1,113 @@
+"""The default rerun layout sent with every recording.
+
+Tabs, in order (a tab is left out when it would be empty):
+
+- ``scene``: the 3-D view of ``/world`` beside the joint position plots;
+- ``joints``: one time-series view per joint, positions of every label;
+- ``velocities``: the same for velocities;
+- ``canonical``: ``s``, then ``r``, ``v``, ``x`` of every joint, then ``f`` per joint
+  (every rollout with its learning target);
+- ``lwppr``: per joint, the activation curves over ``s`` (2-D view), their activations
+  along the reproduction, and the fields' slopes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import rerun.blueprint as rrb
+
+from .series import part
+
+
+def _joint_view(joint: str) -> rrb.TimeSeriesView:
+    root = f"/joints/{part(joint)}"
+    return rrb.TimeSeriesView(
+        name=f"{joint}", origin=root, contents=[f"+ {root}/**", f"- {root}/velocity/**"]
+    )
+
+
+def _grid(views: list[rrb.View], name: str) -> rrb.Grid:
+    return rrb.Grid(*views, name=name)
+
+
+def default_blueprint(
+    joints: Sequence[str],
+    *,
+    has_scene: bool,
+    canonical_joints: Sequence[str] = (),
+    has_phase: bool = False,
+    f_joints: Sequence[str] = (),
+    lwppr_joints: Sequence[str] = (),
+) -> rrb.Blueprint:
+    """Build the layout for a recording.
+
+    Parameters
+    ----------
+    joints : sequence of str
+        Joints with position / velocity series under ``/joints``.
+    has_scene : bool
+        Whether ``/world`` holds a MuJoCo scene.
+    canonical_joints : sequence of str
+        Joints with ``r, v, x`` series.
+    has_phase : bool
+        Whether ``/canonical/s`` exists.
+    f_joints : sequence of str
+        Joints with forcing-term series.
+    lwppr_joints : sequence of str
+        Joints with receptive fields under ``/lwppr``.
+
+    Returns
+    -------
+    rerun.blueprint.Blueprint
+    """
+    tabs: list[rrb.Container] = []
+    joint_views = [_joint_view(j) for j in joints]
+    if has_scene:
+        scene = rrb.Spatial3DView(name="scene", origin="/world")
+        if joint_views:
+            tabs.append(
+                rrb.Horizontal(
+                    scene,
+                    _grid([_joint_view(j) for j in joints], "joints"),
+                    column_shares=[3, 2],
+                    name="scene",
+                )
+            )
+        else:
+            tabs.append(rrb.Horizontal(scene, name="scene"))
+    if joint_views:
+        tabs.append(_grid(joint_views, "joints"))
+        tabs.append(
+            _grid(
+                [
+                    rrb.TimeSeriesView(name=f"{j} velocity", origin=f"/joints/{part(j)}/velocity")
+                    for j in joints
+                ],
+                "velocities",
+            )
+        )
+    canonical: list[rrb.View] = []
+    if has_phase:
+        canonical.append(rrb.TimeSeriesView(name="s", origin="/canonical/s"))
+    if canonical_joints:
+        for key in ("r", "v", "x"):
+            canonical.append(rrb.TimeSeriesView(name=key, origin=f"/canonical/{key}"))
+    for j in f_joints:
+        canonical.append(rrb.TimeSeriesView(name=f"f {j}", origin=f"/canonical/f/{part(j)}"))
+    if canonical:
+        tabs.append(_grid(canonical, "canonical"))
+    if lwppr_joints:
+        columns = []
+        for j in lwppr_joints:
+            root = f"/lwppr/{part(j)}"
+            columns.append(
+                rrb.Vertical(
+                    rrb.Spatial2DView(name=f"{j} fields w(s)", origin=f"{root}/fields"),
+                    rrb.TimeSeriesView(name=f"{j} activation", origin=f"{root}/activation"),
+                    rrb.BarChartView(name=f"{j} slopes", origin=f"{root}/slopes"),
+                    name=j,
+                )
+            )
+        tabs.append(rrb.Tabs(*columns, name="lwppr"))
+    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True)

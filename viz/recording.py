@@ -1,0 +1,370 @@
+"""Write rerun recordings (``.rrd``) of demonstrations, primitives, rollouts and scenes.
+
+The layout of the entities is described in :mod:`dmp_lwppr.viz.series` (time series) and
+:mod:`dmp_lwppr.viz.scene` (3-D scene); the default view layout in
+:mod:`dmp_lwppr.viz.blueprint`. Everything shares one time line, ``time`` (seconds).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+from . import series as _series
+from .blueprint import default_blueprint
+from .scene import SceneReplay, log_scene, validate_scenes
+
+TIMELINE = "time"
+REPRODUCTION = "reproduction"
+DEMONSTRATION = "demonstration"
+
+
+def _demo_series(demo: Any) -> _series.JointSeries:
+    t = np.asarray(demo.t, dtype=float)
+    y = np.asarray(demo.positions, dtype=float)
+    vel = getattr(demo, "velocities", None)
+    yd = np.asarray(vel, dtype=float) if vel is not None else np.gradient(y, t, axis=0)
+    return _series.JointSeries(
+        label=DEMONSTRATION,
+        t=t - t[0],
+        y=y,
+        yd=yd,
+        joint_names=tuple(demo.joint_names),
+        color=_series.DEMO_COLOR,
+    )
+
+
+def _check_trajectory(label: str, traj: Any) -> None:
+    from dmp_lwppr.trajectory import Trajectory
+
+    if not isinstance(traj, Trajectory):
+        raise ValueError(f"rollouts[{label!r}]: expected a Trajectory, got {type(traj).__name__}")
+
+
+def _unique(names: Sequence[str]) -> list[str]:
+    return list(dict.fromkeys(names))
+
+
+def _info_markdown(primitive: Any, demonstration: Any, rollouts: Mapping[str, Any]) -> str:
+    lines = ["# dmp_lwppr recording", ""]
+    if demonstration is not None:
+        t = np.asarray(demonstration.t)
+        lines.append(
+            f"- demonstration `{getattr(demonstration, 'name', '')}`: {len(t)} samples, "
+            f"{t[-1] - t[0]:.3f} s, {len(demonstration.joint_names)} joints"
+        )
+    if primitive is not None:
+        lines.append(
+            f"- primitive: {primitive.n_joints} joints, tau = {float(primitive.tau):.3f} s"
+        )
+        lines.append("")
+        lines.append("| joint | y0 | goal | policy | RFs |")
+        lines.append("|---|---|---|---|---|")
+        for j, name in enumerate(primitive.joint_names):
+            n_rf = primitive.regressors[j].n_receptive_fields_
+            lines.append(
+                f"| {name} | {float(primitive.y0[j]):.4g} | {float(primitive.goal[j]):.4g} | "
+                f"{primitive.policies[j]} | {n_rf} |"
+            )
+        lines.append("")
+    for label, traj in rollouts.items():
+        lines.append(
+            f"- rollout `{label}`: {len(traj)} samples, {traj.t[-1] - traj.t[0]:.3f} s, "
+            f"speed {traj.speed:g}"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_recording(
+    out_rrd: str | os.PathLike[str],
+    *,
+    demonstration: Any | None = None,
+    primitive: Any | None = None,
+    rollouts: Mapping[str, Any] | None = None,
+    scene: SceneReplay | Sequence[SceneReplay] | None = None,
+    application_id: str = "dmp_lwppr",
+) -> Path:
+    """Write a rerun recording of a demonstration, a primitive, its rollouts and a scene.
+
+    Parameters
+    ----------
+    out_rrd : str or os.PathLike
+        Destination ``.rrd`` file; its folder must exist. Written to a temporary file in
+        the same folder and renamed into place only when complete.
+    demonstration : Demonstration, optional
+        Logged as label ``demonstration``; its time is shifted to start at 0. With a
+        primitive, it also gives the learning targets ``f_target``
+        (``primitive.learning_targets(t, Y)``) of the joints they share.
+    primitive : Primitive, optional
+        Its receptive fields are logged under ``/lwppr``. If ``rollouts`` has no
+        ``"reproduction"``, one is made with ``primitive.rollout()``.
+    rollouts : dict of str to Trajectory, optional
+        ``label -> trajectory``, e.g. ``"reproduction"``, ``"goal+0.2"``, ``"speed x2"``.
+        The canonical states ``s, r, v, x`` and the RF activations come from
+        ``"reproduction"`` (else the first rollout that has the phase ``s``).
+    scene : SceneReplay or sequence of SceneReplay, optional
+        MuJoCo replays shown under ``/world/<label>``.
+    application_id : str
+        rerun application id.
+
+    Returns
+    -------
+    Path
+        ``out_rrd``.
+
+    Raises
+    ------
+    ValueError
+        If there is nothing to record, a label is empty or reserved (``velocity``,
+        ``target``), a rollout is not a Trajectory, or the destination folder is missing.
+    """
+    out = Path(out_rrd)
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"out_rrd: folder {str(folder)!r} does not exist")
+    rollouts = dict(rollouts or {})
+    for label, traj in rollouts.items():
+        _series.check_label(label, argument="rollouts")
+        _check_trajectory(label, traj)
+    scenes = validate_scenes(scene)
+    if demonstration is None and primitive is None and not rollouts and not scenes:
+        raise ValueError(
+            "write_recording: nothing to record (give demonstration, primitive, rollouts or scene)"
+        )
+    if primitive is not None and REPRODUCTION not in rollouts:
+        rollouts = {REPRODUCTION: primitive.rollout(), **rollouts}
+
+    series: list[_series.JointSeries] = []
+    if demonstration is not None:
+        series.append(_demo_series(demonstration))
+    others = iter(_series.PALETTE * (1 + len(rollouts) // len(_series.PALETTE)))
+    colors = {
+        label: _series.REPRO_COLOR if label == REPRODUCTION else next(others) for label in rollouts
+    }
+    for label, traj in rollouts.items():
+        series.append(
+            _series.JointSeries(
+                label=label,
+                t=traj.t,
+                y=traj.y,
+                yd=traj.yd,
+                joint_names=traj.joint_names,
+                color=colors[label],
+            )
+        )
+    canonical_label = REPRODUCTION if REPRODUCTION in rollouts else None
+    if canonical_label is None:
+        canonical_label = next((k for k, v in rollouts.items() if "s" in v.states), None)
+
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=folder)
+    os.close(fd)
+    try:
+        _log_everything(
+            tmp,
+            application_id=application_id,
+            series=series,
+            rollouts=rollouts,
+            colors=colors,
+            canonical_label=canonical_label,
+            demonstration=demonstration,
+            primitive=primitive,
+            scenes=scenes,
+        )
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return out
+
+
+def _log_everything(
+    tmp: str,
+    *,
+    application_id: str,
+    series: list[_series.JointSeries],
+    rollouts: dict[str, Any],
+    colors: dict[str, tuple[int, int, int]],
+    canonical_label: str | None,
+    demonstration: Any | None,
+    primitive: Any | None,
+    scenes: list[SceneReplay],
+) -> None:
+    joints = _unique([j for s in series for j in s.joint_names])
+    canonical_joints: list[str] = []
+    f_joints: list[str] = []
+    has_phase = False
+    lwppr_joints: list[str] = []
+    targets = None
+    if primitive is not None and demonstration is not None:
+        names = list(demonstration.joint_names)
+        if all(j in names for j in primitive.joint_names):
+            cols = [names.index(j) for j in primitive.joint_names]
+            t_demo = np.asarray(demonstration.t, dtype=float)
+            Y = np.asarray(demonstration.positions, dtype=float)[:, cols]
+            targets = (t_demo - t_demo[0], primitive.learning_targets(t_demo, Y)["f_target"])
+    if canonical_label is not None:
+        traj = rollouts[canonical_label]
+        has_phase = "s" in traj.states
+        if any(k in traj.states for k in ("r", "v", "x")):
+            canonical_joints = list(traj.joint_names)
+    for traj in rollouts.values():
+        if "f" in traj.states:
+            f_joints.extend(traj.joint_names)
+    if targets is not None:
+        f_joints.extend(primitive.joint_names)
+    f_joints = _unique(f_joints)
+    if primitive is not None:
+        lwppr_joints = list(primitive.joint_names)
+
+    blueprint = default_blueprint(
+        joints,
+        has_scene=bool(scenes),
+        canonical_joints=canonical_joints,
+        has_phase=has_phase,
+        f_joints=f_joints,
+        lwppr_joints=lwppr_joints,
+    )
+    rec = rr.RecordingStream(application_id)
+    try:
+        rec.save(tmp, default_blueprint=blueprint)
+        rec.log(
+            "/info",
+            rr.TextDocument(
+                _info_markdown(primitive, demonstration, rollouts), media_type="text/markdown"
+            ),
+            static=True,
+        )
+        _series.log_joints(rec, series, timeline=TIMELINE)
+        for label, traj in rollouts.items():
+            _series.log_canonical(
+                rec,
+                traj,
+                label=label,
+                color=colors[label],
+                full=label == canonical_label,
+                timeline=TIMELINE,
+            )
+        if targets is not None:
+            _series.log_targets(
+                rec, targets[0], targets[1], tuple(primitive.joint_names), timeline=TIMELINE
+            )
+        if primitive is not None:
+            repro = rollouts.get(canonical_label) if canonical_label is not None else None
+            for j, joint in enumerate(primitive.joint_names):
+                t = s = None
+                if repro is not None and "s" in repro.states and joint in repro.joint_names:
+                    t = repro.t
+                    s = repro.states["s"][:, repro.joint_names.index(joint)]
+                _series.log_lwppr(
+                    rec, joint, primitive.regressors[j].local_models(), t=t, s=s, timeline=TIMELINE
+                )
+        for sc in scenes:
+            log_scene(rec, sc, timeline=TIMELINE)
+        rec.flush()
+    finally:
+        rec.disconnect()
+
+
+def _display_available() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def rerun_executable() -> str:
+    """Path of the ``rerun`` viewer executable (next to ``sys.executable``, else on PATH).
+
+    Raises
+    ------
+    ValueError
+        If no ``rerun`` executable can be found.
+    """
+    candidate = Path(sys.executable).parent / "rerun"
+    if candidate.is_file() and os.access(candidate, os.X_OK):
+        return str(candidate)
+    found = shutil.which("rerun")
+    if found is None:
+        raise ValueError(
+            "rerun viewer: no 'rerun' executable next to the Python interpreter or on PATH"
+        )
+    return found
+
+
+def view_file(
+    in_h5: str | os.PathLike[str],
+    out_rrd: str | os.PathLike[str] | None = None,
+    spawn: bool = False,
+    *,
+    name: str | None = None,
+) -> Path:
+    """Turn a demonstration, primitive or rollout file into a rerun recording.
+
+    Parameters
+    ----------
+    in_h5 : str or os.PathLike
+        A dmp_lwppr HDF5 file; its kind is read with ``_h5.peek_kind``. A primitive is
+        recorded with its reproduction (``primitive.rollout()``); a rollout file under the
+        label of its ``metadata["label"]`` (else ``"rollout"``).
+    out_rrd : str or os.PathLike, optional
+        Destination; default ``in_h5`` with suffix ``.rrd``.
+    spawn : bool
+        Also open the rerun viewer on the recording (needs a display; its local server
+        is bound to 127.0.0.1).
+    name : str, optional
+        For a file of several demonstrations: which one (default: the first).
+
+    Returns
+    -------
+    Path
+        The recording written.
+
+    Raises
+    ------
+    FileFormatError
+        If ``in_h5`` is not a readable dmp_lwppr file.
+    ValueError
+        If the kind cannot be shown (``lwppr``), or ``spawn`` is asked without a display.
+    """
+    from dmp_lwppr import _h5
+
+    if spawn and not _display_available():
+        raise ValueError(
+            "spawn=True: no display (DISPLAY and WAYLAND_DISPLAY are unset); write the "
+            "recording and open it with `rerun FILE.rrd` on a machine with a display"
+        )
+    kind, _ = _h5.peek_kind(in_h5)
+    out = Path(out_rrd) if out_rrd is not None else Path(in_h5).with_suffix(".rrd")
+    if kind == "demonstration":
+        from dmp_lwppr.recording import Demonstration
+
+        write_recording(out, demonstration=Demonstration.load(in_h5, name=name))
+    elif kind == "primitive":
+        from dmp_lwppr.primitive import Primitive
+
+        write_recording(out, primitive=Primitive.load(in_h5))
+    elif kind == "rollout":
+        from dmp_lwppr.trajectory import Trajectory
+
+        traj = Trajectory.load(in_h5)
+        label = str(traj.metadata.get("label", "rollout")) or "rollout"
+        if label in _series.RESERVED_LABELS:
+            label = f"rollout {label}"
+        write_recording(out, rollouts={label: traj})
+    else:
+        raise ValueError(f"in_h5: {os.fspath(in_h5)!r} holds a {kind!r} file, which has no view")
+    if spawn:
+        subprocess.Popen(
+            [rerun_executable(), str(out), "--bind", "127.0.0.1", "--port", "auto"],
+            stdin=subprocess.DEVNULL,
+            start_new_session=True,
+        )
+    return out

@@ -1,0 +1,440 @@
+"""The MuJoCo scene in rerun: every geom of a model, body poses over time, traced paths.
+
+Pure functions (:func:`geom_shape`, :func:`forward_kinematics`, :func:`mesh_vertex_normals`,
+:func:`hfield_mesh`) turn a ``mujoco.MjModel`` and a ``qpos`` time series into arrays; the
+single stateful function :func:`log_scene` sends them to a rerun recording stream.
+
+Entity layout, under ``/world/<label>`` (``label`` of the :class:`SceneReplay`):
+
+- ``bodies/<body>``: ``Transform3D`` per frame (world pose of the body, from
+  ``mj_kinematics``), sent as columns; the world body (``bodies/world``) has none;
+- ``bodies/<body>/<geom>``: static ``Transform3D`` (the geom's pose in its body frame) and
+  the geom's shape in its own frame (``Boxes3D``, ``Capsules3D``, ``Ellipsoids3D``,
+  ``Cylinders3D``, ``Mesh3D``; a plane is a thin box, a height field a mesh);
+- ``paths/<name>``: static ``LineStrips3D`` of the whole path of a traced site, body or
+  point series, and ``paths/<name>/now`` a ``Points3D`` per frame at its current position;
+- ``contact``: ``Points3D`` at the contact point (from ``contact_time`` on, if given).
+
+Units: metres, seconds; quaternions are converted from MuJoCo's ``(w, x, y, z)`` to
+rerun's ``(x, y, z, w)``.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from dmp_lwppr._validation import as_float_array
+
+from .series import time_column
+
+#: Half-size used for an infinite MuJoCo plane (``size`` 0), in units of the model extent.
+INFINITE_PLANE_EXTENT = 2.0
+#: Half-thickness of the flat box that stands for a plane, in metres.
+PLANE_HALF_THICKNESS = 5e-4
+
+_GEOM_NAMES = {
+    int(mujoco.mjtGeom.mjGEOM_PLANE): "plane",
+    int(mujoco.mjtGeom.mjGEOM_HFIELD): "hfield",
+    int(mujoco.mjtGeom.mjGEOM_SPHERE): "sphere",
+    int(mujoco.mjtGeom.mjGEOM_CAPSULE): "capsule",
+    int(mujoco.mjtGeom.mjGEOM_ELLIPSOID): "ellipsoid",
+    int(mujoco.mjtGeom.mjGEOM_CYLINDER): "cylinder",
+    int(mujoco.mjtGeom.mjGEOM_BOX): "box",
+    int(mujoco.mjtGeom.mjGEOM_MESH): "mesh",
+}
+
+_PATH_COLORS = ((230, 80, 40), (40, 160, 230), (60, 190, 90), (200, 60, 200), (230, 190, 40))
+
+
+@dataclass
+class SceneReplay:
+    """A MuJoCo model moving along a ``qpos`` time series, ready to be shown in 3D.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        Any model; every geom is drawn.
+    t : ndarray, shape (T,)
+        Time stamps in seconds, strictly increasing (the recording's ``time`` line).
+    qpos : ndarray, shape (T, nq)
+        Generalised positions per frame (for free joints: position then ``w, x, y, z``).
+    site_paths : dict of str to str
+        ``name -> site name`` of sites whose world path is traced (e.g. the racket head).
+    body_paths : dict of str to str
+        ``name -> body name`` of bodies whose origin is traced (e.g. the ball).
+    point_paths : dict of str to ndarray, shape (T, 3)
+        ``name -> world positions`` of points traced as given (e.g. a ball simulated
+        outside the model).
+    contact_point : ndarray, shape (3,), optional
+        World position of a contact (e.g. racket-ball impact), in metres.
+    contact_time : float, optional
+        When the contact happens, in seconds; the point is shown from then on. If None it
+        is shown at all times.
+    label : str
+        Name of this replay; its entities live under ``/world/<label>``.
+    """
+
+    model: mujoco.MjModel
+    t: np.ndarray
+    qpos: np.ndarray
+    site_paths: dict[str, str] = field(default_factory=dict)
+    body_paths: dict[str, str] = field(default_factory=dict)
+    point_paths: dict[str, np.ndarray] = field(default_factory=dict)
+    contact_point: np.ndarray | None = None
+    contact_time: float | None = None
+    label: str = "replay"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.model, mujoco.MjModel):
+            raise ValueError(f"model: expected a mujoco.MjModel, got {type(self.model).__name__}")
+        self.t = as_float_array("t", self.t, ndim=1, min_rows=1)
+        if np.any(np.diff(self.t) <= 0):
+            raise ValueError("t: time stamps must be strictly increasing")
+        self.qpos = as_float_array("qpos", self.qpos, ndim=2)
+        if self.qpos.shape != (self.t.shape[0], self.model.nq):
+            raise ValueError(
+                f"qpos: expected shape ({self.t.shape[0]}, {self.model.nq}) "
+                f"(T, model.nq), got {self.qpos.shape}"
+            )
+        for name, site in self.site_paths.items():
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
+                raise ValueError(f"site_paths[{name!r}]: no site named {site!r} in the model")
+        for name, body in self.body_paths.items():
+            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
+                raise ValueError(f"body_paths[{name!r}]: no body named {body!r} in the model")
+        points = {}
+        n = self.t.shape[0]
+        for name, arr in self.point_paths.items():
+            arr = as_float_array(f"point_paths[{name!r}]", arr, ndim=2)
+            if arr.shape != (n, 3):
+                raise ValueError(
+                    f"point_paths[{name!r}]: expected shape ({n}, 3), got {arr.shape}"
+                )
+            points[name] = arr
+        self.point_paths = points
+        names = [*self.site_paths, *self.body_paths, *self.point_paths]
+        if len(set(names)) != len(names):
+            raise ValueError(f"site_paths/body_paths/point_paths: duplicate path names in {names}")
+        if self.contact_point is not None:
+            self.contact_point = as_float_array("contact_point", self.contact_point, ndim=1)
+            if self.contact_point.shape != (3,):
+                raise ValueError(
+                    f"contact_point: expected shape (3,), got {self.contact_point.shape}"
+                )
+        if self.contact_time is not None:
+            self.contact_time = float(self.contact_time)
+            if not np.isfinite(self.contact_time):
+                raise ValueError(f"contact_time: must be finite, got {self.contact_time}")
+        if not str(self.label):
+            raise ValueError("label: must be a non-empty string")
+
+
+@dataclass
+class Kinematics:
+    """World poses along a ``qpos`` series (output of :func:`forward_kinematics`).
+
+    Attributes
+    ----------
+    xpos : ndarray, shape (T, nbody, 3)
+        Body origins in the world frame, metres.
+    xquat : ndarray, shape (T, nbody, 4)
+        Body orientations, MuJoCo order ``(w, x, y, z)``.
+    site_xpos : ndarray, shape (T, nsite, 3)
+        Site positions in the world frame, metres.
+    """
+
+    xpos: np.ndarray
+    xquat: np.ndarray
+    site_xpos: np.ndarray
+
+
+def forward_kinematics(model: mujoco.MjModel, qpos: np.ndarray) -> Kinematics:
+    """World poses of every body and site for each row of ``qpos`` (``mj_kinematics``).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    qpos : ndarray, shape (T, nq)
+
+    Returns
+    -------
+    Kinematics
+        Poses with a leading time axis of length T. Mocap bodies keep the model's
+        default mocap pose.
+    """
+    qpos = np.asarray(qpos, dtype=float)
+    data = mujoco.MjData(model)
+    n = qpos.shape[0]
+    xpos = np.empty((n, model.nbody, 3))
+    xquat = np.empty((n, model.nbody, 4))
+    site_xpos = np.empty((n, model.nsite, 3))
+    for i in range(n):
+        data.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(model, data)
+        xpos[i] = data.xpos
+        xquat[i] = data.xquat
+        site_xpos[i] = data.site_xpos
+    return Kinematics(xpos=xpos, xquat=xquat, site_xpos=site_xpos)
+
+
+def wxyz_to_xyzw(q: np.ndarray) -> np.ndarray:
+    """Reorder quaternions ``(..., 4)`` from MuJoCo ``(w, x, y, z)`` to rerun ``(x, y, z, w)``."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[..., 1:4], q[..., :1]], axis=-1)
+
+
+def mesh_vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Area-weighted unit vertex normals of a triangle mesh.
+
+    Parameters
+    ----------
+    vertices : ndarray, shape (V, 3)
+    faces : ndarray of int, shape (F, 3)
+
+    Returns
+    -------
+    ndarray, shape (V, 3)
+        Sum of the (area-scaled) normals of the faces around each vertex, normalised;
+        zero for a vertex used by no face.
+    """
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=np.int64)
+    n_face = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+    normals = np.zeros_like(v)
+    for corner in range(3):
+        np.add.at(normals, f[:, corner], n_face)
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    return np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+
+
+def hfield_mesh(model: mujoco.MjModel, hfield_id: int) -> tuple[np.ndarray, np.ndarray]:
+    """Top surface of a MuJoCo height field as a triangle mesh in the geom frame.
+
+    The field's ``nrow x ncol`` grid spans ``x in [-size0, size0]`` (columns) and
+    ``y in [-size1, size1]`` (rows); elevation is ``data * size2``.
+
+    Returns
+    -------
+    vertices : ndarray, shape (nrow * ncol, 3)
+    faces : ndarray of uint32, shape (2 (nrow-1)(ncol-1), 3)
+    """
+    nrow, ncol = int(model.hfield_nrow[hfield_id]), int(model.hfield_ncol[hfield_id])
+    sx, sy, sz, _ = model.hfield_size[hfield_id]
+    adr = int(model.hfield_adr[hfield_id])
+    elev = np.asarray(model.hfield_data[adr : adr + nrow * ncol]).reshape(nrow, ncol) * sz
+    xs = np.linspace(-sx, sx, ncol)
+    ys = np.linspace(-sy, sy, nrow)
+    gx, gy = np.meshgrid(xs, ys)
+    vertices = np.stack([gx.ravel(), gy.ravel(), elev.ravel()], axis=1)
+    r, c = np.meshgrid(np.arange(nrow - 1), np.arange(ncol - 1), indexing="ij")
+    i00 = (r * ncol + c).ravel()
+    i01, i10, i11 = i00 + 1, i00 + ncol, i00 + ncol + 1
+    faces = np.concatenate([np.stack([i00, i01, i11], 1), np.stack([i00, i11, i10], 1)])
+    return vertices, faces.astype(np.uint32)
+
+
+def geom_rgba(model: mujoco.MjModel, geom_id: int) -> np.ndarray:
+    """Colour of a geom as uint8 RGBA (the material's colour if it has one)."""
+    mat = int(model.geom_matid[geom_id])
+    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom_id]
+    return np.clip(np.round(np.asarray(rgba) * 255.0), 0, 255).astype(np.uint8)
+
+
+def geom_type_name(model: mujoco.MjModel, geom_id: int) -> str:
+    """MuJoCo geom type as a lower-case word (``box``, ``mesh``, ...; ``sdf`` etc. as is)."""
+    gtype = int(model.geom_type[geom_id])
+    return _GEOM_NAMES.get(gtype, mujoco.mjtGeom(gtype).name.removeprefix("mjGEOM_").lower())
+
+
+def geom_shape(model: mujoco.MjModel, geom_id: int) -> Any | None:
+    """The rerun archetype drawing one geom, in the geom's own frame.
+
+    Sizes follow MuJoCo's conventions (``geom_size``): box half-sizes; sphere radius;
+    capsule / cylinder radius and half-length along local z; ellipsoid semi-axes;
+    plane half-extents (0 = infinite, drawn :data:`INFINITE_PLANE_EXTENT` model extents
+    wide) drawn as a box of half-thickness :data:`PLANE_HALF_THICKNESS` whose top face is
+    the plane; meshes from ``mesh_vert / mesh_face``; height fields as their surface.
+
+    Returns
+    -------
+    rerun archetype or None
+        None for a geom type rerun cannot draw (e.g. ``sdf``).
+    """
+    gtype = int(model.geom_type[geom_id])
+    size = np.asarray(model.geom_size[geom_id], dtype=float)
+    color = geom_rgba(model, geom_id)
+    fill = rr.components.FillMode.Solid
+    T = mujoco.mjtGeom
+    if gtype == T.mjGEOM_BOX:
+        return rr.Boxes3D(half_sizes=[size], colors=[color], fill_mode=fill)
+    if gtype == T.mjGEOM_SPHERE:
+        return rr.Ellipsoids3D(half_sizes=[[size[0]] * 3], colors=[color], fill_mode=fill)
+    if gtype == T.mjGEOM_ELLIPSOID:
+        return rr.Ellipsoids3D(half_sizes=[size], colors=[color], fill_mode=fill)
+    if gtype == T.mjGEOM_CAPSULE:
+        return rr.Capsules3D(
+            lengths=[2.0 * size[1]],
+            radii=[size[0]],
+            translations=[[0.0, 0.0, -size[1]]],
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == T.mjGEOM_CYLINDER:
+        return rr.Cylinders3D(
+            lengths=[2.0 * size[1]], radii=[size[0]], colors=[color], fill_mode=fill
+        )
+    if gtype == T.mjGEOM_PLANE:
+        default = INFINITE_PLANE_EXTENT * float(model.stat.extent)
+        hx = size[0] if size[0] > 0 else default
+        hy = size[1] if size[1] > 0 else default
+        return rr.Boxes3D(
+            half_sizes=[[hx, hy, PLANE_HALF_THICKNESS]],
+            centers=[[0.0, 0.0, -PLANE_HALF_THICKNESS]],
+            colors=[color],
+            fill_mode=fill,
+        )
+    if gtype == T.mjGEOM_MESH:
+        mesh = int(model.geom_dataid[geom_id])
+        v0, nv = int(model.mesh_vertadr[mesh]), int(model.mesh_vertnum[mesh])
+        f0, nf = int(model.mesh_faceadr[mesh]), int(model.mesh_facenum[mesh])
+        vertices = np.asarray(model.mesh_vert[v0 : v0 + nv], dtype=float)
+        faces = np.asarray(model.mesh_face[f0 : f0 + nf], dtype=np.uint32)
+        return rr.Mesh3D(
+            vertex_positions=vertices,
+            triangle_indices=faces,
+            vertex_normals=mesh_vertex_normals(vertices, faces),
+            albedo_factor=color,
+        )
+    if gtype == T.mjGEOM_HFIELD:
+        vertices, faces = hfield_mesh(model, int(model.geom_dataid[geom_id]))
+        return rr.Mesh3D(
+            vertex_positions=vertices,
+            triangle_indices=faces,
+            vertex_normals=mesh_vertex_normals(vertices, faces),
+            albedo_factor=color,
+        )
+    return None
+
+
+def _name(model: mujoco.MjModel, obj: mujoco.mjtObj, index: int, prefix: str) -> str:
+    name = mujoco.mj_id2name(model, obj, index)
+    return name if name else f"{prefix}{index}"
+
+
+def body_entity_names(model: mujoco.MjModel) -> list[str]:
+    """Entity path part of each body (its name, or ``body<i>`` if unnamed), escaped."""
+    return [
+        rr.escape_entity_path_part(_name(model, mujoco.mjtObj.mjOBJ_BODY, b, "body"))
+        for b in range(model.nbody)
+    ]
+
+
+def geom_entity_name(model: mujoco.MjModel, geom_id: int) -> str:
+    """Entity path part of a geom (its name, or ``geom<i>``), escaped."""
+    return rr.escape_entity_path_part(_name(model, mujoco.mjtObj.mjOBJ_GEOM, geom_id, "geom"))
+
+
+def scene_root(scene: SceneReplay) -> str:
+    """Root entity path of a replay: ``/world/<label>``."""
+    return f"/world/{rr.escape_entity_path_part(str(scene.label))}"
+
+
+def traced_paths(scene: SceneReplay, kin: Kinematics) -> dict[str, np.ndarray]:
+    """World positions ``(T, 3)`` of every traced site, body and point, by path name."""
+    model = scene.model
+    paths: dict[str, np.ndarray] = {}
+    for name, site in scene.site_paths.items():
+        paths[name] = kin.site_xpos[:, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
+    for name, body in scene.body_paths.items():
+        paths[name] = kin.xpos[:, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)]
+    paths.update(scene.point_paths)
+    return paths
+
+
+def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "time") -> None:
+    """Send one :class:`SceneReplay` to ``rec`` (layout in the module docstring).
+
+    Geoms are logged once (static); body poses and current traced positions as columns
+    on ``timeline`` (a duration in seconds), one ``send_columns`` call per entity.
+    """
+    model = scene.model
+    root = scene_root(scene)
+    kin = forward_kinematics(model, scene.qpos)
+    bodies = body_entity_names(model)
+    time_col = time_column(timeline, scene.t)
+    for b in range(1, model.nbody):
+        rec.send_columns(
+            f"{root}/bodies/{bodies[b]}",
+            indexes=[time_col],
+            columns=rr.Transform3D.columns(
+                translation=kin.xpos[:, b], quaternion=wxyz_to_xyzw(kin.xquat[:, b])
+            ),
+        )
+    for g in range(model.ngeom):
+        shape = geom_shape(model, g)
+        if shape is None:
+            warnings.warn(
+                f"scene {scene.label!r}: geom {g} of type {geom_type_name(model, g)!r} "
+                "cannot be drawn in rerun; skipped",
+                stacklevel=2,
+            )
+            continue
+        path = f"{root}/bodies/{bodies[int(model.geom_bodyid[g])]}/{geom_entity_name(model, g)}"
+        rec.log(
+            path,
+            rr.Transform3D(
+                translation=model.geom_pos[g], quaternion=wxyz_to_xyzw(model.geom_quat[g])
+            ),
+            shape,
+            static=True,
+        )
+    radius = 0.004 * max(float(model.stat.extent), 0.25)
+    for i, (name, xyz) in enumerate(traced_paths(scene, kin).items()):
+        color = _PATH_COLORS[i % len(_PATH_COLORS)]
+        path = f"{root}/paths/{rr.escape_entity_path_part(name)}"
+        rec.log(
+            path,
+            rr.LineStrips3D([xyz], radii=[radius], colors=[color], labels=[name]),
+            static=True,
+        )
+        rec.log(
+            f"{path}/now", rr.Points3D.from_fields(radii=[3 * radius], colors=[color]), static=True
+        )
+        rec.send_columns(
+            f"{path}/now", indexes=[time_col], columns=rr.Points3D.columns(positions=xyz)
+        )
+    if scene.contact_point is not None:
+        style = {"radii": [5 * radius], "colors": [(255, 30, 30)], "labels": ["contact"]}
+        if scene.contact_time is None:
+            rec.log(f"{root}/contact", rr.Points3D([scene.contact_point], **style), static=True)
+        else:
+            rec.log(f"{root}/contact", rr.Points3D.from_fields(**style), static=True)
+            rec.send_columns(
+                f"{root}/contact",
+                indexes=[time_column(timeline, np.array([scene.contact_time]))],
+                columns=rr.Points3D.columns(positions=scene.contact_point[None, :]),
+            )
+
+
+def validate_scenes(scene: SceneReplay | Sequence[SceneReplay] | None) -> list[SceneReplay]:
+    """Normalise the ``scene`` argument of ``write_recording`` to a list of replays.
+
+    Accepts None, one :class:`SceneReplay` or a sequence of them with distinct labels.
+    """
+    if scene is None:
+        return []
+    scenes = [scene] if isinstance(scene, SceneReplay) else list(scene)
+    for i, s in enumerate(scenes):
+        if not isinstance(s, SceneReplay):
+            raise ValueError(f"scene[{i}]: expected a SceneReplay, got {type(s).__name__}")
+    labels = [str(s.label) for s in scenes]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"scene: replay labels must be distinct, got {labels}")
+    return scenes
