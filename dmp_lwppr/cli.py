@@ -534,7 +534,7 @@ def _info_primitive(path: str) -> list[str]:
     ]
     rows = [
         (name, p.policies[j], float(p.y0[j]), float(p.goal[j]),
-         int(p.regressors[j].n_receptive_fields_))
+         _rf_count(p.regressors[j]))
         for j, name in enumerate(p.joint_names)
     ]  # fmt: skip
     lines.append(_table(("joint", "policy", "start y0", "goal", "RFs"), rows))
@@ -562,15 +562,28 @@ def _info_rollout(path: str) -> list[str]:
     return lines
 
 
+def _rf_count(model: Any) -> str:
+    """Receptive fields of a regressor: ``"12"``, ``"12+9"`` (several outputs), ``"0"``."""
+    try:
+        n = model.n_receptive_fields_
+    except AttributeError:  # a model that has seen no data
+        return "0"
+    return "+".join(str(int(k)) for k in n) if isinstance(n, list | tuple) else str(int(n))
+
+
 def _info_lwppr(path: str) -> list[str]:
     from .regressor import LWPPR
 
     model = LWPPR.load(path)
+    if _rf_count(model) == "0":
+        return ["lwppr: an unfitted model (no receptive field)"]
     lm = model.local_models(0)
+    n_out = int(getattr(model, "n_outputs_", 1))
     return [
-        f"lwppr: {int(model.n_receptive_fields_)} receptive field(s), kernel input "
+        f"lwppr: {_rf_count(model)} receptive field(s) over {n_out} output(s), kernel input "
         f"dimension {lm.centers.shape[1]}, regression input dimension {lm.beta.shape[1]}, "
-        f"{int(lm.centers.shape[0])} trusted for prediction"
+        f"intercept {bool(model.intercept)}; output 0: {lm.centers.shape[0]} trusted for "
+        "prediction"
     ]
 
 

@@ -304,3 +304,53 @@ def test_console_script_user_error(tmp_path):
                          text=True)  # fmt: skip
     assert res.returncode == 2
     assert res.stderr.strip() == f"dmp-lwppr: error: {tmp_path / 'missing.h5'}: no such file"
+
+
+# ----------------------------------------------------------------------------------------
+# view and demo: wired to dmp_lwppr.viz / dmp_lwppr.showcase
+# ----------------------------------------------------------------------------------------
+
+
+def _fake_module(monkeypatch, name: str, **functions) -> None:
+    mod = types.ModuleType(f"dmp_lwppr.{name}")
+    for key, fn in functions.items():
+        setattr(mod, key, fn)
+    monkeypatch.setitem(sys.modules, f"dmp_lwppr.{name}", mod)
+
+
+def test_view_writes_the_rrd_through_viz(tmp_path, capsys, monkeypatch):
+    demo = _demo_file(tmp_path)
+    calls = []
+
+    def view_file(in_h5, out_rrd=None, spawn=False):
+        calls.append((Path(in_h5), spawn))
+        Path(out_rrd).write_bytes(b"RRD")
+        return Path(out_rrd)
+
+    _fake_module(monkeypatch, "viz", view_file=view_file)
+    code, out, err = run(["view", demo, "--rrd", tmp_path / "v.rrd"], capsys)
+    assert code == 0, err
+    assert calls == [(demo, False)]
+    assert (tmp_path / "v.rrd").read_bytes() == b"RRD"
+    assert not [p for p in os.listdir(tmp_path) if "partial" in p]
+
+
+def test_view_and_demo_absent_modules_are_clean_errors(tmp_path, capsys, monkeypatch):
+    demo = _demo_file(tmp_path)
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.viz", None)
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.showcase", None)
+    code, _, err = run(["view", demo, "--rrd", tmp_path / "v.rrd"], capsys)
+    assert_user_error(code, err, "dmp_lwppr.viz is not available")
+    assert not (tmp_path / "v.rrd").exists()
+    code, _, err = run(["demo", "--out", tmp_path / "show"], capsys)
+    assert_user_error(code, err, "dmp_lwppr.showcase is not available")
+
+
+def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
+    calls = []
+    _fake_module(
+        monkeypatch, "showcase", run=lambda out_dir, n_balls: calls.append((out_dir, n_balls))
+    )
+    code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "4"], capsys)
+    assert code == 0, err
+    assert calls == [(tmp_path / "show", 4)]
