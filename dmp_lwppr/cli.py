@@ -312,31 +312,55 @@ def _cmd_record(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------------------
 
 #: ``fit`` options passed to ``Primitive.fit`` as keyword arguments: (flag, keyword, help).
-FIT_PARAMETERS: tuple[tuple[str, str, str], ...] = (
-    ("--a-z", "a_z", "transformation gain a_z of eq. (9) (per unit of tau)"),
+FIT_CONSTANTS: tuple[tuple[str, str, str], ...] = (
+    ("--a-z", "a_z", "transformation gain a_z of eq. (9), per unit of tau "
+     "(default 4 a_y b_z)"),
     ("--b-z", "b_z", "transformation gain b_z of eq. (9)"),
-    ("--a-y", "a_y", "transformation gain a_y of eq. (9) (per unit of tau)"),
-    ("--a-s", "a_s", "phase gain a_s of eq. (9) (per unit of tau)"),
-    ("--a-r", "a_r", "goal-tracker gain a_r of eq. (9) (per unit of tau)"),
-    ("--a-v", "a_v", "scaling gain a_v of eq. (9) (per unit of tau)"),
+    ("--a-y", "a_y", "transformation gain a_y of eq. (9), per unit of tau"),
+    ("--a-s", "a_s", "phase gain a_s of eq. (9), per unit of tau"),
+    ("--a-r", "a_r", "goal-tracker gain a_r of eq. (9), per unit of tau"),
+    ("--a-v", "a_v", "scaling gain a_v of eq. (9), per unit of tau (default 4 b_v)"),
     ("--b-v", "b_v", "scaling gain b_v of eq. (9)"),
     ("--b", "b", "phase drive b of eq. (9)"),
+    ("--max-step", "max_step", "largest integration substep, as a fraction of tau"),
     ("--amplitude-threshold", "amplitude_threshold",
-     "|g - y0| below which a joint gets the 'fixed' amplitude policy (joint units)"),
-    ("--init-d", "init_d", "initial distance metric D_def of new receptive fields"),
+     "|g - y0| / range of motion below which a joint gets the 'fixed' policy"),
+)  # fmt: skip
+
+#: ``fit`` options passed to each joint's LWPPR (``Primitive.fit(regressor={...})``).
+FIT_REGRESSOR: tuple[tuple[str, str, str], ...] = (
+    ("--init-d", "init_D", "initial distance metric D_def of new receptive fields"),
     ("--w-gen", "w_gen", "activation below which a new receptive field is created"),
     ("--w-prune", "w_prune", "activation above which overlapping receptive fields are pruned"),
     ("--init-lambda", "init_lambda", "initial forgetting factor of the LWPPR updates"),
     ("--final-lambda", "final_lambda", "final forgetting factor of the LWPPR updates"),
+    ("--penalty", "penalty", "penalty on the distance metric (eq. 7)"),
 )  # fmt: skip
+
+
+def _bandwidth(text: str) -> float | str:
+    if text == "gcv":
+        return text
+    value = _finite(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 or 'gcv'")
+    return value
 
 
 def _fit_kwargs(args: argparse.Namespace, label: str, joint_names: Sequence[str]) -> dict:
     kwargs: dict[str, Any] = {}
-    for _, key, _ in FIT_PARAMETERS:
+    for _, key, _ in FIT_CONSTANTS:
         value = getattr(args, key)
         if value is not None:
             kwargs[key] = value
+    regressor = {key: getattr(args, key) for _, key, _ in FIT_REGRESSOR
+                 if getattr(args, key) is not None}  # fmt: skip
+    if regressor:
+        kwargs["regressor"] = regressor
+    if args.bandwidth is not None:
+        kwargs["bandwidth"] = args.bandwidth
+    if args.opposite_goal is not None:
+        kwargs["opposite_goal"] = args.opposite_goal
     policies = _parse_assignments(args.policy, "--policy", label)
     for name, value in policies.items():
         if name not in joint_names:
@@ -729,8 +753,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="PRIM.h5", help="output file")
     p.add_argument("--name", help="which demonstration of the file (if it holds several)")
     p.add_argument("--joints", type=_joint_list, metavar="a,b,c", help="joints to learn")
-    for flag, key, text in FIT_PARAMETERS:
+    for flag, key, text in FIT_CONSTANTS + FIT_REGRESSOR:
         p.add_argument(flag, dest=key, type=_finite, metavar="X", help=text)
+    p.add_argument("--bandwidth", type=_bandwidth, metavar="X|gcv",
+                   help="smoothing of the demonstration, fraction of its duration, or gcv "
+                   "(generalised cross-validation)")  # fmt: skip
+    p.add_argument("--opposite-goal", choices=["fixed", "mirror", "raise"],
+                   help="what a proportional joint does with a goal on the other side of "
+                   "its start (default fixed)")  # fmt: skip
     p.add_argument("--policy", action="append", metavar="NAME=proportional|fixed",
                    help="amplitude policy of a joint (repeatable)")  # fmt: skip
     p.add_argument("--rerun", metavar="OUT.rrd", help="also write a rerun recording")

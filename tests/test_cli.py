@@ -354,3 +354,204 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "4"], capsys)
     assert code == 0, err
     assert calls == [(tmp_path / "show", 4)]
+
+
+# ----------------------------------------------------------------------------------------
+# fit and replay
+# ----------------------------------------------------------------------------------------
+
+
+class _KnownRollout:
+    """Stands in for a primitive whose rollout is a known closed form."""
+
+    def __init__(self, offset):
+        self.offset = np.asarray(offset, dtype=float)
+
+    def rollout(self, duration=None, dt=None, **_):
+        from dmp_lwppr.trajectory import Trajectory
+
+        t = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
+        y = np.column_stack([np.sin(t), t]) + self.offset
+        return Trajectory(t=t, y=y, yd=y, ydd=y, joint_names=("a", "b"))
+
+
+def test_reproduction_errors_against_closed_form():
+    t = 2.0 + np.linspace(0.0, 1.0, 101)  # the demonstration's clock need not start at 0
+    demo = np.column_stack([np.sin(t - 2.0), t - 2.0])
+    rms, rel = cli.reproduction_errors(_KnownRollout([0.03, -0.2]), t, demo)
+    np.testing.assert_allclose(rms, [0.03, 0.2], rtol=1e-9)
+    np.testing.assert_allclose(rel, [0.03 / np.sin(1.0), 0.2 / 1.0], rtol=1e-9)
+    flat = demo.copy()
+    flat[:, 1] = 0.0
+    _, rel = cli.reproduction_errors(_KnownRollout([0.0, 0.0]), t, flat)
+    assert np.isnan(rel[1])
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    """A demonstration file and the primitive fitted to it by ``dmp-lwppr fit``."""
+    tmp = tmp_path_factory.mktemp("fit")
+    src = write_csv(tmp / "s.csv")
+    assert cli.main(["record", "--csv", str(src), "-o", str(tmp / "demo.h5"),
+                     "--resample", "100"]) == 0  # fmt: skip
+    assert cli.main(["fit", str(tmp / "demo.h5"), "-o", str(tmp / "prim.h5"),
+                     "--policy", "wrist=fixed", "--w-gen", "0.2"]) == 0  # fmt: skip
+    return tmp
+
+
+def test_fit_writes_primitive_and_prints_the_error_table(fitted, capsys):
+    from dmp_lwppr.primitive import Primitive
+
+    out = fitted / "again.h5"
+    code, stdout, err = run(["fit", fitted / "demo.h5", "-o", out, "--policy", "wrist=fixed",
+                             "--w-gen", "0.2"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert err == ""  # progress only on a terminal
+    prim = Primitive.load(out)
+    demo = Demonstration.load(fitted / "demo.h5")
+    assert prim.joint_names == demo.joint_names
+    assert tuple(prim.policies)[2] == "fixed"
+    assert all(r.get_params()["w_gen"] == 0.2 for r in prim.regressors)
+    rms, rel = cli.reproduction_errors(prim, demo.t, demo.positions)
+    lines = stdout.splitlines()
+    for j, name in enumerate(demo.joint_names):
+        row = next(line for line in lines if line.startswith(name))
+        assert f"{rms[j]:.3g}" in row and f"{100 * rel[j]:.3f}%" in row
+
+
+def test_fit_options_reach_the_primitive(fitted, capsys):
+    from dmp_lwppr.primitive import Primitive
+
+    out = fitted / "opts.h5"
+    code, _, err = run(["fit", fitted / "demo.h5", "-o", out, "--joints", "elbow,shoulder",
+                        "--a-y", "2", "--b-z", "5", "--b", "8", "--amplitude-threshold", "0.1",
+                        "--init-d", "30"], capsys)  # fmt: skip
+    assert code == 0, err
+    prim = Primitive.load(out)
+    assert prim.joint_names == ("elbow", "shoulder")
+    assert prim.params["a_y"] == 2.0 and prim.params["b_z"] == 5.0 and prim.params["b"] == 8.0
+    assert prim.params["a_z"] == pytest.approx(4 * 2.0 * 5.0)  # critical damping default
+    assert prim.params["amplitude_threshold"] == 0.1
+    assert prim.regressors[0].get_params()["init_D"] == 30.0
+
+
+def test_replay_matches_the_library_rollout(fitted, capsys):
+    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.trajectory import Trajectory
+
+    out, csv = fitted / "roll.h5", fitted / "roll.csv"
+    code, stdout, err = run(["replay", fitted / "prim.h5", "--goal", "shoulder=1.3",
+                             "--start", "elbow=0.05", "--speed", "1.5", "--dt", "0.005",
+                             "-o", out, "--csv", csv], capsys)  # fmt: skip
+    assert code == 0, err
+    got = Trajectory.load(out)
+    ref = Primitive.load(fitted / "prim.h5").rollout(
+        goal={"shoulder": 1.3}, start={"elbow": 0.05}, speed=1.5, dt=0.005
+    )
+    np.testing.assert_array_equal(got.t, ref.t)
+    np.testing.assert_array_equal(got.y, ref.y)
+    assert got.speed == 1.5 and got.goal[0] == 1.3 and got.start[1] == 0.05
+    # the CSV is readable by `record` and holds the same positions
+    assert run(["record", "--csv", csv, "-o", fitted / "back.h5"], capsys)[0] == 0
+    back = Demonstration.load(fitted / "back.h5")
+    np.testing.assert_array_equal(back.positions, ref.y)
+    np.testing.assert_array_equal(back.t, ref.t)
+    code, out_info, _ = run(["info", fitted / "prim.h5"], capsys)
+    assert code == 0 and "primitive file" in out_info
+    assert "fixed" in out_info and "proportional" in out_info
+
+
+def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
+    calls = {}
+
+    def write_recording(out_rrd, *, demonstration=None, primitive=None, rollouts=None,
+                        scene=None):  # fmt: skip
+        calls["rrd"] = sorted(rollouts)
+        Path(out_rrd).write_bytes(b"rrd")
+        return Path(out_rrd)
+
+    def render_frames(traj, out_dir):
+        calls["frames"] = len(traj)
+        (Path(out_dir) / "frame_0000.png").write_bytes(b"png")
+
+    _fake_module(monkeypatch, "viz", write_recording=write_recording)
+    _fake_module(monkeypatch, "sim", render_frames=render_frames)
+    out = fitted / "rf"
+    out.mkdir()
+    code, _, err = run(["replay", fitted / "prim.h5", "-o", out / "r.h5", "--rerun",
+                        out / "r.rrd", "--frames", out / "frames"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert calls["rrd"] == ["replay"] and calls["frames"] > 10
+    assert sorted(os.listdir(out)) == ["frames", "r.h5", "r.rrd"]
+    assert os.listdir(out / "frames") == ["frame_0000.png"]
+
+
+def test_a_failing_extra_output_leaves_nothing(fitted, capsys, monkeypatch):
+    def write_recording(out_rrd, **_):
+        Path(out_rrd).write_bytes(b"half")
+        raise ValueError("rerun: cannot log this")
+
+    _fake_module(monkeypatch, "viz", write_recording=write_recording)
+    out = fitted / "fail"
+    out.mkdir()
+    code, _, err = run(["replay", fitted / "prim.h5", "-o", out / "r.h5", "--csv",
+                        out / "r.csv", "--rerun", out / "r.rrd"], capsys)  # fmt: skip
+    assert_user_error(code, err, "r.rrd", "cannot log this")
+    assert os.listdir(out) == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "text"),
+    [
+        (["replay", "{prim}", "-o", "{tmp}/o.h5", "--goal", "shoulder"], "is not NAME=VALUE"),
+        (["replay", "{prim}", "-o", "{tmp}/o.h5", "--goal", "knee=1"], "unknown joint 'knee'"),
+        (
+            ["replay", "{prim}", "-o", "{tmp}/o.h5", "--start", "elbow=abc"],
+            "'abc' is not a number",
+        ),
+        (["replay", "{prim}", "-o", "{tmp}/o.h5", "--goal", "elbow=nan"], "is not finite"),
+        (["replay", "{prim}", "-o", "{prim}"], "overwrite the input"),
+        (["replay", "{demo}", "-o", "{tmp}/o.h5"], "expected a 'primitive'"),
+        (["replay", "{prim}", "-o", "{tmp}/o.h5", "--csv", "{tmp}/o.h5"], "two outputs"),
+        (["fit", "{demo}", "-o", "{tmp}/o.h5", "--policy", "knee=fixed"], "unknown joint 'knee'"),
+        (["fit", "{demo}", "-o", "{tmp}/o.h5", "--policy", "elbow=bent"], "'proportional' or"),
+        (["fit", "{demo}", "-o", "{tmp}/o.h5", "--joints", "knee"], "'knee'"),
+        (["fit", "{demo}", "-o", "{tmp}/o.h5", "--b", "-1"], "b: must be a positive"),
+        (["fit", "{prim}", "-o", "{tmp}/o.h5"], "expected a 'demonstration'"),
+        (["fit", "{demo}", "-o", "{demo}"], "overwrite the input"),
+        (["info", "{tmp}/cut.h5"], "cut.h5"),
+    ],
+)
+def test_fit_and_replay_user_errors(fitted, tmp_path, capsys, argv, text):
+    prim, demo = fitted / "prim.h5", fitted / "demo.h5"
+    (tmp_path / "cut.h5").write_bytes(prim.read_bytes()[:4000])
+    before = {p: p.read_bytes() for p in (prim, demo)}
+    argv = [a.format(prim=prim, demo=demo, tmp=tmp_path) for a in argv]
+    listing = sorted(os.listdir(tmp_path))
+    code, stdout, err = run(argv, capsys)
+    assert_user_error(code, err, text)
+    assert stdout == ""
+    assert sorted(os.listdir(tmp_path)) == listing
+    assert {p: p.read_bytes() for p in (prim, demo)} == before
+
+
+def test_end_to_end_through_the_console_script(tmp_path):
+    src = write_csv(tmp_path / "swing.csv")
+
+    def sh(*argv):
+        res = subprocess.run([*_script(), *map(str, argv)], capture_output=True, text=True,
+                             cwd=tmp_path)  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        assert res.stderr == ""
+        return res.stdout
+
+    sh("record", "--csv", src, "-o", "demo.h5", "--resample", "100")
+    table = sh("fit", "demo.h5", "-o", "prim.h5")
+    assert "RMS / range" in table and "shoulder" in table
+    sh("replay", "prim.h5", "--goal", "shoulder=1.1", "-o", "roll.h5", "--csv", "roll.csv")
+    info = sh("info", "roll.h5")
+    assert "rollout file, schema version 1" in info and "1.1" in info
+    from dmp_lwppr.trajectory import Trajectory
+
+    roll = Trajectory.load(tmp_path / "roll.h5")
+    assert roll.goal[0] == 1.1 and roll.joint_names == ("shoulder", "elbow", "wrist")
