@@ -65,6 +65,7 @@ __all__ = [
     "LearnedInverseKinematics",
     "TrackingRun",
     "figure3_experiment",
+    "humanoid_right_arm",
     "joint_box",
     "rmrc_command",
     "sinusoidal_joint_motion",
@@ -439,6 +440,63 @@ class ArmKinematics:
     def clip(self, theta: np.ndarray) -> np.ndarray:
         """Clip joint angles to the joint ranges (rad)."""
         return np.clip(theta, self.lower, self.upper)
+
+
+#: The humanoid's right arm (``data/humanoid.xml``), shoulder to wrist: 7 DoF, redundant
+#: for the 3-D hand position.
+RIGHT_ARM_JOINTS = (
+    "r_shoulder_flex",
+    "r_shoulder_abd",
+    "r_shoulder_rot",
+    "r_elbow",
+    "r_forearm_rot",
+    "r_wrist_flex",
+    "r_wrist_dev",
+)
+#: End effector: the grip site in the right palm (``r_hand`` body, 0.085 m below the wrist
+#: joints), so that all seven joints move it.
+HAND_SITE = "r_grip"
+#: Posture at the start of every figure-8 (deg, order of :data:`RIGHT_ARM_JOINTS`): upper
+#: arm forward and slightly out, elbow bent; the hand is in front of the right shoulder.
+START_POSTURE_DEG = (45.0, 15.0, 10.0, 80.0, 0.0, 0.0, 0.0)
+
+
+def humanoid_right_arm(
+    *, width: float = 0.2, height: float = 0.3, period: float = 5.0
+) -> tuple[ArmKinematics, np.ndarray, Figure8]:
+    """The humanoid's right arm, its start posture and a figure-8 in front of the body.
+
+    The figure-8 lies in the frontal (y-z) plane of the body (which faces +x) and crosses
+    itself at the hand position of the start posture.
+
+    Parameters
+    ----------
+    width, height : float
+        Figure-8 extents along y and z, m.
+    period : float
+        Figure-8 period, s.
+
+    Returns
+    -------
+    kinematics : ArmKinematics
+        Joints :data:`RIGHT_ARM_JOINTS`, end effector site :data:`HAND_SITE`.
+    theta0 : ndarray, shape (7,)
+        Start posture, rad.
+    path : Figure8
+    """
+    from .sim import load_humanoid
+
+    kin = ArmKinematics(load_humanoid(), RIGHT_ARM_JOINTS, site=HAND_SITE)
+    theta0 = np.radians(START_POSTURE_DEG)
+    path = Figure8(
+        center=kin.position(theta0),
+        width=width,
+        height=height,
+        period=period,
+        horizontal=[0.0, 1.0, 0.0],
+        vertical=[0.0, 0.0, 1.0],
+    )
+    return kin, theta0, path
 
 
 # --------------------------------------------------------------------------------------

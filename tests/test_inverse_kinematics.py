@@ -1,0 +1,203 @@
+"""Tests of dmp_lwppr.inverse_kinematics (paper section 3.2, Figure 3)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from dmp_lwppr.inverse_kinematics import (
+    ArmKinematics,
+    Figure8,
+    JacobianPseudoInverse,
+    humanoid_right_arm,
+    joint_box,
+    rmrc_command,
+    sinusoidal_joint_motion,
+    track,
+    velocity_samples,
+)
+
+# A 4-DoF arm (base yaw, then three pitch joints): redundant by one for the 3-D tip.
+ARM_XML = """
+<mujoco>
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="b0">
+      <joint name="j0" type="hinge" axis="0 0 1" range="-2 2"/>
+      <geom type="capsule" fromto="0 0 0 0 0 0.1" size="0.02"/>
+      <body name="b1" pos="0 0 0.1">
+        <joint name="j1" type="hinge" axis="0 1 0" range="-2 2"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02"/>
+        <body name="b2" pos="0.3 0 0">
+          <joint name="j2" type="hinge" axis="0 1 0" range="-2.5 2.5"/>
+          <geom type="capsule" fromto="0 0 0 0.25 0 0" size="0.02"/>
+          <body name="b3" pos="0.25 0 0">
+            <joint name="j3" type="hinge" axis="0 1 0" range="-2 2"/>
+            <geom type="capsule" fromto="0 0 0 0.15 0 0" size="0.02"/>
+            <site name="tip" pos="0.15 0 0"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
+JOINTS = ["j0", "j1", "j2", "j3"]
+THETA0 = np.array([0.2, -0.3, 1.0, 0.6])
+
+
+@pytest.fixture(scope="module")
+def arm() -> ArmKinematics:
+    return ArmKinematics(mujoco.MjModel.from_xml_string(ARM_XML), JOINTS, site="tip")
+
+
+def small_figure8(arm: ArmKinematics, period: float = 4.0) -> Figure8:
+    return Figure8(
+        center=arm.position(THETA0),
+        width=0.08,
+        height=0.12,
+        period=period,
+        horizontal=[0, 1, 0],
+        vertical=[0, 0, 1],
+    )
+
+
+# ---------------------------------------------------------------------------------------
+# figure-8 geometry
+# ---------------------------------------------------------------------------------------
+
+
+def test_figure8_geometry():
+    c = np.array([0.4, -0.2, 1.3])
+    h = np.array([0.0, 1.0, 0.0])
+    v = np.array([0.0, 0.5, 1.0])  # not orthogonal: must be orthogonalised
+    f8 = Figure8(center=c, width=0.2, height=0.3, period=5.0, horizontal=h, vertical=v)
+    t = np.linspace(0.0, 5.0, 20001)
+    x, xd = f8(t)
+    assert x.shape == (t.size, 3) and xd.shape == (t.size, 3)
+    # crosses itself at the centre at t = 0 and T/2, closed after one period
+    np.testing.assert_allclose(f8(0.0)[0], c, atol=1e-15)
+    np.testing.assert_allclose(f8(2.5)[0], c, atol=1e-12)
+    np.testing.assert_allclose(x[-1], x[0], atol=1e-12)
+    # planar: no component along the normal of (horizontal, vertical)
+    e_v = np.array([0.0, 0.0, 1.0])
+    normal = np.cross(h, e_v)
+    np.testing.assert_allclose((x - c) @ normal, 0.0, atol=1e-12)
+    # extents: width along horizontal, height along the orthogonalised vertical
+    ph, pv = (x - c) @ h, (x - c) @ e_v
+    assert ph.max() - ph.min() == pytest.approx(0.2, rel=1e-6)
+    assert pv.max() - pv.min() == pytest.approx(0.3, rel=1e-6)
+    # an "8": at the top and bottom of the vertical sweep the horizontal offset is zero
+    top = np.argmax(pv)
+    assert abs(ph[top]) < 1e-6
+    # velocity is the derivative of position
+    dt = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(x, dt, axis=0)[1:-1], xd[1:-1], atol=1e-6)
+
+
+def test_figure8_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="width"):
+        Figure8(center=[0, 0, 0], width=-1.0)
+    with pytest.raises(ValueError, match="vertical"):
+        Figure8(center=[0, 0, 0], horizontal=[0, 1, 0], vertical=[0, 2, 0])
+    with pytest.raises(ValueError, match="center"):
+        Figure8(center=[0, 0])
+
+
+# ---------------------------------------------------------------------------------------
+# pure pieces
+# ---------------------------------------------------------------------------------------
+
+
+def test_rmrc_command_closed_form():
+    u = rmrc_command([1.0, 2.0, 3.0], [0.1, 0.0, -0.1], [1.0, 1.0, 4.0], gain=5.0)
+    np.testing.assert_allclose(u, [0.1, 5.0, -5.1])
+
+
+def test_sinusoidal_motion_bounded_and_differentiated():
+    rng = np.random.default_rng(3)
+    t = np.arange(0.0, 30.0, 1e-3)
+    c = np.array([0.1, -0.5, 1.0])
+    a = np.array([0.3, 0.0, 0.8])
+    th, thd = sinusoidal_joint_motion(t, center=c, amplitude=a, rng=rng)
+    assert np.all(np.abs(th - c) <= a + 1e-12)
+    assert np.ptp(th[:, 0]) > 0.3  # it does move over most of its range
+    np.testing.assert_allclose(th[:, 1], c[1])
+    np.testing.assert_allclose(np.gradient(th, 1e-3, axis=0)[1:-1], thd[1:-1], atol=1e-5)
+    with pytest.raises(ValueError, match="amplitude"):
+        sinusoidal_joint_motion(t, center=c, amplitude=-a, rng=rng)
+
+
+def test_velocity_samples_exact_on_linear_map():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(3, 5))
+    th = np.cumsum(rng.normal(size=(50, 5)), axis=0)
+    tm, qd, xd, xm = velocity_samples(th, th @ A.T, 0.01)
+    np.testing.assert_allclose(xd, qd @ A.T, atol=1e-9)
+    np.testing.assert_allclose(xm, tm @ A.T, atol=1e-12)
+    with pytest.raises(ValueError, match="dt"):
+        velocity_samples(th, th @ A.T, 0.0)
+
+
+def test_joint_box_respects_limits():
+    a = joint_box([0.0, 0.9, -0.95], 0.5, [-1, -1, -1], [1, 1, 1], margin=0.0)
+    np.testing.assert_allclose(a, [0.5, 0.1, 0.05])
+
+
+# ---------------------------------------------------------------------------------------
+# the arm and the closed loop with a perfect model
+# ---------------------------------------------------------------------------------------
+
+
+def test_arm_jacobian_matches_finite_differences(arm):
+    eps = 1e-6
+    Jn = np.stack(
+        [
+            (arm.position(THETA0 + eps * e) - arm.position(THETA0 - eps * e)) / (2 * eps)
+            for e in np.eye(4)
+        ],
+        axis=1,
+    )
+    np.testing.assert_allclose(arm.jacobian(THETA0), Jn, atol=1e-8)
+    # closed form of the pitch chain: distance from the j0 axis
+    l1, l2, l3 = 0.3, 0.25, 0.15
+    q1, q2, q3 = THETA0[1:]
+    reach = l1 * np.cos(q1) + l2 * np.cos(q1 + q2) + l3 * np.cos(q1 + q2 + q3)
+    height = 0.1 - (l1 * np.sin(q1) + l2 * np.sin(q1 + q2) + l3 * np.sin(q1 + q2 + q3))
+    np.testing.assert_allclose(
+        arm.position(THETA0),
+        [reach * np.cos(THETA0[0]), reach * np.sin(THETA0[0]), height],
+        atol=1e-12,
+    )
+    batch = arm.position(np.stack([THETA0, THETA0 + 0.1]))
+    np.testing.assert_allclose(batch[0], arm.position(THETA0))
+
+
+def test_arm_rejects_bad_arguments():
+    m = mujoco.MjModel.from_xml_string(ARM_XML)
+    with pytest.raises(ValueError, match="nope"):
+        ArmKinematics(m, ["j0", "nope"], site="tip")
+    with pytest.raises(ValueError, match="site"):
+        ArmKinematics(m, JOINTS, site="hand")
+    with pytest.raises(ValueError, match="exactly one"):
+        ArmKinematics(m, JOINTS)
+
+
+def test_tracking_with_true_jacobian_is_accurate(arm):
+    path = small_figure8(arm)
+    run = track(arm, JacobianPseudoInverse(arm), path, theta0=THETA0, duration=8.0, dt=0.01)
+    assert run.rms() < 1e-3
+    assert run.error.max() < 2e-3
+    # the hand really drew the 8 (the error is not small because nothing moved)
+    assert np.ptp(run.x @ path.vertical) == pytest.approx(path.height, rel=0.02)
+
+
+def test_humanoid_right_arm_setup():
+    kin, th0, path = humanoid_right_arm()
+    assert kin.n_joints == 7 and kin.end_effector == "r_grip"
+    np.testing.assert_allclose(path(0.0)[0], kin.position(th0))
+    assert path.center[0] > 0.3  # in front of the body (it faces +x)
+    s = np.linalg.svd(kin.jacobian(th0), compute_uv=False)
+    assert s.min() > 0.1  # far from a singularity
+    assert np.all(th0 > kin.lower) and np.all(th0 < kin.upper)
