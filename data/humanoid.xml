@@ -95,8 +95,8 @@
     <geom name="court" type="plane" size="12 8 0.1" material="court"
           contype="1" conaffinity="2" priority="1" friction="0.6 0.005 0.0001"
           solref="-150000 -72" solimp="0.99 0.99 0.001"/>
-    <camera name="front_right" mode="targetbody" target="torso" pos="2.6 -2.6 1.5"/>
-    <camera name="side" mode="targetbody" target="torso" pos="0.3 -3.6 1.3"/>
+    <camera name="front_right" mode="targetbody" target="torso" pos="2.0 -2.0 1.5"/>
+    <camera name="side" mode="targetbody" target="torso" pos="0.3 -2.8 1.3"/>
     <camera name="behind" mode="targetbody" target="torso" pos="-3.0 -0.8 1.8"/>
 
     <!-- pelvis: welded to the world, hip joint centres at 0.93 m (0.53 of stature) -->
@@ -168,11 +168,17 @@
                 <geom class="racket_frame" fromto="0.0283 0 0.2391 0.0792 0 0.2710"/>
                 <geom class="racket_frame" fromto="0.0792 0 0.2710 0.1144 0 0.3284"/>
                 <geom class="racket_frame" fromto="0.1144 0 0.3284 0.1270 0 0.4000"/>
-                <!-- string bed: the only racket geom the ball collides with -->
-                <geom name="racket_strings" type="box" size="0.118 0.008 0.155" pos="0 0 0.40"
-                      mass="0.02" material="strings" contype="1" conaffinity="2" priority="1"
-                      friction="0.4 0.005 0.0001" solref="-100000 -45"
+                <!-- string bed: racket_strings is the only racket geom the ball collides with.
+                     Its collision box is 40 mm thick (+-20 mm about the string plane) so
+                     that a ball closing at up to ~30 m/s cannot pass through it within
+                     one 1 ms step (spring stiffness 5e5 /s^2: 4.4 ms dwell, 33 mm
+                     penetration at 23 m/s); it is drawn as the thin racket_stringbed. -->
+                <geom name="racket_strings" type="box" size="0.118 0.020 0.155" pos="0 0 0.40"
+                      mass="0.0" rgba="0 0 0 0" group="3" contype="1" conaffinity="2"
+                      priority="1" friction="0.4 0.005 0.0001" solref="-500000 -100"
                       solimp="0.99 0.99 0.001"/>
+                <geom name="racket_stringbed" type="box" size="0.118 0.002 0.155" pos="0 0 0.40"
+                      mass="0.02" material="strings"/>
                 <site name="racket_center" pos="0 0 0.40" size="0.012" rgba="1 0.2 0.2 1"/>
               </body>
             </body>

@@ -1,0 +1,425 @@
+"""A synthetic teacher: a tennis forehand of the humanoid, made by inverse kinematics.
+
+How the demonstration is made (:func:`forehand_demonstration`):
+
+1. Racket key poses (world frame, the player faces +x): *ready*, *backswing*, *contact*,
+   *follow-through* and *finish*, each a racket-centre position (and at contact the
+   string-bed normal, facing the net +x), perturbed by small seeded human-like
+   variability (key positions ~1.5 cm, key times ~10 ms, secondary joints ~2 deg).
+2. Each key pose is solved by damped-least-squares inverse kinematics
+   (:func:`solve_ik`, with ``mujoco.mj_jacSite``) over the torso (3) and right-arm (7)
+   joints, with a null-space pull towards a human-looking posture for that key.
+3. The other joints follow scripted key angles: the left arm points at the ball during
+   the backswing and tucks in on the follow-through, knees and hips load and extend, the
+   head turns to watch the contact point; the remaining joints stay still (so several
+   joints end where they start: goal == start).
+4. Timing: a minimum-jerk trajectory through the key angles, per joint: the quintic
+   spline with C4 continuity through the via points and zero velocity and acceleration
+   at both ends, which is the minimum-jerk solution through via points at fixed times
+   (Flash & Hogan 1985). The racket therefore passes the contact pose at speed.
+5. Sampled at ``rate_hz`` with exact spline velocities, all 32 model joints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from scipy.interpolate import make_interp_spline
+
+from . import sim
+from .recording import Demonstration
+
+#: Joints the inverse kinematics moves: trunk then right arm.
+IK_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
+
+
+@dataclass(frozen=True)
+class KeyPose:
+    """A racket key pose of the forehand.
+
+    Attributes
+    ----------
+    name : str
+    time : float
+        Nominal time (s) from the start of the movement.
+    racket : tuple of 3 floats
+        Racket-centre position (m, world frame).
+    normal : tuple of 3 floats or None
+        Desired string-bed normal (unit vector), or None for free orientation.
+    posture : dict of str to float
+        Human-looking posture (deg) the IK is pulled towards in its null space, for the
+        IK joints; and the scripted angles (deg) of the other joints.
+    """
+
+    name: str
+    time: float
+    racket: tuple[float, float, float]
+    normal: tuple[float, float, float] | None
+    posture: Mapping[str, float]
+
+
+#: The forehand's key poses (open stance, the net is at +x). Angles in degrees.
+FOREHAND_KEYS: tuple[KeyPose, ...] = (
+    KeyPose(
+        "ready",
+        0.0,
+        (0.50, -0.30, 1.05),
+        None,
+        {
+            "torso_flex": 10,
+            "torso_rot": 0,
+            "r_shoulder_flex": 35,
+            "r_shoulder_abd": 15,
+            "r_shoulder_rot": 20,
+            "r_elbow": 70,
+            "r_forearm_rot": 0,
+            "r_wrist_flex": 0,
+            "r_wrist_dev": 0,
+            "l_shoulder_flex": 30,
+            "l_shoulder_abd": 10,
+            "l_elbow": 70,
+            "l_shoulder_rot": 30,
+            "r_hip_flex": 20,
+            "l_hip_flex": 20,
+            "r_knee": 25,
+            "l_knee": 25,
+            "r_ankle_flex": 5,
+            "l_ankle_flex": 5,
+            "neck_flex": 10,
+            "neck_rot": 0,
+        },
+    ),  # fmt: skip
+    KeyPose(
+        "backswing",
+        0.44,
+        (-0.30, -0.85, 1.30),
+        None,
+        {
+            "torso_flex": 10,
+            "torso_rot": -35,
+            "r_shoulder_flex": 10,
+            "r_shoulder_abd": 60,
+            "r_shoulder_rot": -40,
+            "r_elbow": 40,
+            "r_forearm_rot": 20,
+            "r_wrist_flex": -20,
+            "r_wrist_dev": 0,
+            "l_shoulder_flex": 80,
+            "l_shoulder_abd": 5,
+            "l_elbow": 20,
+            "l_shoulder_rot": 20,
+            "r_hip_flex": 30,
+            "l_hip_flex": 25,
+            "r_knee": 40,
+            "l_knee": 35,
+            "r_ankle_flex": 5,
+            "l_ankle_flex": 5,
+            "neck_flex": 15,
+            "neck_rot": 35,
+        },
+    ),  # fmt: skip
+    KeyPose(
+        "contact",
+        0.80,
+        (0.40, -0.75, 1.00),
+        (1.0, 0.0, 0.0),
+        {
+            "torso_flex": 10,
+            "torso_rot": 10,
+            "r_shoulder_flex": 30,
+            "r_shoulder_abd": 35,
+            "r_shoulder_rot": 0,
+            "r_elbow": 30,
+            "r_forearm_rot": 10,
+            "r_wrist_flex": -20,
+            "r_wrist_dev": 0,
+            "l_shoulder_flex": 45,
+            "l_shoulder_abd": 15,
+            "l_elbow": 60,
+            "l_shoulder_rot": 40,
+            "r_hip_flex": 15,
+            "l_hip_flex": 15,
+            "r_knee": 15,
+            "l_knee": 20,
+            "r_ankle_flex": 5,
+            "l_ankle_flex": 5,
+            "neck_flex": 25,
+            "neck_rot": -15,
+        },
+    ),  # fmt: skip
+    KeyPose(
+        "finish",
+        1.24,
+        (0.00, 0.35, 1.50),
+        None,
+        {
+            "torso_flex": 10,
+            "torso_rot": 40,
+            "r_shoulder_flex": 110,
+            "r_shoulder_abd": 20,
+            "r_shoulder_rot": 60,
+            "r_elbow": 100,
+            "r_forearm_rot": 30,
+            "r_wrist_flex": 0,
+            "r_wrist_dev": 0,
+            "l_shoulder_flex": 30,
+            "l_shoulder_abd": 10,
+            "l_elbow": 70,
+            "l_shoulder_rot": 30,
+            "r_hip_flex": 20,
+            "l_hip_flex": 20,
+            "r_knee": 25,
+            "l_knee": 25,
+            "r_ankle_flex": 5,
+            "l_ankle_flex": 5,
+            "neck_flex": 10,
+            "neck_rot": 0,
+        },
+    ),  # fmt: skip
+)
+
+
+def solve_ik(
+    model: mujoco.MjModel,
+    target: Sequence[float] | np.ndarray,
+    *,
+    qpos_init: np.ndarray,
+    joints: Sequence[str] = IK_JOINTS,
+    site: str = sim.RACKET_SITE,
+    normal: Sequence[float] | np.ndarray | None = None,
+    normal_axis: int = 1,
+    normal_weight: float = 0.3,
+    posture: np.ndarray | None = None,
+    posture_gain: float = 0.1,
+    joint_weights: Sequence[float] | np.ndarray | None = None,
+    damping: float = 1e-3,
+    range_margin: float = np.radians(5.0),
+    max_iter: int = 500,
+    tol: float = 1e-6,
+) -> tuple[np.ndarray, float]:
+    """Damped-least-squares inverse kinematics of a site position (and one axis).
+
+    Iterates ``dq = J^+ e + (I - J^+ J) k (q_nom - q)``, with the weighted damped
+    pseudo-inverse ``J^+ = W^-1 J^T (J W^-1 J^T + l^2 I)^-1`` (``W`` the joint weights: a
+    heavier joint moves less) and
+    ``J = [J_p; w J_r]`` from ``mujoco.mj_jacSite`` restricted to ``joints``,
+    ``e = [p_target - p; w (a x a_target)]`` (``a`` the site's ``normal_axis`` column of
+    its rotation, included only when ``normal`` is given), clipping to the joint ranges.
+
+    Parameters
+    ----------
+    target : array_like, shape (3,)
+        Desired site position (m, world).
+    qpos_init : ndarray, shape (nq,)
+        Start configuration; joints not in ``joints`` keep its values.
+    joints : sequence of str
+        Joints the IK may move.
+    normal : array_like, shape (3,), optional
+        Desired direction of the site's ``normal_axis`` axis (unit vector, world).
+    normal_weight : float
+        Metres per radian of axis misalignment in the stacked error.
+    posture : ndarray, shape (len(joints),), optional
+        Null-space target (rad); default the initial angles.
+    posture_gain : float
+        Null-space gain per iteration (0..1).
+    joint_weights : array_like, shape (len(joints),), optional
+        Cost of moving each joint (default: 1 each, 8 for the trunk joints).
+    damping : float
+        DLS damping ``l`` (m).
+    range_margin : float
+        The solution stays this far (rad) inside the joint ranges.
+
+    Returns
+    -------
+    qpos : ndarray, shape (nq,)
+    error : float
+        Final position error (m) plus ``normal_weight`` times the axis error (rad).
+    """
+    target = np.asarray(target, dtype=float)
+    qidx = sim.joint_qpos_indices(model, joints)
+    didx = sim.joint_dof_indices(model, joints)
+    rng = sim.joint_ranges(model, joints)
+    lo, hi = rng[:, 0] + range_margin, rng[:, 1] - range_margin
+    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+    if sid < 0:
+        raise ValueError(f"site: {site!r} is not a site of the model")
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos_init
+    q = np.clip(d.qpos[qidx].copy(), lo, hi)
+    if joint_weights is None:
+        joint_weights = [8.0 if n in sim.TORSO_JOINTS else 1.0 for n in joints]
+    w_inv = 1.0 / np.asarray(joint_weights, dtype=float)
+    q_nom = q.copy() if posture is None else np.clip(np.asarray(posture, dtype=float), lo, hi)
+    jacp = np.zeros((3, model.nv))
+    jacr = np.zeros((3, model.nv))
+    n_des = None if normal is None else np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    err = np.inf
+    for _ in range(max_iter):
+        d.qpos[qidx] = q
+        mujoco.mj_kinematics(model, d)
+        mujoco.mj_comPos(model, d)
+        e_p = target - d.site_xpos[sid]
+        mujoco.mj_jacSite(model, d, jacp, jacr, sid)
+        if n_des is not None:
+            a = d.site_xmat[sid].reshape(3, 3)[:, normal_axis]
+            e_r = np.cross(a, n_des)
+            e = np.concatenate([e_p, normal_weight * e_r])
+            jac = np.vstack([jacp[:, didx], normal_weight * jacr[:, didx]])
+            err = float(np.linalg.norm(e_p) + normal_weight * np.linalg.norm(e_r))
+        else:
+            e = e_p
+            jac = jacp[:, didx]
+            err = float(np.linalg.norm(e_p))
+        if err < tol:
+            break
+        jw = jac * w_inv
+        pinv = jw.T @ np.linalg.inv(jac @ jw.T + damping**2 * np.eye(jac.shape[0]))
+        dq = pinv @ e + (np.eye(len(q)) - pinv @ jac) @ (posture_gain * (q_nom - q))
+        q = np.clip(q + dq, lo, hi)
+    d.qpos[qidx] = q
+    return d.qpos.copy(), err
+
+
+def _key_configurations(
+    model: mujoco.MjModel, keys: Sequence[KeyPose], rng: np.random.Generator, spread: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Solve every key pose; returns key times (K,), qpos (K, nq) and IK errors (K,)."""
+    names = sim.joint_names(model)
+    times = np.array([k.time for k in keys], dtype=float)
+    # timing variability: each interval scaled by ~2 %, then rounded later to the grid
+    intervals = np.diff(times) * (1.0 + spread * 0.02 * rng.standard_normal(len(times) - 1))
+    times = np.concatenate([[0.0], np.cumsum(intervals)])
+    qpos_prev = model.qpos0.copy()
+    configs = []
+    errors = []
+    for key in keys:
+        angles = {
+            n: np.radians(v + spread * 2.0 * rng.standard_normal()) for n, v in key.posture.items()
+        }
+        base = sim.named_to_qpos(model, angles, qpos=model.qpos0.copy())
+        posture = sim.qpos_to_named(model, base, IK_JOINTS)
+        start = base.copy()
+        start[sim.joint_qpos_indices(model, IK_JOINTS)] = sim.qpos_to_named(
+            model, qpos_prev, IK_JOINTS
+        )
+        target = np.asarray(key.racket) + spread * 0.015 * rng.standard_normal(3)
+        qpos, err = solve_ik(model, target, qpos_init=start, normal=key.normal, posture=posture)
+        configs.append(qpos)
+        errors.append(err)
+        qpos_prev = qpos
+    del names
+    return times, np.array(configs), np.array(errors)
+
+
+def forehand_demonstration(
+    seed: int = 0,
+    rate_hz: float = 250.0,
+    *,
+    variability: float = 1.0,
+    model: mujoco.MjModel | None = None,
+) -> Demonstration:
+    """A synthetic tennis forehand of the humanoid (see the module docstring).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of the human-like variability (seed 0 is ``data/forehand_demo.h5``).
+    rate_hz : float
+        Sampling rate (Hz), 50..2000.
+    variability : float
+        Scale of the variability (0: the nominal key poses).
+    model : mujoco.MjModel, optional
+        Default :func:`dmp_lwppr.sim.load_humanoid`.
+
+    Returns
+    -------
+    Demonstration
+        All model joints (rad), ``source="synthetic teacher"``, name ``"forehand"``, with
+        velocities, and metadata ``contact_time`` (s), ``contact_x/y/z`` (racket centre at
+        contact, m), ``contact_nx/ny/nz`` (string-bed normal), ``contact_speed`` (racket
+        centre speed, m/s), ``seed``, ``ik_max_error_m``.
+    """
+    if not (isinstance(rate_hz, int | float) and 50.0 <= float(rate_hz) <= 2000.0):
+        raise ValueError(f"rate_hz: {rate_hz!r} must be a number in [50, 2000]")
+    if not (isinstance(seed, int | np.integer) and seed >= 0):
+        raise ValueError(f"seed: {seed!r} must be a non-negative integer")
+    if not (np.isfinite(variability) and variability >= 0):
+        raise ValueError(f"variability: {variability!r} must be >= 0")
+    model = sim.load_humanoid() if model is None else model
+    rng = np.random.default_rng(int(seed))
+    times, configs, errors = _key_configurations(model, FOREHAND_KEYS, rng, float(variability))
+    dt = 1.0 / float(rate_hz)
+    times = np.round(times / dt) * dt  # keys on the sample grid: the contact is a sample
+    names = sim.joint_names(model)
+    qidx = sim.joint_qpos_indices(model, names)
+    key_q = configs[:, qidx]
+    zero = [(1, np.zeros(len(names))), (2, np.zeros(len(names)))]
+    spline = make_interp_spline(times, key_q, k=5, bc_type=(zero, zero), axis=0)
+    n = int(round(times[-1] / dt)) + 1
+    t = np.arange(n) * dt
+    y = spline(t)
+    yd = spline(t, 1)
+    rngs = sim.joint_ranges(model, names)
+    del rngs
+
+    ic = [k.name for k in FOREHAND_KEYS].index("contact")
+    t_c = float(times[ic])
+    q_c = sim.named_to_qpos(model, spline(t_c), names)
+    d = mujoco.MjData(model)
+    d.qpos[:] = q_c
+    d.qvel[sim.joint_dof_indices(model, names)] = spline(t_c, 1)
+    mujoco.mj_forward(model, d)
+    sid = model.site(sim.RACKET_SITE).id
+    p_c = d.site_xpos[sid].copy()
+    n_c = d.site_xmat[sid].reshape(3, 3)[:, 1].copy()
+    vel6 = np.zeros(6)
+    mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_SITE, sid, vel6, 0)
+    meta = {
+        "contact_time": t_c,
+        "contact_x": float(p_c[0]),
+        "contact_y": float(p_c[1]),
+        "contact_z": float(p_c[2]),
+        "contact_nx": float(n_c[0]),
+        "contact_ny": float(n_c[1]),
+        "contact_nz": float(n_c[2]),
+        "contact_speed": float(np.linalg.norm(vel6[3:])),
+        "seed": int(seed),
+        "variability": float(variability),
+        "ik_max_error_m": float(errors.max()),
+        "generator": "dmp_lwppr.teacher.forehand_demonstration",
+        "model": "dmp_lwppr/data/humanoid.xml",
+    }
+    return Demonstration(
+        t, y, names, units="rad", source="synthetic teacher", metadata=meta, velocities=yd,
+        name="forehand",
+    )  # fmt: skip
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m dmp_lwppr.teacher [OUT.h5] [--seed S] [--rate HZ]``: write the demo."""
+    import argparse
+
+    p = argparse.ArgumentParser(
+        prog="python -m dmp_lwppr.teacher", description=__doc__.splitlines()[0]
+    )
+    p.add_argument("output", nargs="?", default="data/forehand_demo.h5")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rate", type=float, default=250.0)
+    args = p.parse_args(argv)
+    demo = forehand_demonstration(seed=args.seed, rate_hz=args.rate)
+    demo.save(args.output)
+    meta = demo.metadata
+    print(
+        f"wrote {args.output}: {demo.n_joints} joints, {demo.n_samples} samples, "
+        f"{demo.duration:.3f} s; contact at t = {meta['contact_time']:.3f} s, "
+        f"({meta['contact_x']:.3f}, {meta['contact_y']:.3f}, {meta['contact_z']:.3f}) m, "
+        f"racket speed {meta['contact_speed']:.2f} m/s"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
