@@ -496,3 +496,66 @@ def test_mutated_file(dataset, how, index):
             return
         for loader in _loaders("b" if "/b/" in dataset else "demo"):
             _expect_format_error(loader, p)
+
+
+# ----------------------------------------------------------------------------------------
+# docs/formats.md documents every field the writers produce
+# ----------------------------------------------------------------------------------------
+
+
+def _field_names(path: Path) -> tuple[set[str], set[str]]:
+    """Dataset / group names and attribute names of a file (user-chosen names excluded)."""
+    nodes: set[str] = set()
+    attrs: set[str] = set(h5py.File(path, "r").attrs)
+    with h5py.File(path, "r") as f:
+
+        def visit(name, obj):
+            base = name.rsplit("/", 1)[-1]
+            parent = name.rsplit("/", 1)[0] if "/" in name else ""
+            user_named = base.isdigit() or base.startswith("output_") or parent == "demonstrations"
+            if not user_named and not parent.endswith("metadata"):
+                nodes.add(base)
+            if not name.endswith("metadata"):
+                # "<name>_is_none" flags are documented once, as a pattern
+                attrs.update(a.replace("_is_none", "") for a in obj.attrs)
+
+        f.visititems(visit)
+    return nodes, attrs
+
+
+def test_formats_doc_names_every_field(tmp_path):
+    import re
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "formats.md").read_text()
+    blocks = "\n".join(re.findall(r"```\n(.*?)```", doc, flags=re.S))
+    make_demo().save(tmp_path / "d.h5")
+    files = [tmp_path / "d.h5"]
+    traj = Trajectory(t=[0.0, 1.0], y=np.zeros((2, 1)), yd=np.zeros((2, 1)),
+                      ydd=np.zeros((2, 1)), joint_names=("a",), goal=[0.0], start=[0.0],
+                      states={k: np.zeros((2, 1)) for k in "srvxzf"})  # fmt: skip
+    traj.save(tmp_path / "r.h5")
+    files.append(tmp_path / "r.h5")
+    try:
+        from dmp_lwppr.primitive import Primitive
+    except ImportError:  # pragma: no cover - the primitive lands separately
+        Primitive = None
+    if Primitive is not None:
+        t = np.linspace(0.0, 1.0, 101)
+        prim = Primitive.fit(t, np.column_stack([t**2, np.sin(3 * t)]), joint_names=["a", "b"])
+        prim.save(tmp_path / "p.h5")
+        prim.regressors[0].save(tmp_path / "l.h5")
+        files += [tmp_path / "p.h5", tmp_path / "l.h5"]
+    root_attrs = {"format", "kind", "schema_version", "created_by"}
+    for path in files:
+        nodes, attrs = _field_names(path)
+        # a dataset or group: its name as a word of a layout block (not after '@')
+        missing = sorted(
+            n for n in nodes if not re.search(rf"(?<![\w@]){re.escape(n)}(?!\w)", blocks)
+        )
+        # an attribute: '@name' in a layout block, or a parameter of the params/ list
+        missing += sorted(
+            f"@{a}"
+            for a in attrs - root_attrs
+            if f"@{a}" not in blocks and not re.search(rf"(?<![\w@]){re.escape(a)}\b", blocks)
+        )
+        assert not missing, f"{path.name}: fields not in docs/formats.md: {missing}"
