@@ -647,7 +647,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
             _h5.peek_kind(src)  # a clear error for a missing or foreign file
             view_file = _optional_function("viz", "view_file", src)
             _progress(f"converting {src} for rerun ...")
-            result = view_file(src, out_rrd=rrd, spawn=args.spawn)
+            extra = {"name": args.name} if args.name else {}
+            result = view_file(src, out_rrd=rrd, spawn=args.spawn, **extra)
         out.commit()
     if args.rrd:
         print(f"wrote {args.rrd}")
@@ -814,6 +815,7 @@ def build_parser() -> argparse.ArgumentParser:
         """),
     )
     p.add_argument("file", metavar="FILE.h5")
+    p.add_argument("--name", help="which demonstration of a file holding several")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--rrd", metavar="OUT.rrd", help="write the recording to this file")
     g.add_argument("--spawn", action="store_true", help="open the rerun viewer")
