@@ -45,7 +45,9 @@ def _label(path: str | os.PathLike[str]) -> str:
 
 
 @contextlib.contextmanager
-def atomic_write(path: str | os.PathLike[str], kind: str, schema_version: int) -> Iterator[h5py.File]:
+def atomic_write(
+    path: str | os.PathLike[str], kind: str, schema_version: int
+) -> Iterator[h5py.File]:
     """Open a new HDF5 file for writing that appears at ``path`` only when complete.
 
     Parameters
@@ -73,7 +75,9 @@ def atomic_write(path: str | os.PathLike[str], kind: str, schema_version: int) -
     dest = Path(path)
     folder = dest.parent if str(dest.parent) else Path(".")
     if not folder.is_dir():
-        raise FileFormatError(f"{_label(path)}: cannot write, folder {str(folder)!r} does not exist")
+        raise FileFormatError(
+            f"{_label(path)}: cannot write, folder {str(folder)!r} does not exist"
+        )
     try:
         fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
     except OSError as exc:
@@ -88,6 +92,11 @@ def atomic_write(path: str | os.PathLike[str], kind: str, schema_version: int) -
             f.attrs["schema_version"] = np.int64(schema_version)
             f.attrs["created_by"] = f"dmp_lwppr {__version__}"
             yield f
+        # mkstemp creates the file private (0600); give the result the permissions an
+        # ordinary open() would, from the process umask.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp_name, 0o666 & ~umask)
         os.replace(tmp_name, dest)
     except BaseException:
         with contextlib.suppress(OSError):
@@ -179,11 +188,15 @@ def open_for_reading(
     try:
         f = h5py.File(p, "r")
     except OSError as exc:
-        raise FileFormatError(f"{label}: unreadable HDF5 file (truncated or corrupt): {exc}") from None
+        raise FileFormatError(
+            f"{label}: unreadable HDF5 file (truncated or corrupt): {exc}"
+        ) from None
     try:
         fmt = _attr_str(f, "format", label)
         if fmt != FORMAT_NAME:
-            raise FileFormatError(f"{label}: attribute 'format' is {fmt!r}, expected {FORMAT_NAME!r}")
+            raise FileFormatError(
+                f"{label}: attribute 'format' is {fmt!r}, expected {FORMAT_NAME!r}"
+            )
         file_kind = _attr_str(f, "kind", label)
         if kind is not None and file_kind != kind:
             raise FileFormatError(f"{label}: holds a {file_kind!r}, expected a {kind!r} file")
@@ -217,7 +230,9 @@ def _attr_str(obj: h5py.File | h5py.Group, name: str, label: str) -> str:
     if isinstance(value, bytes):
         value = value.decode("utf-8", "replace")
     if not isinstance(value, str):
-        raise FileFormatError(f"{label}: attribute {name!r} of {obj.name!r} is {value!r}, not a string")
+        raise FileFormatError(
+            f"{label}: attribute {name!r} of {obj.name!r} is {value!r}, not a string"
+        )
     return value
 
 
@@ -285,9 +300,13 @@ def read_array(
             f"{label}: dataset {where!r} has shape {arr.shape}, expected {ndim} dimension(s)"
         )
     if shape is not None:
-        if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+        if arr.ndim != len(shape) or any(
+            s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)
+        ):
             want = "(" + ", ".join("*" if s is None else str(s) for s in shape) + ")"
-            raise FileFormatError(f"{label}: dataset {where!r} has shape {arr.shape}, expected {want}")
+            raise FileFormatError(
+                f"{label}: dataset {where!r} has shape {arr.shape}, expected {want}"
+            )
     if finite and target.kind == "f" and not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise FileFormatError(
@@ -330,12 +349,16 @@ def read_scalar(group: h5py.Group, name: str, kind: type = float) -> Any:
         return value
     arr = np.asarray(value)
     if arr.shape != () or arr.dtype.kind not in "biuf":
-        raise FileFormatError(f"{label}: attribute {where!r} is {value!r}, expected a {kind.__name__}")
+        raise FileFormatError(
+            f"{label}: attribute {where!r} is {value!r}, expected a {kind.__name__}"
+        )
     if kind is bool:
         return bool(arr)
     if kind is int:
         if arr.dtype.kind == "f" and float(arr) != int(arr):
-            raise FileFormatError(f"{label}: attribute {where!r} is {value!r}, expected an integer")
+            raise FileFormatError(
+                f"{label}: attribute {where!r} is {value!r}, expected an integer"
+            )
         return int(arr)
     out = float(arr)
     if not np.isfinite(out):
@@ -370,19 +393,25 @@ def read_strings(group: h5py.Group, name: str, length: int | None = None) -> lis
         raise FileFormatError(f"{label}: dataset {where!r} is missing")
     ds = group[name]
     if ds.dtype.kind not in "OSU" or ds.ndim != 1:
-        raise FileFormatError(f"{label}: dataset {where!r} must be a 1-D array of strings, got {ds.dtype} {ds.shape}")
+        raise FileFormatError(
+            f"{label}: dataset {where!r} must be a 1-D array of strings, got {ds.dtype} {ds.shape}"
+        )
     try:
         values = [v.decode("utf-8") if isinstance(v, bytes) else str(v) for v in ds[()]]
     except (OSError, UnicodeDecodeError) as exc:
         raise FileFormatError(f"{label}: dataset {where!r} cannot be read: {exc}") from None
     if length is not None and len(values) != length:
-        raise FileFormatError(f"{label}: dataset {where!r} has {len(values)} names, expected {length}")
+        raise FileFormatError(
+            f"{label}: dataset {where!r} has {len(values)} names, expected {length}"
+        )
     return values
 
 
 def write_strings(group: h5py.Group, name: str, values: list[str] | tuple[str, ...]) -> None:
     """Write a 1-D dataset of UTF-8 strings (variable length)."""
-    group.create_dataset(name, data=np.array(list(values), dtype=object), dtype=h5py.string_dtype("utf-8"))
+    group.create_dataset(
+        name, data=np.array(list(values), dtype=object), dtype=h5py.string_dtype("utf-8")
+    )
 
 
 def require_group(group: h5py.Group, name: str) -> h5py.Group:

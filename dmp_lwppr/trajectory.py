@@ -103,7 +103,9 @@ class Trajectory:
         try:
             return self.y[:, self.joint_names.index(name)]
         except ValueError:
-            raise ValueError(f"joint {name!r} not in trajectory (joints: {', '.join(self.joint_names)})") from None
+            raise ValueError(
+                f"joint {name!r} not in trajectory (joints: {', '.join(self.joint_names)})"
+            ) from None
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the trajectory to a rollout file (atomically). Layout in docs/formats.md."""
@@ -153,8 +155,21 @@ class Trajectory:
             meta = {}
             if "metadata" in f:
                 for k, v in _h5.require_group(f, "metadata").attrs.items():
-                    meta[k] = v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v)
+                    meta[k] = (
+                        v.decode()
+                        if isinstance(v, bytes)
+                        else (v.item() if hasattr(v, "item") else v)
+                    )
         if np.any(np.diff(t) <= 0):
             raise _h5.FileFormatError(f"{path}: dataset '/t' is not strictly increasing")
-        return cls(t=t, joint_names=tuple(names), states=states, goal=goal, start=start,
-                   speed=speed, tau=tau, metadata=meta, **arrays)
+        return cls(
+            t=t,
+            joint_names=tuple(names),
+            states=states,
+            goal=goal,
+            start=start,
+            speed=speed,
+            tau=tau,
+            metadata=meta,
+            **arrays,
+        )
