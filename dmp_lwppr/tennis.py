@@ -1,0 +1,327 @@
+"""Goal from the task: choose a primitive's goal so the racket meets an incoming ball.
+
+The movement system of FORMULATION.md is linear in ``g`` per joint lane (section 3: the
+rollout of a ``proportional`` joint is ``y0 + (g - y0) / (g_d - y0) (y_d(t) - y0)``; a
+``fixed`` joint's transformation system is linear in ``g`` too, its canonical part does not
+depend on ``g``). Every joint's position at any time is therefore affine in its own goal:
+
+    q_j(t; g_j) = a_j(t) + b_j(t) (g_j - g0_j),
+
+with ``a = `` the rollout at the default goal ``g0`` and ``b`` from one more rollout with
+the selected goals shifted by ``delta`` (two rollouts in all). At the contact time
+``t_c = t_c,demo / speed`` the racket centre is ``p(g) = FK(q(t_c; g))`` and the goal
+solver is
+
+    min_g  || p(g) - p_ball ||^2 + lambda^2 sum_j (w_j (g_j - g0_j))^2
+    s.t.   q_j(t; g_j) within the joint range for every t (an interval of g_j, exact),
+
+with ``scipy.optimize.least_squares`` (trust-region reflective, bounds), over the goals of
+a few joints (default trunk yaw and flexion, shoulder flexion and abduction, elbow), where
+``w_j = rms_t b_j(t)`` makes the regulariser measure how much the whole movement changes
+(rad) rather than the goal itself. The solution is checked with a real rollout at the
+planned goal (and re-linearised once if the primitive is not exactly affine). The ball is
+then launched so that it passes the target at ``t_c`` (:func:`dmp_lwppr.sim.launch_ball`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline
+from scipy.optimize import least_squares
+
+from . import sim
+from ._validation import as_float_array
+from .trajectory import Trajectory
+
+#: Joints whose goals the solver adjusts by default: trunk yaw and flexion, shoulder
+#: flexion and abduction, elbow.
+GOAL_JOINTS: tuple[str, ...] = (
+    "torso_rot",
+    "torso_flex",
+    "r_shoulder_flex",
+    "r_shoulder_abd",
+    "r_elbow",
+)
+
+
+class PrimitiveLike(Protocol):
+    """What the planner needs of a :class:`dmp_lwppr.primitive.Primitive`."""
+
+    joint_names: Sequence[str]
+    goal: np.ndarray
+
+    def rollout(self, goal: Any = None, start: Any = None, speed: float = 1.0,
+                duration: float | None = None, dt: float | None = None) -> Trajectory: ...  # fmt: skip
+
+
+@dataclass
+class ForehandPlan:
+    """A planned forehand: the goal, the predicted contact and the ball launch.
+
+    Attributes
+    ----------
+    goal : ndarray, shape (J,)
+        Goal of every primitive joint (rad), in ``primitive.joint_names`` order.
+    speed : float
+        Speed factor of the rollout.
+    contact_time : float
+        Planned contact time in the rollout (s) = demonstration contact time / speed.
+    target : ndarray, shape (3,)
+        The ball position to hit (m, world).
+    racket_at_contact : ndarray, shape (3,)
+        Racket centre at ``contact_time`` in the rollout at ``goal`` (forward kinematics).
+    miss : float
+        ``|racket_at_contact - target|`` (m), kinematic.
+    adjusted_joints : tuple of str
+        Joints whose goal was solved for.
+    goal_change : ndarray, shape (len(adjusted_joints),)
+        ``goal - default goal`` of those joints (rad).
+    trajectory : Trajectory
+        The rollout at ``goal``.
+    launch : dmp_lwppr.sim.BallLaunch
+        Initial ball state so that the ball passes ``target`` at ``contact_time``.
+    """
+
+    goal: np.ndarray
+    speed: float
+    contact_time: float
+    target: np.ndarray
+    racket_at_contact: np.ndarray
+    miss: float
+    adjusted_joints: tuple[str, ...]
+    goal_change: np.ndarray
+    trajectory: Trajectory
+    launch: sim.BallLaunch
+
+
+def check_joints(model: mujoco.MjModel, names: Sequence[str]) -> None:
+    """Raise a ValueError naming the joints of ``names`` that the model does not have."""
+    known = set(sim.joint_names(model))
+    missing = [n for n in names if n not in known]
+    if missing:
+        raise ValueError(
+            f"primitive: joints not in the humanoid model: {', '.join(missing)} "
+            f"(model joints: {', '.join(sorted(known))})"
+        )
+
+
+def check_goal(
+    model: mujoco.MjModel, names: Sequence[str], goal: np.ndarray | Mapping[str, float]
+) -> None:
+    """Raise a ValueError naming each goal outside its joint's range (values in deg).
+
+    Parameters
+    ----------
+    names : sequence of str, length J
+    goal : array_like shape (J,) (rad), or dict name -> rad (a subset)
+    """
+    if isinstance(goal, Mapping):
+        names, values = list(goal), np.array([goal[n] for n in goal], dtype=float)
+    else:
+        values = np.asarray(goal, dtype=float)
+    rng = sim.joint_ranges(model, names)
+    bad = [
+        f"{n} = {np.degrees(v):.1f} deg (range {np.degrees(lo):.0f}..{np.degrees(hi):.0f})"
+        for n, v, (lo, hi) in zip(names, values, rng, strict=True)
+        if not (lo <= v <= hi)
+    ]
+    if bad:
+        raise ValueError("goal: outside the joint range: " + "; ".join(bad))
+
+
+def state_at(traj: Trajectory, t: float) -> np.ndarray:
+    """Joint positions of a trajectory at time ``t`` (cubic Hermite), shape (J,)."""
+    tt = traj.t - traj.t[0]
+    if not (tt[0] <= t <= tt[-1]):
+        raise ValueError(f"contact_time: {t!r} s is outside the rollout (0..{tt[-1]:.3f} s)")
+    return CubicHermiteSpline(tt, traj.y, traj.yd, axis=0)(t)
+
+
+def goal_intervals(a: np.ndarray, b: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Goal offsets ``dg`` keeping ``a(t) + b(t) dg`` inside ``[lo, hi]`` for every t.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (M, J)
+        Affine trajectory model per joint (rad, rad per rad of goal).
+    lo, hi : ndarray, shape (J,)
+        Joint range (rad).
+
+    Returns
+    -------
+    ndarray, shape (J, 2)
+        ``[dg_min, dg_max]`` per joint (``dg_min > dg_max`` if no goal keeps the whole
+        trajectory inside; +-inf where ``b`` vanishes).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_lo = (lo - a) / b
+        r_hi = (hi - a) / b
+    pos = b > 1e-9
+    neg = b < -1e-9
+    lower = np.where(pos, r_lo, np.where(neg, r_hi, -np.inf)).max(axis=0)
+    upper = np.where(pos, r_hi, np.where(neg, r_lo, np.inf)).min(axis=0)
+    return np.stack([lower, upper], axis=1)
+
+
+def plan_forehand(
+    primitive: PrimitiveLike,
+    target: Sequence[float] | np.ndarray,
+    *,
+    contact_time: float,
+    speed: float = 1.0,
+    joints: Sequence[str] = GOAL_JOINTS,
+    model: mujoco.MjModel | None = None,
+    regularization: float = 0.02,
+    tolerance: float = 0.02,
+    on_unreachable: str = "raise",
+    dt: float | None = None,
+    delta: float = 0.05,
+    launch: Mapping[str, Any] | None = None,
+) -> ForehandPlan:
+    """Choose the goals of ``joints`` so that the racket centre reaches ``target`` at contact.
+
+    Parameters
+    ----------
+    primitive : Primitive
+        A fitted primitive whose joints are joints of the humanoid model (others joints of
+        the model stay at 0 for forward kinematics).
+    target : array_like, shape (3,)
+        Ball position at contact (m, world frame).
+    contact_time : float
+        Contact time of the demonstration (s, at speed 1; e.g. the teacher's metadata
+        ``contact_time``).
+    speed : float
+        Speed factor of the rollout (> 0); contact happens at ``contact_time / speed``.
+    joints : sequence of str
+        Joints whose goals are solved for (default :data:`GOAL_JOINTS`).
+    model : mujoco.MjModel, optional
+        Default :func:`dmp_lwppr.sim.load_humanoid`.
+    regularization : float
+        ``lambda``: metres of racket error worth one radian (RMS) of movement change.
+    tolerance : float
+        Largest acceptable kinematic miss (m).
+    on_unreachable : {"raise", "warn"}
+        What to do when the target cannot be reached within ``tolerance``.
+    dt : float, optional
+        Rollout step (s), passed to ``primitive.rollout``.
+    delta : float
+        Goal shift (rad) of the second rollout that measures ``b``.
+    launch : dict, optional
+        Keyword arguments for :func:`dmp_lwppr.sim.launch_ball` (``origin``,
+        ``flight_time``...).
+
+    Returns
+    -------
+    ForehandPlan
+
+    Raises
+    ------
+    ValueError
+        If a primitive joint is not in the model, ``joints`` are not primitive joints,
+        ``target`` is not a finite 3-vector, the contact time is outside the rollout, or
+        (``on_unreachable="raise"``) the target is out of reach: the message says how far
+        the racket stays and which joints are at a limit.
+    """
+    model = sim.load_humanoid() if model is None else model
+    names = tuple(primitive.joint_names)
+    check_joints(model, names)
+    target = as_float_array("target", target, ndim=1)
+    if target.shape != (3,):
+        raise ValueError(f"target: expected shape (3,), got {target.shape}")
+    if not (np.isfinite(speed) and speed > 0):
+        raise ValueError(f"speed: {speed!r} must be > 0")
+    if on_unreachable not in ("raise", "warn"):
+        raise ValueError(f"on_unreachable: {on_unreachable!r}, expected 'raise' or 'warn'")
+    unknown = [j for j in joints if j not in names]
+    if unknown:
+        raise ValueError(f"joints: not joints of the primitive: {', '.join(unknown)}")
+    if len(joints) == 0:
+        raise ValueError("joints: at least one joint goal must be adjustable")
+    sel = np.array([names.index(j) for j in joints])
+    t_c = float(contact_time) / float(speed)
+    g0 = np.asarray(primitive.goal, dtype=float).copy()
+    rng = sim.joint_ranges(model, names)
+    lo, hi = rng[sel, 0], rng[sel, 1]
+
+    traj0 = primitive.rollout(goal=g0, speed=speed, dt=dt)
+    g1 = g0.copy()
+    g1[sel] += delta
+    traj1 = primitive.rollout(goal=g1, speed=speed, dt=dt)
+    a_t = traj0.y[:, sel]
+    b_t = (traj1.y[:, sel] - a_t) / delta
+    q_c0 = state_at(traj0, t_c)
+    b_c = (state_at(traj1, t_c) - q_c0)[sel] / delta
+    weight = np.sqrt(np.mean(b_t**2, axis=0)) + 1e-3
+    iv = goal_intervals(a_t, b_t, lo, hi)
+    glo = np.maximum(iv[:, 0], lo - g0[sel])
+    ghi = np.minimum(iv[:, 1], hi - g0[sel])
+    empty = glo > ghi
+    if np.any(empty):
+        # no goal keeps the whole movement inside the range: keep the goal itself inside
+        glo[empty], ghi[empty] = (lo - g0[sel])[empty], (hi - g0[sel])[empty]
+    glo = np.minimum(glo, 0.0)
+    ghi = np.maximum(ghi, 0.0)
+
+    qidx = sim.joint_qpos_indices(model, names)
+    data = mujoco.MjData(model)
+    site = model.site(sim.RACKET_SITE).id
+    base_q = q_c0.copy()
+
+    def racket(dg: np.ndarray) -> np.ndarray:
+        q = base_q.copy()
+        q[sel] += b_c * dg
+        data.qpos[:] = model.qpos0
+        data.qpos[qidx] = q
+        mujoco.mj_kinematics(model, data)
+        return data.site_xpos[site].copy()
+
+    def residual(dg: np.ndarray) -> np.ndarray:
+        return np.concatenate([racket(dg) - target, regularization * weight * dg])
+
+    dg = np.zeros(len(sel))
+    for _ in range(3):  # solve on the affine model; re-linearise if the rollout disagrees
+        sol = least_squares(residual, dg, bounds=(glo, ghi), method="trf", x_scale=1.0 / weight,
+                            xtol=1e-10, ftol=1e-12, gtol=1e-10)  # fmt: skip
+        dg = sol.x
+        goal = g0.copy()
+        goal[sel] += dg
+        traj = primitive.rollout(goal=goal, speed=speed, dt=dt)
+        q_c = state_at(traj, t_c)
+        predicted = base_q.copy()
+        predicted[sel] += b_c * dg
+        if np.max(np.abs(q_c - predicted)) < 1e-6:
+            break
+        # not affine to 1e-6 rad: linearise again around the solution
+        base_q = q_c.copy()
+        base_q[sel] -= b_c * dg
+    data.qpos[:] = model.qpos0
+    data.qpos[qidx] = q_c
+    mujoco.mj_kinematics(model, data)
+    p_c = data.site_xpos[site].copy()
+    miss = float(np.linalg.norm(p_c - target))
+    if miss > tolerance:
+        at_limit = [j for j, x, a, b in zip(joints, dg, glo, ghi, strict=True)
+                    if np.isclose(x, a, atol=1e-6) or np.isclose(x, b, atol=1e-6)]  # fmt: skip
+        msg = (
+            f"target: ({target[0]:.3f}, {target[1]:.3f}, {target[2]:.3f}) m is out of reach: "
+            f"the racket centre gets within {miss:.3f} m of it at t = {t_c:.3f} s "
+            f"(tolerance {tolerance:.3f} m)"
+            + (f"; goals at a range limit: {', '.join(at_limit)}" if at_limit else "")
+        )
+        if on_unreachable == "raise":
+            raise ValueError(msg)
+        warnings.warn(msg, stacklevel=2)
+    check_goal(model, names, goal)
+    kw = dict(launch or {})
+    kw.setdefault("timestep", float(model.opt.timestep))
+    ball = sim.launch_ball(target, t_c, **kw)
+    return ForehandPlan(
+        goal=goal, speed=float(speed), contact_time=t_c, target=target, racket_at_contact=p_c,
+        miss=miss, adjusted_joints=tuple(joints), goal_change=dg, trajectory=traj, launch=ball,
+    )  # fmt: skip
