@@ -1,0 +1,662 @@
+"""Numba kernels of the LWPPR regressor (pure functions on preallocated arrays).
+
+Everything here works in *normalised* units (inputs divided by ``norm_in`` / ``norm_u``,
+outputs by ``norm_out``); :mod:`dmp_lwppr.regressor` does the scaling and owns the state.
+
+One receptive-field (RF) set (one output) is stored in five contiguous arrays, grown by
+doubling on the Python side, so that the kernels loop over RFs without Python overhead:
+
+- ``C``  (cap, d_x): centres ``c_k``.
+- ``MM`` (cap, 4, d_x, d_x): ``MM[k, 0]`` the upper-triangular metric factor ``M_k``
+  (``D_k = M_k^T M_k``), ``MM[k, 1]`` its learning rates ``alpha``, ``MM[k, 2]`` their
+  logarithms (meta learning), ``MM[k, 3]`` the IDBD traces ``h``.
+- ``V``  (cap, NV, d_u): per-input vectors, rows indexed by the ``V_*`` constants.
+- ``S``  (cap, NS): per-RF scalars, columns indexed by the ``S_*`` constants.
+- ``P``  (NP,): model parameters, indexed by the ``P_*`` constants.
+
+The equations (paper numbers refer to ``shared/reference``, section 2, and the corrected
+E-step of ``shared/design/FORMULATION.md``) are written in the docstrings of
+:mod:`dmp_lwppr.regressor`; the comments here point to them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+# rows of V (per regression input m)
+V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B = range(8)
+NV = 8
+# columns of S (per RF)
+(
+    S_W,
+    S_B0,
+    S_PSIY,
+    S_SYY,
+    S_SZY,
+    S_SZZ,
+    S_E,
+    S_E3,
+    S_LAM,
+    S_NDATA,
+    S_NSEEN,
+) = range(11)
+NS = 11
+# planes of MM
+MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
+# entries of P
+(
+    P_W_GEN,
+    P_W_PRUNE,
+    P_W_CUTOFF,
+    P_INIT_LAMBDA,
+    P_FINAL_LAMBDA,
+    P_TAU_LAMBDA,
+    P_DIAG_ONLY,
+    P_UPDATE_D,
+    P_META,
+    P_META_RATE,
+    P_PENALTY,
+    P_INTERCEPT,
+    P_INIT_PSI_Y,
+    P_INIT_PSI_Z,
+    P_INIT_ALPHA,
+    P_MIN_DATA,
+    P_PRUNE,
+    P_MAX_STEP,
+    P_INIT_S2,
+) = range(19)
+NP = 19
+
+PSI_FLOOR = 1e-12
+SS_FLOOR = 1e-300
+
+_jit = nb.njit(cache=True, fastmath=False, nogil=True)
+
+
+@_jit
+def activation(x, c, M, diag):
+    """Eq. (1): ``w = exp(-0.5 (x-c)^T M^T M (x-c))`` for one RF; x, c (d_x,), M (d_x, d_x)."""
+    d = x.shape[0]
+    q = 0.0
+    if diag:
+        for j in range(d):
+            a = M[j, j] * (x[j] - c[j])
+            q += a * a
+    else:
+        for r in range(d):
+            a = 0.0
+            for j in range(r, d):
+                a += M[r, j] * (x[j] - c[j])
+            q += a * a
+    return math.exp(-0.5 * q)
+
+
+@_jit
+def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
+    """Create RF ``k`` at ``x``: metric copied from RF ``src`` (or ``M0`` if ``src < 0``)."""
+    dx = x.shape[0]
+    du = u.shape[0]
+    for j in range(dx):
+        C[k, j] = x[j]
+    if src >= 0:
+        for p in range(4):
+            for i in range(dx):
+                for j in range(dx):
+                    MM[k, p, i, j] = MM[src, p, i, j]
+    else:
+        a0 = P[P_INIT_ALPHA]
+        for i in range(dx):
+            for j in range(dx):
+                MM[k, MM_M, i, j] = M0[i, j]
+                MM[k, MM_ALPHA, i, j] = a0 if j >= i else 0.0
+                MM[k, MM_LOGA, i, j] = math.log(a0) if j >= i else 0.0
+                MM[k, MM_H, i, j] = 0.0
+    for r in range(NV):
+        for m in range(du):
+            V[k, r, m] = 0.0
+    for m in range(du):
+        V[k, V_PSIZ, m] = P[P_INIT_PSI_Z]
+        V[k, V_SUU, m] = P[P_INIT_S2]
+        for j in range(du):
+            CC[k, m, j] = 0.0
+        V[k, V_UMEAN, m] = u[m] if P[P_INTERCEPT] > 0.5 else 0.0
+    for j in range(NS):
+        S[k, j] = 0.0
+    S[k, S_PSIY] = P[P_INIT_PSI_Y]
+    S[k, S_LAM] = P[P_INIT_LAMBDA]
+    S[k, S_B0] = y if P[P_INTERCEPT] > 0.5 else 0.0
+
+
+@_jit
+def _copy_rf(dst, src, C, MM, V, S, CC):
+    CC[dst] = CC[src]
+    C[dst] = C[src]
+    MM[dst] = MM[src]
+    V[dst] = V[src]
+    S[dst] = S[src]
+
+
+@_jit
+def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):
+    """Derivative of the LOO cost J1 (regressor docstring, eq. D3) w.r.t. the sample weight.
+
+    Uses the memory traces *after* they include the sample: ``W, E, E3`` scalars and
+    ``R, SS`` (d_u,) vectors; ``ut`` (d_u,) the centred regression input.
+    """
+    q = 1.0 / (1.0 - w * h)
+    val = -E / (W * W) + e * e * q * q * q * (1.0 + w * h) / W
+    corr = 0.0
+    if intercept:
+        corr += E3 / (W * W)
+    for m in range(ut.shape[0]):
+        if SS[m] > SS_FLOOR:
+            corr += ut[m] * ut[m] * R[m] / (SS[m] * SS[m])
+    return val - 2.0 * corr / W
+
+
+@_jit
+def _update_metric(k, x, w, dJdw, C, MM, S, P):
+    """One gradient step on M_k (eqs. D4-D6 of the regressor docstring), with IDBD meta."""
+    dx = x.shape[0]
+    diag = P[P_DIAG_ONLY] > 0.5
+    W = S[k, S_W]
+    gam = P[P_PENALTY]
+    M = MM[k, MM_M]
+    dxv = np.empty(dx)
+    for j in range(dx):
+        dxv[j] = x[j] - C[k, j]
+    a = np.zeros(dx)  # a = M dx
+    for r in range(dx):
+        if diag:
+            a[r] = M[r, r] * dxv[r]
+        else:
+            s = 0.0
+            for j in range(r, dx):
+                s += M[r, j] * dxv[j]
+            a[r] = s
+    # D = M^T M (only needed for the penalty terms)
+    D = np.zeros((dx, dx))
+    if diag:
+        for j in range(dx):
+            D[j, j] = M[j, j] * M[j, j]
+    else:
+        for i in range(dx):
+            for j in range(i, dx):
+                s = 0.0
+                for r in range(min(i, j) + 1):
+                    s += M[r, i] * M[r, j]
+                D[i, j] = s
+                D[j, i] = s
+    wW = w / W
+    G = np.zeros((dx, dx))
+    H = np.zeros((dx, dx))
+    max_step = 0.0
+    for r in range(dx):
+        lo = r
+        hi = r + 1 if diag else dx
+        sumM2 = 0.0
+        for j in range(dx):
+            sumM2 += M[r, j] * M[r, j]
+        for col in range(lo, hi):
+            dwdM = -w * a[r] * dxv[col]
+            d2wdM2 = w * dxv[col] * dxv[col] * (a[r] * a[r] - 1.0)
+            MD = 0.0
+            for j in range(dx):
+                MD += M[r, j] * D[j, col]
+            dJ2 = 4.0 * gam * MD
+            d2J2 = 4.0 * gam * (D[col, col] + sumM2 + M[r, col] * M[r, col])
+            g = dJdw * dwdM + wW * dJ2
+            G[r, col] = g
+            H[r, col] = dJdw * d2wdM2 + wW * d2J2
+            st = abs(MM[k, MM_ALPHA, r, col] * g)
+            if st > max_step:
+                max_step = st
+    meta = P[P_META] > 0.5
+    # Safety (after LWPR): a step that would change an entry of M by more than the
+    # fraction max_step of M's largest diagonal entry means the learning rate is too
+    # large for this region: halve it and skip the step.
+    mabs = 0.0
+    for r in range(dx):
+        if abs(M[r, r]) > mabs:
+            mabs = abs(M[r, r])
+    if max_step > P[P_MAX_STEP] * mabs:
+        for r in range(dx):
+            for col in range(r, dx):
+                MM[k, MM_ALPHA, r, col] *= 0.5
+                MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
+                MM[k, MM_H, r, col] = 0.0
+        return
+    mr = P[P_META_RATE]
+    for r in range(dx):
+        hi = r + 1 if diag else dx
+        for col in range(r, hi):
+            g = G[r, col]
+            if meta:
+                b = MM[k, MM_LOGA, r, col] - mr * g * MM[k, MM_H, r, col]
+                if b > 10.0:
+                    b = 10.0
+                elif b < -30.0:
+                    b = -30.0
+                MM[k, MM_LOGA, r, col] = b
+                MM[k, MM_ALPHA, r, col] = math.exp(b)
+            al = MM[k, MM_ALPHA, r, col]
+            M[r, col] -= al * g
+            if meta:
+                f = 1.0 - al * H[r, col]
+                if f < 0.0:
+                    f = 0.0
+                MM[k, MM_H, r, col] = f * MM[k, MM_H, r, col] - al * g
+
+
+@_jit
+def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
+    """Incremental PPLS update of RF ``k`` by one weighted sample (paper 2.1, 2.3).
+
+    Discounted weighted moments with the RF's forgetting factor (exact for the
+    discounted data), one EM iteration of eq. (5) on them (E-step with the current
+    parameters, M-step; regressor docstring eq. B1), LOO memory traces (D2) and, if
+    ``do_metric``, one distance-metric step (D6); finally the forgetting factor anneals.
+    """
+    du = u.shape[0]
+    intercept = P[P_INTERCEPT] > 0.5
+    lam = S[k, S_LAM]
+    Wold = S[k, S_W]
+    Wn = lam * Wold + w
+    ut = np.empty(du)
+    d0 = np.empty(du)
+    if intercept:
+        # centred moments: C <- lam C + w (lam W / W') d0 d0^T with d0 = u - old mean
+        f = w * lam * Wold / Wn
+        for m in range(du):
+            d0[m] = u[m] - V[k, V_UMEAN, m]
+            V[k, V_UMEAN, m] += w / Wn * d0[m]
+            ut[m] = u[m] - V[k, V_UMEAN, m]
+        e0 = y - S[k, S_B0]
+        S[k, S_B0] += w / Wn * e0
+        yt = y - S[k, S_B0]
+    else:
+        f = w
+        for m in range(du):
+            d0[m] = u[m]
+            ut[m] = u[m]
+        e0 = y
+        yt = y
+    for a in range(du):
+        fa = f * d0[a]
+        V[k, V_B, a] = lam * V[k, V_B, a] + fa * e0
+        for b in range(du):
+            CC[k, a, b] = lam * CC[k, a, b] + fa * d0[b]
+    S[k, S_SYY] = lam * S[k, S_SYY] + f * e0 * e0
+    S[k, S_W] = Wn
+    # one EM iteration on all (discounted) data: E-step sums with the current parameters,
+    # then the M-step
+    _e_sums(k, V, S, CC, P, du)
+    _m_step(k, V, S, du)
+    S[k, S_NDATA] = lam * S[k, S_NDATA] + 1.0
+    S[k, S_NSEEN] += 1.0
+    # residual of the updated model, hat value, LOO memory traces
+    e = yt
+    h = 1.0 / Wn if intercept else 0.0
+    for m in range(du):
+        e -= V[k, V_BETA, m] * ut[m]
+        ss = V[k, V_SUU, m]
+        if ss > SS_FLOOR:
+            h += ut[m] * ut[m] / ss
+    # LOO traces and the metric only once the RF has enough data: before that the LOO
+    # factors 1 / (1 - w h) of a nearly empty RF are meaningless (and huge)
+    if S[k, S_NDATA] > P[P_MIN_DATA]:
+        wh = w * h
+        if wh > 0.99:
+            wh = 0.99
+            h = wh / w
+        q = 1.0 / (1.0 - wh)
+        e2 = e * e
+        S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
+        S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
+        for m in range(du):
+            V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
+        if do_metric and P[P_UPDATE_D] > 0.5:
+            g = dJ1_dw(w, e, h, Wn, S[k, S_E], S[k, S_E3], V[k, V_R], ut, V[k, V_SUU], intercept)
+            _update_metric(k, x, w, g, C, MM, S, P)
+    # anneal the forgetting factor
+    tl = P[P_TAU_LAMBDA]
+    S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
+
+
+@_jit
+def _e_sums(k, V, S, CC, P, du):
+    """Weighted sums of the E-step terms of eq. (5) over an RF's data, from its moments.
+
+    Moments: ``W = S_W``, ``C = CC[k]``, ``b = V_B``, ``syy = S_SYY``; parameters
+    ``beta, psi_z, psi_y``. Results in ``V_SZU, V_SUU (= C_mm + init_S2), V_SZM2`` and
+    ``S_SZY, S_SZZ`` (regressor docstring, eq. B1).
+    """
+    W = S[k, S_W]
+    syy = S[k, S_SYY]
+    sp = 0.0
+    for m in range(du):
+        sp += V[k, V_PSIZ, m]
+    Ssum = S[k, S_PSIY] + sp
+    bb = 0.0
+    bCb = 0.0
+    Cb = np.empty(du)
+    for m in range(du):
+        s = 0.0
+        for j in range(du):
+            s += CC[k, m, j] * V[k, V_BETA, j]
+        Cb[m] = s
+        bb += V[k, V_BETA, m] * V[k, V_B, m]
+        bCb += V[k, V_BETA, m] * s
+    RR = syy - 2.0 * bb + bCb
+    if RR < 0.0:
+        RR = 0.0
+    ridge = P[P_INIT_S2]
+    for m in range(du):
+        pz = V[k, V_PSIZ, m]
+        bm = V[k, V_BETA, m]
+        r = pz / Ssum
+        g = V[k, V_B, m] - Cb[m]
+        cmm = CC[k, m, m]
+        V[k, V_SZU, m] = bm * cmm + r * g
+        V[k, V_SUU, m] = cmm + ridge
+        V[k, V_SZM2, m] = W * (pz - pz * r) + bm * bm * cmm + 2.0 * bm * r * g + r * r * RR
+    rs = sp / Ssum
+    S[k, S_SZY] = bb + rs * (syy - bb)
+    S[k, S_SZZ] = W * (sp - sp * rs) + bCb + 2.0 * rs * (bb - bCb) + rs * rs * RR
+
+
+@_jit
+def _m_step(k, V, S, du):
+    """M-step of eq. (5) from the E-step sums of RF ``k``.
+
+    Returns ``max |d beta| / (1 + max |beta|)`` (the convergence measure of batch EM).
+    """
+    W = S[k, S_W]
+    dmax = 0.0
+    bmax = 0.0
+    for m in range(du):
+        suu = V[k, V_SUU, m]
+        old = V[k, V_BETA, m]
+        if suu > SS_FLOOR:
+            V[k, V_BETA, m] = V[k, V_SZU, m] / suu
+        b = V[k, V_BETA, m]
+        if abs(b - old) > dmax:
+            dmax = abs(b - old)
+        if abs(b) > bmax:
+            bmax = abs(b)
+        pz = (V[k, V_SZM2, m] - 2.0 * b * V[k, V_SZU, m] + b * b * suu) / W
+        V[k, V_PSIZ, m] = pz if pz > PSI_FLOOR else PSI_FLOOR
+    py = (S[k, S_SYY] - 2.0 * S[k, S_SZY] + S[k, S_SZZ]) / W
+    S[k, S_PSIY] = py if py > PSI_FLOOR else PSI_FLOOR
+    return dmax / (1.0 + bmax)
+
+
+@_jit
+def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
+    """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
+
+    Returns ``(next_row, K)``; stops early (``next_row < n``) when the arrays are full
+    and an allocation might be needed, so the caller can grow them and call again.
+    """
+    n = X.shape[0]
+    cap = C.shape[0]
+    diag = P[P_DIAG_ONLY] > 0.5
+    wcut = P[P_W_CUTOFF]
+    for i in range(start, n):
+        if K + 1 > cap:
+            return i, K
+        x = X[i]
+        u = U[i]
+        y = Y[i]
+        wmax = 0.0
+        kmax = -1
+        w1 = 0.0
+        k1 = -1
+        w2 = 0.0
+        k2 = -1
+        for k in range(K):
+            w = activation(x, C[k], MM[k, MM_M], diag)
+            if w > wmax:
+                wmax = w
+                kmax = k
+            if w > wcut:
+                update_rf(k, x, u, y, w, C, MM, V, S, CC, P, True)
+            if w > w1:
+                w2 = w1
+                k2 = k1
+                w1 = w
+                k1 = k
+            elif w > w2:
+                w2 = w
+                k2 = k
+        if P[P_PRUNE] > 0.5 and k2 >= 0 and w2 > P[P_W_PRUNE]:
+            # remove the less trained of the two; on a tie the larger RF (smaller trace D)
+            n1 = S[k1, S_NDATA]
+            n2 = S[k2, S_NDATA]
+            if n1 < n2:
+                kill = k1
+            elif n2 < n1:
+                kill = k2
+            else:
+                t1 = 0.0
+                t2 = 0.0
+                for a in range(MM.shape[2]):
+                    for b in range(MM.shape[3]):
+                        t1 += MM[k1, MM_M, a, b] ** 2
+                        t2 += MM[k2, MM_M, a, b] ** 2
+                kill = k1 if t1 < t2 else k2
+            K -= 1
+            if kill != K:
+                _copy_rf(kill, K, C, MM, V, S, CC)
+        elif wmax <= P[P_W_GEN]:
+            _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax)
+            update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False)
+            K += 1
+    return n, K
+
+
+@_jit
+def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
+    """Eq. (8) weighted average over trusted RFs with ``w > w_cutoff``, for every row.
+
+    ``out`` (n,) receives the prediction; if ``want_std``, ``std`` (n,) the predictive
+    standard deviation (regressor docstring, eq. P1). Rows no RF covers get 0 and inf.
+    """
+    n = X.shape[0]
+    du = U.shape[1]
+    diag = P[P_DIAG_ONLY] > 0.5
+    wcut = P[P_W_CUTOFF]
+    mind = P[P_MIN_DATA]
+    intercept = P[P_INTERCEPT] > 0.5
+    ks = np.empty(K, dtype=np.int64)
+    nk = 0
+    for k in range(K):
+        if S[k, S_NDATA] > mind:
+            ks[nk] = k
+            nk += 1
+    wk = np.empty(nk)
+    yk = np.empty(nk)
+    vk = np.empty(nk)
+    for i in range(n):
+        sw = 0.0
+        sy = 0.0
+        for jj in range(nk):
+            k = ks[jj]
+            w = activation(X[i], C[k], MM[k, MM_M], diag)
+            wk[jj] = 0.0
+            if w > wcut:
+                yh = S[k, S_B0]
+                h = 1.0 / S[k, S_W] if intercept else 0.0
+                for m in range(du):
+                    um = U[i, m] - V[k, V_UMEAN, m]
+                    yh += V[k, V_BETA, m] * um
+                    ss = V[k, V_SUU, m]
+                    if ss > SS_FLOOR:
+                        h += um * um / ss
+                wk[jj] = w
+                yk[jj] = yh
+                vk[jj] = S[k, S_E] / S[k, S_W] * (1.0 + h)
+                sw += w
+                sy += w * yh
+        if sw > 0.0:
+            mean = sy / sw
+            out[i] = mean
+            if want_std:
+                sv = 0.0
+                for jj in range(nk):
+                    if wk[jj] > 0.0:
+                        dv = yk[jj] - mean
+                        sv += wk[jj] * (vk[jj] + dv * dv)
+                std[i] = math.sqrt(sv / sw)
+        else:
+            out[i] = 0.0
+            if want_std:
+                std[i] = np.inf
+
+
+@_jit
+def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
+    """Allocation pass of batch ``fit`` (paper 2.4 rule, no updates): returns the new K.
+
+    Caller guarantees capacity for one RF per row.
+    """
+    n = X.shape[0]
+    diag = P[P_DIAG_ONLY] > 0.5
+    for i in range(n):
+        wmax = 0.0
+        kmax = -1
+        for k in range(K):
+            w = activation(X[i], C[k], MM[k, MM_M], diag)
+            if w > wmax:
+                wmax = w
+                kmax = k
+        if wmax <= P[P_W_GEN]:
+            _init_rf(K, X[i], U[i], Y[i], C, MM, V, S, CC, P, M0, kmax)
+            K += 1
+    return K
+
+
+@_jit
+def batch_moments(X, U, Y, K, C, MM, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, Wmat):
+    """Weighted moments per RF: sum w, sum w u, sum w y, sum w u u^T, sum w u y, sum w y^2.
+
+    Rows with ``w <= w_cutoff`` are ignored (as in the streaming update). The activations
+    are stored in ``Wmat`` (K, n) if it has that shape (for :func:`loo_traces`).
+    """
+    n = X.shape[0]
+    du = U.shape[1]
+    diag = P[P_DIAG_ONLY] > 0.5
+    wcut = P[P_W_CUTOFF]
+    keep = Wmat.shape[0] >= K and Wmat.shape[1] == n
+    for k in range(K):
+        for i in range(n):
+            w = activation(X[i], C[k], MM[k, MM_M], diag)
+            if keep:
+                Wmat[k, i] = w
+            if w <= wcut:
+                continue
+            Nd[k] += 1.0
+            Wsum[k] += w
+            y = Y[i]
+            Ysum[k] += w * y
+            Cyy[k] += w * y * y
+            for a in range(du):
+                wu = w * U[i, a]
+                Usum[k, a] += wu
+                Cuy[k, a] += wu * y
+                for b in range(a, du):
+                    Cuu[k, a, b] += wu * U[i, b]
+        for a in range(du):
+            for b in range(a):
+                Cuu[k, a, b] = Cuu[k, b, a]
+
+
+@_jit
+def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, tol):
+    """Batch PPLS EM (eq. 5, corrected E-step) on the weighted moments of each RF.
+
+    Sets each RF's moments from the raw sums (centred with intercept), then iterates
+    :func:`_e_sums` / :func:`_m_step` until ``max |d beta| <= tol (1 + max |beta|)``,
+    ending on an E-step so the stored sums match the final parameters. Returns the
+    largest number of iterations used.
+    """
+    du = Cuu.shape[1]
+    intercept = P[P_INTERCEPT] > 0.5
+    it_max = 0
+    for k in range(K):
+        W = Wsum[k]
+        S[k, S_NDATA] = Nd[k]
+        S[k, S_NSEEN] = Nd[k]
+        S[k, S_W] = W
+        if W <= 0.0:
+            continue
+        yb = Ysum[k] / W if intercept else 0.0
+        for m in range(du):
+            V[k, V_UMEAN, m] = Usum[k, m] / W if intercept else 0.0
+        for m in range(du):
+            V[k, V_B, m] = Cuy[k, m] - W * V[k, V_UMEAN, m] * yb
+            V[k, V_BETA, m] = 0.0
+            for j in range(du):
+                CC[k, m, j] = Cuu[k, m, j] - W * V[k, V_UMEAN, m] * V[k, V_UMEAN, j]
+        S[k, S_B0] = yb
+        syy = Cyy[k] - W * yb * yb
+        S[k, S_SYY] = syy if syy > 0.0 else 0.0
+        it = 0
+        while True:
+            _e_sums(k, V, S, CC, P, du)
+            if it >= max_iter:
+                break
+            d = _m_step(k, V, S, du)
+            it += 1
+            if d <= tol:
+                _e_sums(k, V, S, CC, P, du)
+                break
+        if it > it_max:
+            it_max = it
+    return it_max
+
+
+@_jit
+def loo_traces(X, U, Y, K, C, MM, V, S, P, Wmat):
+    """Batch LOO memory traces E, E3, R of every RF (regressor docstring, eq. D2).
+
+    Reuses the activations in ``Wmat`` (K, n) when :func:`batch_moments` filled it.
+    """
+    n = X.shape[0]
+    du = U.shape[1]
+    diag = P[P_DIAG_ONLY] > 0.5
+    wcut = P[P_W_CUTOFF]
+    keep = Wmat.shape[0] >= K and Wmat.shape[1] == n
+    intercept = P[P_INTERCEPT] > 0.5
+    for k in range(K):
+        S[k, S_E] = 0.0
+        S[k, S_E3] = 0.0
+        for m in range(du):
+            V[k, V_R, m] = 0.0
+        W = S[k, S_W]
+        if W <= 0.0:
+            continue
+        for i in range(n):
+            w = Wmat[k, i] if keep else activation(X[i], C[k], MM[k, MM_M], diag)
+            if w <= wcut:
+                continue
+            e = Y[i] - S[k, S_B0]
+            h = 1.0 / W if intercept else 0.0
+            for m in range(du):
+                um = U[i, m] - V[k, V_UMEAN, m]
+                e -= V[k, V_BETA, m] * um
+                ss = V[k, V_SUU, m]
+                if ss > SS_FLOOR:
+                    h += um * um / ss
+            wh = w * h
+            if wh > 0.99:
+                wh = 0.99
+            q = 1.0 / (1.0 - wh)
+            S[k, S_E] += w * e * e * q * q
+            S[k, S_E3] += w * w * e * e * q * q * q
+            for m in range(du):
+                um = U[i, m] - V[k, V_UMEAN, m]
+                V[k, V_R, m] += w * w * e * e * q * q * q * um * um

@@ -1,0 +1,960 @@
+r"""LWPPR: locally weighted probabilistic projection regression (paper section 2).
+
+An incremental regressor made of K receptive fields (RFs), each a local linear model
+fitted by probabilistic partial least squares (PPLS, EM) inside a Gaussian region of
+validity whose metric is learned by gradient descent on a leave-one-out (LOO) cost.
+``shared/design/FORMULATION.md`` section 1 is the binding specification; equation numbers
+are the paper's (``shared/reference/000_f0d7684e6dd82fb0.txt``).
+
+Inputs
+------
+``x`` (d_x,) is the *kernel input*, ``u`` (d_u,) the *regression input* (split mode; in
+standard mode ``u = x``). All computations run in normalised units ``x / norm_in``,
+``u / norm_u``, ``y / norm_out``; :meth:`LWPPR.local_models` converts back.
+
+Activation (eq. 1)
+    ``w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k))``, ``D_k = M_k^T M_k``, ``M_k`` upper
+    triangular (diagonal when ``diag_only``).
+
+Local model
+    ``intercept=True``:  ``yhat_k(u) = b0_k + beta_k^T (u - ubar_k)`` with ``ubar_k``,
+    ``b0_k`` the weighted means of ``u`` and ``y`` (the LWR form, eq. 2);
+    ``intercept=False``: ``yhat_k(u) = beta_k^T u`` (split mode of the movement system).
+    Below, ``ut = u - ubar`` and ``yt = y - b0`` (or ``u``, ``y`` without intercept).
+
+PPLS (eq. 5, with FORMULATION's corrected E-step)
+    ``S = psi_y + sum_m psi_z,m``, ``res = yt - beta^T ut``;
+    E: ``<z_m> = beta_m ut_m + (psi_z,m / S) res``,
+    ``<z_m^2> = psi_z,m - psi_z,m^2 / S + <z_m>^2``,
+    ``1^T<z> = beta^T ut + (sum psi_z / S) res``,
+    ``1^T<zz^T>1 = sum psi_z - (sum psi_z)^2 / S + (1^T<z>)^2``;
+    M: ``beta_m = sum w <z_m> ut_m / sum w ut_m^2``,
+    ``psi_y = [sum w yt^2 - 2 sum w 1^T<z> yt + sum w 1^T<zz^T>1] / W``,
+    ``psi_z,m = [sum w <z_m^2> - 2 beta_m sum w <z_m> ut_m + beta_m^2 sum w ut_m^2] / W``,
+    with ``W = sum w``. Each iteration is O(d_u) given the sums.
+
+Streaming (paper 2.3, 2.4; :meth:`LWPPR.partial_fit`)
+    Per sample and per RF with ``w > w_cutoff``: update ``ubar, b0`` as weighted running
+    means, E-step with the current parameters, every sum ``Q <- lambda Q + w q``, M-step
+    from the sums, LOO traces (D2), one metric step (D4-D6), then
+    ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``. If no RF has
+    ``w > w_gen`` a new RF is created at ``x`` (metric copied from the most activated RF
+    when one exists, as LWPR does, else ``init_D``); if the two most activated RFs both
+    exceed ``w_prune``, the less trained one (smaller ``n_data``; on a tie the larger RF)
+    is removed.
+
+Batch (:meth:`LWPPR.fit`), eq. (B1)
+    Allocation by the same rule in one pass over the data, then per RF the weighted
+    moments ``W, sum w u, sum w y, C = sum w ut ut^T, b = sum w ut yt, syy = sum w yt^2``.
+    The E-step sums are exact functions of them: with ``g = b - C beta``,
+    ``RR = syy - 2 beta^T b + beta^T C beta``, ``r_m = psi_z,m / S``, ``rs = sum psi_z / S``:
+    ``sum w <z_m> ut_m = beta_m C_mm + r_m g_m``,
+    ``sum w <z_m^2> = W (psi_z,m - r_m psi_z,m) + beta_m^2 C_mm + 2 beta_m r_m g_m + r_m^2 RR``,
+    ``sum w 1^T<z> yt = beta^T b + rs (syy - beta^T b)``,
+    ``sum w 1^T<zz^T>1 = W (sum psi_z - rs sum psi_z) + beta^T C beta
+    + 2 rs (beta^T b - beta^T C beta) + rs^2 RR``.
+    EM iterates on these until ``beta`` converges; its fixed point is weighted least
+    squares (the paper's remark after eq. 5). The metric stays at ``init_D``.
+
+Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
+    Cost of one RF over the data it weights (D1, D3)::
+
+        J(M) = J1 + gamma sum_ij D_ij^2,
+        J1   = (1/W) sum_i w_i e_i^2 / (1 - w_i h_i)^2,                       (D1)
+        h_i  = [1/W] + sum_m ut_im^2 / SS_m,   SS_m = sum_j w_j ut_jm^2,
+
+    ``e_i = yt_i - beta^T ut_i`` the residual of the fitted local model, ``e_i / (1 -
+    w_i h_i)`` its leave-one-out value, ``h_i`` the hat value of the local least-squares
+    fit in the diagonal (per-projection, O(d)) approximation of eq. 7 (exact when the
+    weighted inputs are uncorrelated); the bracketed ``1/W`` is the intercept's share
+    (only with ``intercept=True``). ``beta``, ``ubar``, ``b0`` are held fixed when
+    differentiating: at the weighted least-squares solution ``sum w e^2`` is stationary
+    in them, so their dependence on ``w`` is second order (envelope argument). ``W`` and
+    ``SS`` depend on ``w``. With ``q_i = 1 / (1 - w_i h_i)`` and the traces (D2)::
+
+        E = sum_i w_i e_i^2 q_i^2,  E3 = sum_i w_i^2 e_i^2 q_i^3,
+        R_m = sum_i w_i^2 e_i^2 q_i^3 ut_im^2,                                 (D2)
+
+    the derivative w.r.t. one sample's weight is::
+
+        dJ1/dw_k = -E / W^2 + e_k^2 q_k^3 (1 + w_k h_k) / W
+                   - (2/W) ([E3 / W^2] + sum_m ut_km^2 R_m / SS_m^2).          (D3)
+
+    With ``a = M (x - c)``: ``dw/dM_rl = -w a_r (x_l - c_l)`` (D4) for ``r <= l``, and
+    ``d(sum D_ij^2)/dM = 4 M D`` (D5). The batch gradient is ``dJ/dM = sum_k dJ1/dw_k
+    dw_k/dM + 4 gamma M D`` (:func:`metric_cost_and_gradient`). The incremental rule keeps
+    ``W, E, E3, R, SS`` as discounted running sums and steps on the current sample's term::
+
+        M <- M - alpha * [dJ1/dw dw/dM + (w/W) 4 gamma M D].                    (D6)
+
+    With ``meta`` the learning rates follow incremental delta-bar-delta as in LWPR:
+    ``log alpha <- log alpha - meta_rate g h``, ``h <- h max(0, 1 - alpha H) - alpha g``,
+    ``H = dJ1/dw d2w/dM^2 + (w/W) gamma d2(sum D^2)/dM^2`` (``d2w/dM_rl^2 = w dx_l^2
+    (a_r^2 - 1)``, ``d2(sum D^2)/dM_rl^2 = 4 (D_ll + sum_j M_rj^2 + M_rl^2)``). A step
+    changing some ``M`` entry by more than 0.1 (normalised units) is refused and the RF's
+    rates halved (LWPR's safeguard).
+
+Prediction (eq. 8) and predictive variance (P1)
+    ``yhat = sum_k w_k yhat_k / sum_k w_k`` over RFs with ``w_k > w_cutoff`` and
+    ``n_data > min_data``; ``var = sum_k w_k (sigma_k^2 (1 + h_k(u)) + (yhat_k -
+    yhat)^2) / sum_k w_k`` with ``sigma_k^2 = E_k / W_k`` the RF's weighted LOO mean
+    squared error and ``h_k(u)`` its hat value at the query: noise plus parameter
+    uncertainty plus the between-RF spread. A query no RF covers predicts 0 with
+    standard deviation ``inf``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from typing import Any
+
+import h5py
+import numpy as np
+
+from . import _h5
+from . import _lwppr_kernels as kr
+
+LWPPR_SCHEMA_VERSION = 1
+
+_PARAM_NAMES = (
+    "init_D",
+    "init_alpha",
+    "w_gen",
+    "w_prune",
+    "init_lambda",
+    "final_lambda",
+    "tau_lambda",
+    "diag_only",
+    "update_D",
+    "meta",
+    "meta_rate",
+    "penalty",
+    "norm_in",
+    "norm_u",
+    "norm_out",
+    "intercept",
+    "w_cutoff",
+    "min_data",
+    "max_iter",
+    "tol",
+    "init_S2",
+)
+_ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
+_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept")
+_INT_PARAMS = ("max_iter",)
+
+#: Initial PPLS noise variances (normalised units): a small output noise and unit
+#: projection noises, so that the first E-steps attribute the residual to ``z``.
+_INIT_PSI_Y = 1e-2
+_INIT_PSI_Z = 1.0
+#: LWPR's safeguard on one metric step (normalised units).
+_MAX_STEP = 0.1
+
+
+@dataclass(frozen=True)
+class LocalModels:
+    """The trusted receptive fields of one output, in raw (unnormalised) units.
+
+    The prediction is ``sum_k w_k (b0_k + beta_k^T (u - u_mean_k)) / sum_k w_k`` over the
+    RFs with ``w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k)) > w_cutoff``.
+
+    Attributes
+    ----------
+    centers : ndarray, shape (K, d_x)
+    D : ndarray, shape (K, d_x, d_x)
+        Distance metrics in raw kernel-input units (1 / unit^2).
+    beta : ndarray, shape (K, d_u)
+        Slopes, output units per regression-input unit.
+    b0 : ndarray, shape (K,)
+        Local intercepts (0 without intercept), output units.
+    u_mean : ndarray, shape (K, d_u)
+        Centres of the local linear models (0 without intercept).
+    n_data : ndarray, shape (K,)
+        Effective (discounted) number of samples each RF was trained on.
+    w_cutoff : float
+        Activation threshold of the prediction.
+    """
+
+    centers: np.ndarray
+    D: np.ndarray
+    beta: np.ndarray
+    b0: np.ndarray
+    u_mean: np.ndarray
+    n_data: np.ndarray
+    w_cutoff: float
+
+    def predict(self, X: np.ndarray, U: np.ndarray | None = None) -> np.ndarray:
+        """Evaluate the exported models (reference implementation in NumPy).
+
+        Parameters
+        ----------
+        X : ndarray, shape (n, d_x)
+        U : ndarray, shape (n, d_u), optional
+            Defaults to ``X``.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            0 where no RF is active.
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        U = X if U is None else np.atleast_2d(np.asarray(U, float))
+        d = X[:, None, :] - self.centers[None, :, :]
+        q = np.einsum("nki,kij,nkj->nk", d, self.D, d)
+        w = np.exp(-0.5 * q)
+        w = np.where(w > self.w_cutoff, w, 0.0)
+        yk = self.b0[None, :] + np.einsum("km,nkm->nk", self.beta, U[:, None, :] - self.u_mean)
+        sw = w.sum(axis=1)
+        return np.where(sw > 0, (w * yk).sum(axis=1) / np.where(sw > 0, sw, 1.0), 0.0)
+
+
+class _RFSet:
+    """Receptive fields of one output: contiguous arrays grown by doubling."""
+
+    __slots__ = ("C", "MM", "V", "S", "CC", "K")
+    ARRAYS = ("C", "MM", "V", "S", "CC")
+
+    def __init__(self, dx: int, du: int, cap: int = 8) -> None:
+        self.C = np.zeros((cap, dx))
+        self.MM = np.zeros((cap, 4, dx, dx))
+        self.V = np.zeros((cap, kr.NV, du))
+        self.S = np.zeros((cap, kr.NS))
+        self.CC = np.zeros((cap, du, du))
+        self.K = 0
+
+    def reserve(self, cap: int) -> None:
+        old = self.C.shape[0]
+        if cap <= old:
+            return
+        new = max(cap, 2 * old)
+        for name in self.ARRAYS:
+            a = getattr(self, name)
+            b = np.zeros((new,) + a.shape[1:])
+            b[: self.K] = a[: self.K]
+            setattr(self, name, b)
+
+
+def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
+    v = float(value)
+    if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
+        raise ValueError(
+            f"{name}: must be a {'non-negative' if allow_zero else 'positive'} "
+            f"finite number, got {value!r}"
+        )
+    return v
+
+
+class LWPPR:
+    """Locally weighted probabilistic projection regression (scikit-learn conventions).
+
+    Parameters are named as in the LWPR library (Klanke & Vijayakumar) where they mean
+    the same; all of them are in normalised units (inputs divided by ``norm_in`` /
+    ``norm_u``, outputs by ``norm_out``). The constructor only stores them; they are
+    checked at the first ``fit`` / ``partial_fit``. See the module docstring for the
+    equations.
+
+    Parameters
+    ----------
+    init_D : float or array_like, shape (d_x,) or (d_x, d_x), default 25.0
+        Initial distance metric of new RFs (scalar: ``init_D * I``; vector: diagonal).
+    init_alpha : float, default 50.0
+        Initial learning rate of the metric (eq. D6).
+    w_gen : float, default 0.1
+        A sample activating no RF above ``w_gen`` creates one (paper 2.4).
+    w_prune : float, default 1.0
+        Two RFs both activated above ``w_prune`` by a sample: the less trained is removed
+        (1.0 disables pruning).
+    init_lambda, final_lambda, tau_lambda : float, default 0.999, 0.99999, 0.9999
+        Forgetting factor of the running sums and its annealing (paper 2.3).
+    diag_only : bool, default True
+        Diagonal metric ``M`` (else full upper triangular).
+    update_D : bool, default True
+        Learn the metric in ``partial_fit`` (batch ``fit`` keeps ``init_D``).
+    meta : bool, default False
+        Incremental delta-bar-delta adaptation of the metric's learning rates.
+    meta_rate : float, default 250.0
+        Meta learning rate.
+    penalty : float, default 1e-6
+        ``gamma`` of the metric cost (eq. D1): larger means smoother, larger RFs.
+    norm_in : float or array_like, shape (d_x,), optional
+        Typical scale of each kernel input (default ones).
+    norm_u : float or array_like, shape (d_u,), optional
+        Typical scale of each regression input (default ``norm_in`` in standard mode,
+        ones in split mode).
+    norm_out : float or array_like, shape (n_out,), optional
+        Typical scale of each output (default ones).
+    intercept : bool, default True
+        Local models ``b0 + beta^T (u - ubar)`` (True) or ``beta^T u`` (False).
+    w_cutoff : float, default 1e-3
+        Activation below which an RF neither learns from nor predicts a sample.
+    min_data : float, optional
+        An RF predicts once its ``n_data`` exceeds this (default ``2 (d_u + intercept)``).
+    max_iter : int, default 1000
+        Maximum EM iterations per RF in batch ``fit``.
+    tol : float, default 1e-12
+        EM stops when ``max |d beta| <= tol (1 + max |beta|)``.
+    init_S2 : float, default 1e-3
+        Initial value of each RF's sums ``sum w ut_m^2`` (normalised units): a weak
+        Gaussian prior on ``beta`` that keeps the first updates of a new RF (few,
+        nearly collinear samples) from producing huge slopes. 0 gives plain maximum
+        likelihood (least squares at the EM fixed point).
+
+    Attributes
+    ----------
+    n_receptive_fields_ : int or list of int
+        Number of RFs (one int for one output, a list for several).
+    n_features_in_ : int
+        ``d_x``.
+    n_regression_inputs_ : int
+        ``d_u``.
+    n_outputs_ : int
+    split_ : bool
+        Whether the model was trained with a separate regression input ``U``.
+    n_em_iter_ : int
+        EM iterations the last batch ``fit`` needed (largest over RFs).
+    """
+
+    def __init__(
+        self,
+        init_D: float | np.ndarray = 25.0,
+        init_alpha: float = 50.0,
+        w_gen: float = 0.1,
+        w_prune: float = 1.0,
+        init_lambda: float = 0.999,
+        final_lambda: float = 0.99999,
+        tau_lambda: float = 0.9999,
+        diag_only: bool = True,
+        update_D: bool = True,
+        meta: bool = False,
+        meta_rate: float = 250.0,
+        penalty: float = 1e-6,
+        norm_in: float | np.ndarray | None = None,
+        norm_u: float | np.ndarray | None = None,
+        norm_out: float | np.ndarray | None = None,
+        intercept: bool = True,
+        w_cutoff: float = 1e-3,
+        min_data: float | None = None,
+        max_iter: int = 1000,
+        tol: float = 1e-12,
+        init_S2: float = 1e-3,
+    ) -> None:
+        self.init_D = init_D
+        self.init_alpha = init_alpha
+        self.w_gen = w_gen
+        self.w_prune = w_prune
+        self.init_lambda = init_lambda
+        self.final_lambda = final_lambda
+        self.tau_lambda = tau_lambda
+        self.diag_only = diag_only
+        self.update_D = update_D
+        self.meta = meta
+        self.meta_rate = meta_rate
+        self.penalty = penalty
+        self.norm_in = norm_in
+        self.norm_u = norm_u
+        self.norm_out = norm_out
+        self.intercept = intercept
+        self.w_cutoff = w_cutoff
+        self.min_data = min_data
+        self.max_iter = max_iter
+        self.tol = tol
+        self.init_S2 = init_S2
+
+    # ------------------------------------------------------------------ parameters
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """Constructor parameters (scikit-learn convention)."""
+        return {name: getattr(self, name) for name in _PARAM_NAMES}
+
+    def set_params(self, **params: Any) -> LWPPR:
+        """Set constructor parameters; takes effect at the next ``fit``."""
+        for name, value in params.items():
+            if name not in _PARAM_NAMES:
+                raise ValueError(f"{name}: not a parameter of LWPPR")
+            setattr(self, name, value)
+        return self
+
+    def __repr__(self) -> str:
+        default = LWPPR()
+        diff = []
+        for name in _PARAM_NAMES:
+            v = getattr(self, name)
+            dv = getattr(default, name)
+            same = (v is None and dv is None) or (
+                v is not None and dv is not None and np.array_equal(np.asarray(v), np.asarray(dv))
+            )
+            if not same:
+                diff.append(f"{name}={v!r}")
+        return f"LWPPR({', '.join(diff)})"
+
+    @property
+    def is_fitted(self) -> bool:
+        """Whether the model has seen data."""
+        return hasattr(self, "_sets")
+
+    # ------------------------------------------------------------------ setup
+    def _init_model(self, dx: int, du: int, n_out: int, split: bool) -> None:
+        """Validate the parameters and allocate empty RF sets."""
+        for name in ("init_alpha", "meta_rate"):
+            _check_positive(name, getattr(self, name))
+        _check_positive("penalty", self.penalty, allow_zero=True)
+        for name in ("w_gen", "w_prune", "w_cutoff"):
+            v = float(getattr(self, name))
+            if not (0.0 <= v <= 1.0):
+                raise ValueError(f"{name}: must be in [0, 1], got {getattr(self, name)!r}")
+        if not float(self.w_cutoff) < float(self.w_gen):
+            raise ValueError(
+                f"w_cutoff: must be below w_gen={self.w_gen!r}, got {self.w_cutoff!r}"
+            )
+        for name in ("init_lambda", "final_lambda", "tau_lambda"):
+            v = float(getattr(self, name))
+            if not (0.0 < v <= 1.0):
+                raise ValueError(f"{name}: must be in (0, 1], got {getattr(self, name)!r}")
+        if int(self.max_iter) < 1:
+            raise ValueError(f"max_iter: must be >= 1, got {self.max_iter!r}")
+        _check_positive("tol", self.tol, allow_zero=True)
+        M0 = self._metric_factor(dx)
+        norm_in = self._norm("norm_in", self.norm_in, dx, np.ones(dx))
+        norm_u_default = np.ones(du) if split else norm_in.copy()
+        norm_u = self._norm("norm_u", self.norm_u, du, norm_u_default)
+        norm_out = self._norm("norm_out", self.norm_out, n_out, np.ones(n_out))
+        min_data = (
+            2.0 * (du + bool(self.intercept)) if self.min_data is None else float(self.min_data)
+        )
+        if not np.isfinite(min_data) or min_data < 0:
+            raise ValueError(f"min_data: must be a non-negative number, got {self.min_data!r}")
+        P = np.zeros(kr.NP)
+        P[kr.P_W_GEN] = self.w_gen
+        P[kr.P_W_PRUNE] = self.w_prune
+        P[kr.P_PRUNE] = float(float(self.w_prune) < 1.0)
+        P[kr.P_W_CUTOFF] = self.w_cutoff
+        P[kr.P_INIT_LAMBDA] = self.init_lambda
+        P[kr.P_FINAL_LAMBDA] = self.final_lambda
+        P[kr.P_TAU_LAMBDA] = self.tau_lambda
+        P[kr.P_DIAG_ONLY] = float(bool(self.diag_only))
+        P[kr.P_UPDATE_D] = float(bool(self.update_D))
+        P[kr.P_META] = float(bool(self.meta))
+        P[kr.P_META_RATE] = self.meta_rate
+        P[kr.P_PENALTY] = self.penalty
+        P[kr.P_INTERCEPT] = float(bool(self.intercept))
+        P[kr.P_INIT_PSI_Y] = _INIT_PSI_Y
+        P[kr.P_INIT_PSI_Z] = _INIT_PSI_Z
+        P[kr.P_INIT_ALPHA] = self.init_alpha
+        P[kr.P_MIN_DATA] = min_data
+        P[kr.P_MAX_STEP] = _MAX_STEP
+        P[kr.P_INIT_S2] = _check_positive("init_S2", self.init_S2, allow_zero=True)
+        self._P = P
+        self._M0 = M0
+        self._norm_in = norm_in
+        self._norm_u = norm_u
+        self._norm_out = norm_out
+        self._unit_norms = bool(
+            np.all(norm_in == 1.0) and np.all(norm_u == 1.0) and np.all(norm_out == 1.0)
+        )
+        self._sets = [_RFSet(dx, du) for _ in range(n_out)]
+        self.n_features_in_ = dx
+        self.n_regression_inputs_ = du
+        self.n_outputs_ = n_out
+        self.split_ = split
+        self.n_em_iter_ = 0
+        self._y1d = True
+
+    def _metric_factor(self, dx: int) -> np.ndarray:
+        """``M0`` with ``M0^T M0 = init_D`` (Cholesky, upper triangular)."""
+        D = np.asarray(self.init_D, dtype=float)
+        if D.ndim == 0:
+            D = float(D) * np.eye(dx)
+        elif D.ndim == 1 and D.shape == (dx,):
+            D = np.diag(D)
+        elif D.shape != (dx, dx):
+            raise ValueError(
+                f"init_D: expected a scalar, shape ({dx},) or ({dx}, {dx}), got shape {D.shape}"
+            )
+        if not np.all(np.isfinite(D)) or not np.allclose(D, D.T):
+            raise ValueError(f"init_D: must be finite and symmetric, got {self.init_D!r}")
+        if self.diag_only and np.any(D != np.diag(np.diag(D))):
+            raise ValueError("init_D: must be diagonal when diag_only=True")
+        try:
+            L = np.linalg.cholesky(D)
+        except np.linalg.LinAlgError:
+            raise ValueError(f"init_D: must be positive definite, got {self.init_D!r}") from None
+        return np.ascontiguousarray(L.T)
+
+    @staticmethod
+    def _norm(name: str, value: Any, n: int, default: np.ndarray) -> np.ndarray:
+        if value is None:
+            return default
+        a = np.asarray(value, dtype=float)
+        if a.ndim == 0:
+            a = np.full(n, float(a))
+        if a.shape != (n,) or not np.all(np.isfinite(a)) or np.any(a <= 0):
+            raise ValueError(f"{name}: expected {n} positive finite scale(s), got {value!r}")
+        return a.copy()
+
+    # ------------------------------------------------------------------ input checks
+    def _check_xy(
+        self, X: Any, y: Any, U: Any, *, first: bool
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Validate and normalise (X, U, y); returns contiguous X (n,dx), U (n,du), Y^T."""
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] < 1:
+            raise ValueError(f"X: expected shape (n_samples, n_features), got shape {X.shape}")
+        n = X.shape[0]
+        y = np.asarray(y, dtype=np.float64)
+        if y.ndim not in (1, 2) or y.shape[0] != n or (y.ndim == 2 and y.shape[1] < 1):
+            raise ValueError(f"y: expected shape ({n},) or ({n}, n_outputs), got shape {y.shape}")
+        if U is not None:
+            U = np.asarray(U, dtype=np.float64)
+            if U.ndim != 2 or U.shape[0] != n or U.shape[1] < 1:
+                raise ValueError(
+                    f"U: expected shape ({n}, n_regression_inputs), got shape {U.shape}"
+                )
+        if not first:
+            if X.shape[1] != self.n_features_in_:
+                raise ValueError(
+                    f"X: has {X.shape[1]} features, the model was trained with "
+                    f"{self.n_features_in_}"
+                )
+            nout = 1 if y.ndim == 1 else y.shape[1]
+            if nout != self.n_outputs_:
+                raise ValueError(
+                    f"y: has {nout} output(s), the model was trained with {self.n_outputs_}"
+                )
+            self._check_u(U, X)
+        for name, a in (("X", X), ("y", y), ("U", U)):
+            if a is not None and not np.isfinite(a).all():
+                bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
+                raise ValueError(f"{name}: non-finite value {a[bad]!r} at index {bad}")
+        return X, y, U
+
+    def _check_u(self, U: np.ndarray | None, X: np.ndarray) -> None:
+        if self.split_ and U is None:
+            raise ValueError("U: the model is in split mode (trained with U); U is required")
+        if not self.split_ and U is not None:
+            raise ValueError("U: the model was trained without U (standard mode); pass U=None")
+        if U is not None and U.shape[1] != self.n_regression_inputs_:
+            raise ValueError(
+                f"U: has {U.shape[1]} columns, the model was trained with "
+                f"{self.n_regression_inputs_}"
+            )
+
+    def _scaled(
+        self, X: np.ndarray, U: np.ndarray | None, y: np.ndarray | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        if self._unit_norms:
+            Xn = np.ascontiguousarray(X)
+            Un = Xn if U is None else np.ascontiguousarray(U)
+            Yt = None
+            if y is not None:
+                Yt = y.reshape(1, -1) if y.ndim == 1 else np.ascontiguousarray(y.T)
+            return Xn, Un, Yt
+        Xn = np.ascontiguousarray(X / self._norm_in)
+        Un = np.ascontiguousarray((X if U is None else U) / self._norm_u)
+        Yt = None
+        if y is not None:
+            Y2 = y.reshape(-1, 1) if y.ndim == 1 else y
+            Yt = np.ascontiguousarray((Y2 / self._norm_out).T)
+        return Xn, Un, Yt
+
+    # ------------------------------------------------------------------ training
+    def fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
+        """Batch training on a whole data set (discards any previous state).
+
+        RFs are allocated in one pass over the rows (paper 2.4 rule, metric ``init_D``),
+        then each RF's PPLS is run to convergence on its weighted moments (eq. B1).
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d_x)
+            Kernel inputs.
+        y : array_like, shape (n,) or (n, n_out)
+            Targets.
+        U : array_like, shape (n, d_u), optional
+            Regression inputs (split mode); ``None`` means ``U = X``.
+
+        Returns
+        -------
+        LWPPR
+            ``self``.
+        """
+        X, y, U = self._check_xy(X, y, U, first=True)
+        n, dx = X.shape
+        du = dx if U is None else U.shape[1]
+        n_out = 1 if y.ndim == 1 else y.shape[1]
+        self._init_model(dx, du, n_out, U is not None)
+        self._y1d = y.ndim == 1
+        Xn, Un, Yt = self._scaled(X, U, y)
+        P, M0 = self._P, self._M0
+        for o, rs in enumerate(self._sets):
+            Y = Yt[o]
+            rs.reserve(n)
+            rs.K = kr.allocate_batch(Xn, Un, Y, 0, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0)
+            K = rs.K
+            Wsum = np.zeros(K)
+            Usum = np.zeros((K, du))
+            Ysum = np.zeros(K)
+            Cuu = np.zeros((K, du, du))
+            Cuy = np.zeros((K, du))
+            Cyy = np.zeros(K)
+            Nd = np.zeros(K)
+            Wmat = np.empty((K, n)) if K * n <= 20_000_000 else np.empty((0, 0))
+            kr.batch_moments(
+                Xn, Un, Y, K, rs.C, rs.MM, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, Wmat
+            )
+            it = kr.em_moments(
+                K,
+                rs.V,
+                rs.S,
+                rs.CC,
+                P,
+                Wsum,
+                Usum,
+                Ysum,
+                Cuu,
+                Cuy,
+                Cyy,
+                Nd,
+                int(self.max_iter),
+                float(self.tol),
+            )
+            self.n_em_iter_ = max(self.n_em_iter_, int(it))
+            kr.loo_traces(Xn, Un, Y, K, rs.C, rs.MM, rs.V, rs.S, P, Wmat)
+            rs.S[:K, kr.S_LAM] = float(self.final_lambda)
+        return self
+
+    def partial_fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
+        """Streaming training: the paper's incremental algorithm, row by row.
+
+        Calling it once with many rows is exactly the same as calling it once per row.
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d_x)
+        y : array_like, shape (n,) or (n, n_out)
+        U : array_like, shape (n, d_u), optional
+            Regression inputs (split mode); must be given iff the model was started with
+            one.
+
+        Returns
+        -------
+        LWPPR
+            ``self``.
+        """
+        first = not hasattr(self, "_sets")
+        X, y, U = self._check_xy(X, y, U, first=first)
+        if first:
+            dx = X.shape[1]
+            du = dx if U is None else U.shape[1]
+            self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None)
+            self._y1d = y.ndim == 1
+        Xn, Un, Yt = self._scaled(X, U, y)
+        P, M0 = self._P, self._M0
+        n = Xn.shape[0]
+        for o, rs in enumerate(self._sets):
+            Y = Yt[o]
+            i = 0
+            while True:
+                i, rs.K = kr.partial_fit_rows(
+                    Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0
+                )
+                if i >= n:
+                    break
+                rs.reserve(rs.K + 1)
+        return self
+
+    # ------------------------------------------------------------------ prediction
+    def predict(
+        self, X: Any, U: Any = None, return_std: bool = False
+    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
+        """Predict (eq. 8), optionally with the predictive standard deviation (eq. P1).
+
+        Parameters
+        ----------
+        X : array_like, shape (n, d_x)
+        U : array_like, shape (n, d_u), optional
+            Required in split mode.
+        return_std : bool, default False
+
+        Returns
+        -------
+        y : ndarray, shape (n,) or (n, n_out)
+            Shape follows the training targets. 0 where no RF is active.
+        std : ndarray, same shape, only if ``return_std``
+            ``inf`` where no RF is active.
+        """
+        if not hasattr(self, "_sets"):
+            raise ValueError("X: cannot predict, the model has seen no data (call fit first)")
+        X = np.asarray(X, dtype=np.float64)
+        if X.ndim != 2 or X.shape[1] != self.n_features_in_:
+            raise ValueError(
+                f"X: expected shape (n_samples, {self.n_features_in_}), got shape {X.shape}"
+            )
+        if U is not None:
+            U = np.asarray(U, dtype=np.float64)
+            if U.ndim != 2 or U.shape[0] != X.shape[0]:
+                raise ValueError(
+                    f"U: expected shape ({X.shape[0]}, {self.n_regression_inputs_}), "
+                    f"got shape {U.shape}"
+                )
+        self._check_u(U, X)
+        if not np.isfinite(X).all():
+            bad = tuple(np.argwhere(~np.isfinite(X))[0].tolist())
+            raise ValueError(f"X: non-finite value {X[bad]!r} at index {bad}")
+        if U is not None and not np.isfinite(U).all():
+            bad = tuple(np.argwhere(~np.isfinite(U))[0].tolist())
+            raise ValueError(f"U: non-finite value {U[bad]!r} at index {bad}")
+        Xn, Un, _ = self._scaled(X, U, None)
+        n = Xn.shape[0]
+        n_out = self.n_outputs_
+        out = np.empty((n_out, n))
+        std = np.empty((n_out, n)) if return_std else np.empty((n_out, 0))
+        for o, rs in enumerate(self._sets):
+            kr.predict_rows(
+                Xn, Un, rs.K, rs.C, rs.MM, rs.V, rs.S, self._P, out[o], std[o], return_std
+            )
+        out *= self._norm_out[:, None]
+        if return_std:
+            std *= self._norm_out[:, None]
+        if self._y1d:
+            return (out[0], std[0]) if return_std else out[0]
+        return (out.T.copy(), std.T.copy()) if return_std else out.T.copy()
+
+    # ------------------------------------------------------------------ inspection
+    @property
+    def n_receptive_fields_(self) -> int | list[int]:
+        """Number of RFs: an int for one output, a list for several."""
+        if not hasattr(self, "_sets"):
+            raise AttributeError("n_receptive_fields_: the model has seen no data")
+        ks = [rs.K for rs in self._sets]
+        return ks[0] if len(ks) == 1 else ks
+
+    def local_models(self, output: int = 0) -> LocalModels:
+        """The trusted RFs of one output in raw units (see :class:`LocalModels`).
+
+        Parameters
+        ----------
+        output : int, default 0
+
+        Returns
+        -------
+        LocalModels
+        """
+        if not hasattr(self, "_sets"):
+            raise ValueError("output: the model has seen no data")
+        if not (isinstance(output, (int, np.integer)) and 0 <= output < self.n_outputs_):
+            raise ValueError(
+                f"output: expected an integer in [0, {self.n_outputs_}), got {output!r}"
+            )
+        rs = self._sets[output]
+        K = rs.K
+        keep = np.flatnonzero(rs.S[:K, kr.S_NDATA] > self._P[kr.P_MIN_DATA])
+        ni, nu, no = self._norm_in, self._norm_u, self._norm_out[output]
+        M = rs.MM[keep, kr.MM_M]
+        Dn = np.einsum("kri,krj->kij", M, M)
+        D = Dn / ni[None, :, None] / ni[None, None, :]
+        beta = rs.V[keep, kr.V_BETA] * no / nu[None, :]
+        if self.intercept:
+            b0 = rs.S[keep, kr.S_B0] * no
+            um = rs.V[keep, kr.V_UMEAN] * nu[None, :]
+        else:
+            b0 = np.zeros(len(keep))
+            um = np.zeros((len(keep), self.n_regression_inputs_))
+        return LocalModels(
+            centers=rs.C[keep] * ni[None, :],
+            D=D,
+            beta=beta,
+            b0=b0,
+            u_mean=um,
+            n_data=rs.S[keep, kr.S_NDATA].copy(),
+            w_cutoff=float(self.w_cutoff),
+        )
+
+    # ------------------------------------------------------------------ files
+    def write_group(self, group: h5py.Group) -> None:
+        """Write the whole model (parameters and training state) into an HDF5 group.
+
+        Parameters are attributes (arrays: datasets under ``params/``), the state of each
+        output is group ``output_<o>`` with datasets ``C, MM, V, S, CC`` (first K rows), so a
+        loaded model predicts and keeps training exactly as this one.
+
+        Parameters
+        ----------
+        group : h5py.Group
+            An empty group (or file root) open for writing.
+        """
+        pg = group.create_group("params")
+        for name in _PARAM_NAMES:
+            v = getattr(self, name)
+            if v is None:
+                pg.attrs[name + "_is_none"] = True
+            elif name in _ARRAY_PARAMS:
+                pg.create_dataset(name, data=np.asarray(v, dtype=float))
+            elif name in _BOOL_PARAMS:
+                pg.attrs[name] = bool(v)
+            elif name in _INT_PARAMS:
+                pg.attrs[name] = np.int64(v)
+            else:
+                pg.attrs[name] = float(v)
+        group.attrs["fitted"] = hasattr(self, "_sets")
+        if not hasattr(self, "_sets"):
+            return
+        group.attrs["n_features_in"] = np.int64(self.n_features_in_)
+        group.attrs["n_regression_inputs"] = np.int64(self.n_regression_inputs_)
+        group.attrs["n_outputs"] = np.int64(self.n_outputs_)
+        group.attrs["split"] = bool(self.split_)
+        group.attrs["y1d"] = bool(self._y1d)
+        group.attrs["n_em_iter"] = np.int64(self.n_em_iter_)
+        for o, rs in enumerate(self._sets):
+            g = group.create_group(f"output_{o}")
+            g.attrs["K"] = np.int64(rs.K)
+            for name in _RFSet.ARRAYS:
+                g.create_dataset(name, data=getattr(rs, name)[: rs.K])
+
+    @classmethod
+    def read_group(cls, group: h5py.Group) -> LWPPR:
+        """Rebuild a model written by :meth:`write_group`.
+
+        Raises
+        ------
+        FileFormatError
+            Naming the file, the field and the value.
+        """
+        label = _h5.file_label(group)
+        pg = _h5.require_group(group, "params")
+        params: dict[str, Any] = {}
+        for name in _PARAM_NAMES:
+            if name + "_is_none" in pg.attrs:
+                params[name] = None
+            elif name in _ARRAY_PARAMS:
+                a = _h5.read_array(pg, name)
+                params[name] = float(a) if a.ndim == 0 else a
+            elif name in _BOOL_PARAMS:
+                params[name] = _h5.read_scalar(pg, name, bool)
+            elif name in _INT_PARAMS:
+                params[name] = _h5.read_scalar(pg, name, int)
+            else:
+                params[name] = _h5.read_scalar(pg, name, float)
+        model = cls(**params)
+        if not _h5.read_scalar(group, "fitted", bool):
+            return model
+        dx = _h5.read_scalar(group, "n_features_in", int)
+        du = _h5.read_scalar(group, "n_regression_inputs", int)
+        n_out = _h5.read_scalar(group, "n_outputs", int)
+        if dx < 1 or du < 1 or n_out < 1:
+            raise _h5.FileFormatError(
+                f"{label}: {group.name} has dimensions d_x={dx}, d_u={du}, n_out={n_out}"
+            )
+        try:
+            model._init_model(dx, du, n_out, _h5.read_scalar(group, "split", bool))
+        except ValueError as exc:
+            raise _h5.FileFormatError(f"{label}: {group.name}/params: {exc}") from None
+        model._y1d = _h5.read_scalar(group, "y1d", bool)
+        model.n_em_iter_ = _h5.read_scalar(group, "n_em_iter", int)
+        for o, rs in enumerate(model._sets):
+            g = _h5.require_group(group, f"output_{o}")
+            K = _h5.read_scalar(g, "K", int)
+            if K < 0:
+                raise _h5.FileFormatError(f"{label}: attribute {g.name}@K is {K}, expected >= 0")
+            C = _h5.read_array(g, "C", shape=(K, dx))
+            MM = _h5.read_array(g, "MM", shape=(K, 4, dx, dx))
+            V = _h5.read_array(g, "V", shape=(K, kr.NV, du))
+            S = _h5.read_array(g, "S", shape=(K, kr.NS))
+            CC = _h5.read_array(g, "CC", shape=(K, du, du))
+            rs.reserve(max(K, 1))
+            rs.C[:K], rs.MM[:K], rs.V[:K], rs.S[:K], rs.CC[:K] = C, MM, V, S, CC
+            rs.K = K
+        return model
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Save to an HDF5 file of kind ``lwppr`` (written atomically).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+        """
+        with _h5.atomic_write(path, "lwppr", LWPPR_SCHEMA_VERSION) as f:
+            self.write_group(f)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> LWPPR:
+        """Load a model saved by :meth:`save`.
+
+        Raises
+        ------
+        FileFormatError
+            If the file is missing, of another kind, or inconsistent.
+        """
+        with _h5.open_for_reading(path, "lwppr", (LWPPR_SCHEMA_VERSION,)) as f:
+            return cls.read_group(f)
+
+
+# ---------------------------------------------------------------------- pure functions
+def metric_cost_and_gradient(
+    M: np.ndarray,
+    c: np.ndarray,
+    X: np.ndarray,
+    U: np.ndarray,
+    y: np.ndarray,
+    *,
+    beta: np.ndarray,
+    u_mean: np.ndarray | None = None,
+    b0: float = 0.0,
+    penalty: float = 0.0,
+    diag_only: bool = True,
+) -> tuple[float, np.ndarray]:
+    """Batch distance-metric cost J(M) of one RF (eq. D1) and its gradient (D3-D5).
+
+    The local model (``beta``, ``u_mean``, ``b0``) is held fixed; ``W`` and ``SS`` are
+    recomputed from the weights ``w_i(M)``. This is the cost whose per-sample gradient
+    :func:`dmp_lwppr._lwppr_kernels.update_rf` follows.
+
+    Parameters
+    ----------
+    M : ndarray, shape (d_x, d_x)
+        Upper-triangular metric factor (normalised units).
+    c : ndarray, shape (d_x,)
+        Centre.
+    X : ndarray, shape (n, d_x)
+        Kernel inputs.
+    U : ndarray, shape (n, d_u)
+        Regression inputs.
+    y : ndarray, shape (n,)
+        Targets.
+    beta : ndarray, shape (d_u,)
+    u_mean : ndarray, shape (d_u,), optional
+        Centre of the local model; ``None`` means no intercept (``b0`` ignored).
+    b0 : float
+    penalty : float
+        ``gamma``.
+    diag_only : bool
+        Gradient only on the diagonal of ``M`` (else on its upper triangle).
+
+    Returns
+    -------
+    J : float
+    dJ_dM : ndarray, shape (d_x, d_x)
+        Zero below the diagonal (and off it when ``diag_only``).
+    """
+    M = np.asarray(M, float)
+    dxv = np.asarray(X, float) - np.asarray(c, float)
+    a = dxv @ M.T  # (n, d_x): a_i = M dx_i
+    w = np.exp(-0.5 * np.sum(a * a, axis=1))
+    intercept = u_mean is not None
+    ut = U - (u_mean if intercept else 0.0)
+    e = y - (b0 if intercept else 0.0) - ut @ beta
+    W = w.sum()
+    SS = (w[:, None] * ut * ut).sum(axis=0)
+    h = ut * ut @ (1.0 / SS) + (1.0 / W if intercept else 0.0)
+    q = 1.0 / (1.0 - w * h)
+    E = np.sum(w * e * e * q * q)
+    D = M.T @ M
+    J = E / W + penalty * np.sum(D * D)
+    E3 = np.sum(w * w * e * e * q**3)
+    R = (w * w * e * e * q**3) @ (ut * ut)
+    dJdw = -E / W**2 + e * e * q**3 * (1.0 + w * h) / W
+    corr = ut * ut @ (R / SS**2) + (E3 / W**2 if intercept else 0.0)
+    dJdw = dJdw - 2.0 * corr / W
+    # dw_i/dM_rl = -w_i a_ir dx_il
+    G = -np.einsum("i,ir,il->rl", dJdw * w, a, dxv) + 4.0 * penalty * (M @ D)
+    mask = np.eye(M.shape[0]) if diag_only else np.triu(np.ones_like(M))
+    return float(J), G * mask
