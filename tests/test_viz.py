@@ -516,16 +516,131 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
         "auto",
         "--hide-welcome-screen",
     ]
-    res = subprocess.run(cmd, env=env, capture_output=True, timeout=90, stdin=subprocess.DEVNULL)
-    assert res.returncode == 0, res.stderr.decode(errors="replace")[-2000:]
-    img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    # The headless viewer takes its screenshot after a few frames; on a slow software
+    # rasteriser the data may still be streaming in, so up to three shots are taken.
+    for _attempt in range(3):
+        res = subprocess.run(
+            cmd, env=env, capture_output=True, timeout=90, stdin=subprocess.DEVNULL
+        )
+        assert res.returncode == 0, res.stderr.decode(errors="replace")[-2000:]
+        img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+        r, g, b = img[..., 0], img[..., 1], img[..., 2]
+        red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)
+        if red.sum() > 200:
+            break
     assert img.shape[0] >= 600 and img.shape[1] >= 800
     assert img.var() > 100.0, "screenshot is blank"
-    r, g, b = img[..., 0], img[..., 1], img[..., 2]
-    red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)
     assert red.sum() > 200, f"the red box is not drawn ({red.sum()} red pixels)"
 
 
 def test_rerun_executable_is_the_sdk_viewer():
     res = subprocess.run([rerun_executable(), "--version"], capture_output=True, timeout=30)
     assert res.returncode == 0 and rr.__version__ in res.stdout.decode(), res.stdout
+
+
+# --------------------------------------------------------------------------- real parts
+@pytest.fixture(scope="module")
+def fitted():
+    """A real Demonstration and the Primitive fitted to it (two joints)."""
+    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.recording import Demonstration
+
+    t = 0.5 + np.linspace(0.0, 1.0, 201)
+    tau = (t - t[0]) / (t[-1] - t[0])
+    Y = np.stack([0.8 * (10 * tau**3 - 15 * tau**4 + 6 * tau**5), 0.3 * np.sin(np.pi * tau)], 1)
+    demo = Demonstration(t, Y, joint_names=["r_shoulder", "r elbow"], name="swing")
+    return demo, Primitive.fit(demo.t, demo.positions, joint_names=list(demo.joint_names))
+
+
+def test_real_primitive_recording(tmp_path, fitted):
+    demo, prim = fitted
+    goal = prim.rollout(goal=prim.goal + 0.2)
+    logged = read_rrd(
+        write_recording(
+            tmp_path / "p.rrd", demonstration=demo, primitive=prim, rollouts={"goal+0.2": goal}
+        )  # fmt: skip
+    )
+    repro = prim.rollout()
+    targets = prim.learning_targets(demo.t, demo.positions)
+    for j, name in enumerate(prim.joint_names):
+        jp = esc(name)
+        np.testing.assert_array_equal(
+            scalars(logged, f"/joints/{jp}/reproduction")[1], repro.y[:, j]
+        )
+        np.testing.assert_array_equal(
+            scalars(logged, f"/joints/{jp}/{esc('goal+0.2')}")[1], goal.y[:, j]
+        )
+        np.testing.assert_array_equal(
+            scalars(logged, f"/canonical/x/{jp}")[1], repro.states["x"][:, j]
+        )
+        tt, ft = scalars(logged, f"/canonical/f/{jp}/target")
+        np.testing.assert_array_equal(tt, ns(demo.t - demo.t[0]))
+        np.testing.assert_array_equal(ft, targets["f_target"][:, j])
+        lm = prim.regressors[j].local_models()
+        order = np.argsort(lm.centers[:, 0])
+        bars = logged[f"/lwppr/{jp}/centers"].static["BarChart:values"][0]["buffer"]
+        np.testing.assert_array_equal(bars, lm.centers[order, 0])
+        w = np.array(logged[f"/lwppr/{jp}/activation"].rows["Scalars:scalars"])
+        c, d = lm.centers[order, 0], lm.D[order, 0, 0]
+        s = repro.states["s"][:, j]
+        np.testing.assert_allclose(w, np.exp(-0.5 * d * (s[:, None] - c) ** 2), rtol=1e-12)
+    np.testing.assert_array_equal(scalars(logged, "/canonical/s")[1], repro.states["s"][:, 0])
+
+
+def test_view_file_demonstration_and_primitive(tmp_path, fitted):
+    demo, prim = fitted
+    demo.save(tmp_path / "demo.h5")
+    prim.save(tmp_path / "prim.h5")
+    logged = read_rrd(view_file(tmp_path / "demo.h5", tmp_path / "demo view.rrd"))
+    np.testing.assert_array_equal(scalars(logged, f"/joints/{esc('r elbow')}/demonstration")[1],
+                                  demo.positions[:, 1])  # fmt: skip
+    logged = read_rrd(view_file(tmp_path / "prim.h5"))
+    loaded = type(prim).load(tmp_path / "prim.h5")
+    np.testing.assert_array_equal(scalars(logged, "/joints/r_shoulder/reproduction")[1],
+                                  loaded.rollout().y[:, 0])  # fmt: skip
+    assert "/lwppr/r_shoulder/activation" in logged
+
+
+def test_scene_from_sim_result_on_the_humanoid(tmp_path):
+    from types import SimpleNamespace
+
+    from dmp_lwppr.sim import load_humanoid
+
+    model = load_humanoid()
+    n = 25
+    t = np.arange(n) * 0.01
+    qpos = np.repeat(model.qpos0[None, :], n, axis=0)
+    racket, ball = np.random.default_rng(0).normal(size=(2, n, 3))
+    contact = SimpleNamespace(time=0.1, point=np.array([1.0, 2.0, 3.0]))
+    result = SimpleNamespace(t=t, qpos=qpos, racket_pos=racket, ball_pos=ball, contact=contact)
+    scene = SceneReplay.from_sim(result, model, label="sim")
+    logged = read_rrd(write_recording(tmp_path / "h.rrd", scene=scene))
+    np.testing.assert_allclose(
+        logged["/world/sim/paths/racket"].static["LineStrips3D:strips"][0], racket, rtol=1e-6
+    )
+    np.testing.assert_allclose(
+        np.array(logged["/world/sim/paths/ball/now"].rows["Points3D:positions"]).reshape(-1, 3),
+        ball,
+        rtol=1e-6,
+    )
+    assert logged["/world/sim/contact"].times["Points3D:positions"].tolist() == [100_000_000]
+    n_geoms = sum(
+        1
+        for p, e in logged.items()
+        if p.startswith("/world/sim/bodies/")
+        and any(
+            c.split(":")[0] in ("Boxes3D", "Capsules3D", "Ellipsoids3D", "Cylinders3D", "Mesh3D")
+            for c in e.static
+        )
+    )
+    assert n_geoms == model.ngeom
+    # every moving body has one pose per frame, equal to mj_kinematics at qpos0
+    data = mujoco.MjData(model)
+    mujoco.mj_kinematics(model, data)
+    for b in range(1, model.nbody):
+        name = esc(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b))
+        rows = np.array(
+            logged[f"/world/sim/bodies/{name}"].rows["Transform3D:translation"]
+        ).reshape(-1, 3)
+        assert rows.shape == (n, 3)
+        np.testing.assert_allclose(rows, np.tile(data.xpos[b], (n, 1)), atol=1e-6)

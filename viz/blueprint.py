@@ -39,6 +39,7 @@ def default_blueprint(
     has_phase: bool = False,
     f_joints: Sequence[str] = (),
     lwppr_joints: Sequence[str] = (),
+    active_tab: str | None = None,
 ) -> rrb.Blueprint:
     """Build the layout for a recording.
 
@@ -56,6 +57,9 @@ def default_blueprint(
         Joints with forcing-term series.
     lwppr_joints : sequence of str
         Joints with receptive fields under ``/lwppr``.
+    active_tab : str, optional
+        Name of the tab shown first (``scene``, ``joints``, ``velocities``,
+        ``canonical``, ``lwppr``); default the first one.
 
     Returns
     -------
@@ -104,10 +108,18 @@ def default_blueprint(
             columns.append(
                 rrb.Vertical(
                     rrb.Spatial2DView(name=f"{j} fields w(s)", origin=f"{root}/fields"),
-                    rrb.TimeSeriesView(name=f"{j} activation", origin=f"{root}/activation"),
+                    rrb.TimeSeriesView(
+                        name=f"{j} activation",
+                        origin=f"{root}/activation",
+                        axis_y=rrb.ScalarAxis(range=(0.0, 1.05)),
+                    ),
                     rrb.BarChartView(name=f"{j} slopes", origin=f"{root}/slopes"),
                     name=j,
                 )
             )
         tabs.append(rrb.Tabs(*columns, name="lwppr"))
-    return rrb.Blueprint(rrb.Tabs(*tabs), collapse_panels=True)
+    names = [t.name for t in tabs]
+    if active_tab is not None and active_tab not in names:
+        raise ValueError(f"active_tab: {active_tab!r} is not one of the tabs {names}")
+    index = None if active_tab is None else names.index(active_tab)
+    return rrb.Blueprint(rrb.Tabs(*tabs, active_tab=index), collapse_panels=True)

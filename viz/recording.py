@@ -93,6 +93,7 @@ def write_recording(
     rollouts: Mapping[str, Any] | None = None,
     scene: SceneReplay | Sequence[SceneReplay] | None = None,
     application_id: str = "dmp_lwppr",
+    active_tab: str | None = None,
 ) -> Path:
     """Write a rerun recording of a demonstration, a primitive, its rollouts and a scene.
 
@@ -116,6 +117,9 @@ def write_recording(
         MuJoCo replays shown under ``/world/<label>``.
     application_id : str
         rerun application id.
+    active_tab : str, optional
+        Tab of the default blueprint shown first (``scene``, ``joints``, ``velocities``,
+        ``canonical``, ``lwppr``); default the first tab (``scene`` when there is one).
 
     Returns
     -------
@@ -179,6 +183,7 @@ def write_recording(
             demonstration=demonstration,
             primitive=primitive,
             scenes=scenes,
+            active_tab=active_tab,
         )
         os.replace(tmp, out)
     except BaseException:
@@ -199,6 +204,7 @@ def _log_everything(
     demonstration: Any | None,
     primitive: Any | None,
     scenes: list[SceneReplay],
+    active_tab: str | None,
 ) -> None:
     joints = _unique([j for s in series for j in s.joint_names])
     canonical_joints: list[str] = []
@@ -234,6 +240,7 @@ def _log_everything(
         has_phase=has_phase,
         f_joints=f_joints,
         lwppr_joints=lwppr_joints,
+        active_tab=active_tab,
     )
     rec = rr.RecordingStream(application_id)
     try:
@@ -320,7 +327,7 @@ def view_file(
         Also open the rerun viewer on the recording (needs a display; its local server
         is bound to 127.0.0.1).
     name : str, optional
-        For a file of several demonstrations: which one (default: the first).
+        For a file of several demonstrations: which one (default: the first one).
 
     Returns
     -------
@@ -344,9 +351,13 @@ def view_file(
     kind, _ = _h5.peek_kind(in_h5)
     out = Path(out_rrd) if out_rrd is not None else Path(in_h5).with_suffix(".rrd")
     if kind == "demonstration":
-        from dmp_lwppr.recording import Demonstration
+        from dmp_lwppr.recording import Demonstration, load_demonstrations
 
-        write_recording(out, demonstration=Demonstration.load(in_h5, name=name))
+        if name is None:
+            demo = load_demonstrations(in_h5)[0]
+        else:
+            demo = Demonstration.load(in_h5, name=name)
+        write_recording(out, demonstration=demo)
     elif kind == "primitive":
         from dmp_lwppr.primitive import Primitive
 

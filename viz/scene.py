@@ -135,6 +135,43 @@ class SceneReplay:
         if not str(self.label):
             raise ValueError("label: must be a non-empty string")
 
+    @classmethod
+    def from_sim(
+        cls, result: Any, model: mujoco.MjModel | None = None, *, label: str = "replay"
+    ) -> SceneReplay:
+        """Build a replay from a ``dmp_lwppr.sim.SimResult``.
+
+        Parameters
+        ----------
+        result : SimResult
+            Uses ``t (T,)``, ``qpos (T, nq)``, ``racket_pos`` and ``ball_pos`` (T, 3),
+            traced as ``"racket"`` and ``"ball"``, and ``contact`` (``time``, ``point``)
+            if any.
+        model : mujoco.MjModel, optional
+            The simulated model; default ``dmp_lwppr.sim.load_humanoid()``.
+        label : str
+            Name of the replay (``/world/<label>``).
+        """
+        if model is None:
+            from dmp_lwppr.sim import load_humanoid
+
+            model = load_humanoid()
+        points = {}
+        for name, attr in (("racket", "racket_pos"), ("ball", "ball_pos")):
+            value = getattr(result, attr, None)
+            if value is not None:
+                points[name] = value
+        contact = getattr(result, "contact", None)
+        return cls(
+            model=model,
+            t=result.t,
+            qpos=result.qpos,
+            point_paths=points,
+            contact_point=None if contact is None else contact.point,
+            contact_time=None if contact is None else contact.time,
+            label=label,
+        )
+
 
 @dataclass
 class Kinematics:
@@ -369,6 +406,7 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
     kin = forward_kinematics(model, scene.qpos)
     bodies = body_entity_names(model)
     time_col = time_column(timeline, scene.t)
+    rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for b in range(1, model.nbody):
         rec.send_columns(
             f"{root}/bodies/{bodies[b]}",
