@@ -2,16 +2,21 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import os
 import shutil
 import subprocess
 import sys
+import tempfile
 import types
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from dmp_lwppr import cli
 from dmp_lwppr.recording import Demonstration
@@ -555,3 +560,51 @@ def test_end_to_end_through_the_console_script(tmp_path):
 
     roll = Trajectory.load(tmp_path / "roll.h5")
     assert roll.goal[0] == 1.1 and roll.joint_names == ("shoulder", "elbow", "wrist")
+
+
+# ----------------------------------------------------------------------------------------
+# info on corrupted files of every kind (property-based)
+# ----------------------------------------------------------------------------------------
+
+_KINDS = ("demo.h5", "prim.h5", "roll.h5", "model.h5")
+
+
+@pytest.fixture(scope="module")
+def every_kind(fitted):
+    from dmp_lwppr.primitive import Primitive
+
+    prim = Primitive.load(fitted / "prim.h5")
+    prim.rollout().save(fitted / "roll.h5")
+    prim.regressors[0].save(fitted / "model.h5")
+    return {name: (fitted / name).read_bytes() for name in _KINDS}
+
+
+def _required_datasets(data: bytes) -> list[str]:
+    """Datasets of a valid file whose removal must make it invalid (optional ones left out)."""
+    out: list[str] = []
+    with h5py.File(io.BytesIO(data), "r") as f:
+        f.visititems(lambda n, o: out.append(n) if isinstance(o, h5py.Dataset) else None)
+    optional = ("velocities", "goal", "start", "states/", "amplitude")
+    return [
+        n for n in out if not any(n == o or n.startswith(o) or n.endswith(o) for o in optional)
+    ]
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(_KINDS), fraction=st.floats(0.0, 0.999), pick=st.integers(0, 10**6))
+def test_info_on_corrupted_files_is_one_line(every_kind, kind, fraction, pick):
+    data = every_kind[kind]
+    with tempfile.TemporaryDirectory() as tmp:
+        cut = Path(tmp) / f"cut_{kind}"
+        cut.write_bytes(data[: int(fraction * len(data))])
+        gone = Path(tmp) / f"gone_{kind}"
+        gone.write_bytes(data)
+        required = _required_datasets(data)
+        with h5py.File(gone, "r+") as f:
+            del f[required[pick % len(required)]]
+        for path in (cut, gone):
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                code = cli.main(["info", str(path)])
+            assert code == 2, (path.name, required[pick % len(required)])
+            assert_user_error(code, err.getvalue(), path.name)
