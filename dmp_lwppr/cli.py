@@ -169,6 +169,13 @@ def _joint_list(text: str) -> list[str]:
 # ----------------------------------------------------------------------------------------
 
 
+def _default_file_mode() -> int:
+    """``0o666`` less the process umask: the mode ``open()`` would give a new file."""
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
+
+
 class _Outputs:
     """Stage a command's outputs so that they appear all together, or not at all.
 
@@ -220,13 +227,18 @@ class _Outputs:
         for stage, dest in self._staged:
             if not stage.exists():
                 raise RuntimeError(f"{dest}: the writer did not produce {stage}")
+        mode = _default_file_mode()
         for stage, dest in self._staged:
             if stage.is_dir():
                 dest.mkdir(exist_ok=True)
                 for item in sorted(stage.iterdir()):
+                    if item.is_file():
+                        os.chmod(item, mode)
                     os.replace(item, dest / item.name)
                 stage.rmdir()
             else:
+                # writers using temporary files leave them 0600; give the usual permissions
+                os.chmod(stage, mode)
                 os.replace(stage, dest)
         self._staged.clear()
 

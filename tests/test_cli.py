@@ -105,6 +105,17 @@ def test_record_csv_with_selection_trim_resample(tmp_path, capsys):
     assert d.source == "swing.csv"
 
 
+def test_outputs_get_the_usual_permissions(tmp_path, capsys):
+    src = write_csv(tmp_path / "swing.csv")
+    old = os.umask(0o027)
+    try:
+        code, _, err = run(["record", "--csv", src, "-o", tmp_path / "d.h5"], capsys)
+    finally:
+        os.umask(old)
+    assert code == 0, err
+    assert (tmp_path / "d.h5").stat().st_mode & 0o777 == 0o640
+
+
 def test_record_npz_and_h5_and_units(tmp_path, capsys):
     t, y = swing()
     np.savez(tmp_path / "r.npz", t=t, positions=y, joint_names=np.array(["a", "b", "c"]))
