@@ -13,7 +13,7 @@ import pyarrow as pa
 import pytest
 import rerun as rr
 from dmp_lwppr.viz import SceneReplay, rerun_executable, view_file, write_recording
-from dmp_lwppr.viz.scene import geom_shape, hfield_mesh, mesh_vertex_normals
+from dmp_lwppr.viz.scene import geom_shape, hfield_mesh, hidden_geom_paths, mesh_vertex_normals
 from rerun.chunk import RrdReader
 
 from dmp_lwppr.trajectory import Trajectory
@@ -335,9 +335,12 @@ MJCF = """
   <asset>
     <mesh name="tet" vertex="0 0 0  0.1 0 0  0 0.1 0  0 0 0.1"/>
     <hfield name="hf" nrow="3" ncol="4" size="0.5 0.4 0.1 0.05"/>
+    <texture name="grid" type="2d" builtin="checker" rgb1="0.2 0.4 0.6" rgb2="0.2 0.4 0.6"
+             width="8" height="8"/>
+    <material name="floor" texture="grid" rgba="1 0.5 1 1"/>
   </asset>
   <worldbody>
-    <geom name="floor" type="plane" size="1.5 1.5 0.1" rgba="0.5 0.5 0.5 1"/>
+    <geom name="floor" type="plane" size="1.5 1.5 0.1" material="floor"/>
     <geom name="terrain" type="hfield" hfield="hf" pos="2 0 0"/>
     <body name="arm" pos="0 0 1">
       <joint name="hinge" type="hinge" axis="0 0 1"/>
@@ -348,6 +351,7 @@ MJCF = """
       <geom name="ellipsoid" type="ellipsoid" size="0.1 0.05 0.02" pos="-0.5 0 0"/>
       <geom name="tet" type="mesh" mesh="tet" pos="0 0 0.4"/>
       <site name="tip" pos="1 0 0"/>
+      <geom name="collision" type="box" size="0.3 0.3 0.3" group="3"/>
     </body>
     <body name="ball" pos="0 0 2"><freejoint/><geom type="sphere" size="0.03"/></body>
   </worldbody>
@@ -379,8 +383,21 @@ def make_scene(n: int = 40) -> tuple[SceneReplay, np.ndarray]:
 
 def test_scene_logs_every_geom_type_and_poses(tmp_path):
     scene, theta = make_scene()
-    logged = read_rrd(write_recording(tmp_path / "s.rrd", scene=scene))
+    out = write_recording(tmp_path / "s.rrd", scene=scene)
+    logged = read_rrd(out)
     root = "/world/replay/bodies"
+    # the default blueprint hides the group-3 geom in the 3-D view and aims its camera
+    reader = RrdReader(out)
+    hidden, eyes = [], []
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        if "EntityBehavior:visible" in rb.schema.names:
+            if rb.column("EntityBehavior:visible").to_pylist() == [[False]]:
+                hidden.append(chunk.entity_path)
+        if "EyeControls3D:look_target" in rb.schema.names:
+            eyes.append(rb.column("EyeControls3D:look_target").to_pylist()[0][0])
+    assert [h.split("/overrides")[1] for h in hidden] == [f"{root}/arm/collision/visualizers"]
+    assert len(eyes) == 1 and np.all(np.isfinite(eyes[0]))
     expected = {
         f"{root}/world/floor": "Boxes3D",
         f"{root}/world/terrain": "Mesh3D",
@@ -390,7 +407,8 @@ def test_scene_logs_every_geom_type_and_poses(tmp_path):
         f"{root}/arm/cylinder": "Cylinders3D",
         f"{root}/arm/ellipsoid": "Ellipsoids3D",
         f"{root}/arm/tet": "Mesh3D",
-        f"{root}/ball/geom8": "Ellipsoids3D",
+        f"{root}/arm/collision": "Boxes3D",
+        f"{root}/ball/geom9": "Ellipsoids3D",
     }
     for path, archetype in expected.items():
         comps = logged[path].static
@@ -417,6 +435,9 @@ def test_scene_logs_every_geom_type_and_poses(tmp_path):
         st[f"{root}/arm/ellipsoid"]["Ellipsoids3D:half_sizes"], [[0.1, 0.05, 0.02]], rtol=1e-6
     )
     floor = st[f"{root}/world/floor"]
+    # a textured material: its rgba times the texture's mean colour
+    assert floor["Boxes3D:colors"] == [(51 << 24) | (51 << 16) | (153 << 8) | 255]
+    assert hidden_geom_paths(scene) == [f"{root}/arm/collision"]  # group 3: hidden by default
     hs = np.array(floor["Boxes3D:half_sizes"][0])
     np.testing.assert_allclose(hs[:2], [1.5, 1.5])
     np.testing.assert_allclose(

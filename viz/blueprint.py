@@ -40,6 +40,8 @@ def default_blueprint(
     f_joints: Sequence[str] = (),
     lwppr_joints: Sequence[str] = (),
     active_tab: str | None = None,
+    eye: tuple[Sequence[float], Sequence[float]] | None = None,
+    hidden: Sequence[str] = (),
 ) -> rrb.Blueprint:
     """Build the layout for a recording.
 
@@ -60,6 +62,10 @@ def default_blueprint(
     active_tab : str, optional
         Name of the tab shown first (``scene``, ``joints``, ``velocities``,
         ``canonical``, ``lwppr``); default the first one.
+    eye : (position, look_target), optional
+        Initial camera of the 3-D view (metres, world frame, z up).
+    hidden : sequence of str
+        Entity paths hidden in the 3-D view (still in the recording).
 
     Returns
     -------
@@ -68,7 +74,19 @@ def default_blueprint(
     tabs: list[rrb.Container] = []
     joint_views = [_joint_view(j) for j in joints]
     if has_scene:
-        scene = rrb.Spatial3DView(name="scene", origin="/world")
+        controls = None
+        if eye is not None:
+            controls = rrb.EyeControls3D(
+                position=tuple(map(float, eye[0])),
+                look_target=tuple(map(float, eye[1])),
+                eye_up=(0.0, 0.0, 1.0),
+            )
+        scene = rrb.Spatial3DView(
+            name="scene",
+            origin="/world",
+            eye_controls=controls,
+            overrides={path: rrb.EntityBehavior(visible=False) for path in hidden},
+        )
         if joint_views:
             tabs.append(
                 rrb.Horizontal(

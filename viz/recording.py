@@ -22,7 +22,7 @@ import rerun as rr
 
 from . import series as _series
 from .blueprint import default_blueprint
-from .scene import SceneReplay, log_scene, validate_scenes
+from .scene import SceneReplay, hidden_geom_paths, log_scene, scene_focus, validate_scenes
 
 TIMELINE = "time"
 REPRODUCTION = "reproduction"
@@ -241,6 +241,8 @@ def _log_everything(
         f_joints=f_joints,
         lwppr_joints=lwppr_joints,
         active_tab=active_tab,
+        eye=scene_focus(scenes) if scenes else None,
+        hidden=[path for sc in scenes for path in hidden_geom_paths(sc)],
     )
     rec = rr.RecordingStream(application_id)
     try:

@@ -277,11 +277,33 @@ def hfield_mesh(model: mujoco.MjModel, hfield_id: int) -> tuple[np.ndarray, np.n
     return vertices, faces.astype(np.uint32)
 
 
+def _texture_mean_rgb(model: mujoco.MjModel, tex: int) -> np.ndarray:
+    adr = int(model.tex_adr[tex])
+    nch = int(model.tex_nchannel[tex])
+    n = int(model.tex_width[tex]) * int(model.tex_height[tex]) * nch
+    pixels = np.asarray(model.tex_data[adr : adr + n], dtype=float).reshape(-1, nch)
+    if nch < 3:
+        return np.repeat(pixels[:, :1].mean(axis=0), 3) / 255.0
+    return pixels[:, :3].mean(axis=0) / 255.0
+
+
 def geom_rgba(model: mujoco.MjModel, geom_id: int) -> np.ndarray:
-    """Colour of a geom as uint8 RGBA (the material's colour if it has one)."""
+    """Colour of a geom as uint8 RGBA.
+
+    The geom's ``rgba``, or, if it has a material, the material's ``rgba`` times the mean
+    colour of the material's RGB texture (rerun gets one flat colour per geom).
+    """
     mat = int(model.geom_matid[geom_id])
-    rgba = model.mat_rgba[mat] if mat >= 0 else model.geom_rgba[geom_id]
-    return np.clip(np.round(np.asarray(rgba) * 255.0), 0, 255).astype(np.uint8)
+    if mat < 0:
+        rgba = np.asarray(model.geom_rgba[geom_id], dtype=float)
+    else:
+        rgba = np.array(model.mat_rgba[mat], dtype=float)
+        texid = np.atleast_1d(model.mat_texid[mat])
+        role = int(mujoco.mjtTextureRole.mjTEXROLE_RGB) if texid.shape[0] > 1 else 0
+        tex = int(texid[role])
+        if tex >= 0:
+            rgba[:3] *= _texture_mean_rgb(model, tex)
+    return np.clip(np.round(rgba * 255.0), 0, 255).astype(np.uint8)
 
 
 def geom_type_name(model: mujoco.MjModel, geom_id: int) -> str:
@@ -395,6 +417,58 @@ def traced_paths(scene: SceneReplay, kin: Kinematics) -> dict[str, np.ndarray]:
     return paths
 
 
+#: Geom groups MuJoCo's viewer shows by default (``mjVisOption.geomgroup``).
+VISIBLE_GROUPS = (0, 1, 2)
+
+
+def geom_entity_path(scene: SceneReplay, geom_id: int, bodies: list[str] | None = None) -> str:
+    """Entity path of one geom: ``/world/<label>/bodies/<body>/<geom>``.
+
+    ``bodies`` is :func:`body_entity_names` of the model, if already computed.
+    """
+    model = scene.model
+    bodies = body_entity_names(model) if bodies is None else bodies
+    body = bodies[int(model.geom_bodyid[geom_id])]
+    return f"{scene_root(scene)}/bodies/{body}/{geom_entity_name(model, geom_id)}"
+
+
+def hidden_geom_paths(scene: SceneReplay) -> list[str]:
+    """Geoms MuJoCo does not draw by default (group not in :data:`VISIBLE_GROUPS`, or
+    fully transparent): they are logged, and hidden in the default blueprint."""
+    model = scene.model
+    bodies = body_entity_names(model)
+    return [
+        geom_entity_path(scene, g, bodies)
+        for g in range(model.ngeom)
+        if int(model.geom_group[g]) not in VISIBLE_GROUPS or geom_rgba(model, g)[3] == 0
+    ]
+
+
+def scene_focus(
+    scenes: Sequence[SceneReplay], *, max_frames: int = 50
+) -> tuple[np.ndarray, np.ndarray]:
+    """A default camera for the 3-D view: ``(eye position, look target)``, metres.
+
+    The target is the median position of the moving bodies (and traced points) over at
+    most ``max_frames`` evenly spaced frames; the eye looks at it from the ``+x, -y``
+    side, 30 degrees up, from 2.5 times their spread (10th-90th percentile; at least 1.5 m).
+    """
+    points = []
+    for sc in scenes:
+        idx = np.unique(np.linspace(0, len(sc.t) - 1, min(max_frames, len(sc.t))).astype(int))
+        kin = forward_kinematics(sc.model, sc.qpos[idx])
+        points.append(kin.xpos[:, 1:].reshape(-1, 3))
+        points.extend(p[idx] for p in sc.point_paths.values())
+    pts = np.concatenate(points) if points else np.zeros((1, 3))
+    if pts.shape[0] == 0:
+        pts = np.zeros((1, 3))
+    target = np.median(pts, axis=0)
+    lo, hi = np.percentile(pts, [10, 90], axis=0)
+    distance = max(1.5, 2.5 * float(np.max(hi - lo)))
+    direction = np.array([np.cos(np.pi / 6) / np.sqrt(2), -np.cos(np.pi / 6) / np.sqrt(2), 0.5])
+    return target + distance * direction, target
+
+
 def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "time") -> None:
     """Send one :class:`SceneReplay` to ``rec`` (layout in the module docstring).
 
@@ -424,7 +498,7 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
                 stacklevel=2,
             )
             continue
-        path = f"{root}/bodies/{bodies[int(model.geom_bodyid[g])]}/{geom_entity_name(model, g)}"
+        path = geom_entity_path(scene, g, bodies)
         rec.log(
             path,
             rr.Transform3D(
