@@ -162,7 +162,7 @@ class Demonstration:
     joint_names : sequence of str, length J
         Unique, non-empty joint names (no ``,``, ``=`` or ``/``: the command line uses them
         as separators).
-    units : str or sequence of str, default "rad"
+    units : str or sequence of str, default "rad", keyword-only (as every parameter after it)
         ``"rad"`` or ``"m"`` per joint; a single string applies to every joint.
     source : str, default ""
         Where the recording came from (a file name, ``"teacher:forehand"``...).
@@ -188,6 +188,7 @@ class Demonstration:
         t: Any,
         positions: Any,
         joint_names: Sequence[str],
+        *,
         units: str | Sequence[str] = "rad",
         source: str = "",
         metadata: Mapping[str, Any] | None = None,

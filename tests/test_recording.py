@@ -559,3 +559,38 @@ def test_formats_doc_names_every_field(tmp_path):
             if f"@{a}" not in blocks and not re.search(rf"(?<![\w@]){re.escape(a)}\b", blocks)
         )
         assert not missing, f"{path.name}: fields not in docs/formats.md: {missing}"
+        # and each dataset has a documented shape: same rank, same fixed lengths
+        for name, shape in _dataset_shapes(path).items():
+            documented = _documented_shapes(blocks, name)
+            if not documented:
+                continue  # documented in words (e.g. parameters of any shape)
+            ok = any(
+                len(doc_shape) == len(shape)
+                and all(
+                    not d.isdigit() or int(d) == n for d, n in zip(doc_shape, shape, strict=True)
+                )
+                for doc_shape in documented
+            )
+            assert ok, f"{path.name}: {name} has shape {shape}, documented {documented}"
+
+
+def _dataset_shapes(path: Path) -> dict[str, tuple[int, ...]]:
+    out: dict[str, tuple[int, ...]] = {}
+
+    def visit(name, obj):  # returns None: a value would stop visititems
+        if isinstance(obj, h5py.Dataset) and obj.dtype.kind == "f":
+            out.setdefault(name.rsplit("/", 1)[-1], obj.shape)
+
+    with h5py.File(path, "r") as f:
+        f.visititems(visit)
+    return out
+
+
+def _documented_shapes(blocks: str, name: str) -> list[tuple[str, ...]]:
+    import re
+
+    pattern = rf"^\s*/?{re.escape(name)}\s+(?:\(optional\)\s+)?float64 \(([^)]*)\)"
+    return [
+        tuple(tok.strip() for tok in m.group(1).split(",") if tok.strip())
+        for m in re.finditer(pattern, blocks, flags=re.M)
+    ]
