@@ -39,13 +39,18 @@ from . import sim
 from ._validation import as_float_array
 from .trajectory import Trajectory
 
-#: Joints whose goals the solver adjusts by default: trunk yaw and flexion, shoulder
-#: flexion and abduction, elbow.
+#: Joints whose goals the solver adjusts by default: the trunk (yaw, flexion, lateral
+#: bend), the shoulder (flexion, abduction, rotation) and the elbow. Measured with
+#: ``benchmarks/forehand.py --balls 50 --seed 0``: with trunk yaw/flexion, shoulder
+#: flexion/abduction and elbow only, 6 of 50 contact points (close to the body and high)
+#: are out of reach (the racket stays 0.6 m away); with these seven, none.
 GOAL_JOINTS: tuple[str, ...] = (
     "torso_rot",
     "torso_flex",
+    "torso_bend",
     "r_shoulder_flex",
     "r_shoulder_abd",
+    "r_shoulder_rot",
     "r_elbow",
 )
 
@@ -182,6 +187,7 @@ def plan_forehand(
     on_unreachable: str = "raise",
     dt: float | None = None,
     delta: float = 0.05,
+    n_restarts: int = 8,
     launch: Mapping[str, Any] | None = None,
 ) -> ForehandPlan:
     """Choose the goals of ``joints`` so that the racket centre reaches ``target`` at contact.
@@ -212,6 +218,9 @@ def plan_forehand(
         Rollout step (s), passed to ``primitive.rollout``.
     delta : float
         Goal shift (rad) of the second rollout that measures ``b``.
+    n_restarts : int
+        Extra starts of the solver (spread over the feasible goal box, fixed seed) tried
+        when the first solve from the default goal ends farther than half the tolerance.
     launch : dict, optional
         Keyword arguments for :func:`dmp_lwppr.sim.launch_ball` (``origin``,
         ``flight_time``...).
@@ -284,22 +293,31 @@ def plan_forehand(
     def residual(dg: np.ndarray) -> np.ndarray:
         return np.concatenate([racket(dg) - target, regularization * weight * dg])
 
-    dg = np.zeros(len(sel))
-    for _ in range(3):  # solve on the affine model; re-linearise if the rollout disagrees
-        sol = least_squares(residual, dg, bounds=(glo, ghi), method="trf", x_scale=1.0 / weight,
-                            xtol=1e-10, ftol=1e-12, gtol=1e-10)  # fmt: skip
-        dg = sol.x
+    def solve(start: np.ndarray) -> np.ndarray:
+        sol = least_squares(residual, start, bounds=(glo, ghi), method="trf",
+                            x_scale=1.0 / weight, xtol=1e-10, ftol=1e-12, gtol=1e-10)  # fmt: skip
+        return sol.x
+
+    dg = solve(np.zeros(len(sel)))
+    if np.linalg.norm(racket(dg) - target) > 0.5 * tolerance:
+        # a local minimum at the bounds: restart from points spread over the goal box
+        starts = np.random.default_rng(0).uniform(glo, ghi, size=(n_restarts, len(sel)))
+        for x0 in starts:
+            cand = solve(x0)
+            if np.sum(residual(cand) ** 2) < np.sum(residual(dg) ** 2):
+                dg = cand
+    for it in range(3):  # check on a real rollout; re-linearise if it disagrees
         goal = g0.copy()
         goal[sel] += dg
         traj = primitive.rollout(goal=goal, speed=speed, dt=dt)
         q_c = state_at(traj, t_c)
         predicted = base_q.copy()
         predicted[sel] += b_c * dg
-        if np.max(np.abs(q_c - predicted)) < 1e-6:
+        if np.max(np.abs(q_c - predicted)) < 1e-6 or it == 2:
             break
-        # not affine to 1e-6 rad: linearise again around the solution
         base_q = q_c.copy()
         base_q[sel] -= b_c * dg
+        dg = solve(dg)
     data.qpos[:] = model.qpos0
     data.qpos[qidx] = q_c
     mujoco.mj_kinematics(model, data)
