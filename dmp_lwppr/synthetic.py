@@ -81,7 +81,9 @@ def _via_joint(rng: np.random.Generator, tau: np.ndarray, *, large: bool = False
     y0 = rng.uniform(-1.0, 1.0)
     amp = rng.choice([-1.0, 1.0]) * (rng.uniform(1.0, 2.5) if large else rng.uniform(0.3, 1.5))
     n_via = int(rng.integers(2, 4))
-    knots = np.sort(rng.uniform(0.15, 0.85, n_via))
+    # via points evenly spread with jitter: close knots would make the quintic overshoot
+    gap = 1.0 / (n_via + 1)
+    knots = gap * (np.arange(1, n_via + 1) + rng.uniform(-0.25, 0.25, n_via))
     knots = np.concatenate([[0.0], knots, [1.0]])
     if back:
         excursion = rng.choice([-1.0, 1.0]) * rng.uniform(0.4, 1.2)

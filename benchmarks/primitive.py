@@ -1,0 +1,144 @@
+"""Benchmark of the movement primitives: reproduction on the suite, fit, rollout and step.
+
+Run as ``OMP_NUM_THREADS=1 python benchmarks/primitive.py``. Prints a reproduction table
+(RMS error / range of motion per demonstration of :mod:`dmp_lwppr.synthetic`, own goal
+and duration), the timings, the same figures for ``movement_primitives`` and ``pydmps``
+on the same demonstration when they are installed (they are not dependencies), and as
+its last line one JSON object with ``repro_worst`` (fraction), ``fit_ms_30x1000``,
+``rollout_ms_30x1000`` and ``us_step_30``.
+
+Targets (issue 3): repro_worst <= 0.01, fit <= 50 ms, rollout <= 20 ms, step <= 30 us.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+import warnings
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+from scipy.interpolate import make_interp_spline  # noqa: E402
+
+from dmp_lwppr import synthetic  # noqa: E402
+from dmp_lwppr.primitive import Primitive  # noqa: E402
+
+
+def repro_error(y: np.ndarray, t_out: np.ndarray, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """Per-joint RMS(y - Y) / range(Y), ``y`` sampled at ``t_out`` (from 0), ``Y`` at ``t``."""
+    yi = make_interp_spline(t_out, y, k=3)(np.clip(t - t[0], t_out[0], t_out[-1]))
+    return np.sqrt(np.mean((yi - Y) ** 2, axis=0)) / np.ptp(Y, axis=0)
+
+
+def best_of(fn, repeat: int) -> float:
+    """Smallest wall time of ``repeat`` calls, in seconds."""
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def reproduction_table(seed: int) -> float:
+    print(f"Reproduction on the synthetic suite (seed {seed}), RMS error / range of motion")
+    print(
+        f"{'demo':14s} {'joints':>6s} {'samples':>7s} {'worst':>8s} {'mean':>8s} {'RFs/joint':>9s}"
+    )
+    worst = 0.0
+    for name, (t, Y, names) in synthetic.suite(seed=seed).items():
+        prim = Primitive.fit(t, Y, names)
+        tr = prim.rollout(dt=prim.tau / 4000)
+        err = repro_error(tr.y, tr.t, t, Y)
+        worst = max(worst, float(err.max()))
+        print(f"{name:14s} {Y.shape[1]:6d} {Y.shape[0]:7d} {err.max() * 100:7.3f}% "
+              f"{err.mean() * 100:7.3f}% {int(prim.forcing_table.nrf.max()):9d}")  # fmt: skip
+    return worst
+
+
+def others(t: np.ndarray, Y: np.ndarray) -> None:
+    """Reproduction and timings of movement_primitives and pydmps on the same demo."""
+    tau = t[-1] - t[0]
+    dt = tau / (t.shape[0] - 1)
+    try:
+        from movement_primitives.dmp import DMP
+    except ImportError as exc:  # pragma: no cover - optional
+        print(f"movement_primitives: not installed ({exc})")
+    else:
+        for n_w in (10, 50):
+            dmp = DMP(n_dims=Y.shape[1], execution_time=tau, dt=dt, n_weights_per_dim=n_w)
+            fit_s = best_of(lambda d=dmp: d.imitate(t - t[0], Y), 3)
+            dmp.configure(start_y=Y[0], goal_y=Y[-1])
+            roll_s = best_of(lambda d=dmp: d.open_loop(), 3)
+            T, y = dmp.open_loop()
+            err = repro_error(y, T, t, Y)
+            print(f"movement_primitives DMP ({n_w} weights/dim): worst {err.max() * 100:.3f}% "
+                  f"mean {err.mean() * 100:.3f}%, fit {fit_s * 1e3:.1f} ms, "
+                  f"rollout {roll_s * 1e3:.1f} ms")  # fmt: skip
+    try:
+        import pydmps.dmp_discrete
+    except ImportError as exc:  # pragma: no cover - optional
+        print(f"pydmps: not installed ({exc})")
+    else:
+        for n_bfs in (50, 200):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                d = pydmps.dmp_discrete.DMPs_discrete(
+                    n_dmps=Y.shape[1], n_bfs=n_bfs, dt=1.0 / (t.shape[0] - 1)
+                )
+                t0 = time.perf_counter()
+                d.imitate_path(y_des=Y.T.copy())
+                fit_s = time.perf_counter() - t0
+                t0 = time.perf_counter()
+                y, _, _ = d.rollout(timesteps=t.shape[0])
+                roll_s = time.perf_counter() - t0
+            err = repro_error(y, np.linspace(0, tau, y.shape[0]), t, Y)
+            print(f"pydmps DMPs_discrete ({n_bfs} basis functions): worst {err.max() * 100:.3f}% "
+                  f"mean {err.mean() * 100:.3f}%, fit {fit_s * 1e3:.1f} ms, "
+                  f"rollout {roll_s * 1e3:.1f} ms")  # fmt: skip
+
+
+def main() -> int:
+    worst = reproduction_table(seed=0)
+    print()
+    t, Y, names = synthetic.make_demo("forehand30", seed=0)
+    assert Y.shape == (1001, 30)
+    Primitive.fit(t, Y, names)  # compile and warm up
+    fit_s = best_of(lambda: Primitive.fit(t, Y, names), 5)
+    prim = Primitive.fit(t, Y, names)
+    dt = prim.tau / 1000
+    prim.rollout(dt=dt)
+    roll_s = best_of(lambda: prim.rollout(dt=dt), 20)
+    state = prim.start()
+    state.step(dt)
+    n = 2000
+    state = prim.start()
+    t0 = time.perf_counter()
+    for _ in range(n):
+        state.step(dt)
+    step_us = (time.perf_counter() - t0) / n * 1e6
+    nrf = prim.forcing_table.nrf
+    print(f"forehand30 (30 joints x 1001 samples, {int(nrf.min())}-{int(nrf.max())} RFs/joint):")
+    print(f"  fit           {fit_s * 1e3:8.1f} ms   (target <= 50)")
+    print(f"  rollout 1000  {roll_s * 1e3:8.1f} ms   (target <= 20)")
+    print(f"  step          {step_us:8.1f} us   (target <= 30)")
+    tr = prim.rollout()
+    err = repro_error(tr.y, tr.t, t, Y)
+    print(f"  dmp_lwppr reproduction: worst {err.max() * 100:.3f}% mean {err.mean() * 100:.3f}%")
+    print()
+    print("Other libraries on the same demonstration (forehand30):")
+    others(t, Y)
+    print(json.dumps({
+        "repro_worst": round(worst, 6),
+        "fit_ms_30x1000": round(fit_s * 1e3, 2),
+        "rollout_ms_30x1000": round(roll_s * 1e3, 2),
+        "us_step_30": round(step_us, 2),
+    }))  # fmt: skip
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

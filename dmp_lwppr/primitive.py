@@ -1,0 +1,780 @@
+"""Movement primitives: one copy of the paper's eq. (9) per joint, LWPPR as forcing term.
+
+For each joint ``j`` (all joints are lanes of one vectorised state; FORMULATION.md
+section 2)::
+
+    tau z' = a_z (b_z (g - y) - z)                     transformation system
+    tau y' = a_y (f(s, v) + z)
+    tau s' = a_s (-s + (1 - s) b (g_c - r)^2 / A^2)    canonical system, on g_c
+    tau r' = a_r (g_c - r)                             (dmp_lwppr.canonical)
+    tau v' = a_v (b_v (g_c - x) - v)
+    tau x' = v
+    f(s, v) = sum_k w_k(s) beta_k v / sum_k w_k(s)     LWPPR in split mode (eq. 8)
+
+with ``A = g_c - y0``, critical damping ``a_z = 4 a_y b_z`` and ``a_v = 4 b_v``,
+``s(0) = b / (1 + b)``, ``r = x = y = y0``, ``z = v = 0`` at ``t = 0``. ``tau`` multiplies
+every derivative: the speed factor divides ``tau``. Units: ``y, r, x, g`` in joint units
+(rad), ``z, f, v`` in joint units per unit of ``tau``, ``s`` dimensionless, ``tau`` in s.
+
+Amplitude policies (FORMULATION.md, "degenerate amplitude"): a ``proportional`` joint has
+``g_c = g`` (the movement scales with ``g - y0``); a ``fixed`` joint has
+``g_c = y0 + A_ref`` with ``A_ref`` its demonstrated range of motion signed towards its
+largest excursion (the shape is kept and only shifted). Automatic: proportional when
+``|g - y0| > amplitude_threshold * range``. A new goal on the other side of the start
+from the demonstrated goal for a proportional joint is handled as ``opposite_goal`` says:
+``"fixed"`` (default: that joint runs with the demonstrated amplitude, shape unflipped),
+``"mirror"`` (scale by the negative ratio: the shape is mirrored, on request only) or
+``"raise"`` (``ValueError``).
+
+Learning (paper section 3.3, FORMULATION.md section 2): the demonstration is smoothed
+(:mod:`dmp_lwppr.derivatives`), ``y0, g`` are the smoothed first and last samples, the
+canonical system is integrated over the demonstration's own time grid and ``z`` along
+the demonstrated ``y``; the target ``f_target = tau ydot / a_y - z`` is fitted as a
+function of ``(s, v)`` by one :class:`dmp_lwppr.regressor.LWPPR` per joint (kernel input
+``X = s``, regression input ``U = v``, ``intercept=False``, batch ``fit``).
+
+Hot paths (rollout, step) never call ``predict``: each joint's
+``local_models()`` is copied once into padded (J, K_max) arrays (:class:`ForcingTable`)
+evaluated inside numba loops (:mod:`dmp_lwppr._primitive_kernels`). Anything with a
+``local_models()`` returning centres, metrics and local slopes could replace LWPPR.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _h5
+from . import _primitive_kernels as _k
+from .canonical import (
+    DEFAULT_A_R,
+    DEFAULT_A_S,
+    DEFAULT_B,
+    DEFAULT_B_V,
+    DEFAULT_MAX_STEP,
+    CanonicalSystem,
+)
+from .derivatives import DEFAULT_BANDWIDTH, check_samples, smooth
+from .trajectory import Trajectory
+
+PRIMITIVE_SCHEMA_VERSION = 1
+POLICIES = ("proportional", "fixed")
+OPPOSITE_GOAL = ("fixed", "mirror", "raise")
+
+#: Default transformation constants (per unit of tau); a_z = 4 a_y b_z unless given.
+DEFAULT_A_Y = 1.0
+DEFAULT_B_Z = 6.25
+DEFAULT_AMPLITUDE_THRESHOLD = 0.2
+
+#: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
+DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.2}
+
+#: A proportional joint whose new ``|g - y0|`` is below this fraction of its demonstrated
+#: amplitude is treated like an opposite goal (its canonical system would be degenerate).
+_AT_START = 1e-9
+
+_FIT_PARAMS = (
+    "a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step",
+    "amplitude_threshold", "policies", "opposite_goal", "bandwidth", "regressor",
+)  # fmt: skip
+
+
+def _regressor_class() -> type:
+    from .regressor import LWPPR
+
+    return LWPPR
+
+
+# --------------------------------------------------------------------------------------
+# The function-approximator interface: padded receptive-field tables
+
+
+@dataclass(frozen=True)
+class ForcingTable:
+    """Receptive fields of all joints, padded into (J, K_max) arrays for the kernels.
+
+    Built from each regressor's ``local_models()`` (raw units): lane ``j`` evaluates
+    ``f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk`` over its first
+    ``nrf[j]`` RFs with ``w_jk = exp(-0.5 D_jk (s - c_jk)^2) > w_cutoff_j`` (paper eqs. 1, 8).
+
+    Attributes
+    ----------
+    centers, dmetric, beta, b0, umean : ndarray, shape (J, K_max)
+    nrf : ndarray of int64, shape (J,)
+    qmax : ndarray, shape (J,)
+        ``-2 ln(w_cutoff)`` (``inf`` for a zero cutoff).
+    """
+
+    centers: np.ndarray
+    dmetric: np.ndarray
+    beta: np.ndarray
+    b0: np.ndarray
+    umean: np.ndarray
+    nrf: np.ndarray
+    qmax: np.ndarray
+
+    @classmethod
+    def from_regressors(cls, regressors: Sequence[Any]) -> ForcingTable:
+        """Collect ``local_models(0)`` of one regressor per joint (1-D kernel and slope input)."""
+        models = [reg.local_models(0) for reg in regressors]
+        nj = len(models)
+        kmax = max([1] + [int(np.asarray(m.centers).shape[0]) for m in models])
+        arrays = {n: np.zeros((nj, kmax)) for n in ("centers", "dmetric", "beta", "b0", "umean")}
+        arrays["dmetric"][:] = 1.0
+        nrf = np.zeros(nj, dtype=np.int64)
+        qmax = np.empty(nj)
+        for j, m in enumerate(models):
+            c = np.asarray(m.centers, dtype=float)
+            k = c.shape[0]
+            if k and (c.shape[1] != 1 or np.asarray(m.beta).shape[1] != 1):
+                raise ValueError(
+                    f"regressors[{j}]: forcing terms need 1-D kernel and regression inputs, "
+                    f"got centers {c.shape} and beta {np.asarray(m.beta).shape}"
+                )
+            nrf[j] = k
+            if k:
+                arrays["centers"][j, :k] = c[:, 0]
+                arrays["dmetric"][j, :k] = np.asarray(m.D, dtype=float).reshape(k, -1)[:, 0]
+                arrays["beta"][j, :k] = np.asarray(m.beta, dtype=float)[:, 0]
+                arrays["b0"][j, :k] = np.asarray(m.b0, dtype=float)
+                arrays["umean"][j, :k] = np.asarray(m.u_mean, dtype=float)[:, 0]
+            cut = float(m.w_cutoff)
+            qmax[j] = -2.0 * math.log(cut) if cut > 0 else math.inf
+        return cls(nrf=nrf, qmax=qmax, **arrays)
+
+    def as_tuple(self) -> tuple[np.ndarray, ...]:
+        """The arrays in the kernels' order."""
+        return (self.centers, self.dmetric, self.beta, self.b0, self.umean, self.nrf, self.qmax)
+
+    def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
+        s = np.asarray(s, dtype=float)[..., None]
+        v = np.asarray(v, dtype=float)[..., None]
+        k = np.arange(self.centers.shape[1])
+        valid = k[None, :] < self.nrf[:, None]
+        q = self.dmetric * (s - self.centers) ** 2
+        keep = valid & (q < self.qmax[:, None])
+        w = np.where(keep, np.exp(-0.5 * np.where(keep, q, 0.0)), 0.0)
+        m = self.b0 + self.beta * (v - self.umean)
+        den = w.sum(axis=-1)
+        num = (w * m).sum(axis=-1)
+        return np.divide(num, den, out=np.zeros_like(num), where=den > 0)
+
+
+# --------------------------------------------------------------------------------------
+# Parameters
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a positive number, got {value!r}") from None
+    if not (math.isfinite(val) and val > 0):
+        raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+    return val
+
+
+def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
+    unknown = sorted(set(params) - set(_FIT_PARAMS))
+    if unknown:
+        raise ValueError(f"params: unknown parameter(s) {unknown}, expected some of {_FIT_PARAMS}")
+    p: dict[str, Any] = {
+        "a_y": DEFAULT_A_Y, "b_z": DEFAULT_B_Z, "a_z": None, "a_s": DEFAULT_A_S,
+        "a_r": DEFAULT_A_R, "b": DEFAULT_B, "b_v": DEFAULT_B_V, "a_v": None,
+        "max_step": DEFAULT_MAX_STEP, "amplitude_threshold": DEFAULT_AMPLITUDE_THRESHOLD,
+        "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH,
+    }  # fmt: skip
+    p.update({k: v for k, v in params.items() if k not in ("policies", "regressor")})
+    for name in ("a_y", "b_z", "a_s", "a_r", "b", "b_v", "max_step"):
+        p[name] = _positive(name, p[name])
+    p["a_z"] = 4.0 * p["a_y"] * p["b_z"] if p["a_z"] is None else _positive("a_z", p["a_z"])
+    p["a_v"] = 4.0 * p["b_v"] if p["a_v"] is None else _positive("a_v", p["a_v"])
+    thr = p["amplitude_threshold"]
+    if not (isinstance(thr, (int, float)) and math.isfinite(thr) and thr >= 0):
+        raise ValueError(f"amplitude_threshold: must be a non-negative number, got {thr!r}")
+    p["amplitude_threshold"] = float(thr)
+    if p["opposite_goal"] not in OPPOSITE_GOAL:
+        raise ValueError(
+            f"opposite_goal: expected one of {OPPOSITE_GOAL}, got {p['opposite_goal']!r}"
+        )
+    bw = p["bandwidth"]
+    if not (bw == "gcv" or (isinstance(bw, (int, float)) and math.isfinite(bw) and bw >= 0)):
+        raise ValueError(f"bandwidth: expected a non-negative number or 'gcv', got {bw!r}")
+    reg = dict(DEFAULT_REGRESSOR_PARAMS)
+    user_reg = params.get("regressor")
+    if user_reg is not None:
+        if not isinstance(user_reg, Mapping):
+            raise ValueError(f"regressor: expected a dict of LWPPR parameters, got {user_reg!r}")
+        reg.update(user_reg)
+    reg["intercept"] = False
+    p["regressor"] = reg
+    return p
+
+
+def _canonical(p: Mapping[str, Any]) -> CanonicalSystem:
+    return CanonicalSystem(a_s=p["a_s"], a_r=p["a_r"], b=p["b"], b_v=p["b_v"], a_v=p["a_v"],
+                           max_step=p["max_step"])  # fmt: skip
+
+
+def _joint_names(joint_names: Sequence[str] | None, n: int) -> tuple[str, ...]:
+    if joint_names is None:
+        return tuple(f"joint{j}" for j in range(n))
+    if isinstance(joint_names, str):
+        raise ValueError(
+            f"joint_names: expected a sequence of {n} names, got the string {joint_names!r}"
+        )
+    names = tuple(joint_names)
+    if len(names) != n:
+        raise ValueError(f"joint_names: {len(names)} names for {n} joints (shape mismatch)")
+    for name in names:
+        if not isinstance(name, str) or not name:
+            raise ValueError(f"joint_names: every name must be a non-empty string, got {name!r}")
+    dup = sorted({n_ for n_ in names if names.count(n_) > 1})
+    if dup:
+        raise ValueError(f"joint_names: duplicated name(s) {dup}")
+    return names
+
+
+def _policies(spec: Any, names: tuple[str, ...], auto: np.ndarray) -> tuple[str, ...]:
+    """Per-joint policy from ``spec`` (None, a policy, {name: policy} or a sequence)."""
+    out = ["proportional" if a else "fixed" for a in auto]
+    if spec is None:
+        return tuple(out)
+    if isinstance(spec, str):
+        spec = dict.fromkeys(names, spec)
+    elif not isinstance(spec, Mapping):
+        seq = list(spec)
+        if len(seq) != len(names):
+            raise ValueError(f"policies: {len(seq)} policies for {len(names)} joints")
+        spec = dict(zip(names, seq, strict=True))
+    for name, pol in spec.items():
+        if name not in names:
+            raise ValueError(f"policies: unknown joint name {name!r} (joints: {', '.join(names)})")
+        if pol not in POLICIES:
+            raise ValueError(f"policies[{name!r}]: expected one of {POLICIES}, got {pol!r}")
+        out[names.index(name)] = pol
+    return tuple(out)
+
+
+# --------------------------------------------------------------------------------------
+# Learning targets (pure function of the demonstration and the constants)
+
+
+def _stage_times(t: np.ndarray, tau: float, max_h: float) -> tuple[np.ndarray, np.ndarray]:
+    """RK4 stage times of the grid ``t`` (same substep rule as the canonical kernel)."""
+    dt = np.diff(t)
+    n_sub = np.maximum(1, np.ceil(dt / tau / max_h - 1e-9)).astype(np.int64)
+    per = 2 * n_sub
+    idx = np.repeat(np.arange(dt.shape[0]), per)
+    starts = np.cumsum(per) - per
+    k = np.arange(idx.shape[0]) - np.repeat(starts, per)
+    times = t[idx] + (k / np.repeat(per, per)) * dt[idx]
+    return np.append(times, t[-1]), n_sub
+
+
+def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: Any,
+             names: tuple[str, ...]) -> dict[str, Any]:  # fmt: skip
+    sm = smooth(t, Y, bandwidth=p["bandwidth"])
+    y0 = sm.y[0].copy()
+    g = sm.y[-1].copy()
+    rom = np.ptp(sm.y, axis=0)
+    auto = np.abs(g - y0) > p["amplitude_threshold"] * rom
+    auto &= g != y0
+    policies = _policies(policy_spec, names, auto)
+    # fixed amplitude: the range of motion, signed towards the largest excursion
+    ext = sm.y[np.argmax(np.abs(sm.y - y0), axis=0), np.arange(y0.shape[0])]
+    sign = np.where(ext >= y0, 1.0, -1.0)
+    a_ref = sign * np.where(rom > 0, rom, 1.0)
+    prop = np.array([pol == "proportional" for pol in policies])
+    bad = prop & (g == y0)
+    if np.any(bad):
+        raise ValueError(
+            f"policies: joint(s) {[names[j] for j in np.flatnonzero(bad)]} cannot be "
+            "proportional: their demonstrated goal equals their start"
+        )
+    gc = np.where(prop, g, y0 + a_ref)
+    amp = gc - y0
+    tau = float(t[-1] - t[0])
+    trel = t - t[0]
+    cs = _canonical(p)
+    canon = cs.integrate(trel, y0=y0, gc=gc, tau=tau)
+    t_stage, n_sub = _stage_times(trel, tau, p["max_step"])
+    y_stage = sm.spline(t_stage + t[0])
+    z = _k.z_along(t_stage, np.ascontiguousarray(y_stage), n_sub, tau, g, p["a_z"], p["b_z"])
+    f_target = tau * sm.yd / p["a_y"] - z
+    return {
+        "t": t, "y": sm.y, "yd": sm.yd, "z": z, "f_target": f_target, **canon,
+        "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom, "_policies": policies,
+        "_tau": tau,
+    }  # fmt: skip
+
+
+# --------------------------------------------------------------------------------------
+# The primitive
+
+
+class Primitive:
+    """A learned multi-joint movement primitive (paper eq. 9 per joint).
+
+    Build one with :meth:`fit` (from one demonstration) or :meth:`load`.
+
+    Attributes
+    ----------
+    joint_names : tuple of str, length J
+    n_joints : int
+    y0, goal : ndarray, shape (J,)
+        Demonstrated start and goal (smoothed first and last samples).
+    canonical_goal, amplitude : ndarray, shape (J,)
+        ``g_c`` and ``A = g_c - y0`` of the demonstration.
+    range_of_motion : ndarray, shape (J,)
+    tau : float
+        Demonstration duration (s): the time constant at speed 1.
+    policies : tuple of str
+        ``"proportional"`` or ``"fixed"`` per joint.
+    regressors : list of LWPPR
+        One forcing term per joint.
+    demo_t : ndarray, shape (N,)
+        The demonstration's time grid (s).
+    params : dict
+        All constants (``a_z, b_z, a_y, a_s, a_r, b, a_v, b_v, max_step,
+        amplitude_threshold, opposite_goal, bandwidth, regressor``).
+    """
+
+    def __init__(
+        self,
+        *,
+        joint_names: Sequence[str],
+        y0: np.ndarray,
+        goal: np.ndarray,
+        canonical_goal: np.ndarray,
+        range_of_motion: np.ndarray,
+        policies: Sequence[str],
+        demo_t: np.ndarray,
+        params: Mapping[str, Any],
+        regressors: Sequence[Any],
+    ) -> None:
+        self.joint_names = tuple(joint_names)
+        self.y0 = np.array(y0, dtype=float)
+        self.goal = np.array(goal, dtype=float)
+        self.canonical_goal = np.array(canonical_goal, dtype=float)
+        self.amplitude = self.canonical_goal - self.y0
+        self.range_of_motion = np.array(range_of_motion, dtype=float)
+        self.policies = tuple(policies)
+        self.demo_t = np.array(demo_t, dtype=float)
+        self.tau = float(self.demo_t[-1] - self.demo_t[0])
+        self.params = dict(params)
+        self.regressors = list(regressors)
+        self.canonical = _canonical(self.params)
+        self._c = self.canonical.constants(a_z=self.params["a_z"], b_z=self.params["b_z"],
+                                           a_y=self.params["a_y"])  # fmt: skip
+        self._table = ForcingTable.from_regressors(self.regressors)
+        self._rf = self._table.as_tuple()
+        self._proportional = np.array([p == "proportional" for p in self.policies])
+
+    @property
+    def n_joints(self) -> int:
+        """Number of joints J."""
+        return len(self.joint_names)
+
+    @property
+    def forcing_table(self) -> ForcingTable:
+        """The padded receptive-field arrays the integrators use."""
+        return self._table
+
+    def __repr__(self) -> str:
+        nrf = self._table.nrf.tolist()
+        return (f"Primitive({self.n_joints} joints, tau={self.tau:.3f} s, "
+                f"receptive fields per joint={nrf})")  # fmt: skip
+
+    # ---- learning -----------------------------------------------------------------
+
+    @classmethod
+    def fit(
+        cls, t: Any, Y: Any, joint_names: Sequence[str] | None = None, **params: Any
+    ) -> Primitive:
+        """Learn a primitive from one demonstration.
+
+        Parameters
+        ----------
+        t : array_like, shape (N,)
+            Strictly increasing sample times in seconds (uneven spacing allowed), N >= 5.
+        Y : array_like, shape (N, J) or (N,)
+            Joint positions.
+        joint_names : sequence of str, optional
+            Unique names (default ``joint0 ...``).
+        **params
+            ``a_y, b_z, a_z`` (transformation; ``a_z`` defaults to ``4 a_y b_z``),
+            ``a_s, a_r, b, b_v, a_v`` (canonical; ``a_v`` defaults to ``4 b_v``),
+            ``max_step`` (largest RK4 substep / tau), ``amplitude_threshold`` (fraction of
+            the range below which ``|g - y0|`` makes a joint ``fixed``), ``policies``
+            (one policy, ``{name: policy}`` or a sequence), ``opposite_goal``
+            (``"fixed" | "mirror" | "raise"``), ``bandwidth`` (smoothing, fraction of the
+            duration, or ``"gcv"``), ``regressor`` (dict of LWPPR parameters).
+
+        Returns
+        -------
+        Primitive
+
+        Raises
+        ------
+        ValueError
+            NaN, too few samples, time not increasing, shape mismatch, bad parameter; the
+            message names the argument.
+        """
+        t, Y = check_samples(t, Y)
+        names = _joint_names(joint_names, Y.shape[1])
+        p = _resolve_params(params)
+        tg = _targets(t, Y, p, params.get("policies"), names)
+        lwppr = _regressor_class()
+        regressors = []
+        for j in range(Y.shape[1]):
+            reg = lwppr(**p["regressor"])
+            reg.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+            regressors.append(reg)
+        return cls(
+            joint_names=names, y0=tg["_y0"], goal=tg["_g"], canonical_goal=tg["_gc"],
+            range_of_motion=tg["_rom"], policies=tg["_policies"], demo_t=t, params=p,
+            regressors=regressors,
+        )  # fmt: skip
+
+    def learning_targets(self, t: Any, Y: Any) -> dict[str, np.ndarray]:
+        """The learning data of a demonstration, computed exactly as :meth:`fit` does.
+
+        Uses this primitive's constants and policies; ``y0, g`` come from the given
+        demonstration. Returns a dict with ``t`` (N,) and ``s, r, v, x, z, f_target``
+        (N, J) (plus the smoothed ``y, yd``). The regression input of joint ``j`` is
+        ``(s[:, j], v[:, j])``, its output ``f_target[:, j]``.
+        """
+        t, Y = check_samples(t, Y)
+        if Y.shape[1] != self.n_joints:
+            raise ValueError(f"Y: has {Y.shape[1]} joints, the primitive has {self.n_joints}")
+        tg = _targets(t, Y, self.params, dict(zip(self.joint_names, self.policies, strict=True)),
+                      self.joint_names)  # fmt: skip
+        return {k: v for k, v in tg.items() if not k.startswith("_")}
+
+    # ---- goals and starts ---------------------------------------------------------
+
+    def _vector(self, name: str, value: Any, default: np.ndarray) -> np.ndarray:
+        if value is None:
+            return default.copy()
+        if isinstance(value, Mapping):
+            out = default.copy()
+            for key, val in value.items():
+                if key not in self.joint_names:
+                    raise ValueError(f"{name}: unknown joint name {key!r} "
+                                     f"(joints: {', '.join(self.joint_names)})")  # fmt: skip
+                try:
+                    fval = float(val)
+                except (TypeError, ValueError):
+                    raise ValueError(f"{name}[{key!r}]: not a number: {val!r}") from None
+                if not math.isfinite(fval):
+                    raise ValueError(f"{name}[{key!r}]: non-finite value {fval!r}")
+                out[self.joint_names.index(key)] = fval
+            return out
+        n = self.n_joints
+        try:
+            arr = None if isinstance(value, str) else np.array(value, dtype=float)
+        except (TypeError, ValueError):
+            arr = None
+        if arr is not None and arr.ndim == 0 and n == 1:
+            arr = arr.reshape(1)
+        if arr is None or arr.shape != (n,):
+            got = f"shape {arr.shape}" if arr is not None else repr(value)
+            raise ValueError(
+                f"{name}: expected shape ({n},) or a dict {{joint name: value}}, got {got}"
+            )
+        if not np.all(np.isfinite(arr)):
+            j = int(np.flatnonzero(~np.isfinite(arr))[0])
+            raise ValueError(
+                f"{name}: non-finite value {arr[j]!r} for joint {self.joint_names[j]!r}"
+            )
+        return arr
+
+    def _lanes(
+        self, goal: np.ndarray, start: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[str]]:
+        """Canonical goals and ``1/A^2`` for a goal and start (policies, opposite_goal)."""
+        demo_amp = self.goal - self.y0
+        new_amp = goal - start
+        prop = self._proportional.copy()
+        switched: list[str] = []
+        # a goal (numerically) at the start counts as opposite: 1/A^2 would overflow
+        at_start = np.abs(new_amp) <= _AT_START * np.abs(demo_amp)
+        opposite = prop & ((new_amp * demo_amp <= 0) | at_start)
+        rule = self.params["opposite_goal"]
+        for j in np.flatnonzero(opposite):
+            name = self.joint_names[j]
+            if rule == "raise" or (rule == "mirror" and at_start[j]):
+                raise ValueError(
+                    f"goal: joint {name!r} is proportional and its new goal {goal[j]!r} is "
+                    f"{'at' if at_start[j] else 'on the other side of'} its start "
+                    f"{start[j]!r} (demonstrated goal - start = {demo_amp[j]!r}); "
+                    f"opposite_goal={rule!r}"
+                )
+            if rule == "fixed":
+                prop[j] = False
+                switched.append(name)
+        # fixed joints (and proportional ones switched by opposite_goal="fixed") keep the
+        # demonstrated amplitude A = g_c - y0
+        gc = np.where(prop, goal, start + self.amplitude)
+        amp = gc - start
+        return goal.astype(float), gc, 1.0 / (amp * amp), switched
+
+    # ---- generation ---------------------------------------------------------------
+
+    def rollout(
+        self,
+        goal: Any = None,
+        start: Any = None,
+        speed: float = 1.0,
+        duration: float | None = None,
+        dt: float | None = None,
+    ) -> Trajectory:
+        """Integrate the movement system from ``start`` towards ``goal``.
+
+        Parameters
+        ----------
+        goal, start : array_like (J,) or dict {joint name: value}, optional
+            Defaults: the demonstrated goal and start (joints missing from a dict keep it).
+        speed : float
+            Speed factor (> 1 faster): ``tau = self.tau / speed``.
+        duration : float, optional
+            Seconds to generate; default ``self.tau / speed``.
+        dt : float, optional
+            Output step (s); default the demonstration's mean step / ``speed``. Each step is
+            integrated with ``ceil(dt / (max_step tau))`` classical RK4 substeps.
+
+        Returns
+        -------
+        Trajectory
+            ``t = 0, dt, ...`` up to ``duration``; ``y, yd, ydd`` and states
+            ``s, r, v, x, z, f``, all (M, J). ``metadata["opposite_goal_fixed"]`` lists the
+            joints run with fixed amplitude because of an opposite goal.
+        """
+        speed = _positive("speed", speed)
+        tau = self.tau / speed
+        duration = tau if duration is None else _positive("duration", duration)
+        mean_step = self.tau / (self.demo_t.shape[0] - 1)
+        dt = mean_step / speed if dt is None else _positive("dt", dt)
+        n_steps = int(math.floor(duration / dt + 1e-9))
+        start_v = self._vector("start", start, self.y0)
+        goal_v = self._vector("goal", goal, self.goal)
+        g, gc, inv_a2, switched = self._lanes(goal_v, start_v)
+        st = _initial_state(start_v, self.params["b"])
+        substeps = max(1, math.ceil(dt / tau / self.params["max_step"] - 1e-9))
+        rec = _k.rollout(st, n_steps, substeps, dt, tau, (g, gc, inv_a2), self._c, self._rf)
+        states = {name: rec[i] for i, name in enumerate(_k.STATE_ROWS) if name != "y"}
+        states["f"] = rec[8]
+        return Trajectory(
+            t=np.arange(n_steps + 1) * dt, y=rec[0], yd=rec[6], ydd=rec[7],
+            joint_names=self.joint_names, states=states, goal=g, start=start_v, speed=speed,
+            tau=tau, metadata={"opposite_goal_fixed": ",".join(switched), "substeps": substeps},
+        )  # fmt: skip
+
+    def start(self, goal: Any = None, start: Any = None, speed: float = 1.0) -> PrimitiveState:
+        """A streaming integrator at ``t = 0``; see :class:`PrimitiveState`."""
+        return PrimitiveState(self, goal=goal, start=start, speed=speed)
+
+    # ---- files --------------------------------------------------------------------
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write the primitive to an HDF5 file of kind ``primitive`` (schema 1), atomically.
+
+        Layout: root attrs ``tau``, ``n_demo_samples``; ``/demo_t`` (N,);
+        ``/joint_names``; group ``/constants`` (attrs: every scalar constant,
+        ``opposite_goal``, ``bandwidth``); group ``/joints`` with datasets ``start, goal,
+        canonical_goal, amplitude, range_of_motion`` (J,) and ``policy`` (strings);
+        group ``/regressor_params`` (attrs); ``/regressors/<j>`` each an embedded LWPPR
+        (``write_group``).
+        """
+        with _h5.atomic_write(path, "primitive", PRIMITIVE_SCHEMA_VERSION) as f:
+            f.attrs["tau"] = self.tau
+            f.attrs["n_demo_samples"] = np.int64(self.demo_t.shape[0])
+            f.create_dataset("demo_t", data=self.demo_t)
+            _h5.write_strings(f, "joint_names", self.joint_names)
+            cg = f.create_group("constants")
+            for name in ("a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step",
+                         "amplitude_threshold"):  # fmt: skip
+                cg.attrs[name] = float(self.params[name])
+            cg.attrs["opposite_goal"] = str(self.params["opposite_goal"])
+            cg.attrs["bandwidth"] = (
+                "gcv" if self.params["bandwidth"] == "gcv" else float(self.params["bandwidth"])
+            )
+            jg = f.create_group("joints")
+            jg.create_dataset("start", data=self.y0)
+            jg.create_dataset("goal", data=self.goal)
+            jg.create_dataset("canonical_goal", data=self.canonical_goal)
+            jg.create_dataset("amplitude", data=self.amplitude)
+            jg.create_dataset("range_of_motion", data=self.range_of_motion)
+            _h5.write_strings(jg, "policy", self.policies)
+            rp = f.create_group("regressor_params")
+            for k, v in self.params["regressor"].items():
+                rp.attrs[k] = v
+            rg = f.create_group("regressors")
+            for j, reg in enumerate(self.regressors):
+                reg.write_group(rg.create_group(str(j)))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Primitive:
+        """Read a primitive written by :meth:`save`.
+
+        Raises
+        ------
+        dmp_lwppr.FileFormatError
+            If the file is missing, of another kind or version, or inconsistent; the message
+            names the file and the field.
+        """
+        lwppr = _regressor_class()
+        with _h5.open_for_reading(path, "primitive", (PRIMITIVE_SCHEMA_VERSION,)) as f:
+            label = os.fspath(path)
+            names = _h5.read_strings(f, "joint_names")
+            nj = len(names)
+            demo_t = _h5.read_array(f, "demo_t", ndim=1)
+            n_demo = _h5.read_scalar(f, "n_demo_samples", int)
+            if demo_t.shape[0] != n_demo or n_demo < 2 or np.any(np.diff(demo_t) <= 0):
+                raise _h5.FileFormatError(
+                    f"{label}: dataset '/demo_t' must be {n_demo} increasing times, got shape "
+                    f"{demo_t.shape}"
+                )
+            cg = _h5.require_group(f, "constants")
+            p: dict[str, Any] = {}
+            for name in ("a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step"):
+                p[name] = _h5.read_scalar(cg, name, float)
+                if p[name] <= 0:
+                    raise _h5.FileFormatError(
+                        f"{label}: attribute '/constants@{name}' is {p[name]!r}, expected > 0"
+                    )
+            p["amplitude_threshold"] = _h5.read_scalar(cg, "amplitude_threshold", float)
+            p["opposite_goal"] = _h5.read_scalar(cg, "opposite_goal", str)
+            if p["opposite_goal"] not in OPPOSITE_GOAL:
+                raise _h5.FileFormatError(
+                    f"{label}: attribute '/constants@opposite_goal' is {p['opposite_goal']!r}, "
+                    f"expected one of {OPPOSITE_GOAL}"
+                )
+            bw = cg.attrs.get("bandwidth")
+            p["bandwidth"] = (
+                "gcv" if bw in ("gcv", b"gcv") else _h5.read_scalar(cg, "bandwidth", float)
+            )
+            jg = _h5.require_group(f, "joints")
+            arrays = {n: _h5.read_array(jg, n, shape=(nj,))
+                      for n in ("start", "goal", "canonical_goal", "range_of_motion")}  # fmt: skip
+            policies = _h5.read_strings(jg, "policy", length=nj)
+            for j, pol in enumerate(policies):
+                if pol not in POLICIES:
+                    raise _h5.FileFormatError(
+                        f"{label}: dataset '/joints/policy' has {pol!r} for joint {names[j]!r}, "
+                        f"expected one of {POLICIES}"
+                    )
+            if np.any(arrays["canonical_goal"] == arrays["start"]):
+                raise _h5.FileFormatError(
+                    f"{label}: dataset '/joints/canonical_goal' equals the start"
+                )
+            rp = _h5.require_group(f, "regressor_params")
+            p["regressor"] = {
+                k: (
+                    v.decode() if isinstance(v, bytes) else (v.item() if hasattr(v, "item") else v)
+                )
+                for k, v in rp.attrs.items()
+            }
+            rg = _h5.require_group(f, "regressors")
+            regressors = [lwppr.read_group(_h5.require_group(rg, str(j))) for j in range(nj)]
+        return cls(
+            joint_names=names, y0=arrays["start"], goal=arrays["goal"],
+            canonical_goal=arrays["canonical_goal"], range_of_motion=arrays["range_of_motion"],
+            policies=policies, demo_t=demo_t, params=p, regressors=regressors,
+        )  # fmt: skip
+
+
+def _initial_state(start: np.ndarray, b: float) -> np.ndarray:
+    """(6, J) state: ``y = r = x = start``, ``z = v = 0``, ``s = b / (1 + b)``."""
+    st = np.empty((6, start.shape[0]))
+    st[_k.Y] = start
+    st[_k.Z] = 0.0
+    st[_k.S] = b / (1.0 + b)
+    st[_k.R] = start
+    st[_k.V] = 0.0
+    st[_k.X] = start
+    return st
+
+
+class PrimitiveState:
+    """Streaming integration of a :class:`Primitive`: all joints advance together.
+
+    Create with :meth:`Primitive.start`. :meth:`step` advances by ``dt`` seconds (RK4
+    substeps of at most ``max_step * tau``); :meth:`set_goal` changes the goal at any time
+    with continuous position and velocity (the states are untouched; only ``g`` and the
+    canonical goal change).
+
+    Attributes
+    ----------
+    t : float
+        Time since the start (s).
+    y, yd, ydd : ndarray, shape (J,)
+        Current position, velocity, acceleration (copies).
+    """
+
+    def __init__(self, primitive: Primitive, *, goal: Any = None, start: Any = None,
+                 speed: float = 1.0) -> None:  # fmt: skip
+        self.primitive = primitive
+        self.speed = _positive("speed", speed)
+        self.tau = primitive.tau / self.speed
+        self.start_position = primitive._vector("start", start, primitive.y0)
+        goal_v = primitive._vector("goal", goal, primitive.goal)
+        self._st = _initial_state(self.start_position, primitive.params["b"])
+        self._out = np.empty((3, primitive.n_joints))
+        self._work = np.empty((5, 6, primitive.n_joints))
+        self._max_h = primitive.params["max_step"] * self.tau
+        self.t = 0.0
+        self.set_goal(goal_v)
+
+    def set_goal(self, goal: Any) -> None:
+        """Change the goal (array (J,) or {joint name: value}); y and yd stay continuous."""
+        p = self.primitive
+        current = getattr(self, "goal", p.goal)
+        goal_v = p._vector("goal", goal, current)
+        g, gc, inv_a2, switched = p._lanes(goal_v, self.start_position)
+        self.goal = g
+        self.switched = switched
+        self._lanes = (g, gc, inv_a2)
+        _k.outputs(self._st, self.tau, self._lanes, p._c, p._rf, self._out)
+
+    def step(self, dt: float) -> np.ndarray:
+        """Advance all joints by ``dt`` seconds; returns the new positions (J,)."""
+        if not (dt > 0 and math.isfinite(dt)):
+            raise ValueError(f"dt: must be a positive finite number, got {dt!r}")
+        substeps = max(1, math.ceil(dt / self._max_h - 1e-9))
+        p = self.primitive
+        _k.step(self._st, self._out, self._work, substeps, dt, self.tau, self._lanes, p._c, p._rf)
+        self.t += dt
+        return self._st[_k.Y].copy()
+
+    @property
+    def y(self) -> np.ndarray:
+        """Positions (J,)."""
+        return self._st[_k.Y].copy()
+
+    @property
+    def yd(self) -> np.ndarray:
+        """Velocities (J,) per s."""
+        return self._out[0].copy()
+
+    @property
+    def ydd(self) -> np.ndarray:
+        """Accelerations (J,) per s^2."""
+        return self._out[1].copy()
+
+    @property
+    def f(self) -> np.ndarray:
+        """Forcing terms (J,)."""
+        return self._out[2].copy()
+
+    @property
+    def states(self) -> dict[str, np.ndarray]:
+        """Copies of ``y, z, s, r, v, x`` (J,) each."""
+        return {name: self._st[i].copy() for i, name in enumerate(_k.STATE_ROWS)}

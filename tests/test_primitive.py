@@ -1,0 +1,469 @@
+"""Movement primitives (eq. 9 per joint): every property of FORMULATION.md section 3."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from scipy.integrate import solve_ivp
+from scipy.interpolate import make_interp_spline
+
+from dmp_lwppr import FileFormatError, Primitive, synthetic
+from dmp_lwppr.derivatives import smooth
+from dmp_lwppr.primitive import ForcingTable
+
+HYP = settings(
+    max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+
+
+def _rms_over_range(prim: Primitive, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """Per-joint RMS error / range of a rollout at the demo's own goal and duration."""
+    tr = prim.rollout()
+    if tr.t.shape[0] == t.shape[0] and np.allclose(tr.t, t - t[0], atol=1e-9):
+        y = tr.y
+    else:  # uneven demo: a fine rollout interpolated at the demo's times
+        tr = prim.rollout(dt=prim.tau / 2000)
+        y = make_interp_spline(tr.t, tr.y, k=3)(np.clip(t - t[0], 0, tr.t[-1]))
+    return np.sqrt(np.mean((y - Y) ** 2, axis=0)) / np.ptp(Y, axis=0)
+
+
+@pytest.fixture(scope="module")
+def suite():
+    return synthetic.suite(seed=0)
+
+
+@pytest.fixture(scope="module")
+def fitted(suite):
+    return {name: Primitive.fit(t, Y, names) for name, (t, Y, names) in suite.items()}
+
+
+@pytest.fixture(scope="module")
+def via(fitted):
+    return fitted["via_points"]
+
+
+# ---- reproduction ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", synthetic.DEMO_NAMES)
+def test_reproduces_every_suite_demo_within_one_percent(fitted, suite, name):
+    t, Y, _ = suite[name]
+    err = _rms_over_range(fitted[name], t, Y)
+    assert err.max() <= 0.01, f"{name}: worst joint RMS/range {err.max():.4f}"
+
+
+def test_default_policies_follow_the_amplitude(fitted, suite):
+    prim = fitted["out_and_back"]
+    # the 4 out-and-back joints end where they start: fixed amplitude, the others scale
+    assert prim.policies[:4] == ("fixed",) * 4
+    assert prim.policies[4:] == ("proportional",) * 2
+    np.testing.assert_allclose(np.abs(prim.amplitude[:4]), prim.range_of_motion[:4])
+
+
+# ---- spatial invariance and translation ------------------------------------------------
+
+
+@HYP
+@given(
+    scale=st.lists(st.floats(0.1, 3.0), min_size=7, max_size=7),
+    shift=st.floats(-2.0, 2.0),
+)
+def test_new_goal_scales_proportional_joints(via, scale, shift):
+    prop = np.array([p == "proportional" for p in via.policies])
+    assert prop.sum() >= 5
+    base = via.rollout()
+    start = via.y0 + shift
+    goal = start + np.asarray(scale) * (via.goal - via.y0)
+    new = via.rollout(goal=goal, start=start)
+    k = (goal - start) / (via.goal - via.y0)
+    expect = k * (base.y - via.y0)
+    got = new.y - start
+    err = np.abs(got - expect)[:, prop].max(axis=0)
+    size = np.abs(expect[:, prop]).max(axis=0)
+    assert np.all(err <= 1e-9 * size)
+
+
+@HYP
+@given(shift=st.lists(st.floats(-3.0, 3.0), min_size=6, max_size=6))
+def test_translation_shifts_the_trajectory(fitted, shift):
+    prim = fitted["out_and_back"]  # fixed and proportional joints
+    shift = np.asarray(shift)
+    base = prim.rollout()
+    moved = prim.rollout(goal=prim.goal + shift, start=prim.y0 + shift)
+    np.testing.assert_allclose(
+        moved.y - shift, base.y, rtol=0, atol=1e-9 * (1 + np.abs(shift).max())
+    )
+    np.testing.assert_allclose(moved.yd, base.yd, rtol=0, atol=1e-8)
+
+
+def test_fixed_joint_keeps_its_shape_for_a_new_goal(fitted):
+    prim = fitted["out_and_back"]
+    j = 0
+    assert prim.policies[j] == "fixed"
+    base = prim.rollout(duration=3 * prim.tau)
+    goal = prim.goal.copy()
+    goal[j] += 0.3
+    new = prim.rollout(goal=goal, duration=3 * prim.tau)
+    np.testing.assert_allclose(new.states["v"][:, j], base.states["v"][:, j], atol=1e-12)
+    np.testing.assert_allclose(new.states["f"][:, j], base.states["f"][:, j], atol=1e-12)
+    assert abs(new.y[-1, j] - goal[j]) < 1e-3 * prim.range_of_motion[j]
+
+
+# ---- temporal invariance ---------------------------------------------------------------
+
+
+@HYP
+@given(speed=st.floats(0.5, 3.0))
+def test_speed_is_time_compression(via, speed):
+    rng = np.ptp(via.rollout().y, axis=0)
+    dt = via.tau / 600
+    slow = via.rollout(dt=dt / 4, duration=via.tau)  # fine reference at speed 1
+    fast = via.rollout(speed=speed, dt=dt)
+    assert fast.tau == pytest.approx(via.tau / speed)
+    ref = make_interp_spline(slow.t, slow.y, k=5)(fast.t * speed)
+    assert np.all(np.abs(fast.y - ref).max(axis=0) <= 0.005 * rng)
+    # velocities scale with the speed
+    ref_yd = make_interp_spline(slow.t, slow.yd, k=5)(fast.t * speed)
+    assert np.all(
+        np.abs(fast.yd - speed * ref_yd).max(axis=0) <= 0.005 * speed * np.abs(ref_yd).max(axis=0)
+    )
+
+
+def test_speed_two_with_the_same_step_matches_every_other_sample(via):
+    dt = via.tau / 400
+    slow = via.rollout(dt=dt)
+    fast = via.rollout(speed=2.0, dt=dt)
+    assert len(fast) == len(slow.y[::2])
+    rng = np.ptp(slow.y, axis=0)
+    assert np.all(np.abs(fast.y - slow.y[::2][: len(fast)]).max(axis=0) <= 0.005 * rng)
+
+
+def test_default_duration_and_step_follow_the_speed(via):
+    tr = via.rollout(speed=2.0)
+    n = via.demo_t.shape[0]
+    assert tr.t.shape[0] == n
+    assert tr.t[-1] == pytest.approx(via.tau / 2.0)
+
+
+# ---- convergence and phase ------------------------------------------------------------
+
+
+@HYP
+@given(
+    goal=st.lists(st.floats(-3, 3), min_size=7, max_size=7),
+    start=st.lists(st.floats(-3, 3), min_size=7, max_size=7),
+)
+def test_converges_to_any_goal_from_any_start(via, goal, start):
+    goal, start = np.asarray(goal), np.asarray(start)
+    tr = via.rollout(goal=goal, start=start, duration=4 * via.tau)
+    scale = np.maximum(np.abs(goal - start), via.range_of_motion)
+    assert np.all(np.abs(tr.y[-1] - goal) <= 1e-3 * scale)
+    f = tr.states["f"]
+    assert np.all(np.abs(f[-1]) <= 1e-3 * np.abs(f).max(axis=0) + 1e-12)
+    s = tr.states["s"]
+    b = via.params["b"]
+    np.testing.assert_allclose(s[0], b / (1 + b))
+    assert np.all(np.diff(s, axis=0) <= 1e-15)
+
+
+# ---- streaming and goal changes -------------------------------------------------------
+
+
+def test_streaming_equals_rollout(via):
+    dt = via.tau / 300
+    tr = via.rollout(dt=dt)
+    state = via.start()
+    np.testing.assert_array_equal(state.y, tr.y[0])
+    np.testing.assert_array_equal(state.yd, tr.yd[0])
+    for i in range(1, len(tr)):
+        y = state.step(dt)
+        np.testing.assert_array_equal(y, tr.y[i])
+    np.testing.assert_array_equal(state.yd, tr.yd[-1])
+    np.testing.assert_array_equal(state.ydd, tr.ydd[-1])
+    assert state.t == pytest.approx(tr.t[-1])
+
+
+@HYP
+@given(
+    frac=st.floats(0.05, 0.9),
+    delta=st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+)
+def test_goal_change_mid_movement_is_continuous(via, frac, delta):
+    dt = via.tau / 500
+    state = via.start()
+    n_before = int(frac * 500)
+    ys, yds = [state.y], [state.yd]
+    for _ in range(n_before):
+        state.step(dt)
+        ys.append(state.y)
+        yds.append(state.yd)
+    y_before, yd_before = state.y, state.yd
+    new_goal = via.goal + np.asarray(delta) * via.range_of_motion
+    state.set_goal(new_goal)
+    # the states are untouched: position and velocity are continuous at the switch
+    np.testing.assert_array_equal(state.y, y_before)
+    np.testing.assert_array_equal(state.yd, yd_before)
+    # and the next step moves no more than the usual step does
+    usual = np.abs(np.diff(np.array(ys), axis=0)).max(axis=0)
+    usual_v = np.abs(np.diff(np.array(yds), axis=0)).max(axis=0)
+    state.step(dt)
+    scale = np.maximum(1.0, np.abs(np.asarray(delta)) * via.range_of_motion)
+    assert np.all(np.abs(state.y - y_before) <= 2 * usual + 1e-3 * scale)
+    assert np.all(np.abs(state.yd - yd_before) <= 5 * usual_v + 0.05 * scale / via.tau)
+    for _ in range(4 * 500):
+        state.step(dt)
+    np.testing.assert_allclose(state.y, new_goal, atol=2e-3 * float(np.max(scale)))
+
+
+def test_set_goal_accepts_a_partial_dict(via):
+    state = via.start()
+    name = via.joint_names[2]
+    state.set_goal({name: via.goal[2] + 0.5})
+    assert state.goal[2] == pytest.approx(via.goal[2] + 0.5)
+    np.testing.assert_array_equal(np.delete(state.goal, 2), np.delete(via.goal, 2))
+
+
+def test_step_reports_consistent_derivatives(via):
+    dt = via.tau / 2000
+    tr = via.rollout(dt=dt)
+    # yd is the derivative of y, ydd of yd (central differences, interior points)
+    yd_num = (tr.y[2:] - tr.y[:-2]) / (2 * dt)
+    ydd_num = (tr.yd[2:] - tr.yd[:-2]) / (2 * dt)
+    assert np.abs(yd_num - tr.yd[1:-1]).max() <= 1e-4 * np.abs(tr.yd).max()
+    assert np.abs(ydd_num - tr.ydd[1:-1]).max() <= 2e-2 * np.abs(tr.ydd).max()
+
+
+# ---- opposite goals ------------------------------------------------------------------
+
+
+def _opposite_goal(prim: Primitive, j: int) -> np.ndarray:
+    goal = prim.goal.copy()
+    goal[j] = prim.y0[j] - 0.5 * (prim.goal[j] - prim.y0[j])
+    return goal
+
+
+def test_opposite_goal_default_keeps_the_shape_unflipped(via):
+    j = 0
+    assert via.policies[j] == "proportional"
+    goal = _opposite_goal(via, j)
+    base = via.rollout()
+    tr = via.rollout(goal=goal, duration=4 * via.tau)
+    assert tr.metadata["opposite_goal_fixed"] == via.joint_names[j]
+    # same forcing term as the demonstration: the shape is not mirrored
+    np.testing.assert_allclose(tr.states["f"][: len(base), j], base.states["f"][:, j], atol=1e-12)
+    assert abs(tr.y[-1, j] - goal[j]) < 1e-3 * via.range_of_motion[j]
+
+
+def test_opposite_goal_mirror_and_raise(suite):
+    t, Y, names = suite["via_points"]
+    mirror = Primitive.fit(t, Y, names, opposite_goal="mirror")
+    j = 0
+    goal = _opposite_goal(mirror, j)
+    base = mirror.rollout()
+    tr = mirror.rollout(goal=goal)
+    np.testing.assert_allclose(tr.y[:, j] - mirror.y0[j], -0.5 * (base.y[:, j] - mirror.y0[j]),
+                               rtol=0, atol=1e-9)  # fmt: skip
+    raising = Primitive.fit(t, Y, names, opposite_goal="raise")
+    with pytest.raises(ValueError, match=f"joint '{names[j]}' is proportional"):
+        raising.rollout(goal=goal)
+    with pytest.raises(ValueError, match="opposite_goal"):
+        raising.start().set_goal(goal)
+
+
+def test_policies_can_be_overridden(suite):
+    t, Y, names = suite["via_points"]
+    prim = Primitive.fit(t, Y, names, policies={names[1]: "fixed"})
+    assert prim.policies[1] == "fixed"
+    all_fixed = Primitive.fit(t, Y, names, policies="fixed")
+    assert set(all_fixed.policies) == {"fixed"}
+    err = _rms_over_range(all_fixed, t, Y)
+    assert err.max() <= 0.01
+    with pytest.raises(ValueError, match="policies: unknown joint name 'nope'"):
+        Primitive.fit(t, Y, names, policies={"nope": "fixed"})
+    with pytest.raises(ValueError, match=r"policies\['.*'\]: expected one of"):
+        Primitive.fit(t, Y, names, policies={names[0]: "scaled"})
+
+
+# ---- learning targets ----------------------------------------------------------------
+
+
+def test_learning_targets_follow_the_formulation(via, suite):
+    t, Y, _ = suite["via_points"]
+    tg = via.learning_targets(t, Y)
+    assert set(tg) >= {"t", "s", "r", "v", "x", "z", "f_target"}
+    p = via.params
+    tau = t[-1] - t[0]
+    sm = smooth(t, Y, bandwidth=p["bandwidth"])
+    np.testing.assert_allclose(via.y0, sm.y[0])
+    np.testing.assert_allclose(via.goal, sm.y[-1])
+    # z integrated independently along the smoothed demonstration
+    j = 3
+    sol = solve_ivp(lambda tt, z: p["a_z"] * (p["b_z"] * (via.goal[j] - sm.spline(tt)[j]) - z) / tau,
+                    (t[0], t[-1]), [0.0], t_eval=t, rtol=1e-10, atol=1e-12)  # fmt: skip
+    np.testing.assert_allclose(tg["z"][:, j], sol.y[0], atol=1e-7 * np.abs(sol.y[0]).max())
+    np.testing.assert_allclose(tg["f_target"], tau * sm.yd / p["a_y"] - tg["z"], rtol=1e-12)
+    # canonical states on the demo grid: closed form of v (critical damping)
+    lam = p["a_v"] / 2
+    ph = (t - t[0]) / tau
+    v = via.amplitude * lam**2 * ph[:, None] * np.exp(-lam * ph[:, None])
+    np.testing.assert_allclose(tg["v"], v, atol=1e-7 * np.abs(v).max())
+    # the regressors were fitted on exactly these data
+    refit = type(via.regressors[j])(**p["regressor"])
+    refit.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+    q = np.linspace(0.05, 0.9, 7)[:, None]
+    np.testing.assert_array_equal(refit.predict(q, U=q), via.regressors[j].predict(q, U=q))
+
+
+def test_forcing_table_matches_regressor_predictions(via, suite):
+    t, Y, _ = suite["via_points"]
+    tg = via.learning_targets(t, Y)
+    table = via.forcing_table
+    f = table.evaluate(tg["s"], tg["v"])
+    for j, reg in enumerate(via.regressors):
+        pred = reg.predict(tg["s"][:, j : j + 1], U=tg["v"][:, j : j + 1])
+        np.testing.assert_allclose(f[:, j], pred, rtol=1e-10, atol=1e-12)
+    # and the integrator's f is the same function
+    tr = via.rollout()
+    f_kernel = table.evaluate(tr.states["s"], tr.states["v"])
+    np.testing.assert_allclose(tr.states["f"], f_kernel, rtol=1e-12, atol=1e-12)
+
+
+def test_forcing_table_is_the_regressor_interface(via):
+    table = ForcingTable.from_regressors(via.regressors)
+    assert table.centers.shape[0] == via.n_joints
+    assert np.all(table.nrf == [r.local_models(0).centers.shape[0] for r in via.regressors])
+
+
+# ---- files -----------------------------------------------------------------------------
+
+
+def test_save_load_rolls_out_bit_identically(fitted, tmp_path):
+    prim = fitted["out_and_back"]
+    path = tmp_path / "p.h5"
+    prim.save(path)
+    back = Primitive.load(path)
+    assert back.joint_names == prim.joint_names
+    assert back.policies == prim.policies
+    assert back.tau == prim.tau
+    goal = prim.goal + 0.1
+    for kw in ({}, {"goal": goal, "speed": 1.7}):
+        a, b = prim.rollout(**kw), back.rollout(**kw)
+        np.testing.assert_array_equal(a.y, b.y)
+        np.testing.assert_array_equal(a.ydd, b.ydd)
+        for key in a.states:
+            np.testing.assert_array_equal(a.states[key], b.states[key])
+
+
+def test_load_rejects_bad_files(fitted, tmp_path):
+    import h5py
+
+    from dmp_lwppr import _h5
+
+    with pytest.raises(FileFormatError, match="no such file"):
+        Primitive.load(tmp_path / "missing.h5")
+    with _h5.atomic_write(tmp_path / "r.h5", "rollout", 1) as f:
+        f.create_dataset("t", data=np.zeros(2))
+    with pytest.raises(FileFormatError, match="expected a 'primitive'"):
+        Primitive.load(tmp_path / "r.h5")
+    path = tmp_path / "p.h5"
+    fitted["fast"].save(path)
+    with h5py.File(path, "a") as f:
+        del f["joints/goal"]
+    with pytest.raises(FileFormatError, match="joints/goal"):
+        Primitive.load(path)
+
+
+# ---- bad input ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (
+            lambda t, Y: (t, np.where(np.arange(Y.size).reshape(Y.shape) == 7, np.nan, Y)),
+            "Y: non-finite",
+        ),
+        (lambda t, Y: (t[:4], Y[:4]), "at least 5 samples"),
+        (lambda t, Y: (t[::-1], Y), "strictly increasing"),
+        (lambda t, Y: (np.concatenate([t[:3], t[2:3], t[4:]]), Y), "strictly increasing"),
+        (lambda t, Y: (t, Y[:-1]), "shape mismatch"),
+        (lambda t, Y: (t[:, None], Y), "t: expected 1 dimension"),
+    ],
+)
+def test_fit_rejects_bad_demonstrations(suite, make, match):
+    t, Y, _ = suite["fast"]
+    with pytest.raises(ValueError, match=match):
+        Primitive.fit(*make(t, Y))
+
+
+def test_fit_rejects_bad_names_and_params(suite):
+    t, Y, names = suite["fast"]
+    with pytest.raises(ValueError, match="joint_names: 1 names for 2 joints"):
+        Primitive.fit(t, Y, ["a"])
+    with pytest.raises(ValueError, match="duplicated"):
+        Primitive.fit(t, Y, ["a", "a"])
+    with pytest.raises(ValueError, match="unknown parameter"):
+        Primitive.fit(t, Y, names, a_q=1.0)
+    with pytest.raises(ValueError, match="a_s"):
+        Primitive.fit(t, Y, names, a_s=-1.0)
+    with pytest.raises(ValueError, match="opposite_goal"):
+        Primitive.fit(t, Y, names, opposite_goal="flip")
+
+
+def test_rollout_rejects_bad_goals(fitted):
+    prim = fitted["fast"]
+    with pytest.raises(ValueError, match="goal: unknown joint name 'elbow'"):
+        prim.rollout(goal={"elbow": 1.0})
+    with pytest.raises(ValueError, match=r"goal: expected shape \(2,\)"):
+        prim.rollout(goal=np.zeros(3))
+    with pytest.raises(ValueError, match="start: non-finite"):
+        prim.rollout(start=np.array([0.0, np.nan]))
+    with pytest.raises(ValueError, match="speed"):
+        prim.rollout(speed=0.0)
+    with pytest.raises(ValueError, match="dt"):
+        prim.rollout(dt=-1.0)
+    with pytest.raises(ValueError, match="dt"):
+        prim.start().step(float("nan"))
+
+
+def test_goal_dict_changes_only_named_joints(fitted):
+    prim = fitted["fast"]
+    name = prim.joint_names[1]
+    a = prim.rollout(goal={name: prim.goal[1] + 0.2})
+    b = prim.rollout()
+    np.testing.assert_array_equal(a.y[:, 0], b.y[:, 0])
+    assert a.goal[1] == pytest.approx(prim.goal[1] + 0.2)
+
+
+# ---- derivative estimation and the suite ------------------------------------------------
+
+
+def test_smoothing_recovers_derivatives_of_uneven_noisy_samples():
+    rng = np.random.default_rng(0)
+    t = np.sort(np.concatenate([[0.0, 2.0], rng.uniform(0, 2, 400)]))
+    y = np.sin(2 * t) + 0.3 * t**2
+    sm = smooth(t, y + 1e-4 * rng.standard_normal(t.shape))
+    yd = 2 * np.cos(2 * t) + 0.6 * t
+    inner = (t > 0.1) & (t < 1.9)
+    assert np.abs(sm.yd[inner, 0] - yd[inner]).max() < 0.02 * np.abs(yd).max()
+    assert np.abs(sm.y[:, 0] - y).max() < 1e-3
+
+
+def test_suite_is_deterministic_and_at_rest():
+    assert len(synthetic.DEMO_NAMES) >= 6
+    for name in synthetic.DEMO_NAMES:
+        t, Y, names = synthetic.make_demo(name, seed=3)
+        t2, Y2, _ = synthetic.make_demo(name, seed=3)
+        np.testing.assert_array_equal(Y, Y2)
+        assert Y.shape == (t.shape[0], len(names)) and len(names) <= 30
+        duration = t[-1] - t[0]
+        assert 0.5 - 1e-9 <= duration <= 3.0 + 1e-9
+        assert 100 <= (t.shape[0] - 1) / duration <= 1000 + 1e-6
+        _, clean, _ = synthetic.make_demo(name, seed=3, noise=0.0)
+        yd = np.gradient(clean, t, axis=0)
+        assert np.abs(yd[0]).max() < 0.05 * np.abs(yd).max()
+        assert not np.array_equal(synthetic.make_demo(name, seed=4)[1], Y)
+    _, back, _ = synthetic.make_demo("out_and_back", noise=0.0)
+    np.testing.assert_allclose(back[-1, :4], back[0, :4], atol=1e-12)
