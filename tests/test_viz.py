@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import subprocess
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from dmp_lwppr.viz import SceneReplay, rerun_executable, view_file, write_record
 from dmp_lwppr.viz.scene import geom_shape, hfield_mesh, hidden_geom_paths, mesh_vertex_normals
 from rerun.chunk import RrdReader
 
+from dmp_lwppr.regressor import LocalModels
 from dmp_lwppr.trajectory import Trajectory
 
 esc = rr.escape_entity_path_part
@@ -116,31 +118,23 @@ class FakeDemonstration:
     name: str = "demo"
 
 
-@dataclass
-class FakeLocalModels:
-    centers: np.ndarray
-    D: np.ndarray
-    beta: np.ndarray
-    b0: np.ndarray
-    u_mean: np.ndarray
-    n_data: np.ndarray
-    w_cutoff: float = 1e-3
-
-
 class FakeRegressor:
+    """An LWPPR stand-in with chosen receptive fields (the real LocalModels type)."""
+
     def __init__(self, centers, widths, slopes):
         k = len(centers)
-        self.lm = FakeLocalModels(
+        self.lm = LocalModels(
             centers=np.asarray(centers, float)[:, None],
             D=(1.0 / np.asarray(widths, float) ** 2)[:, None, None],
             beta=np.asarray(slopes, float)[:, None],
             b0=np.zeros(k),
             u_mean=np.zeros((k, 1)),
             n_data=np.full(k, 10.0),
+            w_cutoff=1e-3,
         )
         self.n_receptive_fields_ = k
 
-    def local_models(self, output: int = 0) -> FakeLocalModels:
+    def local_models(self, output: int = 0) -> LocalModels:
         return self.lm
 
 
@@ -298,7 +292,8 @@ def test_failed_write_leaves_nothing(tmp_path):
     class Broken(FakePrimitive):
         def __init__(self):
             super().__init__()
-            self.regressors[1].lm.D = np.ones((2, 2, 2))  # a 2-D kernel: rejected
+            lm = self.regressors[1].lm  # a 2-D kernel: rejected
+            self.regressors[1].lm = dataclasses.replace(lm, D=np.ones((2, 2, 2)))
 
     (tmp_path / "p.rrd").write_bytes(b"previous")
     with pytest.raises(ValueError, match="regressor of joint 'elbow joint'"):
