@@ -413,7 +413,7 @@ def test_random_bytes(data, with_signature):
     with tempfile.TemporaryDirectory() as tmp:
         p = Path(tmp) / "random.h5"
         p.write_bytes((b"\x89HDF\r\n\x1a\n" if with_signature else b"") + data)
-        for loader in (load_demonstrations, from_h5, from_npz):
+        for loader in (load_demonstrations, from_h5, from_npz, from_csv):
             _expect_format_error(loader, p)
 
 
@@ -594,3 +594,30 @@ def _documented_shapes(blocks: str, name: str) -> list[tuple[str, ...]]:
         tuple(tok.strip() for tok in m.group(1).split(",") if tok.strip())
         for m in re.finditer(pattern, blocks, flags=re.M)
     ]
+
+
+@_HYP
+@given(
+    row=st.integers(min_value=0, max_value=5),
+    col=st.integers(min_value=0, max_value=2),
+    cell=st.text(alphabet=st.characters(blacklist_categories=("Cs",)), max_size=8),
+)
+def test_csv_with_one_cell_replaced(row, col, cell):
+    """A replaced cell either parses as the number it spells, or the file is refused."""
+    rows = [["time", "a", "b"]] + [[f"{0.1 * i:.1f}", f"{i}", f"{2 * i}"] for i in range(5)]
+    rows[row][col] = cell
+    text = "\n".join(",".join(r) for r in rows) + "\n"
+    with tempfile.TemporaryDirectory() as tmp:
+        p = Path(tmp) / "cells.csv"
+        p.write_text(text, encoding="utf-8")
+        try:
+            d = from_csv(p)
+        except FileFormatError as exc:
+            assert "cells.csv" in str(exc)
+            return
+    if row == 0:  # a renamed header: still a valid recording if it names a column
+        assert d.n_samples == 5
+    else:
+        value = float(cell)
+        got = d.t[row - 1] if col == 0 else d.positions[row - 1, col - 1]
+        assert got == value
