@@ -31,7 +31,6 @@ from typing import Any
 
 import h5py
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from . import _h5
 from ._h5 import FileFormatError
@@ -424,6 +423,8 @@ class Demonstration:
                     f"[{self.t[0]:.6g}, {self.t[-1]:.6g}] s"
                 )
             grid = np.clip(grid, self.t[0], self.t[-1])
+        from scipy.interpolate import CubicSpline  # imported here: it takes ~0.5 s
+
         pos = CubicSpline(self.t, self.positions, axis=0)(grid)
         vel = None
         if self.velocities is not None:
