@@ -643,7 +643,7 @@ def run_trajectory(
     strings = model.geom(STRINGS_GEOM).id
     ball_geom = model.geom(BALL_BODY).id
     qpos_log = np.empty((n, model.nq))
-    qvel_hum = np.empty((n, len(hum)))
+    ball_vel = np.empty((n, 3))
     ctrl_log = np.empty((n, model.nu))
     racket = np.empty((n, 3))
     racket_vel = np.empty(3)
@@ -660,7 +660,7 @@ def run_trajectory(
         racket[k] = d.site_xpos[site]
         qh = d.qpos[hum_q]
         vh = d.qvel[hum_d]
-        qvel_hum[k] = vh
+        ball_vel[k] = d.qvel[bd : bd + 3]
         tau = tau_ff[k] + kp * (q_hum_des[k] - qh) + kd * (qd_hum_des[k] - vh)
         u = np.clip(tau[act_order] / gear, lo, hi)
         d.ctrl[:] = u
@@ -701,16 +701,9 @@ def run_trajectory(
     return SimResult(
         t=t_grid, qpos=qpos_log, joint_names=names, q_des=q_des_j, q=q, tracking_error=err,
         tracking_rms=rms, racket_pos=racket, ball_pos=qpos_log[:, bq : bq + 3].copy(),
-        ball_vel=_ball_velocity(qpos_log[:, bq : bq + 3], h), contact=contact, ctrl=ctrl_log,
+        ball_vel=ball_vel, contact=contact, ctrl=ctrl_log,
         saturated=sat, wall_time=wall, ball=ball,
     )  # fmt: skip
-
-
-def _ball_velocity(p: np.ndarray, h: float) -> np.ndarray:
-    v = np.empty_like(p)
-    v[:-1] = np.diff(p, axis=0) / h
-    v[-1] = v[-2]
-    return v
 
 
 # ----------------------------------------------------------------------------------------

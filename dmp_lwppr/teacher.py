@@ -61,124 +61,38 @@ class KeyPose:
     posture: Mapping[str, float]
 
 
-#: The forehand's key poses (open stance, the net is at +x). Angles in degrees.
+#: Joints whose key angles :data:`POSTURE_DEG` gives (IK joints: the null-space posture;
+#: the others: their scripted angle). Joints not listed stay at 0.
+POSTURE_JOINTS: tuple[str, ...] = (
+    "torso_flex", "torso_rot", "r_shoulder_flex", "r_shoulder_abd", "r_shoulder_rot",
+    "r_elbow", "r_forearm_rot", "r_wrist_flex", "r_wrist_dev",
+    "l_shoulder_flex", "l_shoulder_abd", "l_elbow", "l_shoulder_rot",
+    "r_hip_flex", "l_hip_flex", "r_knee", "l_knee", "r_ankle_flex", "l_ankle_flex",
+    "neck_flex", "neck_rot",
+)  # fmt: skip
+
+#: Key angles (deg) per key pose, in :data:`POSTURE_JOINTS` order.
+POSTURE_DEG: dict[str, tuple[float, ...]] = {
+    # trunk | right arm (IK null-space posture) | left arm | hips, knees, ankles | neck
+    "ready": (10, 0, 35, 15, 20, 70, 0, 0, 0, 30, 10, 70, 30, 20, 20, 25, 25, 5, 5, 10, 0),
+    "backswing": (10, -35, 10, 60, -40, 40, 20, -20, 0, 80, 5, 20, 20, 30, 25, 40, 35, 5, 5,
+                  15, 35),
+    "contact": (10, 10, 30, 35, 0, 30, 10, -20, 0, 45, 15, 60, 40, 15, 15, 15, 20, 5, 5, 25, -15),
+    "finish": (10, 40, 110, 20, 60, 100, 30, 0, 0, 30, 10, 70, 30, 20, 20, 25, 25, 5, 5, 10, 0),
+}  # fmt: skip
+
+
+def _posture(name: str) -> dict[str, float]:
+    return dict(zip(POSTURE_JOINTS, POSTURE_DEG[name], strict=True))
+
+
+#: The forehand's key poses (open stance, the net is at +x): time (s), racket centre (m),
+#: string-bed normal at contact (facing the net).
 FOREHAND_KEYS: tuple[KeyPose, ...] = (
-    KeyPose(
-        "ready",
-        0.0,
-        (0.50, -0.30, 1.05),
-        None,
-        {
-            "torso_flex": 10,
-            "torso_rot": 0,
-            "r_shoulder_flex": 35,
-            "r_shoulder_abd": 15,
-            "r_shoulder_rot": 20,
-            "r_elbow": 70,
-            "r_forearm_rot": 0,
-            "r_wrist_flex": 0,
-            "r_wrist_dev": 0,
-            "l_shoulder_flex": 30,
-            "l_shoulder_abd": 10,
-            "l_elbow": 70,
-            "l_shoulder_rot": 30,
-            "r_hip_flex": 20,
-            "l_hip_flex": 20,
-            "r_knee": 25,
-            "l_knee": 25,
-            "r_ankle_flex": 5,
-            "l_ankle_flex": 5,
-            "neck_flex": 10,
-            "neck_rot": 0,
-        },
-    ),  # fmt: skip
-    KeyPose(
-        "backswing",
-        0.44,
-        (-0.30, -0.85, 1.30),
-        None,
-        {
-            "torso_flex": 10,
-            "torso_rot": -35,
-            "r_shoulder_flex": 10,
-            "r_shoulder_abd": 60,
-            "r_shoulder_rot": -40,
-            "r_elbow": 40,
-            "r_forearm_rot": 20,
-            "r_wrist_flex": -20,
-            "r_wrist_dev": 0,
-            "l_shoulder_flex": 80,
-            "l_shoulder_abd": 5,
-            "l_elbow": 20,
-            "l_shoulder_rot": 20,
-            "r_hip_flex": 30,
-            "l_hip_flex": 25,
-            "r_knee": 40,
-            "l_knee": 35,
-            "r_ankle_flex": 5,
-            "l_ankle_flex": 5,
-            "neck_flex": 15,
-            "neck_rot": 35,
-        },
-    ),  # fmt: skip
-    KeyPose(
-        "contact",
-        0.80,
-        (0.40, -0.75, 1.00),
-        (1.0, 0.0, 0.0),
-        {
-            "torso_flex": 10,
-            "torso_rot": 10,
-            "r_shoulder_flex": 30,
-            "r_shoulder_abd": 35,
-            "r_shoulder_rot": 0,
-            "r_elbow": 30,
-            "r_forearm_rot": 10,
-            "r_wrist_flex": -20,
-            "r_wrist_dev": 0,
-            "l_shoulder_flex": 45,
-            "l_shoulder_abd": 15,
-            "l_elbow": 60,
-            "l_shoulder_rot": 40,
-            "r_hip_flex": 15,
-            "l_hip_flex": 15,
-            "r_knee": 15,
-            "l_knee": 20,
-            "r_ankle_flex": 5,
-            "l_ankle_flex": 5,
-            "neck_flex": 25,
-            "neck_rot": -15,
-        },
-    ),  # fmt: skip
-    KeyPose(
-        "finish",
-        1.24,
-        (0.00, 0.35, 1.50),
-        None,
-        {
-            "torso_flex": 10,
-            "torso_rot": 40,
-            "r_shoulder_flex": 110,
-            "r_shoulder_abd": 20,
-            "r_shoulder_rot": 60,
-            "r_elbow": 100,
-            "r_forearm_rot": 30,
-            "r_wrist_flex": 0,
-            "r_wrist_dev": 0,
-            "l_shoulder_flex": 30,
-            "l_shoulder_abd": 10,
-            "l_elbow": 70,
-            "l_shoulder_rot": 30,
-            "r_hip_flex": 20,
-            "l_hip_flex": 20,
-            "r_knee": 25,
-            "l_knee": 25,
-            "r_ankle_flex": 5,
-            "l_ankle_flex": 5,
-            "neck_flex": 10,
-            "neck_rot": 0,
-        },
-    ),  # fmt: skip
+    KeyPose("ready", 0.0, (0.50, -0.30, 1.05), None, _posture("ready")),
+    KeyPose("backswing", 0.44, (-0.30, -0.85, 1.30), None, _posture("backswing")),
+    KeyPose("contact", 0.80, (0.40, -0.75, 1.00), (1.0, 0.0, 0.0), _posture("contact")),
+    KeyPose("finish", 1.24, (0.00, 0.35, 1.50), None, _posture("finish")),
 )
 
 
