@@ -619,3 +619,36 @@ def test_info_on_corrupted_files_is_one_line(every_kind, kind, fraction, pick):
                 code = cli.main(["info", str(path)])
             assert code == 2, (path.name, required[pick % len(required)])
             assert_user_error(code, err.getvalue(), path.name)
+
+
+def test_round_trip_of_every_format(fitted, tmp_path):
+    """primitive, rollout and lwppr files written and read back give identical objects."""
+    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.regressor import LWPPR
+    from dmp_lwppr.trajectory import Trajectory
+
+    demo = Demonstration.load(fitted / "demo.h5")
+    fresh = Primitive.fit(demo.t, demo.positions, joint_names=list(demo.joint_names),
+                          policies={"wrist": "fixed"}, regressor={"w_gen": 0.2})  # fmt: skip
+    loaded = Primitive.load(fitted / "prim.h5")  # written by `dmp-lwppr fit` (fixture)
+    assert loaded.joint_names == fresh.joint_names and loaded.policies == fresh.policies
+    np.testing.assert_array_equal(loaded.y0, fresh.y0)
+    np.testing.assert_array_equal(loaded.goal, fresh.goal)
+    a, b = fresh.rollout(goal={"elbow": 0.0}), loaded.rollout(goal={"elbow": 0.0})
+    np.testing.assert_array_equal(a.y, b.y)
+
+    a.save(tmp_path / "r.h5")
+    back = Trajectory.load(tmp_path / "r.h5")
+    for name in ("t", "y", "yd", "ydd", "goal", "start"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(a, name))
+    assert back.states.keys() == a.states.keys()
+    for key in a.states:
+        np.testing.assert_array_equal(back.states[key], a.states[key])
+    assert (back.speed, back.tau) == (a.speed, a.tau)
+
+    model = loaded.regressors[0]
+    model.save(tmp_path / "m.h5")
+    again = LWPPR.load(tmp_path / "m.h5")
+    s = np.linspace(0.0, 0.9, 50)[:, None]
+    v = np.linspace(-1.0, 1.0, 50)[:, None]
+    np.testing.assert_array_equal(again.predict(s, U=v), model.predict(s, U=v))
