@@ -693,6 +693,10 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{PROG}: error: {self.prog}: {_one_line(message)} (see --help)\n")
 
 
+def _wrap(text: str) -> str:
+    return textwrap.fill(text, width=79)
+
+
 def _epilog(text: str) -> str:
     return "Example:\n" + textwrap.indent(textwrap.dedent(text).strip("\n"), "  ")
 
@@ -704,8 +708,10 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = argparse.RawDescriptionHelpFormatter
     parser = _Parser(
         prog=PROG,
-        description="Learn movement primitives (eq. 9 of Schaal et al., with LWPPR forcing "
-        "terms) from one demonstration, and replay them.",
+        description=_wrap(
+            "Learn movement primitives (eq. 9 of Schaal et al., with LWPPR forcing "
+            "terms) from one demonstration, and replay them."
+        ),
         formatter_class=fmt,
         epilog=_epilog("""
             dmp-lwppr record --csv swing.csv -o demo.h5
@@ -721,7 +727,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "record",
         help="import a recording (CSV, NPZ, HDF5 or the simulated teacher) as a demonstration",
-        description="Import a recorded movement into a demonstration file (HDF5).",
+        description=_wrap("Import a recorded movement into a demonstration file (HDF5)."),
         formatter_class=fmt,
         epilog=_epilog("""
             dmp-lwppr record --csv swing.csv -o demo.h5 --joints shoulder,elbow \\
@@ -739,7 +745,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--name", help="demonstration name (with --h5: which one to read)")
     p.add_argument("--joints", type=_joint_list, metavar="a,b,c", help="joints to keep")
     p.add_argument("--rename", action="append", metavar="OLD=NEW", help="rename a joint "
-                   "(repeatable)")  # fmt: skip
+                   "(repeatable, or comma-separated)")  # fmt: skip
     p.add_argument("--resample", type=_positive, metavar="HZ", help="resample at this rate")
     p.add_argument("--trim", metavar="T0:T1", help="keep T0 <= t <= T1 seconds")
     p.add_argument("--units", choices=["rad", "m"], help="unit of every joint (default rad)")
@@ -754,8 +760,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "fit",
         help="learn a primitive from a demonstration",
-        description="Fit one movement system (eq. 9) per joint, its forcing term an LWPPR "
-        "model, to a demonstration; print the reproduction error per joint.",
+        description=_wrap(
+            "Fit one movement system (eq. 9) per joint, its forcing term an LWPPR "
+            "model, to a demonstration; print the reproduction error per joint."
+        ),
         formatter_class=fmt,
         epilog=_epilog("""
             dmp-lwppr fit demo.h5 -o prim.h5 --w-gen 0.2 --policy elbow=fixed \\
@@ -775,7 +783,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="what a proportional joint does with a goal on the other side of "
                    "its start (default fixed)")  # fmt: skip
     p.add_argument("--policy", action="append", metavar="NAME=proportional|fixed",
-                   help="amplitude policy of a joint (repeatable)")  # fmt: skip
+                   help="amplitude policy of a joint (repeatable, or comma-separated)")  # fmt: skip
     p.add_argument("--rerun", metavar="OUT.rrd", help="also write a rerun recording")
     p.set_defaults(func=_cmd_fit)
 
@@ -783,7 +791,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "replay",
         help="roll a primitive out, to a new goal, start or speed",
-        description="Integrate a primitive and write the trajectory (rollout file).",
+        description=_wrap("Integrate a primitive and write the trajectory (rollout file)."),
         formatter_class=fmt,
         epilog=_epilog("""
             dmp-lwppr replay prim.h5 --goal elbow=1.2 --start shoulder=0.1 --speed 2 \\
@@ -793,9 +801,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("primitive", metavar="PRIM.h5", help="primitive file")
     p.add_argument("-o", "--output", required=True, metavar="ROLLOUT.h5", help="output file")
     p.add_argument("--goal", action="append", metavar="NAME=VALUE", help="goal of a joint "
-                   "(repeatable; others keep the demonstrated goal)")  # fmt: skip
+                   "(repeatable, or comma-separated; others keep the demonstrated goal)")  # fmt: skip
     p.add_argument("--start", action="append", metavar="NAME=VALUE", help="start of a joint "
-                   "(repeatable)")  # fmt: skip
+                   "(repeatable, or comma-separated; others keep the demonstrated start)")  # fmt: skip
     p.add_argument("--speed", type=_positive, default=1.0, help="speed factor (default 1)")
     p.add_argument("--dt", type=_positive, metavar="S", help="time step in seconds")
     p.add_argument("--duration", type=_positive, metavar="S", help="duration in seconds")
@@ -808,7 +816,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "info",
         help="describe a dmp_lwppr file",
-        description="Print the kind, schema version and contents of a dmp_lwppr HDF5 file.",
+        description=_wrap("Print the kind, schema version and contents of a dmp_lwppr HDF5 file."),
         formatter_class=fmt,
         epilog=_epilog("dmp-lwppr info prim.h5"),
     )
@@ -819,7 +827,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "view",
         help="show a file in the rerun viewer",
-        description="Convert a dmp_lwppr file into a rerun recording, or open the viewer.",
+        description=_wrap("Convert a dmp_lwppr file into a rerun recording, or open the viewer."),
         formatter_class=fmt,
         epilog=_epilog("""
             dmp-lwppr view rollout.h5 --rrd rollout.rrd
@@ -837,8 +845,10 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser(
         "demo",
         help="run the tennis showcase (teacher, fit, return of launched balls)",
-        description="Run the full showcase: record the teacher's forehand, fit a primitive, "
-        "and return balls launched at the humanoid.",
+        description=_wrap(
+            "Run the full showcase: record the teacher's forehand, fit a primitive, "
+            "and return balls launched at the humanoid."
+        ),
         formatter_class=fmt,
         epilog=_epilog("dmp-lwppr demo --out showcase --balls 5"),
     )
