@@ -42,8 +42,9 @@ NV = 8
     S_LAM,
     S_NDATA,
     S_NSEEN,
-) = range(11)
-NS = 11
+    S_E2,
+) = range(12)
+NS = 12
 # planes of MM
 MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
 # entries of P
@@ -67,8 +68,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_PRUNE,
     P_MAX_STEP,
     P_INIT_S2,
-) = range(19)
-NP = 19
+    P_N_METRIC,
+) = range(20)
+NP = 20
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -92,6 +94,30 @@ def activation(x, c, M, diag):
                 a += M[r, j] * (x[j] - c[j])
             q += a * a
     return math.exp(-0.5 * q)
+
+
+@_jit
+def _qcut(wcut):
+    """``w > wcut`` is ``q < -2 log(wcut)`` for ``w = exp(-q / 2)``."""
+    return -2.0 * math.log(wcut) if wcut > 0.0 else np.inf
+
+
+@_jit
+def quad(X, i, C, MM, k, diag):
+    """``(x_i - c_k)^T D_k (x_i - c_k)`` (the exponent of eq. 1 times -2), no array views."""
+    d = X.shape[1]
+    q = 0.0
+    if diag:
+        for j in range(d):
+            a = MM[k, 0, j, j] * (X[i, j] - C[k, j])
+            q += a * a
+    else:
+        for r in range(d):
+            a = 0.0
+            for j in range(r, d):
+                a += MM[k, 0, r, j] * (X[i, j] - C[k, j])
+            q += a * a
+    return q
 
 
 @_jit
@@ -121,7 +147,7 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
         V[k, V_PSIZ, m] = P[P_INIT_PSI_Z]
         V[k, V_SUU, m] = P[P_INIT_S2]
         for j in range(du):
-            CC[k, m, j] = 0.0
+            CC[k, m, j] = P[P_INIT_S2] if j == m else 0.0
         V[k, V_UMEAN, m] = u[m] if P[P_INTERCEPT] > 0.5 else 0.0
     for j in range(NS):
         S[k, j] = 0.0
@@ -140,7 +166,7 @@ def _copy_rf(dst, src, C, MM, V, S, CC):
 
 
 @_jit
-def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):
+def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
     """Derivative of the LOO cost J1 (regressor docstring, eq. D3) w.r.t. the sample weight.
 
     Uses the memory traces *after* they include the sample: ``W, E, E3`` scalars and
@@ -158,97 +184,105 @@ def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):
 
 
 @_jit
-def _update_metric(k, x, w, dJdw, C, MM, S, P):
-    """One gradient step on M_k (eqs. D4-D6 of the regressor docstring), with IDBD meta."""
+def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
+    """One gradient step on M_k (eqs. D3-D6 of the regressor docstring), with IDBD meta.
+
+    ``e`` is the sample's residual, ``h`` its hat value, ``ut`` its centred regression
+    input; the traces W, E, E3, R, SS already include the sample. ``trans`` in [0, 1]
+    scales the step down while the RF is in transient (LWPR's ``transMul``).
+    """
     dx = x.shape[0]
     diag = P[P_DIAG_ONLY] > 0.5
     W = S[k, S_W]
-    gam = P[P_PENALTY]
+    E = S[k, S_E]
+    gam = P[P_PENALTY] / dx
     M = MM[k, MM_M]
-    dxv = np.empty(dx)
-    for j in range(dx):
-        dxv[j] = x[j] - C[k, j]
-    a = np.zeros(dx)  # a = M dx
-    for r in range(dx):
-        if diag:
-            a[r] = M[r, r] * dxv[r]
-        else:
-            s = 0.0
-            for j in range(r, dx):
-                s += M[r, j] * dxv[j]
-            a[r] = s
-    # D = M^T M (only needed for the penalty terms)
-    D = np.zeros((dx, dx))
-    if diag:
-        for j in range(dx):
-            D[j, j] = M[j, j] * M[j, j]
-    else:
-        for i in range(dx):
-            for j in range(i, dx):
-                s = 0.0
-                for r in range(min(i, j) + 1):
-                    s += M[r, i] * M[r, j]
-                D[i, j] = s
-                D[j, i] = s
-    wW = w / W
-    G = np.zeros((dx, dx))
-    H = np.zeros((dx, dx))
-    max_step = 0.0
-    for r in range(dx):
-        lo = r
-        hi = r + 1 if diag else dx
-        sumM2 = 0.0
-        for j in range(dx):
-            sumM2 += M[r, j] * M[r, j]
-        for col in range(lo, hi):
-            dwdM = -w * a[r] * dxv[col]
-            d2wdM2 = w * dxv[col] * dxv[col] * (a[r] * a[r] - 1.0)
-            MD = 0.0
-            for j in range(dx):
-                MD += M[r, j] * D[j, col]
-            dJ2 = 4.0 * gam * MD
-            d2J2 = 4.0 * gam * (D[col, col] + sumM2 + M[r, col] * M[r, col])
-            g = dJdw * dwdM + wW * dJ2
-            G[r, col] = g
-            H[r, col] = dJdw * d2wdM2 + wW * d2J2
-            st = abs(MM[k, MM_ALPHA, r, col] * g)
-            if st > max_step:
-                max_step = st
+    dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SUU], intercept)
     meta = P[P_META] > 0.5
-    # Safety (after LWPR): a step that would change an entry of M by more than the
-    # fraction max_step of M's largest diagonal entry means the learning rate is too
-    # large for this region: halve it and skip the step.
-    mabs = 0.0
-    for r in range(dx):
-        if abs(M[r, r]) > mabs:
-            mabs = abs(M[r, r])
-    if max_step > P[P_MAX_STEP] * mabs:
-        for r in range(dx):
-            for col in range(r, dx):
-                MM[k, MM_ALPHA, r, col] *= 0.5
-                MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
-                MM[k, MM_H, r, col] = 0.0
-        return
-    mr = P[P_META_RATE]
+    d2Jdw2 = 0.0
+    if meta:
+        # own-sample second derivative of J1 (derivative of the first two terms of D3)
+        wh = w * h
+        q = 1.0 / (1.0 - wh)
+        e2 = e * e
+        d2Jdw2 = (
+            -e2 * q * q / W
+            + 2.0 * E / (W * W)
+            + e2 * h * q**4 * (4.0 + 2.0 * wh)
+            - e2 * q**3 * (1.0 + wh) / W
+        ) / W
+    maxM = 0.0
     for r in range(dx):
         hi = r + 1 if diag else dx
         for col in range(r, hi):
-            g = G[r, col]
+            if abs(M[r, col]) > maxM:
+                maxM = abs(M[r, col])
+    wW = w / W
+    mr = P[P_META_RATE]
+    if diag:
+        D = np.empty((0, 0))
+    else:
+        D = np.zeros((dx, dx))
+        for i in range(dx):
+            for j in range(i, dx):
+                sd = 0.0
+                for r in range(i + 1):
+                    sd += M[r, i] * M[r, j]
+                D[i, j] = sd
+                D[j, i] = sd
+    for r in range(dx):
+        # a_r = (M dx)_r and sum_j M_rj^2
+        ar = 0.0
+        sumM2 = 0.0
+        for j in range(r, dx):
+            if diag and j != r:
+                continue
+            ar += M[r, j] * (x[j] - C[k, j])
+            sumM2 += M[r, j] * M[r, j]
+        hi = r + 1 if diag else dx
+        for col in range(r, hi):
+            dxc = x[col] - C[k, col]
+            dwdM = -w * ar * dxc
+            # (M D)_{r,col} and D_{col,col} with D = M^T M
+            if diag:
+                Dcc = M[col, col] * M[col, col]
+                MD = M[r, col] * Dcc
+            else:
+                Dcc = D[col, col]
+                MD = 0.0
+                for j in range(dx):
+                    MD += M[r, j] * D[j, col]
+            g = dJdw * dwdM + wW * 4.0 * gam * MD
             if meta:
-                b = MM[k, MM_LOGA, r, col] - mr * g * MM[k, MM_H, r, col]
+                d2wdM2 = w * dxc * dxc * (ar * ar - 1.0)
+                d2J2 = 4.0 * gam * (Dcc + sumM2 + M[r, col] * M[r, col])
+                Hrc = wW * d2J2 + d2wdM2 * dJdw + dwdM * dwdM * d2Jdw2
+                # incremental delta-bar-delta (Sutton 1992), with LWPR's clamps
+                aux = mr * trans * g * MM[k, MM_H, r, col]
+                if aux > 0.1:
+                    aux = 0.1
+                elif aux < -0.1:
+                    aux = -0.1
+                b = MM[k, MM_LOGA, r, col] - aux
                 if b > 10.0:
                     b = 10.0
-                elif b < -30.0:
-                    b = -30.0
+                elif b < -10.0:
+                    b = -10.0
                 MM[k, MM_LOGA, r, col] = b
                 MM[k, MM_ALPHA, r, col] = math.exp(b)
-            al = MM[k, MM_ALPHA, r, col]
-            M[r, col] -= al * g
-            if meta:
-                f = 1.0 - al * H[r, col]
+                al = MM[k, MM_ALPHA, r, col]
+                f = 1.0 - al * Hrc * trans
                 if f < 0.0:
                     f = 0.0
-                MM[k, MM_H, r, col] = f * MM[k, MM_H, r, col] - al * g
+                MM[k, MM_H, r, col] = MM[k, MM_H, r, col] * f - al * trans * g
+            step = MM[k, MM_ALPHA, r, col] * trans * g
+            # LWPR's safeguard: a step that shrinks M (grows the RF) by more than a tenth
+            # of M's largest entry halves the learning rate instead of being taken
+            if step > P[P_MAX_STEP] * maxM:
+                MM[k, MM_ALPHA, r, col] *= 0.5
+                MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
+            else:
+                M[r, col] -= step
 
 
 @_jit
@@ -314,13 +348,20 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
             h = wh / w
         q = 1.0 / (1.0 - wh)
         e2 = e * e
+        S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
         S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
         for m in range(du):
             V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
-        if do_metric and P[P_UPDATE_D] > 0.5:
-            g = dJ1_dw(w, e, h, Wn, S[k, S_E], S[k, S_E3], V[k, V_R], ut, V[k, V_SUU], intercept)
-            _update_metric(k, x, w, g, C, MM, S, P)
+        if do_metric and P[P_UPDATE_D] > 0.5 and S[k, S_NDATA] > P[P_N_METRIC]:
+            # transient factor (LWPR): (training MSE / LOO MSE)^4, small while the LOO
+            # error is far above the fit error
+            trans = S[k, S_E2] / (S[k, S_E] + 1e-300)
+            trans = trans * trans
+            trans = trans * trans
+            if trans > 1.0:
+                trans = 1.0
+            _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P)
     # anneal the forgetting factor
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
@@ -331,7 +372,7 @@ def _e_sums(k, V, S, CC, P, du):
     """Weighted sums of the E-step terms of eq. (5) over an RF's data, from its moments.
 
     Moments: ``W = S_W``, ``C = CC[k]``, ``b = V_B``, ``syy = S_SYY``; parameters
-    ``beta, psi_z, psi_y``. Results in ``V_SZU, V_SUU (= C_mm + init_S2), V_SZM2`` and
+    ``beta, psi_z, psi_y``. Results in ``V_SZU, V_SUU (= C_mm), V_SZM2`` and
     ``S_SZY, S_SZZ`` (regressor docstring, eq. B1).
     """
     W = S[k, S_W]
@@ -353,7 +394,6 @@ def _e_sums(k, V, S, CC, P, du):
     RR = syy - 2.0 * bb + bCb
     if RR < 0.0:
         RR = 0.0
-    ridge = P[P_INIT_S2]
     for m in range(du):
         pz = V[k, V_PSIZ, m]
         bm = V[k, V_BETA, m]
@@ -361,7 +401,7 @@ def _e_sums(k, V, S, CC, P, du):
         g = V[k, V_B, m] - Cb[m]
         cmm = CC[k, m, m]
         V[k, V_SZU, m] = bm * cmm + r * g
-        V[k, V_SUU, m] = cmm + ridge
+        V[k, V_SUU, m] = cmm
         V[k, V_SZM2, m] = W * (pz - pz * r) + bm * bm * cmm + 2.0 * bm * r * g + r * r * RR
     rs = sp / Ssum
     S[k, S_SZY] = bb + rs * (syy - bb)
@@ -418,7 +458,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
         w2 = 0.0
         k2 = -1
         for k in range(K):
-            w = activation(x, C[k], MM[k, MM_M], diag)
+            w = math.exp(-0.5 * quad(X, i, C, MM, k, diag))
             if w > wmax:
                 wmax = w
                 kmax = k
@@ -468,7 +508,7 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
     n = X.shape[0]
     du = U.shape[1]
     diag = P[P_DIAG_ONLY] > 0.5
-    wcut = P[P_W_CUTOFF]
+    qcut = _qcut(P[P_W_CUTOFF])
     mind = P[P_MIN_DATA]
     intercept = P[P_INTERCEPT] > 0.5
     ks = np.empty(K, dtype=np.int64)
@@ -485,9 +525,10 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
         sy = 0.0
         for jj in range(nk):
             k = ks[jj]
-            w = activation(X[i], C[k], MM[k, MM_M], diag)
+            q = quad(X, i, C, MM, k, diag)
             wk[jj] = 0.0
-            if w > wcut:
+            if q < qcut:
+                w = math.exp(-0.5 * q)
                 yh = S[k, S_B0]
                 h = 1.0 / S[k, S_W] if intercept else 0.0
                 for m in range(du):
@@ -521,20 +562,26 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
 def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
     """Allocation pass of batch ``fit`` (paper 2.4 rule, no updates): returns the new K.
 
-    Caller guarantees capacity for one RF per row.
+    Every RF gets the metric ``M0``. Caller guarantees capacity for one RF per row.
     """
     n = X.shape[0]
     diag = P[P_DIAG_ONLY] > 0.5
+    qgen = _qcut(P[P_W_GEN])
+    last = -1
     for i in range(n):
-        wmax = 0.0
-        kmax = -1
-        for k in range(K):
-            w = activation(X[i], C[k], MM[k, MM_M], diag)
-            if w > wmax:
-                wmax = w
-                kmax = k
-        if wmax <= P[P_W_GEN]:
-            _init_rf(K, X[i], U[i], Y[i], C, MM, V, S, CC, P, M0, kmax)
+        covered = False
+        # the RF made last is the most likely to cover the next row of ordered data
+        if last >= 0 and quad(X, i, C, MM, last, diag) < qgen:
+            covered = True
+        else:
+            for k in range(K):
+                if quad(X, i, C, MM, k, diag) < qgen:
+                    covered = True
+                    last = k
+                    break
+        if not covered:
+            _init_rf(K, X[i], U[i], Y[i], C, MM, V, S, CC, P, M0, -1)
+            last = K
             K += 1
     return K
 
@@ -549,15 +596,18 @@ def batch_moments(X, U, Y, K, C, MM, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, Wma
     n = X.shape[0]
     du = U.shape[1]
     diag = P[P_DIAG_ONLY] > 0.5
-    wcut = P[P_W_CUTOFF]
+    qcut = _qcut(P[P_W_CUTOFF])
     keep = Wmat.shape[0] >= K and Wmat.shape[1] == n
     for k in range(K):
         for i in range(n):
-            w = activation(X[i], C[k], MM[k, MM_M], diag)
+            q = quad(X, i, C, MM, k, diag)
+            if q >= qcut:
+                if keep:
+                    Wmat[k, i] = 0.0
+                continue
+            w = math.exp(-0.5 * q)
             if keep:
                 Wmat[k, i] = w
-            if w <= wcut:
-                continue
             Nd[k] += 1.0
             Wsum[k] += w
             y = Y[i]
@@ -601,6 +651,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
             V[k, V_BETA, m] = 0.0
             for j in range(du):
                 CC[k, m, j] = Cuu[k, m, j] - W * V[k, V_UMEAN, m] * V[k, V_UMEAN, j]
+            CC[k, m, m] += P[P_INIT_S2]
         S[k, S_B0] = yb
         syy = Cyy[k] - W * yb * yb
         S[k, S_SYY] = syy if syy > 0.0 else 0.0
@@ -630,6 +681,7 @@ def loo_traces(X, U, Y, K, C, MM, V, S, P, Wmat):
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
     keep = Wmat.shape[0] >= K and Wmat.shape[1] == n
+    qcut = _qcut(wcut)
     intercept = P[P_INTERCEPT] > 0.5
     for k in range(K):
         S[k, S_E] = 0.0
@@ -640,9 +692,15 @@ def loo_traces(X, U, Y, K, C, MM, V, S, P, Wmat):
         if W <= 0.0:
             continue
         for i in range(n):
-            w = Wmat[k, i] if keep else activation(X[i], C[k], MM[k, MM_M], diag)
-            if w <= wcut:
-                continue
+            if keep:
+                w = Wmat[k, i]
+                if w == 0.0:
+                    continue
+            else:
+                q = quad(X, i, C, MM, k, diag)
+                if q >= qcut:
+                    continue
+                w = math.exp(-0.5 * q)
             e = Y[i] - S[k, S_B0]
             h = 1.0 / W if intercept else 0.0
             for m in range(du):

@@ -292,13 +292,14 @@ class LWPPR:
         An RF predicts once its ``n_data`` exceeds this (default ``2 (d_u + intercept)``).
     max_iter : int, default 1000
         Maximum EM iterations per RF in batch ``fit``.
-    tol : float, default 1e-12
+    tol : float, default 1e-6
         EM stops when ``max |d beta| <= tol (1 + max |beta|)``.
     init_S2 : float, default 1e-3
-        Initial value of each RF's sums ``sum w ut_m^2`` (normalised units): a weak
-        Gaussian prior on ``beta`` that keeps the first updates of a new RF (few,
-        nearly collinear samples) from producing huge slopes. 0 gives plain maximum
-        likelihood (least squares at the EM fixed point).
+        Each RF's moment matrix ``sum w ut ut^T`` starts at ``init_S2 I`` (normalised
+        units; discounted like the data in streaming, added once in batch): a ridge
+        prior that keeps the first updates of a new RF (few, nearly collinear samples)
+        from producing huge slopes. The EM fixed point is then ridge regression,
+        ``beta = (C + init_S2 I)^{-1} b``; 0 gives plain least squares.
 
     Attributes
     ----------
@@ -336,7 +337,7 @@ class LWPPR:
         w_cutoff: float = 1e-3,
         min_data: float | None = None,
         max_iter: int = 1000,
-        tol: float = 1e-12,
+        tol: float = 1e-6,
         init_S2: float = 1e-3,
     ) -> None:
         self.init_D = init_D
@@ -443,6 +444,9 @@ class LWPPR:
         P[kr.P_MIN_DATA] = min_data
         P[kr.P_MAX_STEP] = _MAX_STEP
         P[kr.P_INIT_S2] = _check_positive("init_S2", self.init_S2, allow_zero=True)
+        # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
+        lam0 = float(self.init_lambda)
+        P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
         self._P = P
         self._M0 = M0
         self._norm_in = norm_in

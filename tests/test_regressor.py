@@ -1,0 +1,382 @@
+"""Tests of the LWPPR regressor (dmp_lwppr.regressor)."""
+
+from __future__ import annotations
+
+import h5py
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from dmp_lwppr import FileFormatError
+from dmp_lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
+
+
+def _sin_data(n=400, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1.0, 1.0, (n, 1))
+    y = np.sin(3.0 * X[:, 0]) + noise * rng.standard_normal(n)
+    return X, y
+
+
+# ---------------------------------------------------------------------- EM = least squares
+def test_batch_em_one_huge_rf_reaches_least_squares():
+    rng = np.random.default_rng(1)
+    n, d = 300, 3
+    X = rng.standard_normal((n, d))
+    X[:, 1] += 0.6 * X[:, 0]  # correlated inputs: EM must still reach OLS
+    coef = np.array([1.5, -2.0, 0.7])
+    y = X @ coef + 0.3 + 0.1 * rng.standard_normal(n)
+    m = LWPPR(init_D=1e-8, w_gen=0.5, init_S2=0.0, tol=1e-14, max_iter=20000).fit(X, y)
+    assert m.n_receptive_fields_ == 1
+    lm = m.local_models()
+    A = np.c_[X - X.mean(axis=0), np.ones(n)]
+    sol = np.linalg.lstsq(A, y, rcond=None)[0]
+    # weights are 1 - O(1e-8): compare with the weighted solution of those exact weights
+    w = np.exp(-0.5 * 1e-8 * np.sum((X - lm.centers[0]) ** 2, axis=1))
+    um = w @ X / w.sum()
+    Aw = np.c_[X - um, np.ones(n)] * np.sqrt(w)[:, None]
+    solw = np.linalg.lstsq(Aw, y * np.sqrt(w), rcond=None)[0]
+    np.testing.assert_allclose(lm.beta[0], solw[:d], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(lm.b0[0], solw[d], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(lm.beta[0], sol[:d], atol=1e-6)
+    np.testing.assert_allclose(m.predict(X), A @ sol, atol=1e-6)
+
+
+def test_streaming_and_batch_agree_on_linear_data():
+    rng = np.random.default_rng(2)
+    n = 3000
+    X = rng.uniform(-1, 1, (n, 2))
+    y = X @ np.array([0.8, -1.2]) + 0.5 + 0.05 * rng.standard_normal(n)
+    kw = dict(init_D=1e-4, w_gen=0.5, update_D=False, final_lambda=1.0, init_lambda=1.0)
+    mb = LWPPR(**kw).fit(X, y)
+    ms = LWPPR(**kw).partial_fit(X, y)
+    assert mb.n_receptive_fields_ == ms.n_receptive_fields_ == 1
+    Xq = rng.uniform(-1, 1, (50, 2))
+    np.testing.assert_allclose(ms.predict(Xq), mb.predict(Xq), atol=5e-3)
+    np.testing.assert_allclose(ms.local_models().beta, mb.local_models().beta, atol=5e-3)
+
+
+# ---------------------------------------------------------------------- nonlinear fits
+def test_noise_free_sin_learned_batch_and_streaming():
+    X, y = _sin_data(400)
+    Xq = np.linspace(-0.95, 0.95, 200)[:, None]
+    yq = np.sin(3.0 * Xq[:, 0])
+    mb = LWPPR(init_D=200.0, w_gen=0.3).fit(X, y)
+    nmse_b = np.mean((mb.predict(Xq) - yq) ** 2) / np.var(yq)
+    assert nmse_b < 1e-3
+    ms = LWPPR(init_D=200.0, w_gen=0.3, init_alpha=20.0)
+    for _ in range(10):
+        ms.partial_fit(X, y)
+    nmse_s = np.mean((ms.predict(Xq) - yq) ** 2) / np.var(yq)
+    assert nmse_s < 1e-3
+
+
+def test_predictive_std_coverage_of_held_out_noisy_targets():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, (2000, 1))
+    f = np.sin(3.0 * X[:, 0])
+    y = f + 0.1 * rng.standard_normal(len(X))
+    m = LWPPR(init_D=100.0, w_gen=0.3).fit(X, y)
+    Xq = rng.uniform(-0.95, 0.95, (2000, 1))
+    yq = np.sin(3.0 * Xq[:, 0]) + 0.1 * rng.standard_normal(len(Xq))
+    mu, sd = m.predict(Xq, return_std=True)
+    cover = np.mean(np.abs(yq - mu) <= 2.0 * sd)
+    assert 0.85 <= cover <= 0.99
+    # the std tracks the noise level: neither tiny nor huge
+    assert 0.07 < np.median(sd) < 0.2
+    # streaming model too
+    ms = LWPPR(init_D=100.0, w_gen=0.3, init_alpha=20.0)
+    for _ in range(3):
+        ms.partial_fit(X, y)
+    mu, sd = ms.predict(Xq, return_std=True)
+    cover = np.mean(np.abs(yq - mu) <= 2.0 * sd)
+    assert 0.85 <= cover <= 0.99
+
+
+def test_no_rf_active_gives_zero_and_infinite_std():
+    X, y = _sin_data(100)
+    m = LWPPR(init_D=400.0, w_gen=0.3).fit(X, y)
+    mu, sd = m.predict(np.array([[50.0]]), return_std=True)
+    assert mu[0] == 0.0 and np.isinf(sd[0])
+
+
+# ---------------------------------------------------------------------- split mode
+def test_split_mode_no_intercept_f_vanishes_with_v_and_recovers_beta():
+    t = np.linspace(0.0, 1.0, 1000)
+    s = np.exp(-3.0 * t)
+    v = np.sin(6.0 * t) + 0.2
+    beta_true = np.cos(2.0 * s)
+    f = beta_true * v
+    m = LWPPR(init_D=2000.0, w_gen=0.2, intercept=False).fit(s[:, None], f, U=v[:, None])
+    assert m.split_
+    # f -> 0 as v -> 0, exactly (no intercept)
+    np.testing.assert_array_equal(m.predict(s[:, None], U=np.zeros((1000, 1))), 0.0)
+    small = m.predict(s[:, None], U=np.full((1000, 1), 1e-6))
+    assert np.max(np.abs(small)) < 2e-6
+    # each RF's slope is the weighted ridge slope of f on v (closed form, init_S2 = 1e-3)
+    lm = m.local_models()
+    for k in range(len(lm.b0)):
+        w = np.exp(-0.5 * lm.D[k, 0, 0] * (s - lm.centers[k, 0]) ** 2)
+        w = np.where(w > lm.w_cutoff, w, 0.0)
+        expected = np.sum(w * f * v) / (np.sum(w * v * v) + 1e-3)
+        assert lm.beta[k, 0] == pytest.approx(expected, rel=1e-4, abs=1e-5)
+    # and the prediction per unit v follows beta(s)
+    slope = m.predict(s[:, None], U=np.ones((1000, 1)))
+    inner = (s > 0.07) & (s < 0.97)
+    assert np.max(np.abs(slope[inner] - beta_true[inner])) < 0.03
+    # the exported local models give the same prediction, intercept 0
+    assert np.all(lm.b0 == 0) and np.all(lm.u_mean == 0)
+    np.testing.assert_allclose(
+        lm.predict(s[:, None], v[:, None]), m.predict(s[:, None], U=v[:, None]), atol=1e-12
+    )
+
+
+def test_batch_fit_speed_shape_for_primitive_use_runs():
+    # the movement system's use: 1000 samples, kernel s, regression v, no intercept
+    t = np.linspace(0.0, 1.0, 1000)
+    s = np.exp(-4.0 * t)
+    v = t * np.exp(-4 * t)
+    m = LWPPR(init_D=1000.0, intercept=False).fit(s[:, None], np.sin(5 * t) * v, U=v[:, None])
+    assert m.n_receptive_fields_ >= 5
+
+
+# ---------------------------------------------------------------------- outputs, exports
+def test_several_outputs_are_independent_models():
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-1, 1, (500, 2))
+    Y = np.c_[np.sin(2 * X[:, 0]), X[:, 1] ** 2, X[:, 0] * X[:, 1]]
+    m = LWPPR(init_D=30.0, w_gen=0.3).fit(X, Y)
+    assert m.n_outputs_ == 3 and len(m.n_receptive_fields_) == 3
+    P = m.predict(X)
+    assert P.shape == (500, 3)
+    for o in range(3):
+        single = LWPPR(init_D=30.0, w_gen=0.3).fit(X, Y[:, o])
+        np.testing.assert_allclose(P[:, o], single.predict(X), atol=1e-12)
+        np.testing.assert_allclose(m.local_models(o).predict(X), P[:, o], atol=1e-10)
+    # streaming with several outputs == streaming each output alone
+    ms = LWPPR(init_D=30.0, w_gen=0.3).partial_fit(X, Y)
+    for o in range(3):
+        single = LWPPR(init_D=30.0, w_gen=0.3).partial_fit(X, Y[:, o])
+        np.testing.assert_array_equal(ms.predict(X)[:, o], single.predict(X))
+
+
+def test_local_models_raw_units_with_normalisation():
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1, 1, (600, 2)) * np.array([10.0, 0.1])
+    y = 100.0 * np.sin(0.3 * X[:, 0]) + 500.0 * X[:, 1]
+    m = LWPPR(init_D=20.0, w_gen=0.3, norm_in=[10.0, 0.1], norm_out=100.0)
+    for _ in range(3):
+        m.partial_fit(X, y)
+    lm = m.local_models()
+    assert isinstance(lm, LocalModels)
+    Xq = rng.uniform(-0.9, 0.9, (100, 2)) * np.array([10.0, 0.1])
+    np.testing.assert_allclose(lm.predict(Xq), m.predict(Xq), rtol=1e-10, atol=1e-8)
+    # D in raw units: D_raw = diag(1/n) D_norm diag(1/n) (init_D=20 in normalised units)
+    assert np.all(lm.D[:, 1, 1] > 100 * lm.D[:, 0, 0])
+
+
+# ---------------------------------------------------------------------- streaming invariants
+def test_row_by_row_equals_chunked_partial_fit():
+    rng = np.random.default_rng(6)
+    X = rng.uniform(-1, 1, (400, 2))
+    y = np.sin(3 * X[:, 0]) * np.cos(2 * X[:, 1]) + 0.05 * rng.standard_normal(400)
+    kw = dict(init_D=30.0, init_alpha=100.0, w_gen=0.3, meta=True, w_prune=0.9, diag_only=False)
+    a = LWPPR(**kw)
+    for i in range(len(X)):
+        a.partial_fit(X[i : i + 1], y[i : i + 1])
+    b = LWPPR(**kw)
+    for chunk in np.array_split(np.arange(len(X)), 7):
+        b.partial_fit(X[chunk], y[chunk])
+    assert a.n_receptive_fields_ == b.n_receptive_fields_
+    Xq = rng.uniform(-1, 1, (100, 2))
+    np.testing.assert_array_equal(a.predict(Xq), b.predict(Xq))
+    for name in ("C", "MM", "V", "S", "CC"):
+        K = a._sets[0].K
+        np.testing.assert_array_equal(getattr(a._sets[0], name)[:K], getattr(b._sets[0], name)[:K])
+
+
+def test_allocation_and_pruning_counts():
+    # allocation: points far apart each get an RF; a repeated point does not
+    X = np.array([[0.0], [10.0], [20.0], [0.0], [10.0]])
+    y = np.arange(5.0)
+    m = LWPPR(init_D=1.0, w_gen=0.1).partial_fit(X, y)
+    assert m.n_receptive_fields_ == 3
+    # the exact threshold: w = exp(-0.5 D dx^2) > w_gen covers; just outside allocates
+    dx_gen = np.sqrt(-2 * np.log(0.1))
+    m2 = LWPPR(init_D=1.0, w_gen=0.1, update_D=False)
+    m2.partial_fit(np.array([[0.0], [0.99 * dx_gen]]), np.zeros(2))
+    assert m2.n_receptive_fields_ == 1
+    m2.partial_fit(np.array([[-1.01 * dx_gen]]), np.zeros(1))
+    assert m2.n_receptive_fields_ == 2
+    # pruning: two RFs allocated far apart, the data then lands between them where both
+    # are activated above w_prune: one (the less trained) is removed
+    mp = LWPPR(init_D=1.0, w_gen=0.5, w_prune=0.6, update_D=False)
+    mp.partial_fit(np.array([[0.0], [0.0], [0.0], [1.2]]), np.zeros(4))
+    assert mp.n_receptive_fields_ == 2
+    mp.partial_fit(np.array([[0.6]]), np.zeros(1))  # w = exp(-0.18) = 0.84 for both
+    assert mp.n_receptive_fields_ == 1
+    assert mp.local_models().centers.shape[0] <= 1
+    assert np.allclose(mp._sets[0].C[0], 0.0)  # the better-trained RF at 0 survives
+    # without pruning both stay
+    mn = LWPPR(init_D=1.0, w_gen=0.5, update_D=False)
+    mn.partial_fit(np.array([[0.0], [0.0], [0.0], [1.2], [0.6]]), np.zeros(5))
+    assert mn.n_receptive_fields_ == 2
+
+
+def test_new_rf_copies_metric_of_closest_rf():
+    m = LWPPR(init_D=4.0, w_gen=0.2, update_D=False)
+    m.partial_fit(np.array([[0.0]]), np.zeros(1))
+    m._sets[0].MM[0, 0, 0, 0] = 3.0  # pretend the metric was learned: D = 9
+    m.partial_fit(np.array([[1.0]]), np.zeros(1))  # w = exp(-4.5) < 0.2: new RF
+    assert m.n_receptive_fields_ == 2
+    assert m._sets[0].MM[1, 0, 0, 0] == 3.0
+
+
+# ---------------------------------------------------------------------- distance metric
+@pytest.mark.parametrize("diag_only", [True, False])
+@pytest.mark.parametrize("intercept", [True, False])
+def test_metric_gradient_matches_finite_differences(diag_only, intercept):
+    rng = np.random.default_rng(7)
+    X = rng.uniform(-1, 1, (300, 2))
+    U = X if intercept else rng.uniform(0.2, 1.0, (300, 1))
+    y = np.sin(3 * X[:, 0]) + X[:, 1] ** 2 + 0.1 * rng.standard_normal(300)
+    M = np.array([[2.0, 0.0 if diag_only else 0.7], [0.0, 3.0]])
+    c = np.array([0.1, -0.2])
+    beta = np.array([1.0, 0.5]) if intercept else np.array([0.8])
+    um = np.array([0.05, 0.0]) if intercept else None
+    kw = dict(beta=beta, u_mean=um, b0=0.3, penalty=1e-3, diag_only=diag_only)
+    J, G = metric_cost_and_gradient(M, c, X, U, y, **kw)
+    eps = 1e-6
+    for r in range(2):
+        for col in range(r, 2):
+            if diag_only and r != col:
+                assert G[r, col] == 0.0
+                continue
+            E = np.zeros((2, 2))
+            E[r, col] = eps
+            Jp = metric_cost_and_gradient(M + E, c, X, U, y, **kw)[0]
+            Jm = metric_cost_and_gradient(M - E, c, X, U, y, **kw)[0]
+            assert G[r, col] == pytest.approx((Jp - Jm) / (2 * eps), rel=1e-5, abs=1e-9)
+    assert G[1, 0] == 0.0
+
+
+def test_streaming_metric_shrinks_rf_on_curved_data_and_grows_on_linear_data():
+    rng = np.random.default_rng(8)
+    X = rng.uniform(-1, 1, (4000, 1))
+    curved = LWPPR(init_D=5.0, w_gen=0.1, init_alpha=50.0)
+    curved.partial_fit(X, np.sin(6 * X[:, 0]))
+    linear = LWPPR(init_D=5.0, w_gen=0.1, init_alpha=50.0, penalty=1e-4)
+    linear.partial_fit(X, 2 * X[:, 0] + 0.1 * rng.standard_normal(len(X)))
+    assert np.median(curved.local_models().D[:, 0, 0]) > 1.5 * 5.0
+    assert np.median(linear.local_models().D[:, 0, 0]) < 5.0
+
+
+# ---------------------------------------------------------------------- files
+def test_save_load_round_trip_predicts_and_trains_identically(tmp_path):
+    rng = np.random.default_rng(9)
+    X = rng.uniform(-1, 1, (600, 2))
+    y = np.c_[np.sin(3 * X[:, 0]), X[:, 1] ** 2] + 0.05 * rng.standard_normal((600, 2))
+    m = LWPPR(init_D=[30.0, 20.0], w_gen=0.3, meta=True, norm_in=[1.0, 2.0], diag_only=True)
+    m.partial_fit(X[:300], y[:300])
+    path = tmp_path / "model.h5"
+    m.save(path)
+    m2 = LWPPR.load(path)
+    assert m2.get_params().keys() == m.get_params().keys()
+    np.testing.assert_array_equal(m2.predict(X), m.predict(X))
+    np.testing.assert_array_equal(
+        m2.predict(X, return_std=True)[1], m.predict(X, return_std=True)[1]
+    )
+    m.partial_fit(X[300:], y[300:])
+    m2.partial_fit(X[300:], y[300:])
+    np.testing.assert_array_equal(m2.predict(X), m.predict(X))
+    assert m2.n_receptive_fields_ == m.n_receptive_fields_
+    # embedded in another file's group, split mode, batch model
+    s = np.linspace(0.05, 0.9, 300)[:, None]
+    v = np.sin(4 * s)
+    mb = LWPPR(init_D=500.0, intercept=False).fit(s, np.cos(3 * s[:, 0]) * v[:, 0], U=v)
+    with h5py.File(tmp_path / "other.h5", "w") as f:
+        mb.write_group(f.create_group("joint_0"))
+    with h5py.File(tmp_path / "other.h5", "r") as f:
+        mb2 = LWPPR.read_group(f["joint_0"])
+    np.testing.assert_array_equal(mb2.predict(s, U=v), mb.predict(s, U=v))
+    # an unfitted model round-trips too
+    LWPPR(init_D=3.0).save(tmp_path / "empty.h5")
+    assert not LWPPR.load(tmp_path / "empty.h5").is_fitted
+
+
+def test_load_errors_name_file_and_field(tmp_path):
+    X, y = _sin_data(100)
+    path = tmp_path / "m.h5"
+    LWPPR(init_D=50.0).fit(X, y).save(path)
+    with h5py.File(path, "a") as f:
+        del f["output_0/CC"]
+    with pytest.raises(FileFormatError, match=r"m\.h5.*output_0/CC"):
+        LWPPR.load(path)
+    with pytest.raises(FileFormatError, match="no such file"):
+        LWPPR.load(tmp_path / "missing.h5")
+
+
+# ---------------------------------------------------------------------- bad input
+def test_bad_input_errors_name_the_argument():
+    X, y = _sin_data(50)
+    with pytest.raises(ValueError, match="^X: cannot predict"):
+        LWPPR().predict(X)
+    with pytest.raises(ValueError, match="^X: expected shape"):
+        LWPPR().fit(X[:, 0], y)
+    with pytest.raises(ValueError, match=r"^y: expected shape \(50,\)"):
+        LWPPR().fit(X, y[:-1])
+    Xn = X.copy()
+    Xn[3, 0] = np.nan
+    with pytest.raises(ValueError, match=r"^X: non-finite value .*nan.* at index \(3, 0\)"):
+        LWPPR().partial_fit(Xn, y)
+    yi = y.copy()
+    yi[7] = np.inf
+    with pytest.raises(ValueError, match="^y: non-finite"):
+        LWPPR().fit(X, yi)
+    m = LWPPR(intercept=False).fit(X, y, U=X)
+    with pytest.raises(ValueError, match="^U: the model is in split mode"):
+        m.predict(X)
+    with pytest.raises(ValueError, match="^U: expected shape"):
+        m.predict(X, U=X[:10])
+    with pytest.raises(ValueError, match="^X: has 2 features"):
+        m.partial_fit(np.c_[X, X], y, U=X)
+    m1 = LWPPR().fit(X, y)
+    with pytest.raises(ValueError, match="^U: the model was trained without U"):
+        m1.predict(X, U=X)
+    with pytest.raises(ValueError, match="^init_D: expected a scalar"):
+        LWPPR(init_D=np.ones(3)).fit(X, y)
+    with pytest.raises(ValueError, match="^init_D: must be positive definite"):
+        LWPPR(init_D=-1.0).fit(X, y)
+    with pytest.raises(ValueError, match="^w_gen: must be in"):
+        LWPPR(w_gen=2.0).fit(X, y)
+    with pytest.raises(ValueError, match="^norm_in: expected 1"):
+        LWPPR(norm_in=[1.0, 2.0]).fit(X, y)
+    with pytest.raises(ValueError, match="^output: expected an integer"):
+        m1.local_models(output=1)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    n=st.integers(1, 6),
+    dx=st.integers(1, 3),
+    extra=st.sampled_from(["X1d", "y_rows", "X_cols", "U_rows", "y3d"]),
+)
+def test_random_bad_shapes_raise_value_error_naming_argument(n, dx, extra):
+    rng = np.random.default_rng(0)
+    m = LWPPR().partial_fit(rng.standard_normal((3, dx)), rng.standard_normal(3))
+    X = rng.standard_normal((n, dx))
+    y = rng.standard_normal(n)
+    U = None
+    if extra == "X1d":
+        X, name = X[:, 0], "X"
+    elif extra == "y_rows":
+        y, name = rng.standard_normal(n + 1), "y"
+    elif extra == "X_cols":
+        X, name = rng.standard_normal((n, dx + 1)), "X"
+    elif extra == "U_rows":
+        U, name = rng.standard_normal((n + 2, 1)), "U"
+    else:
+        y, name = rng.standard_normal((n, 1, 2)), "y"
+    with pytest.raises(ValueError, match=f"^{name}: "):
+        m.partial_fit(X, y, U=U)
