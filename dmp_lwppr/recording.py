@@ -758,20 +758,25 @@ def from_csv(
     joint_cols = [i for i in range(len(header)) if i != col]
     if not joint_cols:
         raise FileFormatError(f"{label}: the header {header} has no joint column")
-    data = np.empty((len(rows) - 1, len(header)))
     for r, row in enumerate(rows[1:]):
-        line_no = lines[r + 1][0]
         if len(row) != len(header):
             raise FileFormatError(
-                f"{label}: line {line_no} has {len(row)} fields, the header has {len(header)}"
+                f"{label}: line {lines[r + 1][0]} has {len(row)} fields, the header has "
+                f"{len(header)}"
             )
-        for c, cell in enumerate(row):
-            try:
-                data[r, c] = float(cell)
-            except ValueError:
-                raise FileFormatError(
-                    f"{label}: line {line_no}, column {header[c]!r}: {cell!r} is not a number"
-                ) from None
+    try:  # fast path: numpy parses every cell at once
+        data = np.array(rows[1:], dtype=float).reshape(len(rows) - 1, len(header))
+    except ValueError:  # find the first cell that is not a number, to name it
+        data = np.empty((len(rows) - 1, len(header)))
+        for r, row in enumerate(rows[1:]):
+            for c, cell in enumerate(row):
+                try:
+                    data[r, c] = float(cell)
+                except ValueError:
+                    raise FileFormatError(
+                        f"{label}: line {lines[r + 1][0]}, column {header[c]!r}: {cell!r} is "
+                        "not a number"
+                    ) from None
     if data.shape[0] < 2:
         raise FileFormatError(f"{label}: {data.shape[0]} data row(s); at least 2 are needed")
     bad = np.argwhere(~np.isfinite(data))
