@@ -13,7 +13,8 @@ Printed: one row per ball, then a summary; the last line is one JSON object with
 between the simulated racket centre and the ball's planned ballistic position at the
 planned contact time), ``plan_miss_m`` (the same, kinematic, from the plan),
 ``tracking_rms_rad`` (RMS over balls of the per-swing joint tracking RMS, over the
-rollout's duration, impact included), ``tracking_rms_max_rad``, ``realtime_factor``
+rollout's duration, impact included), ``tracking_rms_max_rad``,
+``tracking_rms_before_contact_rad`` (the same up to the first contact), ``realtime_factor``
 (simulated time / wall time of the simulation loops), ``returned_rate`` (ball leaves the
 racket towards the net), ``unreachable`` (balls the planner refused) and timings.
 """
@@ -57,7 +58,7 @@ def main(argv: list[str] | None = None) -> dict:
     lo, hi = np.array([-0.05, -0.30, -0.20]), np.array([0.05, 0.30, 0.20])
     rows = []
     hits = returned = unreachable = 0
-    misses, plan_misses, rms = [], [], []
+    misses, plan_misses, rms, rms_pre = [], [], [], []
     sim_time = wall = plan_s = 0.0
     if not args.quiet:
         print(f"{'ball':>4} {'dx':>6} {'dy':>6} {'dz':>6} {'plan_mm':>8} {'miss_mm':>8} "
@@ -85,6 +86,8 @@ def main(argv: list[str] | None = None) -> dict:
         misses.append(miss)
         plan_misses.append(plan.miss)
         rms.append(res.tracking_rms)
+        before = res.t < (res.contact.time if hit else plan.contact_time)
+        rms_pre.append(float(np.sqrt(np.mean(res.tracking_error[before] ** 2))))
         rows.append((i, *off, plan.miss, miss, res.tracking_rms, hit))
         if not args.quiet:
             th = f"{res.contact.time:6.3f}" if hit else "     -"
@@ -103,6 +106,9 @@ def main(argv: list[str] | None = None) -> dict:
         "plan_miss_m": float(np.mean(plan_misses)) if plan_misses else float("nan"),
         "tracking_rms_rad": float(np.sqrt(np.mean(np.square(rms)))) if rms else float("nan"),
         "tracking_rms_max_rad": float(np.max(rms)) if rms else float("nan"),
+        "tracking_rms_before_contact_rad": (
+            float(np.sqrt(np.mean(np.square(rms_pre)))) if rms_pre else float("nan")
+        ),
         "realtime_factor": sim_time / wall if wall else float("nan"),
         "fit_s": fit_s,
         "plan_ms_mean": 1e3 * plan_s / max(n - unreachable, 1),
