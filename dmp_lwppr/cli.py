@@ -300,6 +300,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
                 make = _optional_function("teacher", "forehand_demonstration", label)
                 _progress("simulating the forehand teacher ...")
                 demo = make(seed=args.seed, rate_hz=args.rate)
+                if args.name:
+                    demo = demo.with_name(args.name)
         with _about(label):
             rename = _parse_assignments(args.rename, "--rename", label)
             if args.joints or rename:
@@ -310,11 +312,22 @@ def _cmd_record(args: argparse.Namespace) -> int:
                 demo = demo.resample(args.resample)
             if args.units and not (args.csv or args.npz):
                 demo = demo.with_units(args.units)
-            demo.save(stage)
+        existing: list = []
+        if args.append and Path(args.output).exists():
+            with _about(args.output):
+                existing = recording.load_demonstrations(args.output)
+            if demo.name in [d.name for d in existing]:
+                raise UserError(
+                    f"{args.output}: already holds a demonstration named {demo.name!r}; "
+                    "choose another with --name"
+                )
+        with _about(label):
+            recording.save_demonstrations(stage, [*existing, demo])
         out.commit()
     print(
         f"wrote {args.output}: demonstration {demo.name!r}, {demo.n_joints} joint(s), "
         f"{demo.n_samples} samples, {demo.duration:.4g} s at {demo.rate_hz:.4g} Hz"
+        + (f" (after {len(existing)} already there)" if existing else "")
     )
     return 0
 
@@ -733,6 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
             dmp-lwppr record --csv swing.csv -o demo.h5 --joints shoulder,elbow \\
                 --rename shoulder=r_shoulder --trim 0.1:1.3 --resample 200
             dmp-lwppr record --teacher forehand --seed 3 --rate 250 -o forehand.h5
+            dmp-lwppr record --teacher forehand --seed 4 --name seed4 --append -o forehand.h5
         """),
     )
     src = p.add_mutually_exclusive_group(required=True)
@@ -743,6 +757,8 @@ def build_parser() -> argparse.ArgumentParser:
     src.add_argument("--teacher", choices=["forehand"], help="simulated teacher movement")
     p.add_argument("-o", "--output", required=True, metavar="DEMO.h5", help="output file")
     p.add_argument("--name", help="demonstration name (with --h5: which one to read)")
+    p.add_argument("--append", action="store_true",
+                   help="add the demonstration to the output file if it exists")  # fmt: skip
     p.add_argument("--joints", type=_joint_list, metavar="a,b,c", help="joints to keep")
     p.add_argument("--rename", action="append", metavar="OLD=NEW", help="rename a joint "
                    "(repeatable, or comma-separated)")  # fmt: skip

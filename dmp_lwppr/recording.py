@@ -470,6 +470,10 @@ class Demonstration:
         """The same data labelled with other units (no conversion is done)."""
         return self._replace(units=units)
 
+    def with_name(self, name: str) -> Demonstration:
+        """The same demonstration under another name (no ``/``)."""
+        return self._replace(name=name)
+
     # -- files -----------------------------------------------------------------------------
 
     def save(self, path: str | os.PathLike[str]) -> None:

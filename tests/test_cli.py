@@ -652,3 +652,26 @@ def test_round_trip_of_every_format(fitted, tmp_path):
     s = np.linspace(0.0, 0.9, 50)[:, None]
     v = np.linspace(-1.0, 1.0, 50)[:, None]
     np.testing.assert_array_equal(again.predict(s, U=v), model.predict(s, U=v))
+
+
+def test_record_append_builds_a_file_of_several(tmp_path, capsys):
+    from dmp_lwppr.recording import load_demonstrations
+
+    src = write_csv(tmp_path / "s.csv")
+    out = tmp_path / "many.h5"
+    assert run(["record", "--csv", src, "-o", out, "--name", "one"], capsys)[0] == 0
+    code, stdout, err = run(["record", "--csv", src, "-o", out, "--name", "two", "--append",
+                             "--joints", "elbow"], capsys)  # fmt: skip
+    assert code == 0, err
+    assert "after 1 already there" in stdout
+    demos = load_demonstrations(out)
+    assert [d.name for d in demos] == ["one", "two"]
+    assert demos[1].joint_names == ("elbow",)
+    before = out.read_bytes()
+    code, _, err = run(["record", "--csv", src, "-o", out, "--name", "two", "--append"], capsys)
+    assert_user_error(code, err, "many.h5", "already holds a demonstration named 'two'")
+    assert out.read_bytes() == before
+    # fit needs to know which one
+    code, _, err = run(["fit", out, "-o", tmp_path / "p.h5"], capsys)
+    assert_user_error(code, err, "holds 2 demonstrations (one, two)")
+    assert not (tmp_path / "p.h5").exists()
