@@ -368,7 +368,17 @@ class Demonstration:
         )
 
     def rename(self, mapping: Mapping[str, str]) -> Demonstration:
-        """All joints, some renamed: ``select(joint_names, rename=mapping)``."""
+        """All joints, some renamed: ``select(joint_names, rename=mapping)``.
+
+        Parameters
+        ----------
+        mapping : dict of str to str
+            ``{old_name: new_name}``; every key must be a joint.
+
+        Returns
+        -------
+        Demonstration
+        """
         return self.select(self.joint_names, rename=mapping)
 
     def resample(self, rate_hz: float | None = None, *, t_new: Any = None) -> Demonstration:
@@ -467,11 +477,31 @@ class Demonstration:
         )
 
     def with_units(self, units: str | Sequence[str]) -> Demonstration:
-        """The same data labelled with other units (no conversion is done)."""
+        """The same data labelled with other units (no conversion is done).
+
+        Parameters
+        ----------
+        units : str or sequence of str
+            ``"rad"`` or ``"m"`` per joint, or one for all.
+
+        Returns
+        -------
+        Demonstration
+        """
         return self._replace(units=units)
 
     def with_name(self, name: str) -> Demonstration:
-        """The same demonstration under another name (no ``/``)."""
+        """The same demonstration under another name.
+
+        Parameters
+        ----------
+        name : str
+            Non-empty, without ``/``.
+
+        Returns
+        -------
+        Demonstration
+        """
         return self._replace(name=name)
 
     # -- files -----------------------------------------------------------------------------
