@@ -189,6 +189,7 @@ def plan_forehand(
     delta: float = 0.05,
     n_restarts: int = 8,
     launch: Mapping[str, Any] | None = None,
+    base_goal: Mapping[str, float] | Sequence[float] | np.ndarray | None = None,
 ) -> ForehandPlan:
     """Choose the goals of ``joints`` so that the racket centre reaches ``target`` at contact.
 
@@ -224,6 +225,9 @@ def plan_forehand(
     launch : dict, optional
         Keyword arguments for :func:`dmp_lwppr.sim.launch_ball` (``origin``,
         ``flight_time``...).
+    base_goal : array_like shape (J,) or dict name -> rad, optional
+        The goal to start from and regularise towards (default ``primitive.goal``); a
+        dict changes only the joints it names. Checked against the joint ranges.
 
     Returns
     -------
@@ -255,6 +259,18 @@ def plan_forehand(
     sel = np.array([names.index(j) for j in joints])
     t_c = float(contact_time) / float(speed)
     g0 = np.asarray(primitive.goal, dtype=float).copy()
+    if isinstance(base_goal, Mapping):
+        check_joints(model, list(base_goal))
+        check_goal(model, list(base_goal), base_goal)
+        for name, value in base_goal.items():
+            if name not in names:
+                raise ValueError(f"base_goal: {name!r} is not a joint of the primitive")
+            g0[names.index(name)] = float(value)
+    elif base_goal is not None:
+        g0 = as_float_array("base_goal", base_goal, ndim=1)
+        if g0.shape != (len(names),):
+            raise ValueError(f"base_goal: expected shape ({len(names)},), got {g0.shape}")
+        check_goal(model, names, g0)
     rng = sim.joint_ranges(model, names)
     lo, hi = rng[sel, 0], rng[sel, 1]
 

@@ -356,3 +356,32 @@ def test_render_frames_and_filmstrip(tmp_path, model, demo):
     assert all(_png_size(p) == (64, 48) for p in paths[:-1])
     with pytest.raises(ValueError, match="camera"):
         sim.render_frames(traj, tmp_path / "g", camera="nope", model=model)
+
+
+def test_goal_solver_base_goal_and_simulated_hit(model, demo):
+    prim = ScaledDemo(demo)
+    t_c = demo.metadata["contact_time"]
+    with pytest.raises(ValueError, match=r"r_elbow = 160.0 deg"):
+        tennis.plan_forehand(prim, contact_point(demo), contact_time=t_c, model=model,
+                             base_goal={"r_elbow": np.radians(160.0)})  # fmt: skip
+    with pytest.raises(ValueError, match="base_goal: expected shape"):
+        tennis.plan_forehand(prim, contact_point(demo), contact_time=t_c, model=model,
+                             base_goal=np.zeros(3))  # fmt: skip
+    # a different base goal for a joint the solver leaves alone is kept; ball hit in sim
+    wrist = prim.joint_names.index("l_wrist_flex")
+    plan = tennis.plan_forehand(prim, contact_point(demo) + (0, -0.2, 0.1), contact_time=t_c,
+                                model=model, base_goal={"l_wrist_flex": 0.3})  # fmt: skip
+    assert plan.goal[wrist] == pytest.approx(0.3)
+    res = sim.run_trajectory(plan.trajectory, ball=plan.launch, model=model)
+    assert res.contact is not None and res.contact.ball_velocity_after[0] > 0
+    assert res.ball_distance_at(plan.contact_time) < 0.02
+
+
+def test_run_trajectory_and_render_reject_unknown_joints(model, tmp_path):
+    t = np.linspace(0, 0.1, 11)
+    z = np.zeros((11, 1))
+    traj = Trajectory(t=t, y=z, yd=z, ydd=z, joint_names=("r_wingtip",))
+    with pytest.raises(ValueError, match="r_wingtip"):
+        sim.run_trajectory(traj, model=model)
+    with pytest.raises(ValueError, match="r_wingtip"):
+        sim.render_frames(traj, tmp_path, model=model)
