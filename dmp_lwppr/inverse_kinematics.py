@@ -21,13 +21,19 @@ D'Souza, Vijayakumar & Schaal (2001), "Learning inverse kinematics":
 
   which is exactly ``LWPPR.predict(theta, U=u)`` in split mode (eq. 8 of the paper, the
   prediction being linear in the regression input).
-- Optional kinematic optimisation criterion (a preferred posture ``theta_p``): every
-  training target is shifted by a null-space motion towards the preferred posture,
-  ``thetadot' = thetadot + alpha N(theta) (theta_p - theta)``, ``N = I - J^+ J`` with ``J``
-  the *learned* forward Jacobian, and the posture error ``theta_p - theta`` is appended to
-  the regression input. Since ``J N = 0`` the shifted sample still maps to the measured
-  ``xdot``; each local model learns ``thetadot = G_k xdot + B_k (theta_p - theta)`` with
-  ``B_k ~ alpha N_k``, a local inverse biased towards the preferred posture.
+- Optional kinematic optimisation criterion (a preferred posture ``theta_p``, i.e. the
+  cost ``g = 0.5 |theta - theta_p|^2``): every training target is shifted by a null-space
+  motion down the cost's gradient, ``thetadot' = thetadot + alpha N(theta) (theta_p -
+  theta)``, ``N = I - J^+ J`` with ``J`` the *learned* forward Jacobian. Since ``J N = 0``
+  the shifted sample still maps to the measured ``xdot``, so it is as physically
+  consistent as the original. The posture error ``e = theta_p - theta`` is appended to
+  the regression input and the inverse model gets an intercept: each RF learns
+  ``thetadot = b0_k + G_k (xdot - xdot_bar_k) + B_k (e - e_bar_k)`` with
+  ``b0_k - G_k xdot_bar_k - B_k e_bar_k + B_k e ~ alpha N_k e``: a null-space drift
+  towards ``theta_p`` that vanishes there, i.e. a local inverse biased towards the
+  preferred posture, learned from data like the rest. (An intercept alone would hold a
+  drift constant over each RF, which overshoots ``theta_p``; the centred posture input
+  gives the within-RF slope.)
 
 Everything is kinematic: the arm is a MuJoCo model whose joint angles are integrated with
 the commanded joint velocities (explicit Euler, clipped to the joint ranges and a speed
@@ -65,6 +71,7 @@ __all__ = [
     "LearnedInverseKinematics",
     "TrackingRun",
     "figure3_experiment",
+    "posture_experiment",
     "humanoid_right_arm",
     "joint_box",
     "rmrc_command",
@@ -588,10 +595,11 @@ def _blend_local_models(lm: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return slope, active
 
 
-#: LWPPR parameters of the inverse model (split mode; kernel on theta in rad).
-DEFAULT_INVERSE_PARAMS: dict[str, Any] = {}
-#: LWPPR parameters of the forward model (standard mode, x = f(theta)).
-DEFAULT_FORWARD_PARAMS: dict[str, Any] = {}
+#: LWPPR parameters of the inverse model (split mode; kernel on theta in rad, regression
+#: on xdot in m/s, output rad/s).
+DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 10.0, "w_gen": 0.2}
+#: LWPPR parameters of the forward model (standard mode, x = f(theta), m).
+DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 10.0, "w_gen": 0.2}
 
 
 class LearnedInverseKinematics:
@@ -601,9 +609,9 @@ class LearnedInverseKinematics:
 
     - ``forward``: standard mode, ``x = f(theta)`` (3 outputs, intercept); its local slopes
       are the learned Jacobian (:meth:`learned_jacobian`).
-    - ``inverse``: split mode, regression input ``xdot`` (3,) (or ``[xdot, theta_p - theta]``
-      with a preferred posture), output ``thetadot`` (J,), ``intercept=False``: each RF
-      holds a local inverse Jacobian.
+    - ``inverse``: split mode, regression input ``xdot`` (3,), output ``thetadot`` (J,),
+      ``intercept=False``: each RF holds a local inverse Jacobian. With a preferred
+      posture: regression input ``[xdot, theta_p - theta]`` (3 + J,) and an intercept.
 
     Parameters
     ----------
@@ -651,13 +659,14 @@ class LearnedInverseKinematics:
         self.jacobian_damping = float(jacobian_damping)
         self.inverse_params = {**DEFAULT_INVERSE_PARAMS, **(inverse_params or {})}
         self.forward_params = {**DEFAULT_FORWARD_PARAMS, **(forward_params or {})}
-        self.inverse = LWPPR(intercept=False, **self.inverse_params)
+        self.inverse = LWPPR(intercept=posture is not None, **self.inverse_params)
         self.forward = LWPPR(**self.forward_params) if learn_forward else None
         self.n_samples = 0
         self._jac_cache: list[Any] | None = None
 
     # -- inputs ------------------------------------------------------------------------
     def _regression_input(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """``u`` (n, 3), or ``[u, theta_p - theta]`` (n, 3 + J) with a preferred posture."""
         if self.posture is None:
             return u
         return np.hstack([u, self.posture - theta])
@@ -856,6 +865,18 @@ class TrackingRun:
         ]
 
 
+def _concatenate(runs: Sequence[TrackingRun]) -> TrackingRun:
+    """Join consecutive runs (each starting where the previous ended)."""
+    parts = {
+        n: [getattr(r, n)[:-1] for r in runs[:-1]] + [getattr(runs[-1], n)]
+        for n in ("t", "x", "x_des", "theta", "thetad")
+    }
+    return TrackingRun(
+        **{n: np.concatenate(v) for n, v in parts.items()},
+        seconds=float(sum(r.seconds for r in runs)),
+    )
+
+
 def track(
     kinematics: ArmKinematics,
     model: InverseModel,
@@ -937,6 +958,7 @@ def track(
             tm, qdm, xdm, xm = velocity_samples(theta[last : k + 2], x[last : k + 2], dt)
             model.update(tm, qdm, xdm, xm)
             last = k + 1
+    qd_log[n] = qd_log[n - 1] if n > 0 else 0.0
     return TrackingRun(
         t=t, x=x, x_des=x_des, theta=theta, thetad=qd_log, seconds=time.perf_counter() - start
     )
@@ -986,14 +1008,17 @@ class Figure3Result:
     Attributes
     ----------
     after_random, after_figure8 : TrackingRun
-        Test runs (learning off) after the random training (a) and after one more period
-        of on-line learning on the figure-8 (b).
+        Test runs (learning off) after the random training (a, from ``theta0``) and after
+        one more period of on-line learning on the figure-8 (b, continuing from where the
+        learning run ended).
     figure8_learning : TrackingRun
         The on-line learning run of (b).
     from_scratch : TrackingRun
-        (c): on-line learning from an untrained system while doing the figure-8.
-    scratch_test : TrackingRun
-        Test run (learning off) after (c).
+        (c): on-line learning from an untrained system while doing the figure-8 (with
+        exploration), all minutes joined.
+    scratch_tests : list of TrackingRun
+        (c): a figure-8 test (learning and exploration off) after each minute of
+        learning, continuing from where the learning had left the arm.
     rfs : dict
         Receptive fields of the inverse models.
     timings : dict
@@ -1005,7 +1030,7 @@ class Figure3Result:
     after_figure8: TrackingRun
     figure8_learning: TrackingRun
     from_scratch: TrackingRun
-    scratch_test: TrackingRun
+    scratch_tests: list[TrackingRun]
     rfs: dict[str, int]
     timings: dict[str, float]
     settings: dict[str, Any]
@@ -1015,8 +1040,8 @@ class Figure3Result:
         return {
             "rms_after_random_m": self.after_random.rms(),
             "rms_after_figure8_m": self.after_figure8.rms(),
-            "rms_from_scratch_by_minute_m": self.from_scratch.rms_by_window(60.0),
-            "rms_scratch_test_m": self.scratch_test.rms(),
+            "rms_from_scratch_by_minute_m": [r.rms() for r in self.scratch_tests],
+            "rms_from_scratch_during_learning_by_minute_m": self.from_scratch.rms_by_window(60.0),
             "rfs": self.rfs["after_figure8"],
             "rfs_from_scratch": self.rfs["from_scratch"],
         }
@@ -1096,25 +1121,49 @@ def figure3_experiment(
         **common,
     )
     timings["figure8_learning"] = fig8_learning.seconds
-    after_fig8 = track(kinematics, learner, path, theta0=th0, duration=test_T, **common)
+    # the test continues from where the learning left the arm (hand on the path)
+    after_fig8 = track(
+        kinematics,
+        learner,
+        path,
+        theta0=fig8_learning.theta[-1],
+        t0=fig8_learning.t[-1],
+        duration=test_T,
+        **common,
+    )
     timings["test_b"] = after_fig8.seconds
     rfs["after_figure8"] = learner.n_receptive_fields
 
     scratch = LearnedInverseKinematics(J, **lp)
     expl = exploration if exploration is not None else Exploration(seed=seed + 1)
-    from_scratch = track(
-        kinematics,
-        scratch,
-        path,
-        theta0=th0,
-        duration=scratch_minutes * 60.0,
-        learn=True,
-        update_every=update_every,
-        exploration=expl,
-        **common,
-    )
+    # (c) in one-minute segments of learning, each followed by a figure-8 test (learning
+    # and exploration off) from where the learning left the arm: the time course of
+    # learning. Learning then resumes from the end of its own segment.
+    segments: list[TrackingRun] = []
+    scratch_tests: list[TrackingRun] = []
+    theta_k, t_k = th0, 0.0
+    n_seg = int(np.ceil(scratch_minutes - 1e-9))
+    for i in range(n_seg):
+        seg_T = 60.0 * min(1.0, scratch_minutes - i)
+        seg = track(
+            kinematics,
+            scratch,
+            path,
+            theta0=theta_k,
+            t0=t_k,
+            duration=seg_T,
+            learn=True,
+            update_every=update_every,
+            exploration=expl,
+            **common,
+        )
+        segments.append(seg)
+        theta_k, t_k = seg.theta[-1], float(seg.t[-1])
+        scratch_tests.append(
+            track(kinematics, scratch, path, theta0=theta_k, t0=t_k, duration=test_T, **common)
+        )
+    from_scratch = _concatenate(segments)
     timings["from_scratch"] = from_scratch.seconds
-    scratch_test = track(kinematics, scratch, path, theta0=th0, duration=test_T, **common)
     rfs["from_scratch"] = scratch.n_receptive_fields
     settings = {
         "dt": dt,
@@ -1129,5 +1178,88 @@ def figure3_experiment(
         "random_samples": int(t_rand.size - 1),
     }
     return Figure3Result(
-        after_random, after_fig8, fig8_learning, from_scratch, scratch_test, rfs, timings, settings
+        after_random=after_random,
+        after_figure8=after_fig8,
+        figure8_learning=fig8_learning,
+        from_scratch=from_scratch,
+        scratch_tests=scratch_tests,
+        rfs=rfs,
+        timings=timings,
+        settings=settings,
     )
+
+
+def posture_experiment(
+    kinematics: ArmKinematics,
+    path: Figure8,
+    *,
+    theta0: Any,
+    posture: Any = None,
+    posture_gain: float = 1.0,
+    random_minutes: float = 10.0,
+    random_half_range: Any = 0.4,
+    random_dt: float = 0.02,
+    test_cycles: int = 2,
+    dt: float = 0.01,
+    gain: float = 10.0,
+    learner_params: dict[str, Any] | None = None,
+    seed: int = 0,
+) -> dict[str, Any]:
+    """Effect of the preferred-posture criterion: a biased and an unbiased learner.
+
+    Both learn from the same pseudo-random sinusoidal movement (as in case (a) of
+    :func:`figure3_experiment`); then each tracks the figure-8 from ``theta0`` with
+    learning off.
+
+    Parameters
+    ----------
+    posture : array_like, shape (J,), optional
+        Preferred posture (rad). Default: ``theta0 + N (0.3 d)``, ``d`` the unit vector
+        of joints 2, 3 and 5 (rotating the elbow outwards), ``N`` the null-space projector
+        of the true Jacobian at ``theta0``: a posture with the hand at the same place.
+    posture_gain : float
+        ``alpha`` (1/s) of :class:`LearnedInverseKinematics`.
+    (others as in :func:`figure3_experiment`)
+
+    Returns
+    -------
+    dict
+        ``rms_m`` (biased learner), ``rms_unbiased_m``, ``posture`` (J,),
+        ``posture_distance_biased_rad`` / ``posture_distance_unbiased_rad`` (mean
+        ``|theta - posture|`` over the test), ``runs`` (the two :class:`TrackingRun`).
+    """
+    th0 = as_float_array("theta0", theta0, ndim=1)
+    J = kinematics.n_joints
+    if posture is None:
+        d = np.zeros(J)
+        d[[i for i in (1, 2, 4) if i < J]] = [-1.0, 1.0, 1.0][: min(3, J - 1)]
+        Jm = kinematics.jacobian(th0)
+        d = d - np.linalg.pinv(Jm) @ (Jm @ d)
+        posture = th0 + 0.3 * d / np.linalg.norm(d)
+    posture = as_float_array("posture", posture, ndim=1)
+    rng = np.random.default_rng(seed)
+    t_rand = np.arange(0.0, random_minutes * 60.0 + random_dt / 2, random_dt)
+    amp = joint_box(th0, random_half_range, kinematics.lower, kinematics.upper)
+    theta_rand, _ = sinusoidal_joint_motion(t_rand, center=th0, amplitude=amp, rng=rng)
+    out: dict[str, Any] = {"posture": posture, "runs": {}}
+    for label, p in (("biased", posture), ("unbiased", None)):
+        learner = LearnedInverseKinematics(
+            J, posture=p, posture_gain=posture_gain, **dict(learner_params or {})
+        )
+        train_on_motion(kinematics, learner, theta_rand, dt=random_dt)
+        run = track(
+            kinematics,
+            learner,
+            path,
+            theta0=th0,
+            duration=test_cycles * path.period,
+            dt=dt,
+            gain=gain,
+        )
+        out["runs"][label] = run
+        out[f"posture_distance_{label}_rad"] = float(
+            np.mean(np.linalg.norm(run.theta - posture, axis=1))
+        )
+    out["rms_m"] = out["runs"]["biased"].rms()
+    out["rms_unbiased_m"] = out["runs"]["unbiased"].rms()
+    return out
