@@ -2,13 +2,16 @@
 
 How the demonstration is made (:func:`forehand_demonstration`):
 
-1. Racket key poses (world frame, the player faces +x): *ready*, *backswing*, *contact*,
-   *follow-through* and *finish*, each a racket-centre position (and at contact the
-   string-bed normal, facing the net +x), perturbed by small seeded human-like
-   variability (key positions ~1.5 cm, key times ~10 ms, secondary joints ~2 deg).
+1. Racket key poses (world frame, the player faces +x): *ready* (t = 0), *backswing*
+   (0.44 s), *contact* (0.80 s) and *finish* (1.24 s, the end of the follow-through over
+   the left shoulder), each a racket-centre position (and at contact the string-bed
+   normal, facing the net +x), perturbed by small seeded human-like variability (normal
+   deviates: 1.5 cm per coordinate of each key position, 2 % of each interval between
+   keys, i.e. about 8 ms, and 2 deg per scripted angle), then rounded to the sample grid.
 2. Each key pose is solved by damped-least-squares inverse kinematics
    (:func:`solve_ik`, with ``mujoco.mj_jacSite``) over the torso (3) and right-arm (7)
-   joints, with a null-space pull towards a human-looking posture for that key.
+   joints, with a null-space pull towards a human-looking posture for that key
+   (:data:`POSTURE_DEG`), 5 deg clear of the joint limits, trunk joints 8x costlier.
 3. The other joints follow scripted key angles: the left arm points at the ball during
    the backswing and tucks in on the follow-through, knees and hips load and extend, the
    head turns to watch the contact point; the remaining joints stay still (so several
