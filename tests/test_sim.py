@@ -92,6 +92,18 @@ def test_model_joints_actuators_and_ranges(model):
     assert model.geom("ball").size[0] == pytest.approx(0.033)
 
 
+def test_only_ball_court_and_ball_strings_can_collide(model):
+    ct, ca = model.geom_contype, model.geom_conaffinity
+    pairs = {
+        tuple(sorted((model.geom(i).name, model.geom(j).name)))
+        for i in range(model.ngeom)
+        for j in range(i + 1, model.ngeom)
+        if (ct[i] & ca[j]) or (ct[j] & ca[i])
+    }
+    assert pairs == {("ball", "court"), ("ball", sim.STRINGS_GEOM)}
+    assert model.npair == 0 and model.nexclude == 0
+
+
 def test_segment_masses_are_human(model):
     body = lambda n: float(model.body(n).mass[0])  # noqa: E731
     total = sum(float(model.body_mass[i]) for i in range(model.nbody)
