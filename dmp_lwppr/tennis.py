@@ -309,9 +309,21 @@ def plan_forehand(
     def residual(dg: np.ndarray) -> np.ndarray:
         return np.concatenate([racket(dg) - target, regularization * weight * dg])
 
+    sel_dofs = sim.joint_dof_indices(model, [names[i] for i in sel])
+    jacp = np.zeros((3, model.nv))
+    reg_rows = np.diag(regularization * weight)
+
+    def jacobian(dg: np.ndarray) -> np.ndarray:
+        # d p / d g_j = J_site[:, dof_j] b_j(t_c)  (mj_jacSite at the contact configuration)
+        racket(dg)
+        mujoco.mj_comPos(model, data)
+        mujoco.mj_jacSite(model, data, jacp, None, site)
+        return np.vstack([jacp[:, sel_dofs] * b_c, reg_rows])
+
     def solve(start: np.ndarray) -> np.ndarray:
-        sol = least_squares(residual, start, bounds=(glo, ghi), method="trf",
-                            x_scale=1.0 / weight, xtol=1e-10, ftol=1e-12, gtol=1e-10)  # fmt: skip
+        sol = least_squares(residual, start, jac=jacobian, bounds=(glo, ghi), method="trf",
+                            x_scale=1.0 / weight, xtol=1e-9, ftol=1e-12, gtol=1e-10,
+                            max_nfev=300)  # fmt: skip
         return sol.x
 
     dg = solve(np.zeros(len(sel)))
