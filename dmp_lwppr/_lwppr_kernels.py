@@ -6,7 +6,9 @@ outputs by ``norm_out``); :mod:`dmp_lwppr.regressor` does the scaling and owns t
 One receptive-field (RF) set (one output) is stored in five contiguous arrays, grown by
 doubling on the Python side, so that the kernels loop over RFs without Python overhead:
 
-- ``C``  (cap, d_x): centres ``c_k``.
+- ``C``  (cap, 2, d_x): ``C[k, 0]`` the centre ``c_k``, ``C[k, 1]`` the diagonal of
+  ``M_k`` (a copy next to the centre, so the activation of a diagonal metric reads one
+  contiguous row).
 - ``MM`` (cap, 4, d_x, d_x): ``MM[k, 0]`` the upper-triangular metric factor ``M_k``
   (``D_k = M_k^T M_k``), ``MM[k, 1]`` its learning rates ``alpha``, ``MM[k, 2]`` their
   logarithms (meta learning), ``MM[k, 3]`` the IDBD traces ``h``.
@@ -109,13 +111,13 @@ def quad(X, i, C, MM, k, diag):
     q = 0.0
     if diag:
         for j in range(d):
-            a = MM[k, 0, j, j] * (X[i, j] - C[k, j])
+            a = C[k, 1, j] * (X[i, j] - C[k, 0, j])
             q += a * a
     else:
         for r in range(d):
             a = 0.0
             for j in range(r, d):
-                a += MM[k, 0, r, j] * (X[i, j] - C[k, j])
+                a += MM[k, 0, r, j] * (X[i, j] - C[k, 0, j])
             q += a * a
     return q
 
@@ -126,7 +128,7 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
     dx = x.shape[0]
     du = u.shape[0]
     for j in range(dx):
-        C[k, j] = x[j]
+        C[k, 0, j] = x[j]
     if src >= 0:
         for p in range(4):
             for i in range(dx):
@@ -140,6 +142,8 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
                 MM[k, MM_ALPHA, i, j] = a0 if j >= i else 0.0
                 MM[k, MM_LOGA, i, j] = math.log(a0) if j >= i else 0.0
                 MM[k, MM_H, i, j] = 0.0
+    for j in range(dx):
+        C[k, 1, j] = MM[k, MM_M, j, j]
     for r in range(NV):
         for m in range(du):
             V[k, r, m] = 0.0
@@ -237,11 +241,11 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
         for j in range(r, dx):
             if diag and j != r:
                 continue
-            ar += M[r, j] * (x[j] - C[k, j])
+            ar += M[r, j] * (x[j] - C[k, 0, j])
             sumM2 += M[r, j] * M[r, j]
         hi = r + 1 if diag else dx
         for col in range(r, hi):
-            dxc = x[col] - C[k, col]
+            dxc = x[col] - C[k, 0, col]
             dwdM = -w * ar * dxc
             # (M D)_{r,col} and D_{col,col} with D = M^T M
             if diag:
@@ -283,6 +287,8 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
                 MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
             else:
                 M[r, col] -= step
+    for j in range(dx):
+        C[k, 1, j] = M[j, j]
 
 
 @_jit
@@ -504,42 +510,78 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
 
     ``out`` (n,) receives the prediction; if ``want_std``, ``std`` (n,) the predictive
     standard deviation (regressor docstring, eq. P1). Rows no RF covers get 0 and inf.
+    The trusted RFs are first gathered into compact arrays.
     """
     n = X.shape[0]
+    dx = X.shape[1]
     du = U.shape[1]
     diag = P[P_DIAG_ONLY] > 0.5
     qcut = _qcut(P[P_W_CUTOFF])
     mind = P[P_MIN_DATA]
     intercept = P[P_INTERCEPT] > 0.5
-    ks = np.empty(K, dtype=np.int64)
     nk = 0
     for k in range(K):
         if S[k, S_NDATA] > mind:
-            ks[nk] = k
             nk += 1
+    cen = np.empty((nk, dx))
+    mt = np.empty((nk, dx, dx)) if not diag else np.empty((0, dx, dx))
+    md = np.empty((nk, dx))
+    um = np.empty((nk, du))
+    be = np.empty((nk, du))
+    iss = np.empty((nk, du))
+    b0 = np.empty(nk)
+    s2 = np.empty(nk)
+    iw = np.empty(nk)
+    jj = 0
+    for k in range(K):
+        if S[k, S_NDATA] <= mind:
+            continue
+        for j in range(dx):
+            cen[jj, j] = C[k, 0, j]
+            md[jj, j] = C[k, 1, j]
+        if not diag:
+            for r in range(dx):
+                for j in range(dx):
+                    mt[jj, r, j] = MM[k, MM_M, r, j]
+        for m in range(du):
+            um[jj, m] = V[k, V_UMEAN, m]
+            be[jj, m] = V[k, V_BETA, m]
+            ss = V[k, V_SUU, m]
+            iss[jj, m] = 1.0 / ss if ss > SS_FLOOR else 0.0
+        b0[jj] = S[k, S_B0]
+        s2[jj] = S[k, S_E] / S[k, S_W]
+        iw[jj] = 1.0 / S[k, S_W] if intercept else 0.0
+        jj += 1
     wk = np.empty(nk)
     yk = np.empty(nk)
     vk = np.empty(nk)
     for i in range(n):
         sw = 0.0
         sy = 0.0
-        for jj in range(nk):
-            k = ks[jj]
-            q = quad(X, i, C, MM, k, diag)
-            wk[jj] = 0.0
+        for k in range(nk):
+            q = 0.0
+            if diag:
+                for j in range(dx):
+                    a = md[k, j] * (X[i, j] - cen[k, j])
+                    q += a * a
+            else:
+                for r in range(dx):
+                    a = 0.0
+                    for j in range(r, dx):
+                        a += mt[k, r, j] * (X[i, j] - cen[k, j])
+                    q += a * a
+            wk[k] = 0.0
             if q < qcut:
                 w = math.exp(-0.5 * q)
-                yh = S[k, S_B0]
-                h = 1.0 / S[k, S_W] if intercept else 0.0
+                yh = b0[k]
+                h = iw[k]
                 for m in range(du):
-                    um = U[i, m] - V[k, V_UMEAN, m]
-                    yh += V[k, V_BETA, m] * um
-                    ss = V[k, V_SUU, m]
-                    if ss > SS_FLOOR:
-                        h += um * um / ss
-                wk[jj] = w
-                yk[jj] = yh
-                vk[jj] = S[k, S_E] / S[k, S_W] * (1.0 + h)
+                    d = U[i, m] - um[k, m]
+                    yh += be[k, m] * d
+                    h += d * d * iss[k, m]
+                wk[k] = w
+                yk[k] = yh
+                vk[k] = s2[k] * (1.0 + h)
                 sw += w
                 sy += w * yh
         if sw > 0.0:
@@ -547,10 +589,10 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
             out[i] = mean
             if want_std:
                 sv = 0.0
-                for jj in range(nk):
-                    if wk[jj] > 0.0:
-                        dv = yk[jj] - mean
-                        sv += wk[jj] * (vk[jj] + dv * dv)
+                for k in range(nk):
+                    if wk[k] > 0.0:
+                        dv = yk[k] - mean
+                        sv += wk[k] * (vk[k] + dv * dv)
                 std[i] = math.sqrt(sv / sw)
         else:
             out[i] = 0.0

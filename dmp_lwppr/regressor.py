@@ -216,7 +216,7 @@ class _RFSet:
     ARRAYS = ("C", "MM", "V", "S", "CC")
 
     def __init__(self, dx: int, du: int, cap: int = 8) -> None:
-        self.C = np.zeros((cap, dx))
+        self.C = np.zeros((cap, 2, dx))
         self.MM = np.zeros((cap, 4, dx, dx))
         self.V = np.zeros((cap, kr.NV, du))
         self.S = np.zeros((cap, kr.NS))
@@ -764,7 +764,7 @@ class LWPPR:
             b0 = np.zeros(len(keep))
             um = np.zeros((len(keep), self.n_regression_inputs_))
         return LocalModels(
-            centers=rs.C[keep] * ni[None, :],
+            centers=rs.C[keep, 0] * ni[None, :],
             D=D,
             beta=beta,
             b0=b0,
@@ -859,7 +859,7 @@ class LWPPR:
             K = _h5.read_scalar(g, "K", int)
             if K < 0:
                 raise _h5.FileFormatError(f"{label}: attribute {g.name}@K is {K}, expected >= 0")
-            C = _h5.read_array(g, "C", shape=(K, dx))
+            C = _h5.read_array(g, "C", shape=(K, 2, dx))
             MM = _h5.read_array(g, "MM", shape=(K, 4, dx, dx))
             V = _h5.read_array(g, "V", shape=(K, kr.NV, du))
             S = _h5.read_array(g, "S", shape=(K, kr.NS))

@@ -217,7 +217,7 @@ def test_allocation_and_pruning_counts():
     mp.partial_fit(np.array([[0.6]]), np.zeros(1))  # w = exp(-0.18) = 0.84 for both
     assert mp.n_receptive_fields_ == 1
     assert mp.local_models().centers.shape[0] <= 1
-    assert np.allclose(mp._sets[0].C[0], 0.0)  # the better-trained RF at 0 survives
+    assert np.allclose(mp._sets[0].C[0, 0], 0.0)  # the better-trained RF at 0 survives
     # without pruning both stay
     mn = LWPPR(init_D=1.0, w_gen=0.5, update_D=False)
     mn.partial_fit(np.array([[0.0], [0.0], [0.0], [1.2], [0.6]]), np.zeros(5))
@@ -228,6 +228,7 @@ def test_new_rf_copies_metric_of_closest_rf():
     m = LWPPR(init_D=4.0, w_gen=0.2, update_D=False)
     m.partial_fit(np.array([[0.0]]), np.zeros(1))
     m._sets[0].MM[0, 0, 0, 0] = 3.0  # pretend the metric was learned: D = 9
+    m._sets[0].C[0, 1, 0] = 3.0
     m.partial_fit(np.array([[1.0]]), np.zeros(1))  # w = exp(-4.5) < 0.2: new RF
     assert m.n_receptive_fields_ == 2
     assert m._sets[0].MM[1, 0, 0, 0] == 3.0
