@@ -29,9 +29,12 @@
   conaffinity 1) collides with the court and the racket (contype 1, conaffinity 2) only.
   The court and the string bed have priority 1, so their solref / solimp / friction set
   the ball contact: solref < 0 means (-stiffness, -damping) of a spring-damper in
-  acceleration units; the damping ratios were tuned by a drop test (tests/test_sim.py) to
-  a ball-court coefficient of restitution of about 0.75 (ITF: a ball dropped from 254 cm
-  bounces to 135-147 cm, e = 0.73-0.76) and a ball-string coefficient of about 0.8.
+  acceleration units. Court: stiffness 1.5e5, damping ratio 0.093 (e = 0.75 for an ideal
+  spring-damper); measured by a drop from 2.54 m (tests/test_sim.py): e = 0.753, bounce
+  to 1.45 m (ITF: a ball dropped from 254 cm bounces to 135-147 cm, e = 0.73-0.76).
+  Strings: stiffness 5e5, damping ratio 0.071 (e = 0.8 against a rigid wall); measured
+  against the racket held by the arm (arm velocities zeroed each step), normal impacts at
+  5-30 m/s: e = 0.60-0.62, the arm taking part of the impulse.
 -->
 <mujoco model="dmp_lwppr_humanoid_tennis">
   <compiler angle="degree" autolimits="true" inertiafromgeom="auto"/>
