@@ -41,6 +41,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--speed", type=float, default=1.0)
     p.add_argument("--joints", default=",".join(tennis.GOAL_JOINTS),
                    help="comma-separated joints whose goals are planned")  # fmt: skip
+    p.add_argument("--frames", default=None,
+                   help="folder: PNG frames and filmstrip of the first ball (not timed)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no per-ball table")
     args = p.parse_args(argv)
 
@@ -89,6 +91,8 @@ def main(argv: list[str] | None = None) -> dict:
         before = res.t < (res.contact.time if hit else plan.contact_time)
         rms_pre.append(float(np.sqrt(np.mean(res.tracking_error[before] ** 2))))
         rows.append((i, *off, plan.miss, miss, res.tracking_rms, hit))
+        if args.frames and len(rows) == 1:
+            sim.render_frames(res, args.frames, camera="side", model=model)
         if not args.quiet:
             th = f"{res.contact.time:6.3f}" if hit else "     -"
             print(f"{i:4d} {off[0]:6.3f} {off[1]:6.3f} {off[2]:6.3f} {1e3 * plan.miss:8.2f} "
