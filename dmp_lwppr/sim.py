@@ -324,11 +324,16 @@ class BallLaunch:
         dt = np.asarray(t, dtype=float)[..., None] - self.t0
         return self.vel + self.gravity * dt
 
-    def sim_velocity(self) -> np.ndarray:
-        """Initial velocity to give the simulator (see the class docstring)."""
+    def sim_velocity(self, t: float | None = None) -> np.ndarray:
+        """Velocity to give the simulator at time ``t`` (default ``t0``), shape (3,).
+
+        The ballistic velocity, shifted by ``-g h / 2`` when ``timestep`` is set (see the
+        class docstring).
+        """
+        v = self.vel.copy() if t is None else self.velocity(t)
         if self.timestep is None:
-            return self.vel.copy()
-        return self.vel - 0.5 * self.gravity * self.timestep
+            return v
+        return v - 0.5 * self.gravity * self.timestep
 
 
 def ballistic_state(
@@ -574,8 +579,8 @@ def run_trajectory(
         Desired joint trajectory; its joints must be joints of the model; time from
         ``traj.t[0]`` maps to simulation time 0.
     ball : BallLaunch, optional
-        Initial ball state (at simulation time ``ball.t0``, normally 0). Without it the
-        ball is parked far away.
+        The ball's flight; the simulation starts it in its ballistic state at time 0.
+        Without it the ball is parked far away.
     model : mujoco.MjModel, optional
         Default :func:`load_humanoid`.
     hold : dict name -> rad, optional
@@ -639,9 +644,13 @@ def run_trajectory(
     d.qpos[:] = q_des[0]
     d.qvel[:] = qd_des[0]
     if ball is not None:
-        d.qpos[bq : bq + 3] = ball.position(ball.t0)
+        if ball.timestep is not None and not np.isclose(ball.timestep, h, rtol=1e-9, atol=0):
+            raise ValueError(
+                f"ball: launched for timestep {ball.timestep!r} s, the model steps {h!r} s"
+            )
+        d.qpos[bq : bq + 3] = ball.position(0.0)
         d.qpos[bq + 3 : bq + 7] = (1.0, 0.0, 0.0, 0.0)
-        d.qvel[bd : bd + 3] = ball.sim_velocity()
+        d.qvel[bd : bd + 3] = ball.sim_velocity(0.0)
         d.qvel[bd + 3 : bd + 6] = 0.0
     else:
         d.qpos[bq : bq + 3] = (0.0, 50.0, 1.0)

@@ -397,3 +397,18 @@ def test_run_trajectory_and_render_reject_unknown_joints(model, tmp_path):
         sim.run_trajectory(traj, model=model)
     with pytest.raises(ValueError, match="r_wingtip"):
         sim.render_frames(traj, tmp_path, model=model)
+
+
+def test_run_trajectory_starts_the_ball_on_its_flight_at_time_zero(model):
+    t = np.linspace(0.0, 0.6, 7)
+    z = np.zeros((7, 1))
+    still = Trajectory(t=t, y=z, yd=z, ydd=z, joint_names=("r_elbow",))
+    target = np.array([1.5, 1.0, 1.2])  # away from the racket
+    ball = sim.launch_ball(target, 0.5, start_time=-0.3, timestep=model.opt.timestep)
+    res = sim.run_trajectory(still, ball=ball, model=model, extra_time=0.0)
+    k = int(round(0.5 / model.opt.timestep))
+    np.testing.assert_allclose(res.ball_pos[k], target, atol=1e-9)
+    assert res.contact is None
+    wrong = sim.launch_ball(target, 0.5, timestep=0.002)
+    with pytest.raises(ValueError, match="timestep"):
+        sim.run_trajectory(still, ball=wrong, model=model)
