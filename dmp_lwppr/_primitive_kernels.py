@@ -16,8 +16,8 @@ regression input ``v``, FORMULATION.md section 1, paper eqs. 1 and 8)::
     f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk   (0 when no RF is kept)
 
 with the receptive fields of lane ``j`` padded into (J, K_max) arrays, ``nrf[j]`` of them
-valid. ``qmax[j] = -2 ln(w_cutoff_j)`` so that the cutoff test ``D d^2 < qmax`` needs no
-``exp``.
+valid, sorted by centre. ``qmax[j] = -2 ln(w_cutoff_j)`` so that the cutoff test
+``D d^2 < qmax`` needs no ``exp``, and ``radius[j] = max_k sqrt(qmax[j] / D_jk)``.
 """
 
 from __future__ import annotations
@@ -40,17 +40,33 @@ Y, Z, S, R, V, X = range(6)
 def forcing(s, v, j, rf):  # pragma: no cover - jit
     """Forcing term of lane ``j`` and its partial derivatives.
 
+    The RFs of a lane are sorted by centre and ``radius[j]`` bounds the distance at which
+    any of them is above the cutoff, so a binary search finds the few RFs to visit.
     Returns ``(f, df/ds, df/dv)``; all zero when no receptive field is above the cutoff.
     """
-    centers, dmetric, beta, b0, umean, nrf, qmax = rf
+    centers, dmetric, beta, b0, umean, nrf, qmax, radius = rf
+    n = nrf[j]
+    lo_s = s - radius[j]
+    hi_s = s + radius[j]
+    lo = 0
+    hi = n
+    while lo < hi:  # first k with centers[j, k] >= s - radius
+        mid = (lo + hi) // 2
+        if centers[j, mid] < lo_s:
+            lo = mid + 1
+        else:
+            hi = mid
     num = 0.0
     den = 0.0
     dnum = 0.0
     dden = 0.0
     slope = 0.0
     qm = qmax[j]
-    for k in range(nrf[j]):
-        d = s - centers[j, k]
+    for k in range(lo, n):
+        ck = centers[j, k]
+        if ck > hi_s:
+            break
+        d = s - ck
         q = dmetric[j, k] * d * d
         if q >= qm:
             continue
@@ -81,10 +97,76 @@ def _canon(s, r, v, x, gc, inv_a2, c):  # pragma: no cover - jit
     )
 
 
+#: Above this ``lam h`` the phase equation is integrated exponentially (see _canon_stages).
+STIFF_LIMIT = 1.0
+
+
+@njit(cache=True, inline="always")
+def _s_exp(s, r, gc, inv_a2, c, h):  # pragma: no cover - jit
+    """``s`` after ``h`` with its drive frozen at ``r``: exact for constant ``q``."""
+    e = gc - r
+    q = c[I_B] * e * e * inv_a2
+    lam = c[I_AS] * (1.0 + q)
+    s_eq = q / (1.0 + q)
+    return s_eq + (s - s_eq) * math.exp(-lam * h)
+
+
+@njit(cache=True, inline="always")
+def _canon_stages(s, r, v, x, gc, inv_a2, c, h):  # pragma: no cover - jit
+    """One step of ``h`` (phase units, ``dt / tau``) of the canonical system of one lane.
+
+    Classical RK4, except for ``s`` when its equation is stiff: it is linear in ``s``,
+    ``ds/dp = -lam s + a_s b q`` with ``lam = a_s (1 + b q)``, ``q = (g_c - r)^2 / A^2``.
+    Normally ``lam h <= a_s (1 + b) h`` is small (0.18 with the defaults at 1000 steps per
+    tau), but after a goal change that shrinks ``A``, ``q`` can be huge and explicit RK4
+    diverges. When ``lam h > STIFF_LIMIT`` the stage values of ``s`` come from the exact
+    solution with ``q`` frozen at the RK4 stage values of ``r`` (exponential midpoint rule:
+    second order, and ``s`` stays between its value and its equilibrium
+    ``b q / (1 + b q)``, inside [0, 1)).
+
+    Returns the stage values ``(s_a, v_a, s_b, v_b, s_c, v_c)`` (times ``h/2, h/2, h``)
+    and the new ``(s, r, v, x)``.
+    """
+    e0 = gc - r
+    stiff = c[I_AS] * (1.0 + c[I_B] * e0 * e0 * inv_a2) * h > STIFF_LIMIT
+    hh = 0.5 * h
+    ds1, dr1, dv1, dx1 = _canon(s, r, v, x, gc, inv_a2, c)
+    ra = r + hh * dr1
+    va = v + hh * dv1
+    xa = x + hh * dx1
+    sa = _s_exp(s, 0.5 * (r + ra), gc, inv_a2, c, hh) if stiff else s + hh * ds1
+    ds2, dr2, dv2, dx2 = _canon(sa, ra, va, xa, gc, inv_a2, c)
+    rb = r + hh * dr2
+    vb = v + hh * dv2
+    xb = x + hh * dx2
+    sb = sa if stiff else s + hh * ds2
+    ds3, dr3, dv3, dx3 = _canon(sb, rb, vb, xb, gc, inv_a2, c)
+    rc = r + h * dr3
+    vc = v + h * dv3
+    xc = x + h * dx3
+    sc = _s_exp(s, rb, gc, inv_a2, c, h) if stiff else s + h * ds3
+    ds4, dr4, dv4, dx4 = _canon(sc, rc, vc, xc, gc, inv_a2, c)
+    h6 = h / 6.0
+    s1 = sc if stiff else s + h6 * (ds1 + 2.0 * (ds2 + ds3) + ds4)
+    r1 = r + h6 * (dr1 + 2.0 * (dr2 + dr3) + dr4)
+    v1 = v + h6 * (dv1 + 2.0 * (dv2 + dv3) + dv4)
+    x1 = x + h6 * (dx1 + 2.0 * (dx2 + dx3) + dx4)
+    return sa, va, sb, vb, sc, vc, s1, r1, v1, x1
+
+
 @njit(cache=True)
-def _rhs(st, lanes, c, rf, out):  # pragma: no cover
-    """Full right-hand side ``tau * d/dt`` of the (6, J) state into ``out`` (6, J)."""
+def _advance(st, n_sub, h, lanes, c, rf):  # pragma: no cover
+    """``n_sub`` steps of ``h`` (phase units) of the full system, every lane, in place.
+
+    Canonical part by :func:`_canon_stages`; ``z, y`` by classical RK4 using the forcing
+    term at the canonical stage values (the canonical system does not depend on them).
+    """
     g, gc, inv_a2 = lanes
+    a_z = c[I_AZ]
+    b_z = c[I_BZ]
+    a_y = c[I_AY]
+    hh = 0.5 * h
+    h6 = h / 6.0
     for j in range(st.shape[1]):
         y = st[Y, j]
         z = st[Z, j]
@@ -92,33 +174,35 @@ def _rhs(st, lanes, c, rf, out):  # pragma: no cover
         r = st[R, j]
         v = st[V, j]
         x = st[X, j]
-        out[S, j], out[R, j], out[V, j], out[X, j] = _canon(s, r, v, x, gc[j], inv_a2[j], c)
-        f, _, _ = forcing(s, v, j, rf)
-        out[Z, j] = c[I_AZ] * (c[I_BZ] * (g[j] - y) - z)
-        out[Y, j] = c[I_AY] * (f + z)
-
-
-@njit(cache=True)
-def _rk4(st, h_over_tau, lanes, c, rf, k1, k2, k3, k4, tmp):  # pragma: no cover
-    """One classical Runge-Kutta step of the full system, in place on ``st``."""
-    _rhs(st, lanes, c, rf, k1)
-    half = 0.5 * h_over_tau
-    for i in range(6):
-        for j in range(st.shape[1]):
-            tmp[i, j] = st[i, j] + half * k1[i, j]
-    _rhs(tmp, lanes, c, rf, k2)
-    for i in range(6):
-        for j in range(st.shape[1]):
-            tmp[i, j] = st[i, j] + half * k2[i, j]
-    _rhs(tmp, lanes, c, rf, k3)
-    for i in range(6):
-        for j in range(st.shape[1]):
-            tmp[i, j] = st[i, j] + h_over_tau * k3[i, j]
-    _rhs(tmp, lanes, c, rf, k4)
-    sixth = h_over_tau / 6.0
-    for i in range(6):
-        for j in range(st.shape[1]):
-            st[i, j] += sixth * (k1[i, j] + 2.0 * (k2[i, j] + k3[i, j]) + k4[i, j])
+        gj = g[j]
+        for _ in range(n_sub):
+            f1, _, _ = forcing(s, v, j, rf)
+            sa, va, sb, vb, sc, vc, s, r, v, x = _canon_stages(s, r, v, x, gc[j], inv_a2[j], c, h)
+            fa, _, _ = forcing(sa, va, j, rf)
+            fb, _, _ = forcing(sb, vb, j, rf)
+            fc, _, _ = forcing(sc, vc, j, rf)
+            dz1 = a_z * (b_z * (gj - y) - z)
+            dy1 = a_y * (f1 + z)
+            za = z + hh * dz1
+            ya = y + hh * dy1
+            dz2 = a_z * (b_z * (gj - ya) - za)
+            dy2 = a_y * (fa + za)
+            zb = z + hh * dz2
+            yb = y + hh * dy2
+            dz3 = a_z * (b_z * (gj - yb) - zb)
+            dy3 = a_y * (fb + zb)
+            zc = z + h * dz3
+            yc = y + h * dy3
+            dz4 = a_z * (b_z * (gj - yc) - zc)
+            dy4 = a_y * (fc + zc)
+            z = z + h6 * (dz1 + 2.0 * (dz2 + dz3) + dz4)
+            y = y + h6 * (dy1 + 2.0 * (dy2 + dy3) + dy4)
+        st[Y, j] = y
+        st[Z, j] = z
+        st[S, j] = s
+        st[R, j] = r
+        st[V, j] = v
+        st[X, j] = x
 
 
 @njit(cache=True)
@@ -134,10 +218,8 @@ def outputs(st, tau, lanes, c, rf, out):  # pragma: no cover
         y = st[Y, j]
         z = st[Z, j]
         s = st[S, j]
-        r = st[R, j]
         v = st[V, j]
-        x = st[X, j]
-        ds, _, dv, _ = _canon(s, r, v, x, gc[j], inv_a2[j], c)
+        ds, _, dv, _ = _canon(s, st[R, j], v, st[X, j], gc[j], inv_a2[j], c)
         dz = c[I_AZ] * (c[I_BZ] * (g[j] - y) - z)
         f, fs, fv = forcing(s, v, j, rf)
         out[0, j] = c[I_AY] * (f + z) / tau
@@ -147,24 +229,18 @@ def outputs(st, tau, lanes, c, rf, out):  # pragma: no cover
 
 @njit(cache=True)
 def rollout(st, n_steps, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
-    """Integrate ``n_steps`` output steps of ``dt`` seconds (``substeps`` RK4 steps each).
+    """Integrate ``n_steps`` output steps of ``dt`` seconds (``substeps`` steps each).
 
     ``st`` (6, J) is the initial state (modified in place to the final state). Returns
     ``rec`` of shape (9, n_steps + 1, J): rows ``y, z, s, r, v, x, yd, ydd, f``.
     """
     nj = st.shape[1]
     rec = np.empty((9, n_steps + 1, nj))
-    k1 = np.empty((6, nj))
-    k2 = np.empty((6, nj))
-    k3 = np.empty((6, nj))
-    k4 = np.empty((6, nj))
-    tmp = np.empty((6, nj))
     out = np.empty((3, nj))
     h = dt / substeps / tau
     for i in range(n_steps + 1):
         if i > 0:
-            for _ in range(substeps):
-                _rk4(st, h, lanes, c, rf, k1, k2, k3, k4, tmp)
+            _advance(st, substeps, h, lanes, c, rf)
         outputs(st, tau, lanes, c, rf, out)
         for j in range(nj):
             for r in range(6):
@@ -176,14 +252,9 @@ def rollout(st, n_steps, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
 
 
 @njit(cache=True)
-def step(st, out, work, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
-    """Advance ``st`` (6, J) by ``dt`` seconds in place; ``out`` (3, J) gets yd, ydd, f.
-
-    ``work`` is scratch space of shape (5, 6, J).
-    """
-    h = dt / substeps / tau
-    for _ in range(substeps):
-        _rk4(st, h, lanes, c, rf, work[0], work[1], work[2], work[3], work[4])
+def step(st, out, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
+    """Advance ``st`` (6, J) by ``dt`` seconds in place; ``out`` (3, J) gets yd, ydd, f."""
+    _advance(st, substeps, dt / substeps / tau, lanes, c, rf)
     outputs(st, tau, lanes, c, rf, out)
 
 
@@ -192,8 +263,9 @@ def canonical_on_grid(t, tau, y0, gc, inv_a2, c, max_h):  # pragma: no cover
     """Integrate the canonical system (eq. 9, lines 3-6) on an arbitrary increasing grid.
 
     Parameters: ``t`` (N,) seconds, ``y0, gc, inv_a2`` (J,). Each interval gets
-    ``ceil((dt / tau) / max_h)`` RK4 substeps. Initial state ``s = b / (1 + b)``,
-    ``r = x = y0``, ``v = 0`` (FORMULATION.md section 2). Returns (4, N, J): ``s, r, v, x``.
+    ``ceil((dt / tau) / max_h)`` substeps of :func:`_canon_stages` (the scheme of the
+    rollouts). Initial state ``s = b / (1 + b)``, ``r = x = y0``, ``v = 0``
+    (FORMULATION.md section 2). Returns (4, N, J): ``s, r, v, x``.
     """
     n = t.shape[0]
     nj = y0.shape[0]
@@ -204,8 +276,6 @@ def canonical_on_grid(t, tau, y0, gc, inv_a2, c, max_h):  # pragma: no cover
         r = y0[j]
         v = 0.0
         x = y0[j]
-        g = gc[j]
-        ia = inv_a2[j]
         rec[0, 0, j] = s
         rec[1, 0, j] = r
         rec[2, 0, j] = v
@@ -215,30 +285,7 @@ def canonical_on_grid(t, tau, y0, gc, inv_a2, c, max_h):  # pragma: no cover
             m = max(1, int(math.ceil(span / max_h - 1e-9)))
             h = span / m
             for _ in range(m):
-                s1, r1, v1, x1 = _canon(s, r, v, x, g, ia, c)
-                s2, r2, v2, x2 = _canon(
-                    s + 0.5 * h * s1,
-                    r + 0.5 * h * r1,
-                    v + 0.5 * h * v1,
-                    x + 0.5 * h * x1,
-                    g,
-                    ia,
-                    c,
-                )
-                s3, r3, v3, x3 = _canon(
-                    s + 0.5 * h * s2,
-                    r + 0.5 * h * r2,
-                    v + 0.5 * h * v2,
-                    x + 0.5 * h * x2,
-                    g,
-                    ia,
-                    c,
-                )
-                s4, r4, v4, x4 = _canon(s + h * s3, r + h * r3, v + h * v3, x + h * x3, g, ia, c)
-                s += h / 6.0 * (s1 + 2.0 * (s2 + s3) + s4)
-                r += h / 6.0 * (r1 + 2.0 * (r2 + r3) + r4)
-                v += h / 6.0 * (v1 + 2.0 * (v2 + v3) + v4)
-                x += h / 6.0 * (x1 + 2.0 * (x2 + x3) + x4)
+                _, _, _, _, _, _, s, r, v, x = _canon_stages(s, r, v, x, gc[j], inv_a2[j], c, h)
             rec[0, i, j] = s
             rec[1, i, j] = r
             rec[2, i, j] = v

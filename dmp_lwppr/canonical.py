@@ -38,9 +38,9 @@ from ._validation import as_float_array
 
 #: Default constants, per unit of ``tau`` (see :class:`CanonicalSystem` for the measurement
 #: that chose them).
-DEFAULT_A_S = 5.0
-DEFAULT_A_R = 4.0
-DEFAULT_B = 20.0
+DEFAULT_A_S = 20.0
+DEFAULT_A_R = 2.5
+DEFAULT_B = 8.0
 DEFAULT_B_V = 3.0
 #: Largest integration substep, as a fraction of ``tau``.
 DEFAULT_MAX_STEP = 2e-3

@@ -22,7 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, make_smoothing_spline
+from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
+from scipy.linalg import solveh_banded
 
 from ._validation import as_float_array
 
@@ -51,7 +52,7 @@ class Smoothed:
         Sample times (s).
     y, yd, ydd : ndarray, shape (N, J)
         Smoothed positions, velocities (per s) and accelerations (per s^2).
-    spline : scipy.interpolate.BSpline
+    spline : scipy.interpolate.PPoly or BSpline
         The vector-valued spline, to evaluate anywhere in ``[t[0], t[-1]]``.
     """
 
@@ -59,7 +60,7 @@ class Smoothed:
     y: np.ndarray
     yd: np.ndarray
     ydd: np.ndarray
-    spline: BSpline
+    spline: PPoly | BSpline
 
 
 def check_samples(t: object, Y: object, *, min_samples: int = 5) -> tuple[np.ndarray, np.ndarray]:
@@ -93,6 +94,49 @@ def smoothing_lambda(t: np.ndarray, bandwidth: float) -> float:
     duration = float(t[-1] - t[0])
     h = bandwidth * duration
     return t.shape[0] * h**4 / duration
+
+
+def smoothing_spline(t: np.ndarray, Y: np.ndarray, lam: float) -> PPoly:
+    """Cubic smoothing spline of all columns of ``Y`` (N, J) at once (Reinsch's algorithm).
+
+    Minimises ``sum_i |y_i - f(t_i)|^2 + lam * integral f''^2`` (the objective of
+    :func:`scipy.interpolate.make_smoothing_spline`, unit weights), in O(N J): with
+    ``h_i = t_{i+1} - t_i``, the tridiagonal ``R`` ((N-2)^2; ``R_kk = (h_k + h_{k+1}) / 3``,
+    ``R_k,k+1 = h_{k+1} / 6``) and ``Q`` (N x (N-2); column ``k`` holds ``1/h_k``,
+    ``-1/h_k - 1/h_{k+1}``, ``1/h_{k+1}`` in rows ``k, k+1, k+2``), the second derivatives
+    at the interior knots solve the pentadiagonal SPD system
+    ``(R + lam Q^T Q) gamma = Q^T y`` and the fitted values are ``g = y - lam Q gamma``
+    (Green & Silverman 1994, section 2.3). The smoothing spline is the natural cubic
+    spline through ``g`` with these second derivatives, returned as a
+    :class:`scipy.interpolate.PPoly` (t (N,), values (N, J)). Requires N >= 3, ``lam > 0``.
+    """
+    h = np.diff(t)
+    n = t.shape[0]
+    a = 1.0 / h[:-1]
+    c = 1.0 / h[1:]
+    b = -a - c
+    m = n - 2
+    ab = np.zeros((3, m))
+    ab[2] = (h[:-1] + h[1:]) / 3.0 + lam * (a * a + b * b + c * c)
+    ab[1, 1:] = h[1:-1] / 6.0 + lam * (b[:-1] * a[1:] + c[:-1] * b[1:])
+    ab[0, 2:] = lam * c[:-2] * a[2:]
+    rhs = a[:, None] * Y[:-2] + b[:, None] * Y[1:-1] + c[:, None] * Y[2:]
+    gamma = solveh_banded(ab, rhs, lower=False, check_finite=False)
+    qg = np.zeros_like(Y)
+    qg[:-2] += a[:, None] * gamma
+    qg[1:-1] += b[:, None] * gamma
+    qg[2:] += c[:, None] * gamma
+    g = Y - lam * qg
+    # the natural cubic spline through g with second derivatives gamma (0 at both ends)
+    s2 = np.zeros_like(Y)
+    s2[1:-1] = gamma
+    hh = h[:, None]
+    coef = np.empty((4, n - 1, Y.shape[1]))
+    coef[0] = (s2[1:] - s2[:-1]) / (6.0 * hh)
+    coef[1] = 0.5 * s2[:-1]
+    coef[2] = (g[1:] - g[:-1]) / hh - hh * (2.0 * s2[:-1] + s2[1:]) / 6.0
+    coef[3] = g[:-1]
+    return PPoly(coef, t, extrapolate=True)
 
 
 def smooth(t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH) -> Smoothed:
@@ -132,7 +176,15 @@ def smooth(t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH) 
         return Smoothed(t=t, y=y, yd=yd, ydd=ydd, spline=spline)
     if not (np.isfinite(bandwidth) and bandwidth >= 0):
         raise ValueError(f"bandwidth: must be a non-negative finite number, got {bandwidth!r}")
-    spline = make_smoothing_spline(t, Y, lam=smoothing_lambda(t, float(bandwidth)), axis=0)
-    return Smoothed(
-        t=t, y=spline(t), yd=spline.derivative(1)(t), ydd=spline.derivative(2)(t), spline=spline
-    )
+    lam = smoothing_lambda(t, float(bandwidth))
+    if lam == 0:
+        spline = CubicSpline(t, Y, axis=0, bc_type="natural")
+        return Smoothed(t=t, y=spline(t), yd=spline(t, 1), ydd=spline(t, 2), spline=spline)
+    spline = smoothing_spline(t, Y, lam)
+    c = spline.c
+    h = np.diff(t)[:, None]
+    y = np.concatenate([c[3], (((c[0, -1:] * h[-1:] + c[1, -1:]) * h[-1:] + c[2, -1:]) * h[-1:]
+                               + c[3, -1:])])  # fmt: skip
+    yd = np.concatenate([c[2], (3.0 * c[0, -1:] * h[-1:] + 2.0 * c[1, -1:]) * h[-1:] + c[2, -1:]])
+    ydd = np.concatenate([2.0 * c[1], 6.0 * c[0, -1:] * h[-1:] + 2.0 * c[1, -1:]])
+    return Smoothed(t=t, y=y, yd=yd, ydd=ydd, spline=spline)

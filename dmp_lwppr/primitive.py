@@ -72,7 +72,7 @@ DEFAULT_B_Z = 6.25
 DEFAULT_AMPLITUDE_THRESHOLD = 0.2
 
 #: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
-DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.2}
+DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.2, "w_cutoff": 1e-5}
 
 #: A proportional joint whose new ``|g - y0|`` is below this fraction of its demonstrated
 #: amplitude is treated like an opposite goal (its canonical system would be degenerate).
@@ -105,9 +105,12 @@ class ForcingTable:
     Attributes
     ----------
     centers, dmetric, beta, b0, umean : ndarray, shape (J, K_max)
+        Sorted by centre within each lane.
     nrf : ndarray of int64, shape (J,)
     qmax : ndarray, shape (J,)
         ``-2 ln(w_cutoff)`` (``inf`` for a zero cutoff).
+    radius : ndarray, shape (J,)
+        ``max_k sqrt(qmax / D_k)``: no RF of the lane is active farther from its centre.
     """
 
     centers: np.ndarray
@@ -117,6 +120,7 @@ class ForcingTable:
     umean: np.ndarray
     nrf: np.ndarray
     qmax: np.ndarray
+    radius: np.ndarray
 
     @classmethod
     def from_regressors(cls, regressors: Sequence[Any]) -> ForcingTable:
@@ -128,6 +132,7 @@ class ForcingTable:
         arrays["dmetric"][:] = 1.0
         nrf = np.zeros(nj, dtype=np.int64)
         qmax = np.empty(nj)
+        radius = np.zeros(nj)
         for j, m in enumerate(models):
             c = np.asarray(m.centers, dtype=float)
             k = c.shape[0]
@@ -137,19 +142,24 @@ class ForcingTable:
                     f"got centers {c.shape} and beta {np.asarray(m.beta).shape}"
                 )
             nrf[j] = k
-            if k:
-                arrays["centers"][j, :k] = c[:, 0]
-                arrays["dmetric"][j, :k] = np.asarray(m.D, dtype=float).reshape(k, -1)[:, 0]
-                arrays["beta"][j, :k] = np.asarray(m.beta, dtype=float)[:, 0]
-                arrays["b0"][j, :k] = np.asarray(m.b0, dtype=float)
-                arrays["umean"][j, :k] = np.asarray(m.u_mean, dtype=float)[:, 0]
             cut = float(m.w_cutoff)
             qmax[j] = -2.0 * math.log(cut) if cut > 0 else math.inf
-        return cls(nrf=nrf, qmax=qmax, **arrays)
+            if k:
+                order = np.argsort(c[:, 0], kind="stable")
+                dm = np.asarray(m.D, dtype=float).reshape(k, -1)[order, 0]
+                arrays["centers"][j, :k] = c[order, 0]
+                arrays["dmetric"][j, :k] = dm
+                arrays["beta"][j, :k] = np.asarray(m.beta, dtype=float)[order, 0]
+                arrays["b0"][j, :k] = np.asarray(m.b0, dtype=float)[order]
+                arrays["umean"][j, :k] = np.asarray(m.u_mean, dtype=float)[order, 0]
+                with np.errstate(divide="ignore"):
+                    radius[j] = float(np.max(np.sqrt(qmax[j] / dm)))
+        return cls(nrf=nrf, qmax=qmax, radius=radius, **arrays)
 
     def as_tuple(self) -> tuple[np.ndarray, ...]:
         """The arrays in the kernels' order."""
-        return (self.centers, self.dmetric, self.beta, self.b0, self.umean, self.nrf, self.qmax)
+        return (self.centers, self.dmetric, self.beta, self.b0, self.umean, self.nrf, self.qmax,
+                self.radius)  # fmt: skip
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
@@ -548,7 +558,8 @@ class Primitive:
             Seconds to generate; default ``self.tau / speed``.
         dt : float, optional
             Output step (s); default the demonstration's mean step / ``speed``. Each step is
-            integrated with ``ceil(dt / (max_step tau))`` classical RK4 substeps.
+            integrated with ``ceil(dt / (max_step tau))`` fourth-order Runge-Kutta substeps
+            (classical for ``y, z, r, v, x``; Lawson's integrating-factor form for ``s``).
 
         Returns
         -------
@@ -706,10 +717,13 @@ def _initial_state(start: np.ndarray, b: float) -> np.ndarray:
 class PrimitiveState:
     """Streaming integration of a :class:`Primitive`: all joints advance together.
 
-    Create with :meth:`Primitive.start`. :meth:`step` advances by ``dt`` seconds (RK4
-    substeps of at most ``max_step * tau``); :meth:`set_goal` changes the goal at any time
-    with continuous position and velocity (the states are untouched; only ``g`` and the
-    canonical goal change).
+    Create with :meth:`Primitive.start`. :meth:`step` advances by ``dt`` seconds (the
+    substeps of :meth:`Primitive.rollout`, at most ``max_step * tau``); :meth:`set_goal`
+    changes the goal at any time with continuous position and velocity (the states are
+    untouched; only ``g``, the canonical goal and ``A = g_c - y0`` change). Note that a
+    proportional joint's phase follows ``(g_c - r) / A``: a new goal that shrinks ``A``
+    moves ``s`` back towards ``s(0)`` (quickly when ``A`` shrinks a lot), i.e. the rest of
+    the movement replays the demonstration's shape from an earlier phase.
 
     Attributes
     ----------
@@ -728,7 +742,6 @@ class PrimitiveState:
         goal_v = primitive._vector("goal", goal, primitive.goal)
         self._st = _initial_state(self.start_position, primitive.params["b"])
         self._out = np.empty((3, primitive.n_joints))
-        self._work = np.empty((5, 6, primitive.n_joints))
         self._max_h = primitive.params["max_step"] * self.tau
         self.t = 0.0
         self.set_goal(goal_v)
@@ -750,7 +763,7 @@ class PrimitiveState:
             raise ValueError(f"dt: must be a positive finite number, got {dt!r}")
         substeps = max(1, math.ceil(dt / self._max_h - 1e-9))
         p = self.primitive
-        _k.step(self._st, self._out, self._work, substeps, dt, self.tau, self._lanes, p._c, p._rf)
+        _k.step(self._st, self._out, substeps, dt, self.tau, self._lanes, p._c, p._rf)
         self.t += dt
         return self._st[_k.Y].copy()
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from scipy.integrate import solve_ivp
+from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.interpolate import make_interp_spline
 
 from dmp_lwppr import FileFormatError, Primitive, synthetic
@@ -188,33 +188,52 @@ def test_streaming_equals_rollout(via):
 @HYP
 @given(
     frac=st.floats(0.05, 0.9),
-    delta=st.lists(st.floats(-1.0, 1.0), min_size=7, max_size=7),
+    scale=st.lists(st.floats(0.5, 2.0), min_size=7, max_size=7),
 )
-def test_goal_change_mid_movement_is_continuous(via, frac, delta):
+def test_goal_change_mid_movement_is_continuous(via, frac, scale):
+    dt = via.tau / 500
+    states = [via.start(), via.start(), via.start()]
+    for _ in range(int(frac * 500)):
+        for state in states:
+            state.step(dt)
+    assert not np.any(np.isnan(states[0].ydd))
+    y_before, yd_before = states[0].y, states[0].yd
+    new_goal = via.y0 + np.asarray(scale) * (via.goal - via.y0)
+    for state in states:
+        state.set_goal(new_goal)
+    # the states are untouched: position and velocity are continuous at the switch
+    np.testing.assert_array_equal(states[0].y, y_before)
+    np.testing.assert_array_equal(states[0].yd, yd_before)
+    # and right after it: the change over a step vanishes with the step (no jump). The
+    # factor 100 in the step must give about 100 in the change; 20 leaves room for the
+    # faster phase transient that a smaller amplitude causes (s moves back towards 1).
+    states[1].step(dt / 20)
+    states[2].step(dt / 2000)
+    dy = [np.abs(st_.y - y_before) for st_ in states[1:]]
+    dyd = [np.abs(st_.yd - yd_before) for st_ in states[1:]]
+    rom = via.range_of_motion
+    assert np.all(dy[1] <= dy[0] / 20 + 1e-9 * rom)
+    assert np.all(dyd[1] <= dyd[0] / 20 + 1e-7 * rom / via.tau)
+    for _ in range(4 * 500):
+        states[0].step(dt)
+    scale = np.maximum(via.range_of_motion, np.abs(new_goal - via.y0))
+    assert np.all(np.abs(states[0].y - new_goal) <= 2e-3 * scale)
+
+
+@pytest.mark.parametrize("shrink", [0.03, 1e-4])
+def test_goal_change_that_shrinks_the_amplitude_stays_stable(via, shrink):
+    # (g_c - r)^2 / A^2 becomes huge: the phase equation is stiff (explicit RK4 diverged)
     dt = via.tau / 500
     state = via.start()
-    n_before = int(frac * 500)
-    ys, yds = [state.y], [state.yd]
-    for _ in range(n_before):
+    for _ in range(250):
         state.step(dt)
-        ys.append(state.y)
-        yds.append(state.yd)
-    y_before, yd_before = state.y, state.yd
-    new_goal = via.goal + np.asarray(delta) * via.range_of_motion
-    state.set_goal(new_goal)
-    # the states are untouched: position and velocity are continuous at the switch
-    np.testing.assert_array_equal(state.y, y_before)
-    np.testing.assert_array_equal(state.yd, yd_before)
-    # and the next step moves no more than the usual step does
-    usual = np.abs(np.diff(np.array(ys), axis=0)).max(axis=0)
-    usual_v = np.abs(np.diff(np.array(yds), axis=0)).max(axis=0)
-    state.step(dt)
-    scale = np.maximum(1.0, np.abs(np.asarray(delta)) * via.range_of_motion)
-    assert np.all(np.abs(state.y - y_before) <= 2 * usual + 1e-3 * scale)
-    assert np.all(np.abs(state.yd - yd_before) <= 5 * usual_v + 0.05 * scale / via.tau)
-    for _ in range(4 * 500):
+    goal = via.y0 + shrink * (via.goal - via.y0)
+    state.set_goal(goal)
+    for _ in range(2500):
         state.step(dt)
-    np.testing.assert_allclose(state.y, new_goal, atol=2e-3 * float(np.max(scale)))
+        assert np.all(np.isfinite(state.y)) and np.all(np.isfinite(state.yd))
+        assert np.all((state.states["s"] >= 0) & (state.states["s"] <= 1))
+    np.testing.assert_allclose(state.y, goal, atol=2e-3 * via.range_of_motion.max())
 
 
 def test_set_goal_accepts_a_partial_dict(via):
@@ -228,11 +247,11 @@ def test_set_goal_accepts_a_partial_dict(via):
 def test_step_reports_consistent_derivatives(via):
     dt = via.tau / 2000
     tr = via.rollout(dt=dt)
-    # yd is the derivative of y, ydd of yd (central differences, interior points)
+    # yd is the derivative of y (central differences) and ydd integrates to yd
     yd_num = (tr.y[2:] - tr.y[:-2]) / (2 * dt)
-    ydd_num = (tr.yd[2:] - tr.yd[:-2]) / (2 * dt)
     assert np.abs(yd_num - tr.yd[1:-1]).max() <= 1e-4 * np.abs(tr.yd).max()
-    assert np.abs(ydd_num - tr.ydd[1:-1]).max() <= 2e-2 * np.abs(tr.ydd).max()
+    yd_int = tr.yd[0] + cumulative_trapezoid(tr.ydd, tr.t, axis=0, initial=0.0)
+    assert np.all(np.abs(yd_int - tr.yd).max(axis=0) <= 1e-3 * np.abs(tr.yd).max(axis=0))
 
 
 # ---- opposite goals ------------------------------------------------------------------
