@@ -26,7 +26,7 @@ import os
 import struct
 import time
 import zlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -757,6 +757,97 @@ def write_png(path: str | os.PathLike[str], image: np.ndarray) -> Path:
     return path
 
 
+def _qpos_series(
+    traj_or_result: Trajectory | SimResult, model: mujoco.MjModel
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(t (T,), qpos (T, nq))`` of a simulation, or of a kinematic replay of a trajectory
+    (the ball parked far away)."""
+    if isinstance(traj_or_result, SimResult):
+        return traj_or_result.t, traj_or_result.qpos
+    if isinstance(traj_or_result, Trajectory):
+        t = traj_or_result.t - traj_or_result.t[0]
+        qpos = named_to_qpos(model, traj_or_result.y, traj_or_result.joint_names)
+        bq = int(model.joint(BALL_BODY).qposadr[0])
+        qpos[:, bq : bq + 3] = (0.0, 50.0, 1.0)
+        return t, qpos
+    raise ValueError(
+        f"traj_or_result: expected a Trajectory or SimResult, got {type(traj_or_result).__name__}"
+    )
+
+
+def _check_view(model: mujoco.MjModel, width: int, height: int, camera: str) -> None:
+    if (
+        width < 16
+        or height < 16
+        or width > model.vis.global_.offwidth
+        or height > model.vis.global_.offheight
+    ):
+        raise ValueError(
+            f"width/height: {width}x{height} must be >= 16 and <= "
+            f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
+        )
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
+        raise ValueError(f"camera: {camera!r} is not a camera of the model")
+
+
+def _shots(
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    indices: np.ndarray,
+    *,
+    width: int,
+    height: int,
+    camera: str,
+) -> Iterator[np.ndarray]:
+    """Rendered RGB images (height, width, 3) uint8 of ``qpos[i]`` for each i of ``indices``."""
+    d = mujoco.MjData(model)
+    with mujoco.Renderer(model, height=height, width=width) as renderer:
+        for i in indices:
+            d.qpos[:] = qpos[int(i)]
+            mujoco.mj_forward(model, d)
+            renderer.update_scene(d, camera=camera)
+            yield renderer.render()
+
+
+def pose_strip(
+    traj_or_result: Trajectory | SimResult,
+    *,
+    n_poses: int = 6,
+    width: int = 320,
+    height: int = 240,
+    camera: str = "front_right",
+    model: mujoco.MjModel | None = None,
+) -> np.ndarray:
+    """``n_poses`` poses evenly spread over a movement, rendered side by side.
+
+    Parameters
+    ----------
+    traj_or_result : Trajectory or SimResult
+        A joint trajectory (kinematic replay) or a simulation (ball included).
+    n_poses : int
+        Number of poses.
+    width, height : int
+        Size of one pose in pixels.
+    camera : str
+        A camera of the model.
+    model : mujoco.MjModel, optional
+        Default :func:`load_humanoid`.
+
+    Returns
+    -------
+    ndarray, shape (height, n_poses * width, 3), uint8
+        The strip; stack several with ``numpy.concatenate(axis=0)`` and save with
+        :func:`write_png`.
+    """
+    model = load_humanoid() if model is None else model
+    _check_view(model, width, height, camera)
+    t, qpos = _qpos_series(traj_or_result, model)
+    poses = np.linspace(0, len(t) - 1, max(int(n_poses), 1)).round().astype(int)
+    return np.concatenate(
+        list(_shots(model, qpos, poses, width=width, height=height, camera=camera)), axis=1
+    )
+
+
 def render_frames(
     traj_or_result: Trajectory | SimResult,
     out_dir: str | os.PathLike[str],
@@ -791,49 +882,20 @@ def render_frames(
         The frames, then the filmstrip.
     """
     model = load_humanoid() if model is None else model
-    if isinstance(traj_or_result, SimResult):
-        t, qpos = traj_or_result.t, traj_or_result.qpos
-    elif isinstance(traj_or_result, Trajectory):
-        t = traj_or_result.t - traj_or_result.t[0]
-        qpos = named_to_qpos(model, traj_or_result.y, traj_or_result.joint_names)
-        bq = int(model.joint(BALL_BODY).qposadr[0])
-        qpos[:, bq : bq + 3] = (0.0, 50.0, 1.0)
-    else:
-        raise ValueError(
-            "traj_or_result: expected a Trajectory or SimResult, "
-            f"got {type(traj_or_result).__name__}"
-        )
+    t, qpos = _qpos_series(traj_or_result, model)
     if not fps > 0:
         raise ValueError(f"fps: {fps!r} must be > 0")
-    if (
-        width < 16
-        or height < 16
-        or width > model.vis.global_.offwidth
-        or height > model.vis.global_.offheight
-    ):
-        raise ValueError(
-            f"width/height: {width}x{height} must be >= 16 and <= "
-            f"{model.vis.global_.offwidth}x{model.vis.global_.offheight}"
-        )
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, camera) < 0:
-        raise ValueError(f"camera: {camera!r} is not a camera of the model")
+    _check_view(model, width, height, camera)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     times = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
-    d = mujoco.MjData(model)
-    paths: list[Path] = []
-    with mujoco.Renderer(model, height=height, width=width) as renderer:
-
-        def shot(i: int) -> np.ndarray:
-            d.qpos[:] = qpos[i]
-            mujoco.mj_forward(model, d)
-            renderer.update_scene(d, camera=camera)
-            return renderer.render()
-
-        for k, i in enumerate(idx):
-            paths.append(write_png(out / f"frame_{k:05d}.png", shot(int(i))))
-        poses = np.linspace(0, len(t) - 1, max(int(n_poses), 1)).round().astype(int)
-        strip = np.concatenate([shot(int(i)) for i in poses], axis=1)
+    view = {"width": width, "height": height, "camera": camera}
+    paths = [
+        write_png(out / f"frame_{k:05d}.png", image)
+        for k, image in enumerate(_shots(model, qpos, idx, **view))
+    ]
+    poses = np.linspace(0, len(t) - 1, max(int(n_poses), 1)).round().astype(int)
+    strip = np.concatenate(list(_shots(model, qpos, poses, **view)), axis=1)
     paths.append(write_png(out / "filmstrip.png", strip))
     return paths
