@@ -150,9 +150,11 @@ class FakePrimitive:
         self.policies = ["proportional"] * self.n_joints
         # centres deliberately unsorted: the viz orders fields by centre
         self.regressors = [
-            FakeRegressor([0.6, 0.1, 0.35], [0.05, 0.08, 0.1], [1.5, -2.0, 0.5]),
-            FakeRegressor([0.2, 0.8], [0.1, 0.2], [3.0, 4.0]),
-        ][: self.n_joints]
+            FakeRegressor([0.6, 0.1, 0.35], [0.05, 0.08, 0.1], [1.5, -2.0, 0.5])
+            if j % 2 == 0
+            else FakeRegressor([0.2, 0.8], [0.1, 0.2], [3.0, 4.0])
+            for j in range(self.n_joints)
+        ]
         self.rollout_calls = 0
         self.targets_args = None
 
@@ -283,6 +285,9 @@ def test_bad_arguments_are_rejected(tmp_path):
         write_recording(tmp_path / "x.rrd", rollouts={"velocity": traj})
     with pytest.raises(ValueError, match=r"rollouts\['a'\]: expected a Trajectory"):
         write_recording(tmp_path / "x.rrd", rollouts={"a": np.zeros(3)})
+    demo = FakeDemonstration(t=traj.t, positions=traj.y, joint_names=JOINTS)
+    with pytest.raises(ValueError, match="'demonstration' is taken by the demonstration"):
+        write_recording(tmp_path / "x.rrd", demonstration=demo, rollouts={"demonstration": traj})
     with pytest.raises(ValueError, match="out_rrd: folder"):
         write_recording(tmp_path / "missing" / "x.rrd", rollouts={"a": traj})
     assert not any(tmp_path.iterdir())
@@ -501,6 +506,29 @@ def test_scene_pure_helpers():
 
 
 # --------------------------------------------------------------------------- viewer
+def test_blueprint_view_budget_with_30_joints(tmp_path):
+    names = tuple(f"joint {i}" for i in range(30))
+    traj = make_trajectory(np.linspace(0, 1, 11), joints=names)
+    traj.y[:, 7] *= 50.0  # the joint that moves most gets views of its own
+    scene, _ = make_scene(5)
+    out = write_recording(tmp_path / "b.rrd", scene=scene, primitive=FakePrimitive(names),
+                          rollouts={"reproduction": traj})  # fmt: skip
+    reader = RrdReader(out)
+    views = {}
+    for chunk in reader.stream(store=reader.blueprints()[0]):
+        rb = chunk.to_record_batch()
+        if "ViewBlueprint:display_name" in rb.schema.names:
+            views[chunk.entity_path] = rb.column("ViewBlueprint:display_name").to_pylist()[0][0]
+    assert 20 <= len(views) <= 55, len(views)
+    titles = set(views.values())
+    assert {"joint 7", "joint 7 velocity", "f joint 7", "joint 7 activation"} <= titles
+    assert {"all joints", "all joints, velocity", "f, all joints", "scene", "s"} <= titles
+    # every joint is still recorded
+    logged = read_rrd(out)
+    assert all(f"/joints/{esc(n)}/reproduction" in logged for n in names)
+    assert all(f"/lwppr/{esc(n)}/activation" in logged for n in names)
+
+
 def _vulkan_present() -> bool:
     return any(
         Path(d).is_dir() and any(Path(d).glob("*.json"))
@@ -513,7 +541,9 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
     from PIL import Image  # pillow is a dependency of rerun-sdk
 
     scene, _ = make_scene(20)
-    rrd = write_recording(tmp_path / "shot.rrd", scene=scene)
+    prim = FakePrimitive()
+    rrd = write_recording(tmp_path / "shot.rrd", scene=scene, primitive=prim,
+                          rollouts={"goal+0.2": make_trajectory(scene.t)})  # fmt: skip
     png = tmp_path / "out.png"
     env = {**os.environ, "XDG_RUNTIME_DIR": str(tmp_path)}
     cmd = [
@@ -532,8 +562,9 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
         "auto",
         "--hide-welcome-screen",
     ]
-    # The headless viewer takes its screenshot after a few frames; on a slow software
-    # rasteriser the data may still be streaming in, so up to three shots are taken.
+    # The headless viewer takes its screenshot after a few frames; on a busy machine the
+    # file may not be loaded by then (it then shows "Failed to load File: ... Data source
+    # finished without loading a recording", a dark red box), so up to three shots.
     for _attempt in range(3):
         res = subprocess.run(
             cmd, env=env, capture_output=True, timeout=90, stdin=subprocess.DEVNULL
@@ -541,12 +572,14 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
         assert res.returncode == 0, res.stderr.decode(errors="replace")[-2000:]
         img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
         r, g, b = img[..., 0], img[..., 1], img[..., 2]
-        red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)
-        if red.sum() > 200:
+        red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)  # the lit faces of the red box
+        error_box = (r > 50) & (r < 80) & (g < 30) & (b > 20) & (b < 50)
+        if red.sum() > 5000 and error_box.sum() < 1000:
             break
     assert img.shape[0] >= 600 and img.shape[1] >= 800
     assert img.var() > 100.0, "screenshot is blank"
-    assert red.sum() > 200, f"the red box is not drawn ({red.sum()} red pixels)"
+    assert error_box.sum() < 1000, "the viewer could not load the recording"
+    assert red.sum() > 5000, f"the red box is not drawn ({red.sum()} red pixels)"
 
 
 def test_rerun_executable_is_the_sdk_viewer():
@@ -599,7 +632,9 @@ def test_real_primitive_recording(tmp_path, fitted):
         w = np.array(logged[f"/lwppr/{jp}/activation"].rows["Scalars:scalars"])
         c, d = lm.centers[order, 0], lm.D[order, 0, 0]
         s = repro.states["s"][:, j]
-        np.testing.assert_allclose(w, np.exp(-0.5 * d * (s[:, None] - c) ** 2), rtol=1e-12)
+        np.testing.assert_allclose(
+            w, np.exp(-0.5 * d * (s[:, None] - c) ** 2), rtol=1e-12, atol=1e-300
+        )
     np.testing.assert_array_equal(scalars(logged, "/canonical/s")[1], repro.states["s"][:, 0])
 
 

@@ -2,13 +2,19 @@
 
 Tabs, in order (a tab is left out when it would be empty):
 
-- ``scene``: the 3-D view of ``/world`` beside the joint position plots;
-- ``joints``: one time-series view per joint, positions of every label;
+- ``scene``: the 3-D view of ``/world`` beside the position plots of the detailed joints;
+- ``joints``: one time-series view per detailed joint (positions of every label), and,
+  when there are more joints, one view of all of them;
 - ``velocities``: the same for velocities;
-- ``canonical``: ``s``, then ``r``, ``v``, ``x`` of every joint, then ``f`` per joint
-  (every rollout with its learning target);
-- ``lwppr``: per joint, the activation curves over ``s`` (2-D view), their activations
-  along the reproduction, and the fields' slopes.
+- ``canonical``: ``s``; ``r``, ``v``, ``x`` of every joint; ``f`` per detailed joint (every
+  rollout with its learning target), and one view of ``f`` of all joints if there are more;
+- ``lwppr``: per detailed joint, the activation curves over ``s`` (2-D view), their
+  activations along the reproduction, and the fields' slopes.
+
+The *detailed* joints are at most :data:`DETAIL_JOINTS` (the caller picks them; the
+recording picks those of largest range of motion). The cap keeps the layout readable and
+light, about 50 views whatever the number of joints (30 joints with a view each in every
+tab would make over 200).
 """
 
 from __future__ import annotations
@@ -19,12 +25,24 @@ import rerun.blueprint as rrb
 
 from .series import part
 
+#: Joints with views of their own (see the module docstring).
+DETAIL_JOINTS = 6
+
 
 def _joint_view(joint: str) -> rrb.TimeSeriesView:
     root = f"/joints/{part(joint)}"
     return rrb.TimeSeriesView(
         name=f"{joint}", origin=root, contents=[f"+ {root}/**", f"- {root}/velocity/**"]
     )
+
+
+def _all_joints_view(joints: Sequence[str], *, velocity: bool) -> rrb.TimeSeriesView:
+    if velocity:
+        contents = [f"+ /joints/{part(j)}/velocity/**" for j in joints]
+    else:
+        contents = ["+ /joints/**", *(f"- /joints/{part(j)}/velocity/**" for j in joints)]
+    name = "all joints, velocity" if velocity else "all joints"
+    return rrb.TimeSeriesView(name=name, origin="/joints", contents=contents)
 
 
 def _grid(views: list[rrb.View], name: str) -> rrb.Grid:
@@ -35,6 +53,7 @@ def default_blueprint(
     joints: Sequence[str],
     *,
     has_scene: bool,
+    detail_joints: Sequence[str] | None = None,
     canonical_joints: Sequence[str] = (),
     has_phase: bool = False,
     f_joints: Sequence[str] = (),
@@ -51,6 +70,9 @@ def default_blueprint(
         Joints with position / velocity series under ``/joints``.
     has_scene : bool
         Whether ``/world`` holds a MuJoCo scene.
+    detail_joints : sequence of str, optional
+        Joints with views of their own, at most :data:`DETAIL_JOINTS` (default the first
+        ones of ``joints``).
     canonical_joints : sequence of str
         Joints with ``r, v, x`` series.
     has_phase : bool
@@ -71,8 +93,13 @@ def default_blueprint(
     -------
     rerun.blueprint.Blueprint
     """
+    if detail_joints is None:
+        detail_joints = list(joints)[:DETAIL_JOINTS]
+    detail = list(detail_joints)
+    if len(detail) > DETAIL_JOINTS:
+        raise ValueError(f"detail_joints: at most {DETAIL_JOINTS} joints, got {len(detail)}")
+    more = len(joints) > len(detail)
     tabs: list[rrb.Container] = []
-    joint_views = [_joint_view(j) for j in joints]
     if has_scene:
         controls = None
         if eye is not None:
@@ -87,41 +114,44 @@ def default_blueprint(
             eye_controls=controls,
             overrides={path: rrb.EntityBehavior(visible=False) for path in hidden},
         )
-        if joint_views:
+        if detail:
             tabs.append(
                 rrb.Horizontal(
                     scene,
-                    _grid([_joint_view(j) for j in joints], "joints"),
+                    _grid([_joint_view(j) for j in detail], "joints"),
                     column_shares=[3, 2],
                     name="scene",
                 )
             )
         else:
             tabs.append(rrb.Horizontal(scene, name="scene"))
-    if joint_views:
-        tabs.append(_grid(joint_views, "joints"))
-        tabs.append(
-            _grid(
-                [
-                    rrb.TimeSeriesView(name=f"{j} velocity", origin=f"/joints/{part(j)}/velocity")
-                    for j in joints
-                ],
-                "velocities",
-            )
-        )
+    if joints:
+        views = [_joint_view(j) for j in detail]
+        velocities = [
+            rrb.TimeSeriesView(name=f"{j} velocity", origin=f"/joints/{part(j)}/velocity")
+            for j in detail
+        ]
+        if more:
+            views.append(_all_joints_view(joints, velocity=False))
+            velocities.append(_all_joints_view(joints, velocity=True))
+        tabs.append(_grid(views, "joints"))
+        tabs.append(_grid(velocities, "velocities"))
     canonical: list[rrb.View] = []
     if has_phase:
         canonical.append(rrb.TimeSeriesView(name="s", origin="/canonical/s"))
     if canonical_joints:
         for key in ("r", "v", "x"):
             canonical.append(rrb.TimeSeriesView(name=key, origin=f"/canonical/{key}"))
-    for j in f_joints:
+    f_detail = [j for j in f_joints if j in detail]
+    for j in f_detail:
         canonical.append(rrb.TimeSeriesView(name=f"f {j}", origin=f"/canonical/f/{part(j)}"))
+    if len(f_detail) < len(f_joints):
+        canonical.append(rrb.TimeSeriesView(name="f, all joints", origin="/canonical/f"))
     if canonical:
         tabs.append(_grid(canonical, "canonical"))
     if lwppr_joints:
         columns = []
-        for j in lwppr_joints:
+        for j in [j for j in lwppr_joints if j in detail] or list(lwppr_joints)[:DETAIL_JOINTS]:
             root = f"/lwppr/{part(j)}"
             columns.append(
                 rrb.Vertical(

@@ -21,7 +21,7 @@ import numpy as np
 import rerun as rr
 
 from . import series as _series
-from .blueprint import default_blueprint
+from .blueprint import DETAIL_JOINTS, default_blueprint
 from .scene import SceneReplay, hidden_geom_paths, log_scene, scene_focus, validate_scenes
 
 TIMELINE = "time"
@@ -53,6 +53,18 @@ def _check_trajectory(label: str, traj: Any) -> None:
 
 def _unique(names: Sequence[str]) -> list[str]:
     return list(dict.fromkeys(names))
+
+
+def _most_moving(series: list[_series.JointSeries], n: int) -> list[str]:
+    """The ``n`` joints of largest range of motion (first series that has each), in
+    their original order."""
+    ranges: dict[str, float] = {}
+    for s in series:
+        for j, name in enumerate(s.joint_names):
+            if name not in ranges and s.y.shape[0]:
+                ranges[name] = float(np.ptp(s.y[:, j]))
+    keep = set(sorted(ranges, key=lambda k: -ranges[k])[:n])
+    return [name for name in ranges if name in keep]
 
 
 def _info_markdown(primitive: Any, demonstration: Any, rollouts: Mapping[str, Any]) -> str:
@@ -140,6 +152,10 @@ def write_recording(
     for label, traj in rollouts.items():
         _series.check_label(label, argument="rollouts")
         _check_trajectory(label, traj)
+    if demonstration is not None and DEMONSTRATION in rollouts:
+        raise ValueError(
+            f"rollouts: label {DEMONSTRATION!r} is taken by the demonstration; rename the rollout"
+        )
     scenes = validate_scenes(scene)
     if demonstration is None and primitive is None and not rollouts and not scenes:
         raise ValueError(
@@ -207,6 +223,7 @@ def _log_everything(
     active_tab: str | None,
 ) -> None:
     joints = _unique([j for s in series for j in s.joint_names])
+    detail = _most_moving(series, DETAIL_JOINTS)
     canonical_joints: list[str] = []
     f_joints: list[str] = []
     has_phase = False
@@ -235,6 +252,7 @@ def _log_everything(
 
     blueprint = default_blueprint(
         joints,
+        detail_joints=detail,
         has_scene=bool(scenes),
         canonical_joints=canonical_joints,
         has_phase=has_phase,
