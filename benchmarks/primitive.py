@@ -8,6 +8,10 @@ its last line one JSON object with ``repro_worst`` (fraction), ``fit_ms_30x1000`
 ``rollout_ms_30x1000`` and ``us_step_30``.
 
 Targets (issue 3): repro_worst <= 0.01, fit <= 50 ms, rollout <= 20 ms, step <= 30 us.
+
+``python benchmarks/primitive.py --sweep`` instead measures the reproduction error of
+candidate canonical constants and RF widths over the suite (seeds 0-2, forehand30 cut to
+12 joints), the measurement behind the defaults of :mod:`dmp_lwppr.primitive`.
 """
 
 from __future__ import annotations
@@ -101,7 +105,47 @@ def others(t: np.ndarray, Y: np.ndarray) -> None:
                   f"rollout {roll_s * 1e3:.1f} ms")  # fmt: skip
 
 
+#: Candidates of the sweep: (a_s, a_r, b, b_v) and (init_D, w_gen).
+SWEEP_CANONICAL = [(5, 4, 20, 3), (20, 2, 5, 3), (50, 2.5, 12, 3), (20, 2.5, 8, 3), (20, 3, 10, 3),
+                   (20, 2.5, 8, 2), (20, 2.5, 8, 4), (10, 1, 2, 3)]  # fmt: skip
+SWEEP_RF = [(10000.0, 0.2), (20000.0, 0.2), (20000.0, 0.5)]
+
+
+def sweep() -> int:
+    """Worst RMS/range over the suite for each candidate (seeds 0, 1, 2)."""
+    import itertools
+
+    from dmp_lwppr.canonical import CanonicalSystem
+
+    print("a_s  a_r  b    b_v  init_D  w_gen  s(tau)/s0  1-x(tau)  RFs  worst seed 0/1/2")
+    suites = []
+    for seed in (0, 1, 2):
+        demos = synthetic.suite(seed=seed)
+        t, Y, names = demos["forehand30"]
+        demos["forehand30"] = (t, Y[:, :12], names[:12])
+        suites.append(demos)
+    for (a_s, a_r, b, b_v), (init_d, w_gen) in itertools.product(SWEEP_CANONICAL, SWEEP_RF):
+        cs = CanonicalSystem(a_s=a_s, a_r=a_r, b=b, b_v=b_v)
+        o = cs.integrate(np.linspace(0, 1, 201), y0=np.zeros(1), gc=np.ones(1), tau=1.0)
+        worst, nrf = [], 0
+        for demos in suites:
+            w = 0.0
+            for t, Y, names in demos.values():
+                prim = Primitive.fit(t, Y, names, a_s=a_s, a_r=a_r, b=b, b_v=b_v,
+                                     regressor={"init_D": init_d, "w_gen": w_gen})  # fmt: skip
+                tr = prim.rollout(dt=prim.tau / 2000)
+                w = max(w, float(repro_error(tr.y, tr.t, t, Y).max()))
+                nrf = max(nrf, int(prim.forcing_table.nrf.max()))
+            worst.append(w)
+        print(f"{a_s:<4g} {a_r:<4g} {b:<4g} {b_v:<4g} {init_d:<7g} {w_gen:<6g} "
+              f"{o['s'][-1, 0] / o['s'][0, 0]:<10.3f} {1 - o['x'][-1, 0]:<9.3f} {nrf:<4d} "
+              + "/".join(f"{w * 100:.2f}%" for w in worst), flush=True)  # fmt: skip
+    return 0
+
+
 def main() -> int:
+    if "--sweep" in sys.argv[1:]:
+        return sweep()
     worst = reproduction_table(seed=0)
     print()
     t, Y, names = synthetic.make_demo("forehand30", seed=0)

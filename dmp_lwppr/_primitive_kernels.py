@@ -41,21 +41,22 @@ def forcing(s, v, j, rf):  # pragma: no cover - jit
     """Forcing term of lane ``j`` and its partial derivatives.
 
     The RFs of a lane are sorted by centre and ``radius[j]`` bounds the distance at which
-    any of them is above the cutoff, so a binary search finds the few RFs to visit.
+    any of them is above the cutoff, so only the few RFs in ``s -+ radius`` are visited;
+    ``hint[j]`` (scratch, int64) remembers where that window started.
     Returns ``(f, df/ds, df/dv)``; all zero when no receptive field is above the cutoff.
     """
-    centers, dmetric, beta, b0, umean, nrf, qmax, radius = rf
+    centers, dmetric, beta, b0, umean, nrf, qmax, radius, hint = rf
     n = nrf[j]
     lo_s = s - radius[j]
     hi_s = s + radius[j]
-    lo = 0
-    hi = n
-    while lo < hi:  # first k with centers[j, k] >= s - radius
-        mid = (lo + hi) // 2
-        if centers[j, mid] < lo_s:
-            lo = mid + 1
-        else:
-            hi = mid
+    # first k with centers[j, k] >= s - radius, searched from the last one found (s moves
+    # little between calls); the result, hence the sum, does not depend on the hint
+    lo = min(max(hint[j], 0), n)
+    while lo > 0 and centers[j, lo - 1] >= lo_s:
+        lo -= 1
+    while lo < n and centers[j, lo] < lo_s:
+        lo += 1
+    hint[j] = lo
     num = 0.0
     den = 0.0
     dnum = 0.0

@@ -31,7 +31,26 @@ Learning (paper section 3.3, FORMULATION.md section 2): the demonstration is smo
 canonical system is integrated over the demonstration's own time grid and ``z`` along
 the demonstrated ``y``; the target ``f_target = tau ydot / a_y - z`` is fitted as a
 function of ``(s, v)`` by one :class:`dmp_lwppr.regressor.LWPPR` per joint (kernel input
-``X = s``, regression input ``U = v``, ``intercept=False``, batch ``fit``).
+``X = s``, regression input ``U = v``, ``intercept=False``, batch ``fit``). The system
+starts at rest (``v = z = 0``, so ``y' = 0`` at ``t = 0``): a demonstration that does not
+start at rest cannot be reproduced at its beginning.
+
+Defaults (measured; reproduction = worst joint's RMS error / range of motion over the
+synthetic suite at the demonstration's own goal and duration, ``benchmarks/primitive.py``):
+
+- transformation ``a_y = 1``, ``b_z = 6.25`` (``a_z = 25``): 0.40 % on seed 0, against
+  0.45 % for ``b_z = 3``, 0.71 % for ``b_z = 12``, 0.45 % for ``a_y = 0.5``, 0.75 % for
+  ``a_y = 2``;
+- canonical constants: see :class:`dmp_lwppr.canonical.CanonicalSystem`;
+- LWPPR ``init_D = 20000`` (in ``s`` units; RFs 0.013 apart in ``s``, about 60 per joint):
+  0.33-0.40 % over seeds 0-2, against 0.56-0.69 % with ``init_D = 10000`` (46 RFs);
+  ``w_gen = 0.2`` (0.5 gives the same error with 50 % more RFs); ``w_cutoff = 1e-5``
+  (LWPPR's 1e-3 makes ``f`` jump by up to 1.5e-4 of the peak velocity where an RF crosses
+  the cutoff; 1e-5 brings that to 3e-5, so ``ydd`` integrates back to ``yd`` within
+  6e-5 instead of 6e-3, for about 30 % more RF evaluations);
+- ``amplitude_threshold = 0.2``: a joint whose ``|g - y0|`` is below 20 % of its range
+  (an out-and-back joint) would have its whole excursion rescaled by more than five times
+  the relative goal change under the proportional policy, so it gets ``fixed``.
 
 Hot paths (rollout, step) never call ``predict``: each joint's
 ``local_models()`` is copied once into padded (J, K_max) arrays (:class:`ForcingTable`)
@@ -158,8 +177,9 @@ class ForcingTable:
 
     def as_tuple(self) -> tuple[np.ndarray, ...]:
         """The arrays in the kernels' order."""
+        hint = np.zeros(self.nrf.shape[0], dtype=np.int64)  # search scratch of the kernels
         return (self.centers, self.dmetric, self.beta, self.b0, self.umean, self.nrf, self.qmax,
-                self.radius)  # fmt: skip
+                self.radius, hint)  # fmt: skip
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
@@ -626,7 +646,8 @@ class Primitive:
             _h5.write_strings(jg, "policy", self.policies)
             rp = f.create_group("regressor_params")
             for k, v in self.params["regressor"].items():
-                rp.attrs[k] = v
+                if v is not None:  # None means the LWPPR default
+                    rp.attrs[k] = v
             rg = f.create_group("regressors")
             for j, reg in enumerate(self.regressors):
                 reg.write_group(rg.create_group(str(j)))
