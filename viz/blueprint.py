@@ -155,13 +155,15 @@ def default_blueprint(
             root = f"/lwppr/{part(j)}"
             columns.append(
                 rrb.Vertical(
-                    rrb.Spatial2DView(name=f"{j} fields w(s)", origin=f"{root}/fields"),
+                    rrb.Horizontal(
+                        rrb.Spatial2DView(name=f"{j} fields w(s)", origin=f"{root}/fields"),
+                        rrb.BarChartView(name=f"{j} slopes", origin=f"{root}/slopes"),
+                    ),
                     rrb.TimeSeriesView(
                         name=f"{j} activation",
                         origin=f"{root}/activation",
                         axis_y=rrb.ScalarAxis(range=(0.0, 1.05)),
                     ),
-                    rrb.BarChartView(name=f"{j} slopes", origin=f"{root}/slopes"),
                     name=j,
                 )
             )

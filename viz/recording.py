@@ -201,6 +201,9 @@ def write_recording(
             scenes=scenes,
             active_tab=active_tab,
         )
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
