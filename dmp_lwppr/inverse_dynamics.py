@@ -1,0 +1,1363 @@
+"""On-line inverse dynamics learning while tracking a figure-8 (paper section 3.1, Figure 2).
+
+The paper's experiment, in MuJoCo: a robot's hand tracks a figure-8 drawn in a plane in
+front of the body, under a computed-torque controller
+
+    tau = tau_ff(q_des, qd_des, qdd_des) + K_p (q_des - q) + K_d (qd_des - qd)
+
+with low PD gains, so that tracking quality is decided by the feedforward model
+``tau_ff``. The feedforward is one of
+
+- nothing (``pd_only``, the paper's ``x_nouff``);
+- the true rigid-body model, ``mujoco.mj_inverse`` on the simulated model itself
+  (``exact_model``, the paper's ``x_sim``);
+- ``mj_inverse`` on a copy of the model whose masses and inertias are all 20 % too large
+  (``rigid_body_wrong``, the paper's ``x_param``: an estimated rigid-body model);
+- an LWPPR model learned on line (``lwppr``, the paper's ``x_lwpr``), with inputs
+  ``(q, qd, qdd)`` of every actuated joint and outputs their torques, trained at every
+  control step while the hand follows a pseudo-randomly drifting figure-8.
+
+The module is generic over an ``mujoco.MjModel`` whose actuators are joint ``motor``
+actuators on hinge or slide joints; the end effector is a site.
+
+Layout (pure functions apart from stateful classes):
+
+- :class:`Figure8Task`: the Cartesian figure-8, closed form position / velocity /
+  acceleration, with optional pseudo-random drift of its centre and speed;
+- :func:`solve_ik`, :class:`DesiredTrajectory`: damped least-squares inverse kinematics
+  over a time grid, then ``q_des, qd_des, qdd_des`` from a cubic spline through the IK
+  solutions;
+- :class:`PDGains`, :func:`pd_gains`; feedforward models :class:`NoFeedforward`,
+  :class:`MjInverseFeedforward` (with :func:`scaled_inertia_model` for the wrong one) and
+  :class:`LearnedFeedforward`;
+- :class:`OnlineInverseDynamics`: the learner (an :class:`~dmp_lwppr.regressor.LWPPR`);
+- :func:`run_tracking`: the closed loop, optionally training the learner at every step;
+- :func:`learning_curve`: the Figure 2b protocol (train, freeze, test, repeat).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any, Protocol
+
+import mujoco
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from ._validation import as_float_array
+
+_HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
+_SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
+_TRN_JOINT = int(mujoco.mjtTrn.mjTRN_JOINT)
+
+__all__ = [
+    "Figure8Task",
+    "ActuatedJoints",
+    "actuated_joints",
+    "chain_dofs",
+    "solve_ik",
+    "DesiredTrajectory",
+    "PDGains",
+    "pd_gains",
+    "Feedforward",
+    "NoFeedforward",
+    "MjInverseFeedforward",
+    "scaled_inertia_model",
+    "LearnedFeedforward",
+    "OnlineInverseDynamics",
+    "TrackingResult",
+    "run_tracking",
+    "LearningCurve",
+    "learning_curve",
+]
+
+
+# --------------------------------------------------------------------------------------
+# The figure-8 task
+# --------------------------------------------------------------------------------------
+
+
+def _unit(name: str, v: Any) -> np.ndarray:
+    a = as_float_array(name, v, ndim=1)
+    if a.shape != (3,):
+        raise ValueError(f"{name}: expected a 3-vector, got shape {a.shape}")
+    n = float(np.linalg.norm(a))
+    if n < 1e-12:
+        raise ValueError(f"{name}: must not be the zero vector, got {a.tolist()}")
+    return a / n
+
+
+@dataclass(frozen=True)
+class Figure8Task:
+    """A planar figure-8 for the hand, optionally drifting pseudo-randomly.
+
+    The curve (an upright "8", a Lissajous figure of frequency ratio 1:2) is
+
+        p(t) = c(t) + (height / 2) sin(phi(t)) e_v + (width / 2) sin(2 phi(t)) e_h
+
+    in metres, world frame, where ``e_h``, ``e_v`` span the drawing plane. With ``phi``
+    running over ``[0, 2 pi)`` it is one closed traversal: the upper loop for
+    ``phi in [0, pi]``, the lower one for ``[pi, 2 pi]``, crossing at the centre. Its
+    extent is exactly ``width`` along ``e_h`` and ``height`` along ``e_v``.
+
+    Drift (training pattern; the test pattern has none): every coordinate of the centre
+    moves by a sum of three sinusoids of random frequency in ``drift_band`` (Hz) and
+    random phase, scaled so that its amplitude is at most ``drift`` metres; the speed
+    varies as ``phi'(t) = 2 pi f (1 + speed_drift sin(2 pi f_s t + p_s))``. All random
+    numbers come from ``numpy.random.default_rng(seed)``, so a task is reproducible.
+
+    Parameters
+    ----------
+    center : array_like, shape (3,)
+        Mean centre of the figure (m, world frame).
+    horizontal, vertical : array_like, shape (3,)
+        Directions of the plane's axes (normalised here; should be orthogonal).
+    width, height : float
+        Full extents of the figure along ``horizontal`` and ``vertical`` (m).
+    frequency : float
+        Traversals of the whole figure per second (Hz).
+    drift : float, default 0
+        Amplitude bound of the centre's drift, per coordinate (m).
+    speed_drift : float, default 0
+        Relative amplitude of the speed variation (dimensionless, < 1).
+    drift_band : tuple of float, default (0.03, 0.15)
+        Frequency range of the drift sinusoids (Hz).
+    seed : int, default 0
+    """
+
+    center: tuple[float, float, float]
+    horizontal: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    vertical: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    width: float = 0.1
+    height: float = 0.2
+    frequency: float = 2.0
+    drift: float = 0.0
+    speed_drift: float = 0.0
+    drift_band: tuple[float, float] = (0.03, 0.15)
+    seed: int = 0
+    _c: np.ndarray = field(init=False, repr=False, compare=False)
+    _eh: np.ndarray = field(init=False, repr=False, compare=False)
+    _ev: np.ndarray = field(init=False, repr=False, compare=False)
+    _drift_amp: np.ndarray = field(init=False, repr=False, compare=False)
+    _drift_omega: np.ndarray = field(init=False, repr=False, compare=False)
+    _drift_phase: np.ndarray = field(init=False, repr=False, compare=False)
+    _speed_omega: float = field(init=False, repr=False, compare=False)
+    _speed_phase: float = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        c = as_float_array("center", self.center, ndim=1)
+        if c.shape != (3,):
+            raise ValueError(f"center: expected a 3-vector, got shape {c.shape}")
+        for name in ("width", "height", "frequency"):
+            v = float(getattr(self, name))
+            if not np.isfinite(v) or v <= 0:
+                raise ValueError(f"{name}: must be a positive number, got {v!r}")
+        if not (np.isfinite(self.drift) and self.drift >= 0):
+            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
+        if not (np.isfinite(self.speed_drift) and 0 <= self.speed_drift < 1):
+            raise ValueError(f"speed_drift: must be in [0, 1), got {self.speed_drift!r}")
+        lo, hi = (float(b) for b in self.drift_band)
+        if not (0 < lo <= hi):
+            raise ValueError(f"drift_band: expected 0 < low <= high, got {self.drift_band!r}")
+        rng = np.random.default_rng(self.seed)
+        amp = rng.uniform(0.5, 1.0, size=(3, 3))
+        amp *= self.drift / amp.sum(axis=1, keepdims=True)  # |sum| <= drift per coordinate
+        set_ = object.__setattr__
+        set_(self, "_c", c)
+        set_(self, "_eh", _unit("horizontal", self.horizontal))
+        set_(self, "_ev", _unit("vertical", self.vertical))
+        set_(self, "_drift_amp", amp)
+        set_(self, "_drift_omega", 2 * np.pi * rng.uniform(lo, hi, size=(3, 3)))
+        set_(self, "_drift_phase", rng.uniform(0, 2 * np.pi, size=(3, 3)))
+        set_(self, "_speed_omega", float(2 * np.pi * rng.uniform(lo, hi)))
+        set_(self, "_speed_phase", float(rng.uniform(0, 2 * np.pi)))
+
+    @property
+    def period(self) -> float:
+        """Duration of one traversal without speed drift, ``1 / frequency`` (s)."""
+        return 1.0 / self.frequency
+
+    def without_drift(self) -> Figure8Task:
+        """The same figure-8 at its mean centre and constant speed (the test pattern)."""
+        return replace(self, drift=0.0, speed_drift=0.0)
+
+    def phase(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Phase ``phi(t)`` (rad) and its first two time derivatives, each shape (N,)."""
+        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
+        w0 = 2 * np.pi * self.frequency
+        eps, ws, ps = self.speed_drift, self._speed_omega, self._speed_phase
+        phi = w0 * (t - eps / ws * (np.cos(ws * t + ps) - np.cos(ps)))
+        dphi = w0 * (1 + eps * np.sin(ws * t + ps))
+        ddphi = w0 * eps * ws * np.cos(ws * t + ps)
+        return phi, dphi, ddphi
+
+    def center_at(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Centre ``c(t)`` (m) and its first two derivatives, each shape (N, 3)."""
+        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
+        arg = self._drift_omega[None] * t[:, None, None] + self._drift_phase[None]
+        a, w = self._drift_amp[None], self._drift_omega[None]
+        c = self._c + (a * np.sin(arg)).sum(axis=2)
+        cd = (a * w * np.cos(arg)).sum(axis=2)
+        cdd = -(a * w**2 * np.sin(arg)).sum(axis=2)
+        return c, cd, cdd
+
+    def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Desired hand position (m), velocity (m/s), acceleration (m/s^2), each (N, 3).
+
+        Closed-form chain rule of the curve in the class docstring.
+        """
+        phi, dphi, ddphi = self.phase(t)
+        c, cd, cdd = self.center_at(t)
+        av, ah = 0.5 * self.height, 0.5 * self.width
+        s1, c1, s2, c2 = np.sin(phi), np.cos(phi), np.sin(2 * phi), np.cos(2 * phi)
+        ev, eh = self._ev[None], self._eh[None]
+        p = c + (av * s1)[:, None] * ev + (ah * s2)[:, None] * eh
+        pd = cd + (av * c1 * dphi)[:, None] * ev + (2 * ah * c2 * dphi)[:, None] * eh
+        pdd = (
+            cdd
+            + (av * (-s1 * dphi**2 + c1 * ddphi))[:, None] * ev
+            + (2 * ah * (-2 * s2 * dphi**2 + c2 * ddphi))[:, None] * eh
+        )
+        return p, pd, pdd
+
+    def position(self, t: Any) -> np.ndarray:
+        """Desired hand position, shape (N, 3), metres."""
+        return self.evaluate(t)[0]
+
+
+# --------------------------------------------------------------------------------------
+# Model bookkeeping
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class ActuatedJoints:
+    """The joints driven by ``motor`` actuators, in actuator order.
+
+    Attributes
+    ----------
+    names : tuple of str, length n
+    actuator_ids, joint_ids, dof_ids, qpos_ids : ndarray of int, shape (n,)
+    gear : ndarray, shape (n,)
+        ``actuator_gear[:, 0]``: joint torque = gear * ctrl (Nm or N per unit of ctrl).
+    """
+
+    names: tuple[str, ...]
+    actuator_ids: np.ndarray
+    joint_ids: np.ndarray
+    dof_ids: np.ndarray
+    qpos_ids: np.ndarray
+    gear: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of actuated joints."""
+        return len(self.names)
+
+
+def actuated_joints(model: mujoco.MjModel) -> ActuatedJoints:
+    """List the hinge / slide joints that have a joint-transmission actuator.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+
+    Returns
+    -------
+    ActuatedJoints
+
+    Raises
+    ------
+    ValueError
+        If an actuator drives anything but a single hinge or slide joint, if two actuators
+        drive the same joint, or if the model has no actuator.
+    """
+    if model.nu == 0:
+        raise ValueError("model: has no actuators")
+    names, act, jnt, dof, qpos, gear = [], [], [], [], [], []
+    for a in range(model.nu):
+        aname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator{a}"
+        if model.actuator_trntype[a] != _TRN_JOINT:
+            raise ValueError(f"model: actuator {aname!r} does not drive a joint")
+        j = int(model.actuator_trnid[a, 0])
+        if model.jnt_type[j] not in (_HINGE, _SLIDE):
+            raise ValueError(f"model: actuator {aname!r} drives a joint that is not 1-DoF")
+        if j in jnt:
+            raise ValueError(f"model: joint {j} is driven by two actuators")
+        names.append(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}")
+        act.append(a)
+        jnt.append(j)
+        dof.append(int(model.jnt_dofadr[j]))
+        qpos.append(int(model.jnt_qposadr[j]))
+        gear.append(float(model.actuator_gear[a, 0]))
+    return ActuatedJoints(
+        names=tuple(names),
+        actuator_ids=np.array(act),
+        joint_ids=np.array(jnt),
+        dof_ids=np.array(dof),
+        qpos_ids=np.array(qpos),
+        gear=np.array(gear),
+    )
+
+
+def chain_dofs(model: mujoco.MjModel, body: int) -> np.ndarray:
+    """Dof indices of the 1-DoF joints between ``body`` and the world, root first."""
+    dofs: list[int] = []
+    b = int(body)
+    while b > 0:
+        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
+            if model.jnt_type[j] in (_HINGE, _SLIDE):
+                dofs.append(int(model.jnt_dofadr[j]))
+        b = int(model.body_parentid[b])
+    return np.array(sorted(dofs), dtype=int)
+
+
+def _site_id(model: mujoco.MjModel, site: str | int) -> int:
+    if isinstance(site, str):
+        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
+        if sid < 0:
+            raise ValueError(f"site: no site named {site!r} in the model")
+        return int(sid)
+    if not 0 <= int(site) < model.nsite:
+        raise ValueError(f"site: index {site!r} out of range 0..{model.nsite - 1}")
+    return int(site)
+
+
+# --------------------------------------------------------------------------------------
+# Inverse kinematics and the desired joint trajectory
+# --------------------------------------------------------------------------------------
+
+
+def solve_ik(
+    model: mujoco.MjModel,
+    targets: Any,
+    *,
+    site: str | int,
+    q_init: Any,
+    dofs: Any,
+    q_rest: Any | None = None,
+    damping: float = 1e-3,
+    nullspace_gain: float = 1.0,
+    tol: float = 1e-10,
+    max_iter: int = 100,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Damped least-squares IK for a site position, along a sequence of targets.
+
+    For each target ``x*`` (warm-started from the previous solution, linearly
+    extrapolated), iterate on the joints ``dofs`` (all others stay at ``q_init``)
+
+        e = x* - x(q),   J = d x / d q[dofs]   (3 x m, ``mj_jacSite``)
+        dq = J^T (J J^T + lambda^2 I)^-1 e + k_n (I - J^+ J) (q_rest - q)
+
+    until ``|e| < tol`` (m) and the step is below ``tol`` (rad), then clip to the joint
+    ranges. The null-space term pulls the redundant joints towards ``q_rest``, so the
+    solution is (nearly) a function of the target alone and does not wander over a long
+    drifting task. With ``k_n = 1`` the iteration is Gauss-Newton on
+    ``min |q - q_rest|^2  s.t.  x(q) = x*`` and converges in a few steps.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    targets : array_like, shape (N, 3)
+        Site positions (m, world frame).
+    site : str or int
+    q_init : array_like, shape (nq,)
+        Start configuration (also the value of every joint not in ``dofs``).
+    dofs : array_like of int, shape (m,)
+        Dof indices the IK may move (1-DoF joints only).
+    q_rest : array_like, shape (nq,), optional
+        Null-space attractor; default ``q_init``.
+    damping : float, default 1e-3
+        ``lambda`` (m).
+    nullspace_gain : float, default 1
+        ``k_n`` per iteration.
+    tol : float, default 1e-10
+    max_iter : int, default 100
+
+    Returns
+    -------
+    Q : ndarray, shape (N, nq)
+        Configurations.
+    err : ndarray, shape (N,)
+        Final position error ``|e|`` per target (m).
+    """
+    targets = as_float_array("targets", targets, ndim=2)
+    if targets.shape[1] != 3:
+        raise ValueError(f"targets: expected shape (N, 3), got {targets.shape}")
+    sid = _site_id(model, site)
+    q = as_float_array("q_init", q_init, ndim=1).copy()
+    if q.shape != (model.nq,):
+        raise ValueError(f"q_init: expected shape ({model.nq},), got {q.shape}")
+    rest = q.copy() if q_rest is None else as_float_array("q_rest", q_rest, ndim=1)
+    dofs = np.asarray(dofs, dtype=int)
+    dof_jnt = model.dof_jntid[dofs]
+    if np.any((model.jnt_type[dof_jnt] != _HINGE) & (model.jnt_type[dof_jnt] != _SLIDE)):
+        raise ValueError("dofs: IK supports hinge and slide joints only")
+    qadr = model.jnt_qposadr[dof_jnt]
+    limited = model.jnt_limited[dof_jnt].astype(bool)
+    lo = np.where(limited, model.jnt_range[dof_jnt, 0], -np.inf)
+    hi = np.where(limited, model.jnt_range[dof_jnt, 1], np.inf)
+    data = mujoco.MjData(model)
+    jacp = np.zeros((3, model.nv))
+    eye3 = np.eye(3)
+    lam2 = damping**2
+    Q = np.empty((len(targets), model.nq))
+    err = np.empty(len(targets))
+    prev = q[qadr].copy()
+    for n, x_star in enumerate(targets):
+        qa = q[qadr]
+        guess = np.clip(2 * qa - prev, lo, hi) if n > 1 else qa
+        prev = qa.copy()
+        q[qadr] = guess
+        for _ in range(max_iter):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(model, data)
+            mujoco.mj_comPos(model, data)
+            e = x_star - data.site_xpos[sid]
+            mujoco.mj_jacSite(model, data, jacp, None, sid)
+            J = jacp[:, dofs]
+            JJt = J @ J.T
+            dq = J.T @ np.linalg.solve(JJt + lam2 * eye3, e)
+            g = rest[qadr] - q[qadr]
+            Jpinv_g = J.T @ np.linalg.solve(JJt + 1e-12 * eye3, J @ g)
+            dq += nullspace_gain * (g - Jpinv_g)
+            q[qadr] = np.clip(q[qadr] + dq, lo, hi)
+            if np.linalg.norm(e) < tol and np.linalg.norm(dq) < tol:
+                break
+        data.qpos[:] = q
+        mujoco.mj_kinematics(model, data)
+        err[n] = np.linalg.norm(x_star - data.site_xpos[sid])
+        Q[n] = q
+    return Q, err
+
+
+@dataclass
+class DesiredTrajectory:
+    """Desired joint trajectory of the actuated joints on a uniform time grid.
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Time (s), ``t[k] = k * dt``.
+    q, qd, qdd : ndarray, shape (N, n)
+        Desired positions (rad or m), velocities, accelerations of the actuated joints, in
+        :func:`actuated_joints` order.
+    x, xd, xdd : ndarray, shape (N, 3)
+        The Cartesian figure-8 the IK was solved for (m, m/s, m/s^2).
+    q_full0 : ndarray, shape (nq,)
+        Full configuration at ``t = 0`` (for the joints not in the IK).
+    ik_error : ndarray, shape (N_ik,)
+        Residual of the IK on its grid (m).
+    site : int
+        End-effector site index.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    x: np.ndarray
+    xd: np.ndarray
+    xdd: np.ndarray
+    q_full0: np.ndarray
+    ik_error: np.ndarray
+    site: int
+
+    @property
+    def dt(self) -> float:
+        """Grid step (s)."""
+        return float(self.t[1] - self.t[0])
+
+    @classmethod
+    def from_task(
+        cls,
+        model: mujoco.MjModel,
+        task: Figure8Task,
+        *,
+        site: str | int,
+        duration: float,
+        q_home: Any | None = None,
+        ik_joints: list[str] | None = None,
+        dt: float | None = None,
+        ik_dt: float = 0.004,
+        ik_damping: float = 1e-3,
+    ) -> DesiredTrajectory:
+        """Solve the IK of ``task`` over ``[0, duration]`` and differentiate it.
+
+        The IK (:func:`solve_ik`) is solved to 1e-10 m on a grid of step ``ik_dt``
+        (rounded to a multiple of ``dt``); ``q_des, qd_des, qdd_des`` are the cubic spline
+        through those solutions (scipy ``CubicSpline``, not-a-knot ends) and its first
+        two derivatives, evaluated on the control grid ``t_k = k dt`` (default ``dt`` =
+        the model's time step: one control step is one simulation step). The three are
+        consistent by construction; at 4 ms and a 2 Hz figure-8 (harmonics up to 4 Hz)
+        the spline's relative error is about ``(2 pi 4 Hz ik_dt)^2 / 12 < 0.1 %`` in
+        ``qdd`` and far less in ``q``.
+
+        Parameters
+        ----------
+        model : mujoco.MjModel
+        task : Figure8Task
+        site : str or int
+            End-effector site.
+        duration : float
+            Seconds.
+        q_home : array_like, shape (nq,), optional
+            Start of the IK and null-space attractor; default ``model.qpos0``.
+        ik_joints : list of str, optional
+            Joints the IK moves; default every actuated 1-DoF joint between the site and
+            the world. All other joints are held at ``q_home``.
+        dt : float, optional
+        ik_dt : float, default 0.004
+            Step of the IK grid (s).
+        ik_damping : float, default 1e-3
+            ``lambda`` of :func:`solve_ik` (m).
+        """
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be positive, got {duration!r}")
+        dt = float(model.opt.timestep if dt is None else dt)
+        if not dt > 0:
+            raise ValueError(f"dt: must be positive, got {dt!r}")
+        sid = _site_id(model, site)
+        act = actuated_joints(model)
+        q_home = model.qpos0.copy() if q_home is None else as_float_array("q_home", q_home, ndim=1)
+        if q_home.shape != (model.nq,):
+            raise ValueError(f"q_home: expected shape ({model.nq},), got {q_home.shape}")
+        if ik_joints is None:
+            dofs = np.array(
+                [d for d in chain_dofs(model, model.site_bodyid[sid]) if d in act.dof_ids]
+            )
+        else:
+            dofs_l = []
+            for name in ik_joints:
+                j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+                if j < 0:
+                    raise ValueError(f"ik_joints: no joint named {name!r}")
+                dofs_l.append(int(model.jnt_dofadr[j]))
+            dofs = np.array(dofs_l)
+        if len(dofs) == 0:
+            raise ValueError("ik_joints: no actuated joint moves the site")
+        n = int(round(duration / dt)) + 1
+        t = np.arange(n) * dt
+        stride = max(1, int(round(ik_dt / dt)))
+        k_ik = np.arange(0, n + stride, stride)  # the IK grid covers [0, duration]
+        t_ik = k_ik * dt
+        Q, err_ik = solve_ik(
+            model,
+            task.position(t_ik),
+            site=sid,
+            q_init=q_home,
+            dofs=dofs,
+            q_rest=q_home,
+            damping=ik_damping,
+        )
+        spline = CubicSpline(t_ik, Q[:, act.qpos_ids], axis=0)
+        x, xd, xdd = task.evaluate(t)
+        return cls(
+            t=t,
+            q=spline(t),
+            qd=spline(t, 1),
+            qdd=spline(t, 2),
+            x=x,
+            xd=xd,
+            xdd=xdd,
+            q_full0=Q[0].copy(),
+            ik_error=err_ik,
+            site=sid,
+        )
+
+
+# --------------------------------------------------------------------------------------
+# Controllers
+# --------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PDGains:
+    """Joint-space PD gains, ``tau_fb = kp (q_des - q) + kd (qd_des - qd)``.
+
+    Attributes
+    ----------
+    kp : ndarray, shape (n,)
+        Nm/rad (N/m for slide joints).
+    kd : ndarray, shape (n,)
+        Nm s/rad.
+    """
+
+    kp: np.ndarray
+    kd: np.ndarray
+
+
+def pd_gains(
+    model: mujoco.MjModel,
+    q: Any | None = None,
+    *,
+    frequency_hz: float = 2.0,
+    damping_ratio: float = 1.0,
+) -> PDGains:
+    """Low PD gains from the diagonal of the joint-space inertia matrix.
+
+    ``kp_j = M_jj (2 pi f)^2``, ``kd_j = 2 zeta M_jj (2 pi f)``: each joint, seen alone
+    with the rest of the body rigid, is a second-order system of natural frequency ``f``
+    and damping ratio ``zeta``. ``f`` at or below the task's frequency makes tracking
+    depend on the feedforward, as in the paper ("low gain PD").
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    q : array_like, shape (nq,), optional
+        Configuration at which ``M`` is evaluated; default ``model.qpos0``.
+    frequency_hz : float, default 2
+    damping_ratio : float, default 1
+
+    Returns
+    -------
+    PDGains
+    """
+    if not (frequency_hz > 0 and damping_ratio >= 0):
+        raise ValueError(
+            f"frequency_hz, damping_ratio: need > 0 and >= 0, got {frequency_hz!r}, "
+            f"{damping_ratio!r}"
+        )
+    act = actuated_joints(model)
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0 if q is None else as_float_array("q", q, ndim=1)
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    mjj = np.diag(M)[act.dof_ids]
+    w = 2 * np.pi * frequency_hz
+    return PDGains(kp=mjj * w**2, kd=2 * damping_ratio * mjj * w)
+
+
+class Feedforward(Protocol):
+    """A feedforward torque model ``tau_ff(q, qd, qdd)`` over the actuated joints."""
+
+    name: str
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Torques, shape (n,), for positions / velocities / accelerations, shape (n,)."""
+        ...
+
+
+class NoFeedforward:
+    """``tau_ff = 0``: the PD controller alone (the paper's ``x_nouff``)."""
+
+    name = "pd_only"
+
+    def __init__(self, n: int) -> None:
+        self._zero = np.zeros(int(n))
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return self._zero
+
+
+class MjInverseFeedforward:
+    """Rigid-body inverse dynamics of a MuJoCo model, ``tau = M(q) qdd + c(q, qd) + g(q)``.
+
+    Evaluated by ``mujoco.mj_inverse`` (which also accounts for the model's passive
+    forces: ``qfrc_inverse = M qdd + qfrc_bias - qfrc_passive - qfrc_constraint``) at the
+    desired state, with every joint that is not actuated held at the model's ``qpos0`` /
+    at rest. The model may be the simulated one (exact) or a perturbed copy
+    (:func:`scaled_inertia_model`).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        Model used for the inverse dynamics.
+    q_full : array_like, shape (nq,), optional
+        Values of the non-actuated coordinates; default ``model.qpos0``.
+    name : str, default "exact_model"
+    """
+
+    def __init__(
+        self, model: mujoco.MjModel, q_full: Any | None = None, *, name: str = "exact_model"
+    ) -> None:
+        self.model = model
+        self.name = name
+        self._data = mujoco.MjData(model)
+        self._act = actuated_joints(model)
+        self._data.qpos[:] = model.qpos0 if q_full is None else np.asarray(q_full, float)
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        d, a = self._data, self._act
+        d.qpos[a.qpos_ids] = q
+        d.qvel[a.dof_ids] = qd
+        d.qacc[a.dof_ids] = qdd
+        mujoco.mj_inverse(self.model, d)
+        return d.qfrc_inverse[a.dof_ids].copy()
+
+
+def scaled_inertia_model(model: mujoco.MjModel, factor: float = 1.2) -> mujoco.MjModel:
+    """A copy of ``model`` with every body's mass and rotational inertia times ``factor``.
+
+    Deterministic: the "estimated rigid-body model" of the paper's Figure 2a is here
+    a uniform 20 % (``factor = 1.2``) error in all inertial parameters. Joint armature,
+    damping and the kinematics are unchanged, so gravity torques scale by exactly
+    ``factor`` (they are linear in the masses) while the inertia matrix scales by
+    ``factor`` only in its rigid-body part.
+    """
+    if not (np.isfinite(factor) and factor > 0):
+        raise ValueError(f"factor: must be positive, got {factor!r}")
+    m = copy.deepcopy(model)
+    m.body_mass[:] *= factor
+    m.body_inertia[:] *= factor
+    return m
+
+
+class LearnedFeedforward:
+    """Feedforward from an :class:`OnlineInverseDynamics` learner (the paper's ``x_lwpr``)."""
+
+    name = "lwppr"
+
+    def __init__(self, learner: OnlineInverseDynamics) -> None:
+        self.learner = learner
+
+    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        return self.learner.predict(q, qd, qdd)
+
+
+# --------------------------------------------------------------------------------------
+# The learner
+# --------------------------------------------------------------------------------------
+
+
+class OnlineInverseDynamics:
+    """On-line inverse dynamics model ``tau = f(q, qd, qdd)`` learned with LWPPR.
+
+    Input ``x = [q, qd, qdd] / input_scale`` (3n dimensions, each divided by its expected
+    range so that all inputs are of order 1 and one isotropic ``init_D`` fits them all),
+    output the n joint torques (Nm), or the subset ``outputs`` of them (the others are
+    predicted as 0).
+
+    Parameters
+    ----------
+    n_joints : int
+        n, the number of actuated joints.
+    input_scale : array_like, shape (3 n,)
+        Expected range (e.g. a few standard deviations) of every input, in its units
+        (rad, rad/s, rad/s^2); floored by the caller for joints that hardly move.
+    outputs : array_like of int, optional
+        Indices of the joints whose torque is learned; default all.
+    regressor_params : dict, optional
+        Keyword arguments of :class:`~dmp_lwppr.regressor.LWPPR`; default
+        :attr:`DEFAULT_REGRESSOR_PARAMS`.
+
+    Attributes
+    ----------
+    regressor : LWPPR
+    n_updates : int
+    """
+
+    #: LWPPR settings for ~90-dimensional inputs (see the module's docs for why).
+    DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
+        "init_D": 0.3,
+        "w_gen": 0.2,
+        "update_D": False,
+    }
+
+    def __init__(
+        self,
+        n_joints: int,
+        *,
+        input_scale: Any,
+        outputs: Any | None = None,
+        regressor_params: dict[str, Any] | None = None,
+    ) -> None:
+        from .regressor import LWPPR
+
+        self.n_joints = int(n_joints)
+        scale = as_float_array("input_scale", input_scale, ndim=1)
+        if scale.shape != (3 * self.n_joints,) or np.any(scale <= 0):
+            raise ValueError(
+                f"input_scale: expected {3 * self.n_joints} positive values, got shape "
+                f"{scale.shape}, min {scale.min() if scale.size else None!r}"
+            )
+        self.input_scale = scale
+        self._inv_scale = 1.0 / scale
+        self.outputs = (
+            np.arange(self.n_joints) if outputs is None else np.asarray(outputs, dtype=int)
+        )
+        if self.outputs.size == 0 or np.any((self.outputs < 0) | (self.outputs >= self.n_joints)):
+            raise ValueError(f"outputs: indices must be in 0..{self.n_joints - 1}")
+        params = dict(self.DEFAULT_REGRESSOR_PARAMS)
+        params.update(regressor_params or {})
+        self.regressor_params = params
+        self.regressor = LWPPR(**params)
+        self.n_updates = 0
+        self._x = np.empty((1, 3 * self.n_joints))
+        self._y = np.empty((1, self.outputs.size))
+        self._tau = np.zeros(self.n_joints)
+
+    def _input(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        n = self.n_joints
+        x = self._x
+        x[0, :n] = q
+        x[0, n : 2 * n] = qd
+        x[0, 2 * n :] = qdd
+        x *= self._inv_scale
+        return x
+
+    def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray) -> None:
+        """Train on one sample ``(q, qd, qdd) -> tau``, each shape (n,)."""
+        self._y[0] = np.asarray(tau)[self.outputs]
+        self.regressor.partial_fit(self._input(q, qd, qdd), self._y)
+        self.n_updates += 1
+
+    def predict(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Predicted torques, shape (n,); 0 before the first update."""
+        if self.n_updates == 0:
+            return np.zeros(self.n_joints)
+        tau = self._tau.copy()
+        tau[self.outputs] = np.asarray(self.regressor.predict(self._input(q, qd, qdd)))[0]
+        return tau
+
+    def predict_batch(self, q: Any, qd: Any, qdd: Any) -> np.ndarray:
+        """Vectorised :meth:`predict`: inputs and result shape (N, n)."""
+        X = np.hstack([np.atleast_2d(q), np.atleast_2d(qd), np.atleast_2d(qdd)])
+        out = np.zeros((X.shape[0], self.n_joints))
+        if self.n_updates:
+            pred = np.asarray(self.regressor.predict(X * self._inv_scale))
+            out[:, self.outputs] = pred.reshape(X.shape[0], -1)
+        return out
+
+    @property
+    def n_receptive_fields(self) -> int:
+        """Total number of receptive fields over all outputs."""
+        n = getattr(self.regressor, "n_receptive_fields_", 0)
+        return int(np.sum(n))
+
+
+# --------------------------------------------------------------------------------------
+# The closed loop
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class TrackingResult:
+    """One closed-loop run.
+
+    Attributes
+    ----------
+    controller : str
+    t : ndarray, shape (N,)
+        Time (s) of every control step.
+    x_des, x : ndarray, shape (N, 3)
+        Desired and actual end-effector positions (m).
+    q_des, q, qd : ndarray, shape (N, n)
+        Desired and actual joint positions (rad), actual velocities (rad/s).
+    qdd : ndarray, shape (N, n)
+        Measured accelerations (rad/s^2), see :func:`run_tracking`.
+    tau, tau_ff : ndarray, shape (N, n)
+        Applied joint torques (``qfrc_actuator``, after actuator limits) and the
+        feedforward part of the command (Nm).
+    wall_time : float
+        Seconds of computer time for the run.
+    """
+
+    controller: str
+    t: np.ndarray
+    x_des: np.ndarray
+    x: np.ndarray
+    q_des: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    tau_ff: np.ndarray
+    wall_time: float = 0.0
+
+    def rms(self, t_from: float | None = None) -> float:
+        """Cartesian tracking RMS ``sqrt(mean_k |x_k - x_des_k|^2)`` (m) over ``t >= t_from``."""
+        sel = slice(None) if t_from is None else self.t >= self.t[0] + t_from
+        err = self.x[sel] - self.x_des[sel]
+        return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
+
+
+def _initial_data(
+    model: mujoco.MjModel, traj: DesiredTrajectory, act: ActuatedJoints, k: int
+) -> mujoco.MjData:
+    data = mujoco.MjData(model)
+    data.qpos[:] = traj.q_full0
+    data.qpos[act.qpos_ids] = traj.q[k]
+    data.qvel[act.dof_ids] = traj.qd[k]
+    data.time = traj.t[k]
+    mujoco.mj_forward(model, data)
+    return data
+
+
+def run_tracking(
+    model: mujoco.MjModel,
+    trajectory: DesiredTrajectory,
+    *,
+    controller: Feedforward,
+    gains: PDGains,
+    seconds: float | None = None,
+    start: float = 0.0,
+    learner: OnlineInverseDynamics | None = None,
+    data: mujoco.MjData | None = None,
+) -> TrackingResult:
+    """Track ``trajectory`` with a computed-torque controller; optionally learn on line.
+
+    The control period is the trajectory's grid step ``dt``, a multiple of the model's
+    time step ``h``: every control step k computes
+
+        tau_k = controller(q_des_k, qd_des_k, qdd_des_k) + kp (q_des_k - q_k)
+                + kd (qd_des_k - qd_k),        ctrl = tau_k / gear
+
+    and holds it for ``dt / h`` simulation steps (``mj_step1`` / ``mj_step2``, then
+    ``mj_step``). If ``learner`` is given it is trained at every control step,
+    ``learner.update(q_k, qd_k, qdd_k, tau_applied_k)``, with the acceleration measured
+    over the first simulation step, ``qdd_k = (qd(t_k + h) - qd_k) / h`` (the
+    acceleration the integrator really applied at ``(q_k, qd_k)``), and the torque the
+    actuators really applied (``qfrc_actuator``, after ``ctrlrange``). The target is the
+    applied torque, not
+    ``mj_inverse`` of the true model: that is all a real robot knows, and it makes the
+    learned model's accuracy independent of any access to the simulator's internals.
+    (The two agree up to the integrator's implicit-damping term ``h D qdd``.)
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+        The simulated robot.
+    trajectory : DesiredTrajectory
+    controller : Feedforward
+    gains : PDGains
+    seconds : float, optional
+        Duration; default to the end of the trajectory.
+    start : float, default 0
+        Start time on the trajectory (s).
+    learner : OnlineInverseDynamics, optional
+        Trained at every step when given.
+    data : mujoco.MjData, optional
+        State to continue from (e.g. the previous segment of a training run); default a
+        new state on the trajectory at ``start`` (zero tracking error).
+
+    Returns
+    -------
+    TrackingResult
+    """
+    h = float(model.opt.timestep)
+    dt = trajectory.dt
+    substeps = int(round(dt / h))
+    if substeps < 1 or abs(substeps * h - dt) > 1e-9:
+        raise ValueError(
+            f"trajectory: grid step {dt} s is not a multiple of the model's timestep {h} s"
+        )
+    act = actuated_joints(model)
+    k0 = int(round(start / dt))
+    n_grid = len(trajectory.t)
+    k1 = n_grid - 1 if seconds is None else k0 + int(round(seconds / dt))
+    if not (0 <= k0 < k1 <= n_grid - 1):
+        raise ValueError(
+            f"start, seconds: steps {k0}..{k1} outside the trajectory's 0..{n_grid - 1}"
+        )
+    if data is None:
+        data = _initial_data(model, trajectory, act, k0)
+    n_steps = k1 - k0
+    n = act.n
+    rec = {
+        key: np.empty((n_steps, w))
+        for key, w in (("x", 3), ("q", n), ("qd", n), ("qdd", n), ("tau", n), ("ff", n))
+    }
+    qpos_ids, dof_ids, act_ids = act.qpos_ids, act.dof_ids, act.actuator_ids
+    inv_gear = 1.0 / act.gear
+    kp, kd = gains.kp, gains.kd
+    site = trajectory.site
+    Qd, QDd, QDDd = trajectory.q, trajectory.qd, trajectory.qdd
+    wall = time.perf_counter()
+    for i in range(n_steps):
+        k = k0 + i
+        mujoco.mj_step1(model, data)
+        q = data.qpos[qpos_ids]
+        qd = data.qvel[dof_ids]
+        ff = controller(Qd[k], QDd[k], QDDd[k])
+        tau = ff + kp * (Qd[k] - q) + kd * (QDd[k] - qd)
+        data.ctrl[act_ids] = tau * inv_gear
+        rec["x"][i] = data.site_xpos[site]
+        mujoco.mj_step2(model, data)
+        qdd = (data.qvel[dof_ids] - qd) * (1.0 / h)
+        applied = data.qfrc_actuator[dof_ids]
+        for _ in range(substeps - 1):
+            mujoco.mj_step(model, data)
+        if learner is not None:
+            learner.update(q, qd, qdd, applied)
+        rec["q"][i] = q
+        rec["qd"][i] = qd
+        rec["qdd"][i] = qdd
+        rec["tau"][i] = applied
+        rec["ff"][i] = ff
+    wall = time.perf_counter() - wall
+    return TrackingResult(
+        controller=getattr(controller, "name", type(controller).__name__),
+        t=trajectory.t[k0:k1].copy(),
+        x_des=trajectory.x[k0:k1].copy(),
+        x=rec["x"],
+        q_des=Qd[k0:k1].copy(),
+        q=rec["q"],
+        qd=rec["qd"],
+        qdd=rec["qdd"],
+        tau=rec["tau"],
+        tau_ff=rec["ff"],
+        wall_time=wall,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# The Figure 2b protocol
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class LearningCurve:
+    """Tracking quality of the learned controller after increasing training times.
+
+    Attributes
+    ----------
+    checkpoints : tuple of float
+        Seconds of on-line training after which learning was frozen and tested.
+    rms : dict of float to float
+        Cartesian RMS (m) on the test figure-8 at every checkpoint.
+    tests : dict of float to TrackingResult
+        The test runs.
+    training : list of TrackingResult
+        The training segments, in order (their concatenation is the training run).
+    update_seconds, lookup_seconds : float
+        Wall time spent in ``learner.update`` and ``learner.predict`` during training.
+    n_updates : int
+    """
+
+    checkpoints: tuple[float, ...]
+    rms: dict[float, float]
+    tests: dict[float, TrackingResult]
+    training: list[TrackingResult]
+    update_seconds: float
+    lookup_seconds: float
+    n_updates: int
+
+
+class _Timed:
+    """Wrap a learner to time its calls (used by :func:`learning_curve`)."""
+
+    def __init__(self, learner: OnlineInverseDynamics) -> None:
+        self.learner = learner
+        self.update_seconds = 0.0
+        self.lookup_seconds = 0.0
+
+    def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray) -> None:
+        t0 = time.perf_counter()
+        self.learner.update(q, qd, qdd, tau)
+        self.update_seconds += time.perf_counter() - t0
+
+    def predict(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        t0 = time.perf_counter()
+        out = self.learner.predict(q, qd, qdd)
+        self.lookup_seconds += time.perf_counter() - t0
+        return out
+
+
+def learning_curve(
+    model: mujoco.MjModel,
+    *,
+    train: DesiredTrajectory,
+    test: DesiredTrajectory,
+    gains: PDGains,
+    learner: OnlineInverseDynamics,
+    checkpoints: tuple[float, ...] = (10.0, 20.0, 30.0, 60.0),
+    rms_from: float = 0.5,
+    progress: Any | None = None,
+) -> LearningCurve:
+    """Train on line on ``train``, freezing at each checkpoint to track ``test``.
+
+    The training run is one continuous closed-loop run of the learned controller (its
+    feedforward improves as it learns, as on the robot), split at the checkpoints; at
+    each, a fresh run on ``test`` starts on the test trajectory with learning frozen,
+    and its Cartesian RMS over ``t >= rms_from`` seconds is recorded.
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    train, test : DesiredTrajectory
+        ``train`` must last at least ``max(checkpoints)`` seconds.
+    gains : PDGains
+    learner : OnlineInverseDynamics
+        Trained in place.
+    checkpoints : tuple of float, default (10, 20, 30, 60)
+    rms_from : float, default 0.5
+        Start of the RMS window of each test run (s), skipping the first transient.
+    progress : callable, optional
+        Called as ``progress(seconds, rms)`` after each test.
+
+    Returns
+    -------
+    LearningCurve
+    """
+    checkpoints = tuple(float(c) for c in checkpoints)
+    if not checkpoints or np.any(np.diff((0.0, *checkpoints)) <= 0):
+        raise ValueError(f"checkpoints: must be positive and increasing, got {checkpoints!r}")
+    if checkpoints[-1] > train.t[-1] + 1e-9:
+        raise ValueError(
+            f"checkpoints: last one {checkpoints[-1]} s exceeds the training trajectory "
+            f"({train.t[-1]:.3f} s)"
+        )
+    timed = _Timed(learner)
+    controller = LearnedFeedforward(timed)  # type: ignore[arg-type]
+    frozen = LearnedFeedforward(learner)
+    data = None
+    done = 0.0
+    training: list[TrackingResult] = []
+    tests: dict[float, TrackingResult] = {}
+    rms: dict[float, float] = {}
+    act = actuated_joints(model)
+    for c in checkpoints:
+        if data is None:
+            data = _initial_data(model, train, act, 0)
+        seg = run_tracking(
+            model,
+            train,
+            controller=controller,
+            gains=gains,
+            seconds=c - done,
+            start=done,
+            learner=timed,  # type: ignore[arg-type]
+            data=data,
+        )
+        training.append(seg)
+        done = c
+        res = run_tracking(model, test, controller=frozen, gains=gains)
+        tests[c] = res
+        rms[c] = res.rms(rms_from)
+        if progress is not None:
+            progress(c, rms[c])
+    return LearningCurve(
+        checkpoints=checkpoints,
+        rms=rms,
+        tests=tests,
+        training=training,
+        update_seconds=timed.update_seconds,
+        lookup_seconds=timed.lookup_seconds,
+        n_updates=learner.n_updates,
+    )
+
+
+# --------------------------------------------------------------------------------------
+# The experiment, set up once for the benchmark, the demo and the tests
+# --------------------------------------------------------------------------------------
+
+#: The humanoid's right arm: the joints the figure-8 IK moves.
+HUMANOID_ARM = (
+    "r_shoulder_flex",
+    "r_shoulder_abd",
+    "r_shoulder_rot",
+    "r_elbow",
+    "r_forearm_rot",
+    "r_wrist_flex",
+    "r_wrist_dev",
+)
+#: Ready posture (degrees) of the humanoid; every other joint at 0.
+HUMANOID_HOME_DEG = {
+    "r_shoulder_flex": 50.0,
+    "r_shoulder_abd": 10.0,
+    "r_elbow": 70.0,
+    "l_shoulder_flex": 20.0,
+    "l_elbow": 60.0,
+}
+
+
+@dataclass
+class Experiment:
+    """Everything one run of the paper's Figure 2 protocol needs.
+
+    Attributes
+    ----------
+    model : mujoco.MjModel
+    train_task, test_task : Figure8Task
+        The drifting training pattern and the fixed test pattern (same figure, no drift).
+    train, test : DesiredTrajectory
+    gains : PDGains
+    input_scale : ndarray, shape (3 n,)
+        Expected range of every learner input (see :meth:`make_learner`).
+    q_home : ndarray, shape (nq,)
+    """
+
+    model: mujoco.MjModel
+    train_task: Figure8Task
+    test_task: Figure8Task
+    train: DesiredTrajectory
+    test: DesiredTrajectory
+    gains: PDGains
+    input_scale: np.ndarray
+    q_home: np.ndarray
+
+    @property
+    def joints(self) -> ActuatedJoints:
+        """The actuated joints (learner inputs and outputs, in this order)."""
+        return actuated_joints(self.model)
+
+    def hand_chain(self) -> np.ndarray:
+        """Indices (into :attr:`joints`) of the joints between the hand site and the world.
+
+        These are the joints whose torques decide where the hand goes (for the humanoid:
+        the 3 torso and 7 right-arm joints).
+        """
+        chain = set(chain_dofs(self.model, self.model.site_bodyid[self.train.site]).tolist())
+        return np.array([i for i, d in enumerate(self.joints.dof_ids) if d in chain])
+
+    def baselines(self, wrong_factor: float = 1.2) -> dict[str, Feedforward]:
+        """``pd_only``, ``exact_model`` and ``rigid_body_wrong`` feedforward models."""
+        return {
+            "pd_only": NoFeedforward(self.joints.n),
+            "exact_model": MjInverseFeedforward(self.model, self.q_home),
+            "rigid_body_wrong": MjInverseFeedforward(
+                scaled_inertia_model(self.model, wrong_factor),
+                self.q_home,
+                name="rigid_body_wrong",
+            ),
+        }
+
+    def make_learner(
+        self, *, outputs: Any | None = None, **regressor_params: Any
+    ) -> OnlineInverseDynamics:
+        """A fresh :class:`OnlineInverseDynamics` over all actuated joints."""
+        return OnlineInverseDynamics(
+            self.joints.n,
+            input_scale=self.input_scale,
+            outputs=outputs,
+            regressor_params=regressor_params or None,
+        )
+
+
+def expected_input_scale(
+    trajectory: DesiredTrajectory,
+    measured: TrackingResult | None = None,
+    *,
+    n_std: float = 2.0,
+    floor: tuple[float, float, float] = (0.05, 0.5, 5.0),
+) -> np.ndarray:
+    """Expected range of each learner input ``[q, qd, qdd]``, shape (3 n,).
+
+    ``scale_i = max(n_std * std_i(desired), n_std * std_i(measured), floor)``: the
+    spread of the desired training trajectory and, if given, of a run of the robot
+    on it (e.g. the first seconds under the PD controller alone, before any learning:
+    joints the task does not move still move by their tracking errors and by the
+    reactions of the moving arm, most of all light, low-gain joints such as the
+    forearm rotation). The floors (rad, rad/s, rad/s^2) keep joints that do not move at
+    all from being blown up.
+    """
+    X = np.hstack([trajectory.q, trajectory.qd, trajectory.qdd])
+    n = trajectory.q.shape[1]
+    scale = np.maximum(n_std * X.std(axis=0), np.repeat(np.asarray(floor, dtype=float), n))
+    if measured is not None:
+        Xm = np.hstack([measured.q, measured.qd, measured.qdd])
+        scale = np.maximum(scale, n_std * Xm.std(axis=0))
+    return scale
+
+
+def make_experiment(
+    model: mujoco.MjModel,
+    test_task: Figure8Task,
+    *,
+    site: str | int,
+    q_home: Any,
+    ik_joints: list[str] | tuple[str, ...] | None = None,
+    drift: float = 0.08,
+    speed_drift: float = 0.25,
+    seed: int = 0,
+    train_seconds: float = 60.0,
+    test_seconds: float = 2.5,
+    control_dt: float = 0.002,
+    gain_hz: float = 4.0,
+    scale_probe_seconds: float = 5.0,
+) -> Experiment:
+    """Build the training and test trajectories, the gains and the input scales.
+
+    The training pattern is ``test_task`` with centre drift ``drift`` (m) and speed
+    drift ``speed_drift`` (seeded by ``seed``); the test pattern is ``test_task``
+    itself. The PD gains (:func:`pd_gains`, ``gain_hz``) are evaluated at the start of
+    the test trajectory. The learner's input scales (:func:`expected_input_scale`) come
+    from the training trajectory and the first ``scale_probe_seconds`` of it tracked by
+    the PD controller alone (what the robot sees before it has learned anything).
+    """
+    train_task = replace(test_task, drift=drift, speed_drift=speed_drift, seed=seed)
+    q_home = as_float_array("q_home", q_home, ndim=1)
+    kw = dict(site=site, q_home=q_home, ik_joints=list(ik_joints) if ik_joints else None)
+    train = DesiredTrajectory.from_task(
+        model, train_task, duration=train_seconds, dt=control_dt, **kw
+    )
+    test = DesiredTrajectory.from_task(
+        model, test_task, duration=test_seconds, dt=control_dt, **kw
+    )
+    gains = pd_gains(model, test.q_full0, frequency_hz=gain_hz)
+    probe = run_tracking(
+        model,
+        train,
+        controller=NoFeedforward(actuated_joints(model).n),
+        gains=gains,
+        seconds=min(scale_probe_seconds, train.t[-1]),
+    )
+    return Experiment(
+        model=model,
+        train_task=train_task,
+        test_task=test_task,
+        train=train,
+        test=test,
+        gains=gains,
+        input_scale=expected_input_scale(train, probe),
+        q_home=q_home,
+    )
+
+
+def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
+    """The humanoid's ready posture :data:`HUMANOID_HOME_DEG` as a full ``qpos`` (nq,)."""
+    q = model.qpos0.copy()
+    for name, deg in HUMANOID_HOME_DEG.items():
+        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+        if j < 0:
+            raise ValueError(f"model: no joint named {name!r} (not the dmp_lwppr humanoid?)")
+        q[model.jnt_qposadr[j]] = np.deg2rad(deg)
+    return q
+
+
+def humanoid_experiment(
+    *,
+    frequency: float = 2.0,
+    width: float = 0.1,
+    height: float = 0.2,
+    train_seconds: float = 60.0,
+    test_seconds: float = 2.5,
+    seed: int = 0,
+    **kw: Any,
+) -> Experiment:
+    """The paper's experiment on the project's humanoid (:func:`dmp_lwppr.sim.load_humanoid`).
+
+    The right hand (site ``r_grip``, the palm, where the racket is held) draws an upright
+    figure-8 ``width`` x ``height`` metres (default 0.1 x 0.2) in the frontal plane
+    ``x = 0.45 m``, centred 0.25 m right of the midline at 1.25 m height (in front of
+    the chest), at ``frequency`` traversals per second (default 2 Hz, the paper's test
+    pattern). The IK moves the 7 joints of the right arm (:data:`HUMANOID_ARM`); all 32
+    joints are controlled, learned and hold :data:`HUMANOID_HOME_DEG` otherwise.
+    Further keyword arguments go to :func:`make_experiment`.
+    """
+    from .sim import load_humanoid
+
+    model = load_humanoid()
+    task = Figure8Task(
+        center=(0.45, -0.25, 1.25),
+        horizontal=(0.0, 1.0, 0.0),
+        vertical=(0.0, 0.0, 1.0),
+        width=width,
+        height=height,
+        frequency=frequency,
+    )
+    return make_experiment(
+        model,
+        task,
+        site="r_grip",
+        q_home=humanoid_home(model),
+        ik_joints=HUMANOID_ARM,
+        seed=seed,
+        train_seconds=train_seconds,
+        test_seconds=test_seconds,
+        **kw,
+    )

@@ -1,0 +1,310 @@
+"""Tests of the on-line inverse dynamics task (paper section 3.1) on a small arm model."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from dmp_lwppr import inverse_dynamics as idn
+
+ARM_XML = """
+<mujoco model="test_arm">
+  <compiler angle="radian"/>
+  <option timestep="0.001" gravity="0 0 -9.81"/>
+  <worldbody>
+    <body name="base" pos="0 0 1">
+      <body name="upper">
+        <joint name="shoulder_yaw" axis="0 0 1" range="-2 2" damping="0.1"/>
+        <joint name="shoulder_pitch" axis="0 1 0" range="-2 2" damping="0.1"/>
+        <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.04" mass="2"/>
+        <body name="fore" pos="0.3 0 0">
+          <joint name="elbow" axis="0 1 0" range="-2.5 2.5" damping="0.1"/>
+          <geom type="capsule" fromto="0 0 0 0.25 0 0" size="0.03" mass="1"/>
+          <body name="hand" pos="0.25 0 0">
+            <joint name="wrist" axis="0 1 0" range="-1.5 1.5" damping="0.05"/>
+            <geom type="box" pos="0.05 0 0" size="0.05 0.02 0.02" mass="0.3"/>
+            <site name="hand_site" pos="0.1 0 0"/>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <actuator>
+    <motor joint="shoulder_yaw" gear="2"/>
+    <motor joint="shoulder_pitch" gear="2"/>
+    <motor joint="elbow" gear="1"/>
+    <motor joint="wrist" gear="1"/>
+  </actuator>
+</mujoco>
+"""
+Q_HOME = np.array([0.0, 0.5, -1.2, 0.3])
+
+
+@pytest.fixture(scope="module")
+def arm() -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(ARM_XML)
+
+
+def _task(**kw) -> idn.Figure8Task:
+    base = dict(center=(0.45, 0.0, 0.85), width=0.08, height=0.16, frequency=1.0)
+    base.update(kw)
+    return idn.Figure8Task(**base)
+
+
+@pytest.fixture(scope="module")
+def test_traj(arm) -> idn.DesiredTrajectory:
+    return idn.DesiredTrajectory.from_task(
+        arm, _task(), site="hand_site", duration=2.0, q_home=Q_HOME, dt=0.002
+    )
+
+
+# ------------------------------------------------------------------ figure-8 geometry
+
+
+def test_figure8_is_closed_with_stated_size():
+    task = _task(width=0.1, height=0.2, frequency=2.0)
+    t = np.linspace(0.0, task.period, 20001)
+    p = task.position(t)
+    np.testing.assert_allclose(p[0], p[-1], atol=1e-12)  # closed after one period
+    np.testing.assert_allclose(p[0], task.center, atol=1e-12)
+    rel = p - np.asarray(task.center)
+    assert np.ptp(rel[:, 1]) == pytest.approx(0.1, rel=1e-6)  # width along horizontal (y)
+    assert np.ptp(rel[:, 2]) == pytest.approx(0.2, rel=1e-6)  # height along vertical (z)
+    np.testing.assert_allclose(rel[:, 0], 0.0, atol=1e-15)  # planar
+    # an "8": the curve passes through its centre twice per period (t = 0 and T/2)
+    d = np.linalg.norm(rel, axis=1)
+    assert d[10000] < 1e-12
+    # upper loop in the first half period, lower loop in the second
+    assert np.all(rel[1:10000, 2] > 0) and np.all(rel[10001:-1, 2] < 0)
+
+
+def test_figure8_derivatives_match_finite_differences():
+    task = _task(drift=0.05, speed_drift=0.3, seed=3)
+    t = np.linspace(0.0, 7.0, 70001)
+    p, pd, pdd = task.evaluate(t)
+    h = t[1] - t[0]
+    np.testing.assert_allclose(np.gradient(p, h, axis=0)[1:-1], pd[1:-1], atol=1e-5)
+    np.testing.assert_allclose(np.gradient(pd, h, axis=0)[1:-1], pdd[1:-1], atol=1e-4)
+
+
+def test_figure8_drift_is_bounded_reproducible_and_off_in_test_pattern():
+    task = _task(drift=0.05, speed_drift=0.2, seed=7)
+    t = np.linspace(0.0, 200.0, 20001)
+    c = task.center_at(t)[0] - np.asarray(task.center)
+    assert np.all(np.abs(c) <= 0.05 + 1e-12)
+    assert np.abs(c).max() > 0.02  # it does drift
+    np.testing.assert_array_equal(
+        task.position(t), _task(drift=0.05, speed_drift=0.2, seed=7).position(t)
+    )
+    assert not np.allclose(
+        task.position(t), _task(drift=0.05, speed_drift=0.2, seed=8).position(t)
+    )
+    fixed = task.without_drift()
+    np.testing.assert_allclose(fixed.position(t), _task().position(t), atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    "kw, match",
+    [
+        (dict(width=0.0), "width"),
+        (dict(frequency=-1.0), "frequency"),
+        (dict(center=(0.0, 1.0)), "center"),
+        (dict(speed_drift=1.5), "speed_drift"),
+        (dict(horizontal=(0.0, 0.0, 0.0)), "horizontal"),
+    ],
+)
+def test_figure8_rejects_bad_parameters(kw, match):
+    with pytest.raises(ValueError, match=match):
+        _task(**kw)
+
+
+# ------------------------------------------------------------------ IK and desired trajectory
+
+
+def test_desired_trajectory_reaches_the_figure8_and_is_consistent(arm, test_traj):
+    tr = test_traj
+    assert tr.ik_error.max() < 1e-8
+    data = mujoco.MjData(arm)
+    act = idn.actuated_joints(arm)
+    err = []
+    for k in range(0, len(tr.t), 7):
+        data.qpos[:] = tr.q_full0
+        data.qpos[act.qpos_ids] = tr.q[k]
+        mujoco.mj_kinematics(arm, data)
+        err.append(np.linalg.norm(data.site_xpos[tr.site] - tr.x[k]))
+    assert max(err) < 1e-5  # spline between IK knots stays on the curve to 10 um
+    dt = tr.dt
+    np.testing.assert_allclose(np.gradient(tr.q, dt, axis=0)[2:-2], tr.qd[2:-2], atol=2e-3)
+    np.testing.assert_allclose(np.gradient(tr.qd, dt, axis=0)[2:-2], tr.qdd[2:-2], atol=5e-2)
+    # the arm really moves: the IK joints span a range
+    assert np.ptp(tr.q, axis=0).max() > 0.1
+
+
+def test_actuated_joints_reads_gears(arm):
+    act = idn.actuated_joints(arm)
+    assert act.names == ("shoulder_yaw", "shoulder_pitch", "elbow", "wrist")
+    np.testing.assert_array_equal(act.gear, [2.0, 2.0, 1.0, 1.0])
+
+
+def test_actuated_joints_rejects_model_without_actuators():
+    m = mujoco.MjModel.from_xml_string(
+        "<mujoco><worldbody><body><joint/><geom size='.1'/></body></worldbody></mujoco>"
+    )
+    with pytest.raises(ValueError, match="no actuators"):
+        idn.actuated_joints(m)
+
+
+# ------------------------------------------------------------------ models and controllers
+
+
+def test_wrong_model_gravity_torque_scales_by_factor(arm):
+    """Static posture: mj_inverse is the gravity torque, linear in the masses."""
+    wrong = idn.scaled_inertia_model(arm, 1.2)
+    assert wrong is not arm
+    true_ff = idn.MjInverseFeedforward(arm)
+    wrong_ff = idn.MjInverseFeedforward(wrong, name="rigid_body_wrong")
+    zero = np.zeros(4)
+    for q in (Q_HOME, np.array([0.3, -0.4, 0.9, -0.5])):
+        g_true = true_ff(q, zero, zero)
+        g_wrong = wrong_ff(q, zero, zero)
+        big = np.abs(g_true) > 1e-3
+        assert big.sum() >= 3  # pitch, elbow, wrist carry weight; yaw does not
+        np.testing.assert_allclose(g_wrong[big] / g_true[big], 1.2, rtol=1e-9)
+    # inertial torque: the rigid-body part of M scales by 1.2, armature (0 here) does not
+    qdd = np.array([1.0, -2.0, 3.0, 1.0])
+    np.testing.assert_allclose(
+        wrong_ff(Q_HOME, zero, qdd) - wrong_ff(Q_HOME, zero, zero),
+        1.2 * (true_ff(Q_HOME, zero, qdd) - true_ff(Q_HOME, zero, zero)),
+        rtol=1e-9,
+        atol=1e-12,
+    )
+    np.testing.assert_allclose(arm.body_mass, mujoco.MjModel.from_xml_string(ARM_XML).body_mass)
+
+
+def test_humanoid_wrong_model_gravity_scales():
+    sim = pytest.importorskip("dmp_lwppr.sim")
+    m = sim.load_humanoid()
+    q = m.qpos0.copy()
+    act = idn.actuated_joints(m)
+    q[act.qpos_ids] = np.random.default_rng(0).uniform(-0.3, 0.3, act.n)
+    zero = np.zeros(act.n)
+    g_true = idn.MjInverseFeedforward(m, q)(q[act.qpos_ids], zero, zero)
+    g_wrong = idn.MjInverseFeedforward(idn.scaled_inertia_model(m), q)(q[act.qpos_ids], zero, zero)
+    big = np.abs(g_true) > 0.5
+    assert big.sum() >= 8
+    np.testing.assert_allclose(g_wrong[big] / g_true[big], 1.2, rtol=1e-6)
+
+
+def test_exact_model_tracks_far_better_than_pd_only(arm, test_traj):
+    gains = idn.pd_gains(arm, test_traj.q_full0, frequency_hz=2.0)
+    n = idn.actuated_joints(arm).n
+    runs = {
+        ff.name: idn.run_tracking(arm, test_traj, controller=ff, gains=gains)
+        for ff in (
+            idn.NoFeedforward(n),
+            idn.MjInverseFeedforward(arm, test_traj.q_full0),
+            idn.MjInverseFeedforward(
+                idn.scaled_inertia_model(arm), test_traj.q_full0, name="rigid_body_wrong"
+            ),
+        )
+    }
+    rms = {k: r.rms(t_from=0.5) for k, r in runs.items()}
+    assert rms["exact_model"] < 0.05 * rms["pd_only"]
+    assert rms["exact_model"] < rms["rigid_body_wrong"] < rms["pd_only"]
+    # the exact feedforward supplies nearly all of the torque: PD share is small
+    r = runs["exact_model"]
+    assert np.linalg.norm(r.tau - r.tau_ff) < 0.1 * np.linalg.norm(r.tau)
+    # the measured sample is consistent with the true inverse dynamics
+    # (mj_inverse at the measured state and acceleration gives the applied torque,
+    # up to the implicit-damping term of the integrator)
+    exact = idn.MjInverseFeedforward(arm, test_traj.q_full0)
+    for k in (100, 500, 900):
+        np.testing.assert_allclose(exact(r.q[k], r.qd[k], r.qdd[k]), r.tau[k], atol=2e-3)
+
+
+def test_run_tracking_rejects_mismatched_grid(arm):
+    tr = idn.DesiredTrajectory.from_task(
+        arm, _task(), site="hand_site", duration=0.1, q_home=Q_HOME, dt=0.0015
+    )
+    gains = idn.pd_gains(arm)
+    with pytest.raises(ValueError, match="multiple"):
+        idn.run_tracking(arm, tr, controller=idn.NoFeedforward(4), gains=gains)
+
+
+# ------------------------------------------------------------------ on-line learning
+
+
+@pytest.fixture(scope="module")
+def arm_experiment(arm) -> idn.Experiment:
+    return idn.make_experiment(
+        arm,
+        _task(),
+        site="hand_site",
+        q_home=Q_HOME,
+        drift=0.04,
+        speed_drift=0.2,
+        train_seconds=4.0,
+        test_seconds=2.0,
+        gain_hz=2.0,
+        scale_probe_seconds=2.0,
+    )
+
+
+def test_learning_reduces_torque_error_on_held_out_samples(arm, arm_experiment):
+    """Train on line on the drifting figure-8; test on the fixed one, never trained on."""
+    ex = arm_experiment
+    held_out = idn.run_tracking(
+        arm, ex.test, controller=ex.baselines()["exact_model"], gains=ex.gains
+    )
+    learner = ex.make_learner()
+    assert learner.regressor_params == idn.OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS
+
+    def torque_rms() -> float:
+        pred = learner.predict_batch(held_out.q, held_out.qd, held_out.qdd)
+        return float(np.sqrt(np.mean((pred - held_out.tau) ** 2)))
+
+    before = torque_rms()
+    np.testing.assert_allclose(before, np.sqrt(np.mean(held_out.tau**2)))  # predicts 0
+    curve = idn.learning_curve(
+        arm,
+        train=ex.train,
+        test=ex.test,
+        gains=ex.gains,
+        learner=learner,
+        checkpoints=(1.0, 4.0),
+    )
+    after = torque_rms()
+    assert learner.n_updates == round(4.0 / ex.train.dt)
+    assert after < 0.1 * before
+    # single-sample predict agrees with the batch path
+    k = 123
+    np.testing.assert_allclose(
+        learner.predict(held_out.q[k], held_out.qd[k], held_out.qdd[k]),
+        learner.predict_batch(
+            held_out.q[k : k + 1], held_out.qd[k : k + 1], held_out.qdd[k : k + 1]
+        )[0],
+        rtol=1e-12,
+    )
+    # and the learned feedforward tracks better than the low-gain PD alone
+    pd = idn.run_tracking(arm, ex.test, controller=idn.NoFeedforward(4), gains=ex.gains)
+    assert curve.rms[4.0] < 0.2 * pd.rms(0.5)
+
+
+def test_learner_outputs_subset_predicts_zero_elsewhere(arm_experiment):
+    ex = arm_experiment
+    learner = ex.make_learner(outputs=[1, 2])
+    q, qd, qdd = ex.test.q[0], ex.test.qd[0], ex.test.qdd[0]
+    learner.update(q, qd, qdd, np.array([5.0, 1.0, 2.0, 7.0]))
+    learner.update(q + 0.01, qd, qdd, np.array([5.0, 1.0, 2.0, 7.0]))
+    out = learner.predict(q, qd, qdd)
+    assert out[0] == 0.0 and out[3] == 0.0
+
+
+def test_learner_rejects_bad_scale_and_outputs():
+    with pytest.raises(ValueError, match="input_scale"):
+        idn.OnlineInverseDynamics(2, input_scale=np.ones(5))
+    with pytest.raises(ValueError, match="input_scale"):
+        idn.OnlineInverseDynamics(2, input_scale=np.r_[np.ones(5), 0.0])
+    with pytest.raises(ValueError, match="outputs"):
+        idn.OnlineInverseDynamics(2, input_scale=np.ones(6), outputs=[2])
