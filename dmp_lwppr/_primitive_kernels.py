@@ -155,76 +155,64 @@ def _canon_stages(s, r, v, x, gc, inv_a2, c, h):  # pragma: no cover - jit
     return sa, va, sb, vb, sc, vc, s1, r1, v1, x1
 
 
-@njit(cache=True)
-def _advance(st, n_sub, h, lanes, c, rf):  # pragma: no cover
-    """``n_sub`` steps of ``h`` (phase units) of the full system, every lane, in place.
+@njit(cache=True, inline="always")
+def _substep(y, z, s, r, v, x, f1, gj, gcj, iaj, j, c, rf, h):  # pragma: no cover - jit
+    """One step of ``h`` (phase units) of lane ``j``; ``f1`` is the forcing term at the start.
 
     Canonical part by :func:`_canon_stages`; ``z, y`` by classical RK4 using the forcing
     term at the canonical stage values (the canonical system does not depend on them).
+    Returns the new ``y, z, s, r, v, x`` and ``f, df/ds, df/dv`` there (the next ``f1``).
     """
-    g, gc, inv_a2 = lanes
     a_z = c[I_AZ]
     b_z = c[I_BZ]
     a_y = c[I_AY]
     hh = 0.5 * h
+    sa, va, sb, vb, sc, vc, s, r, v, x = _canon_stages(s, r, v, x, gcj, iaj, c, h)
+    fa, _, _ = forcing(sa, va, j, rf)
+    fb, _, _ = forcing(sb, vb, j, rf)
+    fc, _, _ = forcing(sc, vc, j, rf)
+    dz1 = a_z * (b_z * (gj - y) - z)
+    dy1 = a_y * (f1 + z)
+    za = z + hh * dz1
+    ya = y + hh * dy1
+    dz2 = a_z * (b_z * (gj - ya) - za)
+    dy2 = a_y * (fa + za)
+    zb = z + hh * dz2
+    yb = y + hh * dy2
+    dz3 = a_z * (b_z * (gj - yb) - zb)
+    dy3 = a_y * (fb + zb)
+    zc = z + h * dz3
+    yc = y + h * dy3
+    dz4 = a_z * (b_z * (gj - yc) - zc)
+    dy4 = a_y * (fc + zc)
     h6 = h / 6.0
-    for j in range(st.shape[1]):
-        y = st[Y, j]
-        z = st[Z, j]
-        s = st[S, j]
-        r = st[R, j]
-        v = st[V, j]
-        x = st[X, j]
-        gj = g[j]
-        for _ in range(n_sub):
-            f1, _, _ = forcing(s, v, j, rf)
-            sa, va, sb, vb, sc, vc, s, r, v, x = _canon_stages(s, r, v, x, gc[j], inv_a2[j], c, h)
-            fa, _, _ = forcing(sa, va, j, rf)
-            fb, _, _ = forcing(sb, vb, j, rf)
-            fc, _, _ = forcing(sc, vc, j, rf)
-            dz1 = a_z * (b_z * (gj - y) - z)
-            dy1 = a_y * (f1 + z)
-            za = z + hh * dz1
-            ya = y + hh * dy1
-            dz2 = a_z * (b_z * (gj - ya) - za)
-            dy2 = a_y * (fa + za)
-            zb = z + hh * dz2
-            yb = y + hh * dy2
-            dz3 = a_z * (b_z * (gj - yb) - zb)
-            dy3 = a_y * (fb + zb)
-            zc = z + h * dz3
-            yc = y + h * dy3
-            dz4 = a_z * (b_z * (gj - yc) - zc)
-            dy4 = a_y * (fc + zc)
-            z = z + h6 * (dz1 + 2.0 * (dz2 + dz3) + dz4)
-            y = y + h6 * (dy1 + 2.0 * (dy2 + dy3) + dy4)
-        st[Y, j] = y
-        st[Z, j] = z
-        st[S, j] = s
-        st[R, j] = r
-        st[V, j] = v
-        st[X, j] = x
+    z = z + h6 * (dz1 + 2.0 * (dz2 + dz3) + dz4)
+    y = y + h6 * (dy1 + 2.0 * (dy2 + dy3) + dy4)
+    f, fs, fv = forcing(s, v, j, rf)
+    return y, z, s, r, v, x, f, fs, fv
+
+
+@njit(cache=True, inline="always")
+def _derivs(y, z, s, r, v, x, f, fs, fv, gj, gcj, iaj, c, tau):  # pragma: no cover - jit
+    """``yd = a_y (f + z) / tau`` and ``ydd = a_y (f_s tau s' + f_v tau v' + tau z') / tau^2``
+    (the exact derivative of eq. 9's second line along the flow)."""
+    ds, _, dv, _ = _canon(s, r, v, x, gcj, iaj, c)
+    dz = c[I_AZ] * (c[I_BZ] * (gj - y) - z)
+    return c[I_AY] * (f + z) / tau, c[I_AY] * (fs * ds + fv * dv + dz) / (tau * tau)
 
 
 @njit(cache=True)
 def outputs(st, tau, lanes, c, rf, out):  # pragma: no cover
-    """Velocity, acceleration and forcing term of the current state.
-
-    ``out`` (3, J) receives ``yd = a_y (f + z) / tau``,
-    ``ydd = a_y (f_s tau s' + f_v tau v' + tau z') / tau^2`` (exact derivative of eq. 9's
-    second line along the flow) and ``f``.
-    """
+    """``out`` (3, J) receives ``yd``, ``ydd`` (see :func:`_derivs`) and ``f`` at ``st``."""
     g, gc, inv_a2 = lanes
     for j in range(st.shape[1]):
-        y = st[Y, j]
-        z = st[Z, j]
         s = st[S, j]
         v = st[V, j]
-        ds, _, dv, _ = _canon(s, st[R, j], v, st[X, j], gc[j], inv_a2[j], c)
-        dz = c[I_AZ] * (c[I_BZ] * (g[j] - y) - z)
         f, fs, fv = forcing(s, v, j, rf)
-        out[0, j] = c[I_AY] * (f + z) / tau
-        out[1, j] = c[I_AY] * (fs * ds + fv * dv + dz) / (tau * tau)
+        yd, ydd = _derivs(st[Y, j], st[Z, j], s, st[R, j], v, st[X, j], f, fs, fv, g[j], gc[j],
+                          inv_a2[j], c, tau)  # fmt: skip
+        out[0, j] = yd
+        out[1, j] = ydd
         out[2, j] = f
 
 
@@ -235,28 +223,77 @@ def rollout(st, n_steps, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
     ``st`` (6, J) is the initial state (modified in place to the final state). Returns
     ``rec`` of shape (9, n_steps + 1, J): rows ``y, z, s, r, v, x, yd, ydd, f``.
     """
+    g, gc, inv_a2 = lanes
     nj = st.shape[1]
     rec = np.empty((9, n_steps + 1, nj))
-    out = np.empty((3, nj))
     h = dt / substeps / tau
-    for i in range(n_steps + 1):
-        if i > 0:
-            _advance(st, substeps, h, lanes, c, rf)
-        outputs(st, tau, lanes, c, rf, out)
-        for j in range(nj):
-            for r in range(6):
-                rec[r, i, j] = st[r, j]
-            rec[6, i, j] = out[0, j]
-            rec[7, i, j] = out[1, j]
-            rec[8, i, j] = out[2, j]
+    for j in range(nj):
+        y = st[Y, j]
+        z = st[Z, j]
+        s = st[S, j]
+        r = st[R, j]
+        v = st[V, j]
+        x = st[X, j]
+        gj = g[j]
+        gcj = gc[j]
+        iaj = inv_a2[j]
+        f, fs, fv = forcing(s, v, j, rf)
+        for i in range(n_steps + 1):
+            if i > 0:
+                for _ in range(substeps):
+                    y, z, s, r, v, x, f, fs, fv = _substep(y, z, s, r, v, x, f, gj, gcj, iaj, j,
+                                                           c, rf, h)  # fmt: skip
+            yd, ydd = _derivs(y, z, s, r, v, x, f, fs, fv, gj, gcj, iaj, c, tau)
+            rec[0, i, j] = y
+            rec[1, i, j] = z
+            rec[2, i, j] = s
+            rec[3, i, j] = r
+            rec[4, i, j] = v
+            rec[5, i, j] = x
+            rec[6, i, j] = yd
+            rec[7, i, j] = ydd
+            rec[8, i, j] = f
+        st[Y, j] = y
+        st[Z, j] = z
+        st[S, j] = s
+        st[R, j] = r
+        st[V, j] = v
+        st[X, j] = x
     return rec
 
 
 @njit(cache=True)
 def step(st, out, substeps, dt, tau, lanes, c, rf):  # pragma: no cover
-    """Advance ``st`` (6, J) by ``dt`` seconds in place; ``out`` (3, J) gets yd, ydd, f."""
-    _advance(st, substeps, dt / substeps / tau, lanes, c, rf)
-    outputs(st, tau, lanes, c, rf, out)
+    """Advance ``st`` (6, J) by ``dt`` seconds in place; ``out`` (3, J) gets yd, ydd, f.
+
+    On entry ``out[2]`` must hold the forcing term at ``st`` (as :func:`outputs` and this
+    function leave it; ``f`` depends on ``s, v`` only, so a goal change keeps it valid).
+    """
+    g, gc, inv_a2 = lanes
+    h = dt / substeps / tau
+    for j in range(st.shape[1]):
+        y = st[Y, j]
+        z = st[Z, j]
+        s = st[S, j]
+        r = st[R, j]
+        v = st[V, j]
+        x = st[X, j]
+        f = out[2, j]
+        fs = 0.0
+        fv = 0.0
+        for _ in range(substeps):
+            y, z, s, r, v, x, f, fs, fv = _substep(y, z, s, r, v, x, f, g[j], gc[j], inv_a2[j],
+                                                   j, c, rf, h)  # fmt: skip
+        yd, ydd = _derivs(y, z, s, r, v, x, f, fs, fv, g[j], gc[j], inv_a2[j], c, tau)
+        st[Y, j] = y
+        st[Z, j] = z
+        st[S, j] = s
+        st[R, j] = r
+        st[V, j] = v
+        st[X, j] = x
+        out[0, j] = yd
+        out[1, j] = ydd
+        out[2, j] = f
 
 
 @njit(cache=True)
