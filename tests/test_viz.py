@@ -184,6 +184,9 @@ def test_joint_and_canonical_series_round_trip(tmp_path):
     )
     assert out == tmp_path / "r.rrd" and out.is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.rrd"]  # no temp file left
+    umask = os.umask(0)
+    os.umask(umask)
+    assert out.stat().st_mode & 0o777 == 0o666 & ~umask
     logged = read_rrd(out)
     for j, name in enumerate(JOINTS):
         root = f"/joints/{esc(name)}"
@@ -483,6 +486,22 @@ def test_scene_logs_every_geom_type_and_poses(tmp_path):
     contact = logged["/world/replay/contact"]
     np.testing.assert_array_equal(contact.times["Points3D:positions"], ns([0.5]))
     np.testing.assert_allclose(contact.rows["Points3D:positions"][0], [[0.5, 0.1, 1.2]], rtol=1e-7)
+
+
+def test_two_scenes_side_by_side(tmp_path):
+    a, _ = make_scene(6)
+    b, _ = make_scene(9)
+    b.label, b.offset = "ball 2", np.array([0.0, 3.0, 0.0])
+    logged = read_rrd(write_recording(tmp_path / "two.rrd", scene=[a, b]))
+    root_b = f"/world/{esc('ball 2')}"
+    np.testing.assert_allclose(logged[root_b].static["Transform3D:translation"], [[0, 3, 0]])
+    assert "Transform3D:translation" not in logged["/world/replay"].static
+    assert len(logged[f"{root_b}/bodies/arm"].times["Transform3D:translation"]) == 9
+    assert len(logged["/world/replay/bodies/arm"].times["Transform3D:translation"]) == 6
+    with pytest.raises(ValueError, match="replay labels must be distinct"):
+        write_recording(tmp_path / "x.rrd", scene=[a, a])
+    with pytest.raises(ValueError, match=r"offset: expected shape \(3,\)"):
+        SceneReplay(model=a.model, t=a.t, qpos=a.qpos, offset=[1.0, 2.0])
 
 
 def test_scene_pure_helpers():

@@ -4,7 +4,8 @@ Pure functions (:func:`geom_shape`, :func:`forward_kinematics`, :func:`mesh_vert
 :func:`hfield_mesh`) turn a ``mujoco.MjModel`` and a ``qpos`` time series into arrays; the
 single stateful function :func:`log_scene` sends them to a rerun recording stream.
 
-Entity layout, under ``/world/<label>`` (``label`` of the :class:`SceneReplay`):
+Entity layout, under ``/world/<label>`` (``label`` of the :class:`SceneReplay`; that
+entity has static ``ViewCoordinates`` (z up) and, with an ``offset``, a ``Transform3D``):
 
 - ``bodies/<body>``: ``Transform3D`` per frame (world pose of the body, from
   ``mj_kinematics``), sent as columns; the world body (``bodies/world``) has none;
@@ -79,6 +80,9 @@ class SceneReplay:
         is shown at all times.
     label : str
         Name of this replay; its entities live under ``/world/<label>``.
+    offset : ndarray, shape (3,), optional
+        Shift of the whole replay in the world, metres (``Transform3D`` of
+        ``/world/<label>``), to show several replays side by side; default none.
     """
 
     model: mujoco.MjModel
@@ -90,6 +94,7 @@ class SceneReplay:
     contact_point: np.ndarray | None = None
     contact_time: float | None = None
     label: str = "replay"
+    offset: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, mujoco.MjModel):
@@ -134,10 +139,19 @@ class SceneReplay:
                 raise ValueError(f"contact_time: must be finite, got {self.contact_time}")
         if not str(self.label):
             raise ValueError("label: must be a non-empty string")
+        if self.offset is not None:
+            self.offset = as_float_array("offset", self.offset, ndim=1)
+            if self.offset.shape != (3,):
+                raise ValueError(f"offset: expected shape (3,), got {self.offset.shape}")
 
     @classmethod
     def from_sim(
-        cls, result: Any, model: mujoco.MjModel | None = None, *, label: str = "replay"
+        cls,
+        result: Any,
+        model: mujoco.MjModel | None = None,
+        *,
+        label: str = "replay",
+        offset: np.ndarray | None = None,
     ) -> SceneReplay:
         """Build a replay from a ``dmp_lwppr.sim.SimResult``.
 
@@ -151,6 +165,8 @@ class SceneReplay:
             The simulated model; default ``dmp_lwppr.sim.load_humanoid()``.
         label : str
             Name of the replay (``/world/<label>``).
+        offset : ndarray, shape (3,), optional
+            Shift of the replay in the world (metres).
         """
         if model is None:
             from dmp_lwppr.sim import load_humanoid
@@ -170,6 +186,7 @@ class SceneReplay:
             contact_point=None if contact is None else contact.point,
             contact_time=None if contact is None else contact.time,
             label=label,
+            offset=offset,
         )
 
 
@@ -457,8 +474,9 @@ def scene_focus(
     for sc in scenes:
         idx = np.unique(np.linspace(0, len(sc.t) - 1, min(max_frames, len(sc.t))).astype(int))
         kin = forward_kinematics(sc.model, sc.qpos[idx])
-        points.append(kin.xpos[:, 1:].reshape(-1, 3))
-        points.extend(p[idx] for p in sc.point_paths.values())
+        shift = np.zeros(3) if sc.offset is None else sc.offset
+        points.append(kin.xpos[:, 1:].reshape(-1, 3) + shift)
+        points.extend(p[idx] + shift for p in sc.point_paths.values())
     pts = np.concatenate(points) if points else np.zeros((1, 3))
     if pts.shape[0] == 0:
         pts = np.zeros((1, 3))
@@ -481,6 +499,8 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
     bodies = body_entity_names(model)
     time_col = time_column(timeline, scene.t)
     rec.log(root, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    if scene.offset is not None:
+        rec.log(root, rr.Transform3D(translation=scene.offset), static=True)
     for b in range(1, model.nbody):
         rec.send_columns(
             f"{root}/bodies/{bodies[b]}",
