@@ -166,10 +166,14 @@ class Figure8:
         return x, xd
 
 
-def rmrc_command(x_des: Any, xd_des: Any, x: Any, *, gain: float) -> np.ndarray:
+def rmrc_command(
+    x_des: Any, xd_des: Any, x: Any, *, gain: float, max_error: float = np.inf
+) -> np.ndarray:
     """Cartesian velocity command of resolved motion rate control with feedback.
 
-    ``u = xdot_des + K (x_des - x)``; the joint velocity is then ``G(theta) u``.
+    ``u = xdot_des + K sat(x_des - x)``, ``sat(e) = e min(1, e_max / |e|)``; the joint
+    velocity is then ``G(theta) u``. The saturation bounds the feedback velocity to
+    ``K e_max`` while the arm is far from the path (an untrained model).
 
     Parameters
     ----------
@@ -177,13 +181,19 @@ def rmrc_command(x_des: Any, xd_des: Any, x: Any, *, gain: float) -> np.ndarray:
         Desired position (m), desired velocity (m/s), measured position (m).
     gain : float
         Position feedback gain ``K``, 1/s (>= 0).
+    max_error : float, default inf
+        ``e_max``, m.
 
     Returns
     -------
     ndarray, shape (..., 3)
         Commanded Cartesian velocity, m/s.
     """
-    return np.asarray(xd_des, float) + gain * (np.asarray(x_des, float) - np.asarray(x, float))
+    e = np.asarray(x_des, float) - np.asarray(x, float)
+    if np.isfinite(max_error):
+        n = np.linalg.norm(e, axis=-1, keepdims=True)
+        e = e * np.minimum(1.0, max_error / np.maximum(n, 1e-300))
+    return np.asarray(xd_des, float) + gain * e
 
 
 def sinusoidal_joint_motion(
@@ -610,8 +620,20 @@ class LearnedInverseKinematics:
     - ``forward``: standard mode, ``x = f(theta)`` (3 outputs, intercept); its local slopes
       are the learned Jacobian (:meth:`learned_jacobian`).
     - ``inverse``: split mode, regression input ``xdot`` (3,), output ``thetadot`` (J,),
-      ``intercept=False``: each RF holds a local inverse Jacobian. With a preferred
-      posture: regression input ``[xdot, theta_p - theta]`` (3 + J,) and an intercept.
+      ``intercept=False``: each RF holds a local inverse Jacobian ``G_k``.
+
+    The preferred posture ``theta_p`` (optional) biases the local inverse in one of two
+    ways (``posture_mode``):
+
+    - ``"null_space"`` (default): ``thetadot = G(theta) u + alpha N(theta) (theta_p -
+      theta)``, ``N = I - J^+ J`` from the learned forward Jacobian: the affine local
+      inverse closest to the criterion's gradient that leaves the hand velocity unchanged.
+    - ``"learned"``: the bias is learned into the local models (module docstring): the
+      targets are shifted by ``alpha N (theta_p - theta)`` and the inverse model gets the
+      regression input ``[xdot, theta_p - theta]`` (3 + J,) and an intercept. Works from
+      long, well-spread data (the random training of Figure 3a); learning from scratch on
+      line it is fragile, because the intercept of a young RF absorbs the mean of the
+      exploratory joint velocities over its few samples, a drift that takes the arm away.
 
     Parameters
     ----------
@@ -621,14 +643,22 @@ class LearnedInverseKinematics:
         Preferred posture ``theta_p`` (rad): the kinematic optimisation criterion
         ``g = 0.5 |theta - theta_p|^2``. None: no bias (redundancy resolved by the data).
     posture_gain : float, default 1.0
-        ``alpha`` (1/s) of the null-space target shift
-        ``thetadot' = thetadot + alpha N (theta_p - theta)``.
+        ``alpha`` (1/s) of the null-space motion ``alpha N (theta_p - theta)``.
+    posture_mode : {"null_space", "learned"}, default "null_space"
+        How the posture biases the inverse (see above).
     learn_forward : bool, default True
         Also learn ``x = f(theta)`` (required with ``posture``).
     inverse_params, forward_params : dict, optional
         Extra LWPPR constructor parameters (override the defaults).
     jacobian_damping : float, default 1e-2
         Damping (m) of the learned-Jacobian pseudo-inverse used for ``N``.
+    jacobian_refresh : int, default 25
+        The forward model's local models are exported for the learned Jacobian again after
+        this many new samples (the Jacobian changes slowly; exporting is the costly part).
+    posture_warmup : int, default 2000
+        The posture shift grows linearly from 0 to ``alpha`` over the learner's first
+        ``posture_warmup`` samples, while the learned Jacobian (hence ``N``) is still
+        poor and the shift would not yet be a null-space motion.
     """
 
     def __init__(
@@ -637,10 +667,13 @@ class LearnedInverseKinematics:
         *,
         posture: Any = None,
         posture_gain: float = 1.0,
+        posture_mode: str = "null_space",
         learn_forward: bool = True,
         inverse_params: dict[str, Any] | None = None,
         forward_params: dict[str, Any] | None = None,
         jacobian_damping: float = 1e-2,
+        jacobian_refresh: int = 25,
+        posture_warmup: int = 2000,
     ) -> None:
         from .regressor import LWPPR
 
@@ -654,20 +687,31 @@ class LearnedInverseKinematics:
             if not learn_forward:
                 raise ValueError("learn_forward: must be True when a posture is given")
             posture = p
+        if posture_mode not in ("null_space", "learned"):
+            raise ValueError(
+                f"posture_mode: must be 'null_space' or 'learned', got {posture_mode!r}"
+            )
         self.posture = posture
+        self.posture_mode = posture_mode
         self.posture_gain = float(posture_gain)
+        self._learned_bias = posture is not None and posture_mode == "learned"
         self.jacobian_damping = float(jacobian_damping)
         self.inverse_params = {**DEFAULT_INVERSE_PARAMS, **(inverse_params or {})}
         self.forward_params = {**DEFAULT_FORWARD_PARAMS, **(forward_params or {})}
-        self.inverse = LWPPR(intercept=posture is not None, **self.inverse_params)
+        self.inverse = LWPPR(intercept=self._learned_bias, **self.inverse_params)
         self.forward = LWPPR(**self.forward_params) if learn_forward else None
+        self.posture_warmup = max(1, int(posture_warmup))
+        self.jacobian_refresh = int(jacobian_refresh)
+        if self.jacobian_refresh < 1:
+            raise ValueError(f"jacobian_refresh: must be >= 1, got {jacobian_refresh!r}")
         self.n_samples = 0
+        self._since_export = 0
         self._jac_cache: list[Any] | None = None
 
     # -- inputs ------------------------------------------------------------------------
     def _regression_input(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``u`` (n, 3), or ``[u, theta_p - theta]`` (n, 3 + J) with a preferred posture."""
-        if self.posture is None:
+        """``u`` (n, 3), or ``[u, theta_p - theta]`` (n, 3 + J) with a learned bias."""
+        if not self._learned_bias:
             return u
         return np.hstack([u, self.posture - theta])
 
@@ -703,10 +747,14 @@ class LearnedInverseKinematics:
             return
         if self.forward is not None:
             self.forward.partial_fit(th, xx)
-            self._jac_cache = None
+            self._since_export += n
+            if self._since_export >= self.jacobian_refresh:
+                self._jac_cache = None
         target = qd
-        if self.posture is not None:
-            target = qd + self.posture_gain * self._null_space_posture(th)
+        if self._learned_bias:
+            # switched in gradually while the forward model (hence N) is still poor
+            ramp = np.minimum(1.0, (self.n_samples + np.arange(1, n + 1)) / self.posture_warmup)
+            target = qd + (self.posture_gain * ramp)[:, None] * self._null_space_posture(th)
         self.inverse.partial_fit(th, target, U=self._regression_input(th, v))
         self.n_samples += n
 
@@ -744,6 +792,7 @@ class LearnedInverseKinematics:
         th = as_float_array("theta", theta, ndim=2)
         if self._jac_cache is None:
             self._jac_cache = [self.forward.local_models(output=i) for i in range(3)]
+            self._since_export = 0
         jac = np.zeros((th.shape[0], 3, self.n_joints))
         known = np.ones(th.shape[0], bool)
         for i, lm in enumerate(self._jac_cache):
@@ -755,13 +804,18 @@ class LearnedInverseKinematics:
     def joint_velocity(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
         """``G(theta) u`` (J,) rad/s: the learned local inverses applied to ``u`` (3,) m/s.
 
-        Zero before any receptive field is trusted at ``theta``.
+        Zero before any receptive field is trusted at ``theta``. With a preferred posture in
+        ``"null_space"`` mode, plus ``alpha N(theta) (theta_p - theta)``.
         """
         if self.n_samples == 0:
             return np.zeros(self.n_joints)
         th = np.asarray(theta, float)[None]
         U = self._regression_input(th, np.asarray(u, float)[None])
-        return np.asarray(self.inverse.predict(th, U=U), float).reshape(self.n_joints)
+        qd = np.asarray(self.inverse.predict(th, U=U), float).reshape(self.n_joints)
+        if self.posture is not None and not self._learned_bias:
+            ramp = min(1.0, self.n_samples / self.posture_warmup)
+            qd = qd + self.posture_gain * ramp * self._null_space_posture(th)[0]
+        return qd
 
     def forward_position(self, theta: Any) -> np.ndarray:
         """Learned direct kinematics ``f(theta)``, (n, 3) m, for ``theta`` (n, J)."""
@@ -889,7 +943,8 @@ def track(
     learn: bool = False,
     update_every: int = 1,
     exploration: Exploration | None = None,
-    max_speed: float = 3.0,
+    max_speed: float = 2.0,
+    max_error: float = 0.05,
     t0: float = 0.0,
 ) -> TrackingRun:
     """Track ``path`` with RMRC, optionally learning on line from the realised movement.
@@ -917,8 +972,10 @@ def track(
     learn : bool, default False
     update_every : int, default 1
     exploration : Exploration, optional
-    max_speed : float, default 3
+    max_speed : float, default 2
         Joint speed limit, rad/s.
+    max_error : float, default 0.05
+        Saturation of the position error in the feedback (:func:`rmrc_command`), m.
     t0 : float, default 0
         Time of the first step on the path (and on the exploration signal), s.
 
@@ -946,7 +1003,7 @@ def track(
     last = 0
     start = time.perf_counter()
     for k in range(n):
-        u = rmrc_command(x_des[k], xd_des[k], x[k], gain=gain)
+        u = rmrc_command(x_des[k], xd_des[k], x[k], gain=gain, max_error=max_error)
         qd = model.joint_velocity(theta[k], u)
         if expl is not None:
             qd = qd + expl[k]
@@ -1060,7 +1117,7 @@ def figure3_experiment(
     dt: float = 0.01,
     random_dt: float = 0.02,
     gain: float = 10.0,
-    update_every: int = 1,
+    update_every: int = 4,
     exploration: Exploration | None = None,
     learner_params: dict[str, Any] | None = None,
     seed: int = 0,
@@ -1071,20 +1128,35 @@ def figure3_experiment(
     (:func:`sinusoidal_joint_motion`, amplitude ``random_half_range`` within the joint
     ranges, sampled every ``random_dt``), then a figure-8 test (``test_cycles`` periods,
     learning off). (b) ``extra_seconds`` of on-line learning while tracking the figure-8,
-    then the test again. (c) a fresh learner learns from scratch while tracking the
-    figure-8 for ``scratch_minutes`` (with ``exploration``), error reported by minute.
+    then the test again, continuing from there. (c) a fresh learner learns from scratch
+    while tracking the figure-8 for ``scratch_minutes`` (with ``exploration``: an
+    untrained model does not move the arm), with a test after every minute.
 
     Parameters
     ----------
     kinematics : ArmKinematics
     path : Figure8
     theta0 : array_like, shape (J,)
-        Start posture of every test (the hand is then at ``path(0)`` if ``path.center`` was
-        taken from it), rad.
+        Start posture of (a), (b)'s learning and (c) (the hand is then at ``path(0)`` if
+        ``path.center`` was taken from it), rad.
+    random_minutes, random_half_range, random_dt : float
+        Duration (min), per-joint half range (rad) and sample interval (s) of (a)'s data.
+    extra_seconds : float
+        Duration of (b)'s on-line learning, s.
+    scratch_minutes : float
+        Duration of (c), min.
+    test_cycles : int
+        Figure-8 periods per test.
+    dt, gain : float
+        Control interval (s) and feedback gain (1/s) of :func:`track`.
+    update_every : int, default 4
+        On-line learning every ``update_every`` control steps (25 Hz at ``dt = 0.01``;
+        the paper looked up at 480 Hz and learned at about 70 Hz).
+    exploration : Exploration, optional
+        For (c); default ``Exploration(speed=0.3, seed=seed + 1)`` (constant).
     learner_params : dict, optional
-        Keyword arguments of :class:`LearnedInverseKinematics`.
+        Keyword arguments of :class:`LearnedInverseKinematics` (e.g. ``posture``).
     seed : int
-    (other parameters: see above; times in s, angles in rad)
 
     Returns
     -------
@@ -1135,7 +1207,7 @@ def figure3_experiment(
     rfs["after_figure8"] = learner.n_receptive_fields
 
     scratch = LearnedInverseKinematics(J, **lp)
-    expl = exploration if exploration is not None else Exploration(seed=seed + 1)
+    expl = exploration if exploration is not None else Exploration(speed=0.3, seed=seed + 1)
     # (c) in one-minute segments of learning, each followed by a figure-8 test (learning
     # and exploration off) from where the learning left the arm: the time course of
     # learning. Learning then resumes from the end of its own segment.
