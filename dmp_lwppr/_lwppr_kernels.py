@@ -29,8 +29,8 @@ import numba as nb
 import numpy as np
 
 # rows of V (per regression input m)
-V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B = range(8)
-NV = 8
+V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE = range(10)
+NV = 10
 # columns of S (per RF)
 (
     S_W,
@@ -71,8 +71,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_MAX_STEP,
     P_INIT_S2,
     P_N_METRIC,
-) = range(20)
-NP = 20
+    P_ARD,
+) = range(21)
+NP = 21
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -150,6 +151,7 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
     for m in range(du):
         V[k, V_PSIZ, m] = P[P_INIT_PSI_Z]
         V[k, V_SUU, m] = P[P_INIT_S2]
+        V[k, V_SSE, m] = P[P_INIT_S2]
         for j in range(du):
             CC[k, m, j] = P[P_INIT_S2] if j == m else 0.0
         V[k, V_UMEAN, m] = u[m] if P[P_INTERCEPT] > 0.5 else 0.0
@@ -201,7 +203,7 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
     E = S[k, S_E]
     gam = P[P_PENALTY] / dx
     M = MM[k, MM_M]
-    dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SUU], intercept)
+    dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
     meta = P[P_META] > 0.5
     d2Jdw2 = 0.0
     if meta:
@@ -334,7 +336,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
     _e_sums(k, V, S, CC, P, du)
-    _m_step(k, V, S, du)
+    _m_step(k, V, S, P, du)
     S[k, S_NDATA] = lam * S[k, S_NDATA] + 1.0
     S[k, S_NSEEN] += 1.0
     # residual of the updated model, hat value, LOO memory traces
@@ -342,7 +344,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
     h = 1.0 / Wn if intercept else 0.0
     for m in range(du):
         e -= V[k, V_BETA, m] * ut[m]
-        ss = V[k, V_SUU, m]
+        ss = V[k, V_SSE, m]
         if ss > SS_FLOOR:
             h += ut[m] * ut[m] / ss
     # LOO traces and the metric only once the RF has enough data: before that the LOO
@@ -415,19 +417,32 @@ def _e_sums(k, V, S, CC, P, du):
 
 
 @_jit
-def _m_step(k, V, S, du):
+def _m_step(k, V, S, P, du):
     """M-step of eq. (5) from the E-step sums of RF ``k``.
 
+    With ``ard``, automatic relevance determination (regressor docstring, eq. A1): the
+    prior ``beta_m ~ N(0, tau_m^2)`` on the whole regression (noise ``S = psi_y + sum
+    psi_z``) is a ridge ``Lambda_m = S / tau_m^2`` whose PPLS form is the term
+    ``Lambda_m psi_z,m / S`` added to ``sum w ut_m^2`` in the slope update (then the EM
+    fixed point is ``(C + diag(Lambda)) beta = b``); ``tau_m^2 = beta_m^2 + S / (C_mm +
+    Lambda_m)`` is re-estimated every M-step (diagonal approximation of the posterior).
     Returns ``max |d beta| / (1 + max |beta|)`` (the convergence measure of batch EM).
     """
     W = S[k, S_W]
+    ard = P[P_ARD] > 0.5
+    Stot = S[k, S_PSIY]
+    if ard:
+        for m in range(du):
+            Stot += V[k, V_PSIZ, m]
     dmax = 0.0
     bmax = 0.0
     for m in range(du):
         suu = V[k, V_SUU, m]
         old = V[k, V_BETA, m]
-        if suu > SS_FLOOR:
-            V[k, V_BETA, m] = V[k, V_SZU, m] / suu
+        lam_full = V[k, V_ARD, m] if ard else 0.0
+        extra = lam_full * V[k, V_PSIZ, m] / Stot if ard else 0.0
+        if suu + extra > SS_FLOOR:
+            V[k, V_BETA, m] = V[k, V_SZU, m] / (suu + extra)
         b = V[k, V_BETA, m]
         if abs(b - old) > dmax:
             dmax = abs(b - old)
@@ -435,6 +450,13 @@ def _m_step(k, V, S, du):
             bmax = abs(b)
         pz = (V[k, V_SZM2, m] - 2.0 * b * V[k, V_SZU, m] + b * b * suu) / W
         V[k, V_PSIZ, m] = pz if pz > PSI_FLOOR else PSI_FLOOR
+        if ard:
+            tau2 = b * b + Stot / (suu + lam_full)
+            lam_full = Stot / tau2
+            lam_full = lam_full if lam_full < 1e12 else 1e12
+            V[k, V_ARD, m] = lam_full
+        # the sums the hat values (LOO, D1) use: a ridge-regression hat with ARD
+        V[k, V_SSE, m] = suu + lam_full
     py = (S[k, S_SYY] - 2.0 * S[k, S_SZY] + S[k, S_SZZ]) / W
     S[k, S_PSIY] = py if py > PSI_FLOOR else PSI_FLOOR
     return dmax / (1.0 + bmax)
@@ -546,7 +568,7 @@ def predict_rows(X, U, K, C, MM, V, S, P, out, std, want_std):
         for m in range(du):
             um[jj, m] = V[k, V_UMEAN, m]
             be[jj, m] = V[k, V_BETA, m]
-            ss = V[k, V_SUU, m]
+            ss = V[k, V_SSE, m]
             iss[jj, m] = 1.0 / ss if ss > SS_FLOOR else 0.0
         b0[jj] = S[k, S_B0]
         s2[jj] = S[k, S_E] / S[k, S_W]
@@ -702,7 +724,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
             _e_sums(k, V, S, CC, P, du)
             if it >= max_iter:
                 break
-            d = _m_step(k, V, S, du)
+            d = _m_step(k, V, S, P, du)
             it += 1
             if d <= tol:
                 _e_sums(k, V, S, CC, P, du)
@@ -748,7 +770,7 @@ def loo_traces(X, U, Y, K, C, MM, V, S, P, Wmat):
             for m in range(du):
                 um = U[i, m] - V[k, V_UMEAN, m]
                 e -= V[k, V_BETA, m] * um
-                ss = V[k, V_SUU, m]
+                ss = V[k, V_SSE, m]
                 if ss > SS_FLOOR:
                     h += um * um / ss
             wh = w * h

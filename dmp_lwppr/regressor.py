@@ -34,9 +34,17 @@ PPLS (eq. 5, with FORMULATION's corrected E-step)
     with ``W = sum w``. Each iteration is O(d_u) given the sums.
 
 Streaming (paper 2.3, 2.4; :meth:`LWPPR.partial_fit`)
-    Per sample and per RF with ``w > w_cutoff``: update ``ubar, b0`` as weighted running
-    means, E-step with the current parameters, every sum ``Q <- lambda Q + w q``, M-step
-    from the sums, LOO traces (D2), one metric step (D4-D6), then
+    Per sample and per RF with ``w > w_cutoff``: the RF's discounted weighted moments
+    (``W``, means ``ubar, b0``, ``C = sum w ut ut^T``, ``b = sum w ut yt``, ``syy``; each
+    ``Q <- lambda Q + w q``, exact for the discounted data set) are updated, then one EM
+    iteration: the E-step with the current parameters over all the RF's (discounted)
+    data, whose sums are exact functions of the moments (eq. B1), and the M-step from
+    those sums. (Accumulating only the current sample's E-step terms, O(d) instead of
+    O(d^2), was tried first: those sums keep terms computed with long-outdated
+    parameters, and with lambda near 1 the slopes stayed 1e-3 (2-D) to 2 (20-D) away
+    from least squares after 6000 samples; the moment form reaches 1e-3 in all cases.)
+    Then the LOO traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1``
+    as in LWPR), one metric step (D6); finally
     ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``. If no RF has
     ``w > w_gen`` a new RF is created at ``x`` (metric copied from the most activated RF
     when one exists, as LWPR does, else ``init_D``); if the two most activated RFs both
@@ -54,7 +62,19 @@ Batch (:meth:`LWPPR.fit`), eq. (B1)
     ``sum w 1^T<zz^T>1 = W (sum psi_z - rs sum psi_z) + beta^T C beta
     + 2 rs (beta^T b - beta^T C beta) + rs^2 RR``.
     EM iterates on these until ``beta`` converges; its fixed point is weighted least
-    squares (the paper's remark after eq. 5). The metric stays at ``init_D``.
+    squares (the paper's remark after eq. 5), ridge with ``init_S2`` / ARD (A1). The
+    metric stays at ``init_D``.
+
+Relevance determination (A1, option ``ard``)
+    Prior ``beta_m ~ N(0, tau_m^2)`` on the RF's regression with noise variance
+    ``S = psi_y + sum psi_z`` (identifiable, unlike its split into ``psi``'s): a ridge
+    ``Lambda_m = S / tau_m^2``. In PPLS form the slope update becomes ``beta_m = sum w
+    <z_m> ut_m / (sum w ut_m^2 + Lambda_m psi_z,m / S)``, whose EM fixed point is
+    ``(C + diag(Lambda)) beta = b``; ``tau_m^2 = beta_m^2 + S / (C_mm + Lambda_m)`` is
+    re-estimated at every M-step (sparse Bayesian learning, diagonal posterior). Inputs
+    that do not explain the output get ``Lambda_m -> inf`` and slope 0. The hat values
+    below then use ``SS_m + Lambda_m`` (the ridge hat), so pruned inputs have no
+    leverage.
 
 Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
     Cost of one RF over the data it weights (D1, D3)::
@@ -90,9 +110,12 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
     With ``meta`` the learning rates follow incremental delta-bar-delta as in LWPR:
     ``log alpha <- log alpha - meta_rate g h``, ``h <- h max(0, 1 - alpha H) - alpha g``,
     ``H = dJ1/dw d2w/dM^2 + (w/W) gamma d2(sum D^2)/dM^2`` (``d2w/dM_rl^2 = w dx_l^2
-    (a_r^2 - 1)``, ``d2(sum D^2)/dM_rl^2 = 4 (D_ll + sum_j M_rj^2 + M_rl^2)``). A step
-    changing some ``M`` entry by more than 0.1 (normalised units) is refused and the RF's
-    rates halved (LWPR's safeguard).
+    (a_r^2 - 1)``, ``d2(sum D^2)/dM_rl^2 = 4 (D_ll + sum_j M_rj^2 + M_rl^2)``; LWPR's
+    clamps: the log-rate change within +-0.1, log-rates within +-10). As in LWPR, steps
+    are scaled by the transient factor ``min(1, (sum w e^2 / E)^4)`` (small while the
+    LOO error is far above the fit error), the penalty is ``gamma = penalty / d_x``, and a
+    step that would grow the RF (decrease an ``M`` entry) by more than a tenth of the
+    largest ``M`` entry is not taken, the entry's rate being halved instead.
 
 Prediction (eq. 8) and predictive variance (P1)
     ``yhat = sum_k w_k yhat_k / sum_k w_k`` over RFs with ``w_k > w_cutoff`` and
@@ -139,9 +162,10 @@ _PARAM_NAMES = (
     "max_iter",
     "tol",
     "init_S2",
+    "ard",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
-_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept")
+_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
 _INT_PARAMS = ("max_iter",)
 
 #: Initial PPLS noise variances (normalised units): a small output noise and unit
@@ -300,6 +324,11 @@ class LWPPR:
         prior that keeps the first updates of a new RF (few, nearly collinear samples)
         from producing huge slopes. The EM fixed point is then ridge regression,
         ``beta = (C + init_S2 I)^{-1} b``; 0 gives plain least squares.
+    ard : bool, default False
+        Automatic relevance determination of the local slopes (Bayesian backfitting
+        prior ``beta_m ~ N(0, psi_z,m / alpha_m)``, alpha learned in the M-step):
+        shrinks the slopes of inputs that do not explain the output, which keeps
+        high-dimensional local models from over-fitting.
 
     Attributes
     ----------
@@ -339,6 +368,7 @@ class LWPPR:
         max_iter: int = 1000,
         tol: float = 1e-6,
         init_S2: float = 1e-3,
+        ard: bool = False,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -361,6 +391,7 @@ class LWPPR:
         self.max_iter = max_iter
         self.tol = tol
         self.init_S2 = init_S2
+        self.ard = ard
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -444,6 +475,7 @@ class LWPPR:
         P[kr.P_MIN_DATA] = min_data
         P[kr.P_MAX_STEP] = _MAX_STEP
         P[kr.P_INIT_S2] = _check_positive("init_S2", self.init_S2, allow_zero=True)
+        P[kr.P_ARD] = float(bool(self.ard))
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
