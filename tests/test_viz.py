@@ -727,3 +727,12 @@ def test_scene_from_sim_result_on_the_humanoid(tmp_path):
         ).reshape(-1, 3)
         assert rows.shape == (n, 3)
         np.testing.assert_allclose(rows, np.tile(data.xpos[b], (n, 1)), atol=1e-6)
+
+
+def test_primitive_without_trusted_fields_logs_no_fields(tmp_path):
+    prim = FakePrimitive()
+    prim.regressors[1] = FakeRegressor([], [], [])
+    logged = read_rrd(write_recording(tmp_path / "k0.rrd", primitive=prim))
+    assert f"/lwppr/{esc(JOINTS[0])}/activation" in logged
+    assert not any(p.startswith(f"/lwppr/{esc(JOINTS[1])}") for p in logged)
+    assert f"/joints/{esc(JOINTS[1])}/reproduction" in logged
