@@ -8,13 +8,16 @@ import pytest
 
 from dmp_lwppr.inverse_kinematics import (
     ArmKinematics,
+    Exploration,
     Figure8,
     JacobianPseudoInverse,
+    LearnedInverseKinematics,
     humanoid_right_arm,
     joint_box,
     rmrc_command,
     sinusoidal_joint_motion,
     track,
+    train_on_motion,
     velocity_samples,
 )
 
@@ -201,3 +204,141 @@ def test_humanoid_right_arm_setup():
     s = np.linalg.svd(kin.jacobian(th0), compute_uv=False)
     assert s.min() > 0.1  # far from a singularity
     assert np.all(th0 > kin.lower) and np.all(th0 < kin.upper)
+
+
+# ---------------------------------------------------------------------------------------
+# learning (LWPPR)
+# ---------------------------------------------------------------------------------------
+
+
+def _linear_map_learner(sigma: np.ndarray, seed: int = 0):
+    """Learn the inverse of x = A theta from joint velocities with covariance diag(sigma^2)."""
+    rng = np.random.default_rng(seed)
+    A = np.array(
+        [[0.3, -0.2, 0.1, 0.4, 0.0], [0.1, 0.5, -0.3, 0.0, 0.2], [-0.2, 0.1, 0.4, 0.1, -0.3]]
+    )
+    n = 6000
+    theta = rng.uniform(-0.2, 0.2, (n, 5))
+    thetad = rng.normal(size=(n, 5)) * sigma
+    learner = LearnedInverseKinematics(5, learn_forward=False)
+    for i in range(0, n, 500):
+        s = slice(i, i + 500)
+        learner.update(theta[s], thetad[s], thetad[s] @ A.T, theta[s] @ A.T)
+    probes = rng.uniform(-0.15, 0.15, (5, 5))
+    G = np.stack(
+        [np.stack([learner.joint_velocity(p, e) for e in np.eye(3)], axis=1) for p in probes]
+    )
+    return A, G
+
+
+def test_learned_inverse_is_pseudo_inverse_for_isotropic_data():
+    A, G = _linear_map_learner(np.full(5, 0.5))
+    P = np.linalg.pinv(A)
+    for Gk in G:
+        # a right inverse (the hand moves as commanded) ...
+        np.testing.assert_allclose(A @ Gk, np.eye(3), atol=0.03)
+        # ... and the minimum-norm one: same directions as the Moore-Penrose inverse
+        cos = np.sum(Gk * P, axis=0) / (np.linalg.norm(Gk, axis=0) * np.linalg.norm(P, axis=0))
+        assert np.all(cos > 0.995), cos
+        np.testing.assert_allclose(Gk, P, atol=0.05 * np.abs(P).max())
+
+
+def test_learned_inverse_follows_the_data_statistics():
+    # anisotropic joint-velocity data: the regression gives the covariance-weighted
+    # right inverse S A^T (A S A^T)^-1, not the Moore-Penrose one
+    sigma = np.array([1.0, 0.2, 0.6, 1.0, 0.3])
+    A, G = _linear_map_learner(sigma, seed=1)
+    S = np.diag(sigma**2)
+    Gw = S @ A.T @ np.linalg.inv(A @ S @ A.T)
+    P = np.linalg.pinv(A)
+    for Gk in G:
+        np.testing.assert_allclose(A @ Gk, np.eye(3), atol=0.03)
+        assert np.linalg.norm(Gk - Gw) < 0.1 * np.linalg.norm(Gw)
+        assert np.linalg.norm(Gk - P) > 3 * np.linalg.norm(Gk - Gw)
+
+
+def test_update_rejects_bad_shapes():
+    learner = LearnedInverseKinematics(4, learn_forward=False)
+    with pytest.raises(ValueError, match="xd"):
+        learner.update(np.zeros((3, 4)), np.zeros((3, 4)), np.zeros((3, 2)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="posture"):
+        LearnedInverseKinematics(4, posture=np.zeros(3))
+    with pytest.raises(ValueError, match="posture_mode"):
+        LearnedInverseKinematics(4, posture=np.zeros(4), posture_mode="magic")
+
+
+def _random_motion(arm, minutes, seed=0, dt=0.02):
+    rng = np.random.default_rng(seed)
+    t = np.arange(0.0, minutes * 60.0, dt)
+    amp = joint_box(THETA0, 0.5, arm.lower, arm.upper)
+    return sinusoidal_joint_motion(t, center=THETA0, amplitude=amp, rng=rng)[0]
+
+
+def test_tracking_error_decreases_with_training(arm):
+    path = small_figure8(arm)
+    motion = _random_motion(arm, 2.0)
+    learner = LearnedInverseKinematics(4, learn_forward=False)
+    errors = []
+    for chunk in (slice(0, 50), slice(50, 500), slice(500, None)):  # 1 s, 10 s, 2 min
+        train_on_motion(arm, learner, motion[chunk], dt=0.02)
+        errors.append(track(arm, learner, path, theta0=THETA0, duration=8.0).rms())
+    assert errors[0] > 1.5 * errors[1], errors
+    assert errors[0] > 3 * errors[2], errors
+    assert errors[2] < 0.005  # 5 mm on an 8 cm x 12 cm figure-8
+
+
+def test_learning_from_scratch_while_tracking(arm):
+    path = small_figure8(arm)
+    # an untrained learner does not move the arm at all
+    idle = track(
+        arm, LearnedInverseKinematics(4, learn_forward=False), path, theta0=THETA0, duration=8.0
+    )
+    np.testing.assert_allclose(idle.theta, np.broadcast_to(THETA0, idle.theta.shape))
+    learner = LearnedInverseKinematics(4, posture=THETA0)
+    run = track(
+        arm,
+        learner,
+        path,
+        theta0=THETA0,
+        duration=60.0,
+        learn=True,
+        update_every=4,
+        exploration=Exploration(speed=0.3, seed=1),
+    )
+    assert learner.n_samples == 6000
+    test = track(arm, learner, path, theta0=run.theta[-1], t0=run.t[-1], duration=8.0)
+    assert test.rms() < 0.005
+    assert idle.rms() > 10 * test.rms()
+
+
+@pytest.mark.parametrize("mode", ["null_space", "learned"])
+def test_preferred_posture_biases_the_inverse(arm, mode):
+    path = small_figure8(arm)
+    Jm = arm.jacobian(THETA0)
+    n = np.linalg.svd(Jm)[2][-1]  # the arm's one redundant direction at THETA0
+    posture = THETA0 + 0.4 * n
+    motion = _random_motion(arm, 2.0)
+    runs = {}
+    for label, p in (("biased", posture), ("unbiased", None)):
+        learner = LearnedInverseKinematics(4, posture=p, posture_mode=mode)
+        train_on_motion(arm, learner, motion, dt=0.02)
+        runs[label] = track(arm, learner, path, theta0=THETA0, duration=12.0)
+    # the same criterion with the true Jacobian (pseudo-inverse + null-space term)
+    runs["reference"] = track(
+        arm,
+        JacobianPseudoInverse(arm, posture=posture, posture_gain=1.0),
+        path,
+        theta0=THETA0,
+        duration=12.0,
+    )
+    last = runs["biased"].t >= 8.0  # the last cycle
+    dist = {k: np.linalg.norm(r.theta[last] - posture, axis=1).mean() for k, r in runs.items()}
+    assert np.linalg.norm(THETA0 - posture) == pytest.approx(0.4)
+    # the biased arm moves towards the preferred posture, as far as the ideal does ...
+    assert dist["biased"] < 0.5 * dist["unbiased"], dist
+    assert dist["biased"] < dist["reference"] + 0.05, dist
+    # ... the unbiased one stays where the data put it (it started 0.4 rad away)
+    assert dist["unbiased"] > 0.3, dist
+    # ... while the hand still draws the 8
+    assert runs["biased"].rms() < 0.01
+    assert runs["biased"].rms(t_from=4.0) < 0.006
