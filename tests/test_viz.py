@@ -271,6 +271,9 @@ def test_primitive_receptive_fields_and_targets(tmp_path):
             i = np.argmin(strip[:, 1])
             assert abs(strip[i, 0] - c[k]) <= (strip[1, 0] - strip[0, 0])
             np.testing.assert_allclose(
+                strip[[0, -1], 0], c[k] + [-4, 4] / np.sqrt(d[k]), rtol=1e-6
+            )
+            np.testing.assert_allclose(
                 -strip[:, 1], np.exp(-0.5 * d[k] * (strip[:, 0] - c[k]) ** 2), atol=1e-6
             )
         # learning target on the demonstration grid

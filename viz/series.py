@@ -18,9 +18,9 @@ with ``rr.escape_entity_path_part``):
 - ``/lwppr/<joint>/centers``, ``/widths``, ``/slopes``: bar charts over the receptive
   fields (ordered by centre) of centre ``c_k`` (in ``s``), width ``1 / sqrt(D_k)`` and
   slope ``beta_k`` (f per unit of ``v``);
-- ``/lwppr/<joint>/fields``: each field's activation curve ``w_k(s)`` (eq. 1) drawn as a
-  2-D line strip with ``s`` to the right and ``w`` upwards (stored as ``(s, -w)`` because
-  rerun's 2-D views point ``y`` down);
+- ``/lwppr/<joint>/fields``: each field's activation curve ``w_k(s)`` (eq. 1) over
+  ``c_k +- 4`` widths, drawn as a 2-D line strip with ``s`` to the right and ``w`` upwards
+  (stored as ``(s, -w)`` because rerun's 2-D views point ``y`` down);
 - ``/lwppr/<joint>/activation``: ``w_k(s(t))`` along the reproduction, one scalar per
   field per time step (a multi-series plot), names ``rf<k>``.
 
@@ -51,8 +51,10 @@ PALETTE = (
     (23, 190, 207),
 )
 
-#: Number of samples along ``s`` of each drawn activation curve.
-CURVE_SAMPLES = 101
+#: Number of samples of each drawn activation curve, over ``c_k +- CURVE_HALF_WIDTH``
+#: widths.
+CURVE_SAMPLES = 61
+CURVE_HALF_WIDTH = 4.0
 
 
 @dataclass
@@ -298,19 +300,19 @@ def log_lwppr(
     rec.log(f"{root}/centers", rr.BarChart(centers, color=REPRO_COLOR), static=True)
     rec.log(f"{root}/widths", rr.BarChart(widths, color=PALETTE[1]), static=True)
     rec.log(f"{root}/slopes", rr.BarChart(slopes, color=PALETTE[0]), static=True)
-    lo = min(0.0, float(np.min(centers - 3 * widths)))
-    hi = float(np.max(centers + 3 * widths))
-    if s is not None:
-        lo, hi = max(lo, float(np.min(s))), min(hi, float(np.max(s)))
-        lo, hi = min(lo, float(np.min(centers))), max(hi, float(np.max(centers)))
-    grid = np.linspace(lo, hi, CURVE_SAMPLES)
-    w_grid = rf_activations(grid[:, None], centers[:, None], D[:, None, None])
-    strips = np.stack([np.broadcast_to(grid, w_grid.T.shape), -w_grid.T], axis=-1)
+    # each curve on its own grid, c_k +- CURVE_HALF_WIDTH widths, so narrow fields are smooth
+    u = np.linspace(-CURVE_HALF_WIDTH, CURVE_HALF_WIDTH, CURVE_SAMPLES)
+    x = centers[:, None] + widths[:, None] * u[None, :]  # (K, CURVE_SAMPLES)
+    w_curve = np.exp(-0.5 * D[:, None] * (x - centers[:, None]) ** 2)
+    strips = np.stack([x, -w_curve], axis=-1)
     colors = [PALETTE[i % len(PALETTE)] for i in range(k)]
     names = [f"rf{i}" for i in range(k)]
+    span = float(np.max(x) - np.min(x))
     rec.log(
         f"{root}/fields",
-        rr.LineStrips2D(strips, colors=colors, labels=names, radii=[0.002 * (hi - lo)]),
+        rr.LineStrips2D(
+            strips, colors=colors, labels=names, show_labels=k <= 12, radii=[0.002 * span]
+        ),
         static=True,
     )
     if t is not None and s is not None:
