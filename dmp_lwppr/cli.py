@@ -513,6 +513,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
             if csv_stage is not None:
                 _write_csv(csv_stage, traj.t, traj.y, traj.joint_names)
         if frames is not None:
+            _headless_rendering()
             render = _optional_function("sim", "render_frames", args.frames)
             _progress(f"rendering frames into {args.frames} ...")
             with _about(args.frames):
@@ -682,14 +683,51 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return 0
 
 
+def _supported_kwargs(fn: Callable[..., Any], kwargs: dict[str, Any]) -> dict[str, Any]:
+    """The entries of ``kwargs`` that ``fn`` accepts (all of them if it takes ``**kw``)."""
+    import inspect
+
+    try:
+        params = inspect.signature(fn).parameters
+    except (TypeError, ValueError):
+        return kwargs
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return kwargs
+    return {k: v for k, v in kwargs.items() if k in params}
+
+
+def _headless_rendering() -> None:
+    """Use MuJoCo's EGL backend when there is no display and the user chose none.
+
+    Must run before ``mujoco`` is imported (it reads ``MUJOCO_GL`` then).
+    """
+    if not any(os.environ.get(v) for v in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY")):
+        os.environ["MUJOCO_GL"] = "egl"
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
+    import json
+
+    _headless_rendering()
+
     run = _optional_function("showcase", "run", "demo")
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{args.out}: is a file; --out needs a folder")
+    if args.balls < 1:
+        raise UserError(f"{args.out}: --balls {args.balls} must be at least 1")
+    optional: dict[str, Any] = {"progress": _progress}
+    if args.seed is not None:
+        optional["seed"] = args.seed
+    if args.demo_file is not None:
+        if not Path(args.demo_file).is_file():
+            raise UserError(f"{args.demo_file}: no such file")
+        optional["demo_file"] = Path(args.demo_file)
     with _about(args.out):
-        result = run(out_dir=out_dir, n_balls=args.balls)
-    if result is not None:
+        result = run(out_dir=out_dir, n_balls=args.balls, **_supported_kwargs(run, optional))
+    if isinstance(result, dict):
+        print(json.dumps(result, indent=2, default=str))
+    elif result is not None:
         print(result)
     return 0
 
@@ -870,7 +908,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default="dmp_lwppr_demo", metavar="DIR",
                    help="output folder (default ./dmp_lwppr_demo)")  # fmt: skip
-    p.add_argument("--balls", type=int, default=3, metavar="N", help="balls to launch")
+    p.add_argument("--balls", type=int, default=8, metavar="N", help="balls to hit (default 8)")
+    p.add_argument("--seed", type=int, help="seed of the ball positions (default 0)")
+    p.add_argument("--demo", dest="demo_file", metavar="DEMO.h5",
+                   help="demonstration to learn from (default the shipped forehand)")  # fmt: skip
     p.set_defaults(func=_cmd_demo)
     return parser
 

@@ -371,6 +371,20 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     assert code == 0, err
     assert calls == [(tmp_path / "show", 4)]
 
+    def full_run(out_dir="out", *, n_balls=8, seed=0, demo_file=None, progress=None):
+        progress("a stage")  # the CLI's progress: silent when stderr is not a terminal
+        calls.append((seed, demo_file))
+        return {"hits": n_balls}
+
+    _fake_module(monkeypatch, "showcase", run=full_run)
+    demo = _demo_file(tmp_path)
+    code, out, err = run(["demo", "--out", tmp_path / "show", "--balls", "2", "--seed", "5",
+                          "--demo", demo], capsys)  # fmt: skip
+    assert code == 0, err
+    assert err == "" and calls[-1] == (5, demo) and '"hits": 2' in out
+    code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "0"], capsys)
+    assert_user_error(code, err, "--balls 0 must be at least 1")
+
 
 # ----------------------------------------------------------------------------------------
 # fit and replay
@@ -675,3 +689,17 @@ def test_record_append_builds_a_file_of_several(tmp_path, capsys):
     code, _, err = run(["fit", out, "-o", tmp_path / "p.h5"], capsys)
     assert_user_error(code, err, "holds 2 demonstrations (one, two)")
     assert not (tmp_path / "p.h5").exists()
+
+
+def test_headless_rendering_defaults_to_egl(monkeypatch):
+    for var in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY"):
+        monkeypatch.delenv(var, raising=False)
+    cli._headless_rendering()
+    assert os.environ["MUJOCO_GL"] == "egl"
+    monkeypatch.delenv("MUJOCO_GL")
+    monkeypatch.setenv("DISPLAY", ":0")
+    cli._headless_rendering()
+    assert "MUJOCO_GL" not in os.environ
+    monkeypatch.setenv("MUJOCO_GL", "osmesa")
+    cli._headless_rendering()
+    assert os.environ["MUJOCO_GL"] == "osmesa"
