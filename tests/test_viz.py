@@ -225,7 +225,7 @@ def test_demonstration_without_velocities_is_differentiated(tmp_path):
     logged = read_rrd(write_recording(tmp_path / "d.rrd", demonstration=demo))
     _, v0 = scalars(logged, f"/joints/{esc(JOINTS[0])}/velocity/demonstration")
     _, v1 = scalars(logged, f"/joints/{esc(JOINTS[1])}/velocity/demonstration")
-    np.testing.assert_allclose(v0, 2 * np.cos(2 * t), atol=5e-6 * 1e3)
+    np.testing.assert_allclose(v0, 2 * np.cos(2 * t), atol=5e-3)  # first-order ends
     np.testing.assert_allclose(v1, 2 * t, atol=2e-3)
     assert "/canonical/s" not in logged  # a demonstration alone has no canonical states
 
