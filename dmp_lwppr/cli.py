@@ -443,13 +443,15 @@ def reproduction_errors(primitive: Any, t: Any, positions: Any) -> tuple[Any, An
     return rms, rel
 
 
-def _error_table(names: Sequence[str], rms: Any, rel: Any, units: Sequence[str]) -> str:
-    width = max(5, *(len(n) for n in names))
-    lines = [f"{'joint':<{width}}  {'RMS error':>12}  {'RMS / range':>11}"]
-    for name, e, r, u in zip(names, rms, rel, units, strict=True):
-        rr = "     -" if not math.isfinite(r) else f"{100 * r:10.3f}%"
-        lines.append(f"{name:<{width}}  {e:>8.3g} {u:<3}  {rr:>11}")
-    return "\n".join(lines)
+def _error_table(names: Sequence[str], rms: Any, rel: Any, units: Sequence[str],
+                 primitive: Any) -> str:  # fmt: skip
+    """The per-joint reproduction table printed by ``fit``."""
+    rows = []
+    for j, (name, e, r, u) in enumerate(zip(names, rms, rel, units, strict=True)):
+        rr = "-" if not math.isfinite(r) else f"{100 * r:.3f}%"
+        rows.append((name, f"{e:.3g} {u}", rr, primitive.policies[j],
+                     _rf_count(primitive.regressors[j])))  # fmt: skip
+    return _table(("joint", "RMS error", "RMS / range", "policy", "RFs"), rows)
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
@@ -481,7 +483,7 @@ def _cmd_fit(args: argparse.Namespace) -> int:
                 )  # fmt: skip
         out.commit()
     print(f"wrote {args.output}: primitive of {demo.n_joints} joint(s), tau {prim.tau:.4g} s")
-    print(_error_table(demo.joint_names, rms, rel, demo.units))
+    print(_error_table(demo.joint_names, rms, rel, demo.units, prim))
     return 0
 
 

@@ -445,7 +445,7 @@ def test_fit_writes_primitive_and_prints_the_error_table(fitted, capsys):
     rms, rel = cli.reproduction_errors(prim, demo.t, demo.positions)
     lines = stdout.splitlines()
     for j, name in enumerate(demo.joint_names):
-        row = next(line for line in lines if line.startswith(name))
+        row = next(line for line in lines if line.split()[:1] == [name])
         assert f"{rms[j]:.3g}" in row and f"{100 * rel[j]:.3f}%" in row
 
 
