@@ -609,7 +609,7 @@ def _blend_local_models(lm: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 #: on xdot in m/s, output rad/s).
 DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 10.0, "w_gen": 0.2}
 #: LWPPR parameters of the forward model (standard mode, x = f(theta), m).
-DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 10.0, "w_gen": 0.2}
+DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 25.0, "w_gen": 0.2}
 
 
 class LearnedInverseKinematics:
@@ -1297,8 +1297,10 @@ def posture_experiment(
     -------
     dict
         ``rms_m`` (biased learner), ``rms_unbiased_m``, ``posture`` (J,),
-        ``posture_distance_biased_rad`` / ``posture_distance_unbiased_rad`` (mean
-        ``|theta - posture|`` over the test), ``runs`` (the two :class:`TrackingRun`).
+        ``posture_distance_biased_rad`` / ``_unbiased_rad`` / ``_reference_rad`` (mean
+        ``|theta - posture|`` over the test; the reference is the same criterion with the
+        true Jacobian, :class:`JacobianPseudoInverse`), ``runs`` (the three
+        :class:`TrackingRun`).
     """
     th0 = as_float_array("theta0", theta0, ndim=1)
     J = kinematics.n_joints
@@ -1332,6 +1334,19 @@ def posture_experiment(
         out[f"posture_distance_{label}_rad"] = float(
             np.mean(np.linalg.norm(run.theta - posture, axis=1))
         )
+    ref = track(
+        kinematics,
+        JacobianPseudoInverse(kinematics, posture=posture, posture_gain=posture_gain),
+        path,
+        theta0=th0,
+        duration=test_cycles * path.period,
+        dt=dt,
+        gain=gain,
+    )
+    out["runs"]["reference"] = ref
+    out["posture_distance_reference_rad"] = float(
+        np.mean(np.linalg.norm(ref.theta - posture, axis=1))
+    )
     out["rms_m"] = out["runs"]["biased"].rms()
     out["rms_unbiased_m"] = out["runs"]["unbiased"].rms()
     return out
