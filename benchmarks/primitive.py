@@ -39,12 +39,21 @@ def repro_error(y: np.ndarray, t_out: np.ndarray, t: np.ndarray, Y: np.ndarray) 
 
 def best_of(fn, repeat: int) -> float:
     """Smallest wall time of ``repeat`` calls, in seconds."""
-    best = np.inf
+    return best_of_both(fn, repeat)[0]
+
+
+def best_of_both(fn, repeat: int) -> tuple[float, float]:
+    """Smallest wall time and smallest process CPU time of ``repeat`` calls, in seconds.
+
+    On a loaded machine the CPU time is the better estimate of the unloaded wall time.
+    """
+    wall, cpu = np.inf, np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        c0, t0 = time.process_time(), time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.process_time() - c0)
+    return wall, cpu
 
 
 def reproduction_table(seed: int) -> float:
@@ -151,24 +160,30 @@ def main() -> int:
     t, Y, names = synthetic.make_demo("forehand30", seed=0)
     assert Y.shape == (1001, 30)
     Primitive.fit(t, Y, names)  # compile and warm up
-    fit_s = best_of(lambda: Primitive.fit(t, Y, names), 5)
+    fit_s, fit_cpu = best_of_both(lambda: Primitive.fit(t, Y, names), 5)
     prim = Primitive.fit(t, Y, names)
     dt = prim.tau / 1000
     prim.rollout(dt=dt)
-    roll_s = best_of(lambda: prim.rollout(dt=dt), 20)
+    roll_s, roll_cpu = best_of_both(lambda: prim.rollout(dt=dt), 20)
     state = prim.start()
     state.step(dt)
-    n = 2000
-    state = prim.start()
-    t0 = time.perf_counter()
-    for _ in range(n):
-        state.step(dt)
-    step_us = (time.perf_counter() - t0) / n * 1e6
+    n = 1000
+    step_us, step_cpu = np.inf, np.inf
+    for _ in range(5):
+        state = prim.start()
+        c0, t0 = time.process_time(), time.perf_counter()
+        for _ in range(n):
+            state.step(dt)
+        step_us = min(step_us, (time.perf_counter() - t0) / n * 1e6)
+        step_cpu = min(step_cpu, (time.process_time() - c0) / n * 1e6)
+    targets_s, _ = best_of_both(lambda: prim.learning_targets(t, Y), 5)
     nrf = prim.forcing_table.nrf
-    print(f"forehand30 (30 joints x 1001 samples, {int(nrf.min())}-{int(nrf.max())} RFs/joint):")
-    print(f"  fit           {fit_s * 1e3:8.1f} ms   (target <= 50)")
-    print(f"  rollout 1000  {roll_s * 1e3:8.1f} ms   (target <= 20)")
-    print(f"  step          {step_us:8.1f} us   (target <= 30)")
+    print(f"forehand30 (30 joints x 1001 samples, {int(nrf.min())}-{int(nrf.max())} RFs/joint), "
+          "best wall time (best CPU time):")  # fmt: skip
+    print(f"  fit           {fit_s * 1e3:8.1f} ms ({fit_cpu * 1e3:.1f})  target <= 50; of which "
+          f"smoothing + learning targets {targets_s * 1e3:.1f} ms, the rest 30 LWPPR.fit")  # fmt: skip
+    print(f"  rollout 1000  {roll_s * 1e3:8.1f} ms ({roll_cpu * 1e3:.1f})  target <= 20")
+    print(f"  step          {step_us:8.1f} us ({step_cpu:.1f})  target <= 30")
     tr = prim.rollout()
     err = repro_error(tr.y, tr.t, t, Y)
     print(f"  dmp_lwppr reproduction: worst {err.max() * 100:.3f}% mean {err.mean() * 100:.3f}%")

@@ -15,9 +15,10 @@ regression input ``v``, FORMULATION.md section 1, paper eqs. 1 and 8)::
     w_jk = exp(-0.5 D_jk (s - c_jk)^2),   kept when w_jk > w_cutoff_j
     f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk   (0 when no RF is kept)
 
-with the receptive fields of lane ``j`` padded into (J, K_max) arrays, ``nrf[j]`` of them
-valid, sorted by centre. ``qmax[j] = -2 ln(w_cutoff_j)`` so that the cutoff test
-``D d^2 < qmax`` needs no ``exp``, and ``radius[j] = max_k sqrt(qmax[j] / D_jk)``.
+with the receptive fields of lane ``j`` padded into a (J, 6, K_max) table (see
+:data:`RF_C` ...), ``nrf[j]`` of them valid, sorted by centre. ``qmax[j] = -2 ln(w_cutoff_j)``
+so that the cutoff test ``D d^2 < qmax`` needs no ``exp``, and
+``radius[j] = max_k sqrt(qmax[j] / D_jk)``.
 """
 
 from __future__ import annotations
@@ -36,45 +37,52 @@ STATE_ROWS = ("y", "z", "s", "r", "v", "x")
 Y, Z, S, R, V, X = range(6)
 
 
+#: Rows of the packed receptive-field table ``rf`` (J, 6, K): per RF ``c, D, beta, b0, u``;
+#: row ``LANE`` holds the lane's ``nrf, qmax, radius, hint`` in its first four columns.
+RF_C, RF_D, RF_BETA, RF_B0, RF_U, LANE = range(6)
+L_NRF, L_QMAX, L_RADIUS, L_HINT = range(4)
+
+
 @njit(cache=True, inline="always")
 def forcing(s, v, j, rf):  # pragma: no cover - jit
     """Forcing term of lane ``j`` and its partial derivatives.
 
-    The RFs of a lane are sorted by centre and ``radius[j]`` bounds the distance at which
-    any of them is above the cutoff, so only the few RFs in ``s -+ radius`` are visited;
-    ``hint[j]`` (scratch, int64) remembers where that window started.
+    ``rf`` is one packed float array (one array, not a tuple of nine: numba reference
+    counts every array a function touches, which cost 50 ns per call with nine). The RFs
+    of a lane are sorted by centre and ``radius`` bounds the distance at which any of them
+    is above the cutoff, so only the few RFs in ``s -+ radius`` are visited; ``hint``
+    (scratch) remembers where that window started (the result does not depend on it).
     Returns ``(f, df/ds, df/dv)``; all zero when no receptive field is above the cutoff.
     """
-    centers, dmetric, beta, b0, umean, nrf, qmax, radius, hint = rf
-    n = nrf[j]
-    lo_s = s - radius[j]
-    hi_s = s + radius[j]
-    # first k with centers[j, k] >= s - radius, searched from the last one found (s moves
-    # little between calls); the result, hence the sum, does not depend on the hint
-    lo = min(max(hint[j], 0), n)
-    while lo > 0 and centers[j, lo - 1] >= lo_s:
+    n = int(rf[j, LANE, L_NRF])
+    qm = rf[j, LANE, L_QMAX]
+    rad = rf[j, LANE, L_RADIUS]
+    lo_s = s - rad
+    hi_s = s + rad
+    lo = min(max(int(rf[j, LANE, L_HINT]), 0), n)
+    while lo > 0 and rf[j, RF_C, lo - 1] >= lo_s:
         lo -= 1
-    while lo < n and centers[j, lo] < lo_s:
+    while lo < n and rf[j, RF_C, lo] < lo_s:
         lo += 1
-    hint[j] = lo
+    rf[j, LANE, L_HINT] = lo
     num = 0.0
     den = 0.0
     dnum = 0.0
     dden = 0.0
     slope = 0.0
-    qm = qmax[j]
     for k in range(lo, n):
-        ck = centers[j, k]
+        ck = rf[j, RF_C, k]
         if ck > hi_s:
             break
         d = s - ck
-        q = dmetric[j, k] * d * d
+        dk = rf[j, RF_D, k]
+        q = dk * d * d
         if q >= qm:
             continue
         w = math.exp(-0.5 * q)
-        bk = beta[j, k]
-        m = b0[j, k] + bk * (v - umean[j, k])
-        dw = -dmetric[j, k] * d * w
+        bk = rf[j, RF_BETA, k]
+        m = rf[j, RF_B0, k] + bk * (v - rf[j, RF_U, k])
+        dw = -dk * d * w
         num += w * m
         den += w
         dnum += dw * m

@@ -7,7 +7,9 @@ uneven sampling natively. It minimises::
     sum_i (y_i - f(t_i))^2 + lam * integral f''(t)^2 dt
 
 whose equivalent kernel (Silverman 1984) has bandwidth ``h = (lam T / n)^(1/4)`` for ``n``
-samples over a duration ``T``. We set the bandwidth relative to the duration,
+samples over a duration ``T``. It is solved in O(N J) by Reinsch's algorithm
+(:func:`smoothing_spline`; same result as scipy's ``make_smoothing_spline`` with the same
+``lam``, to 1e-10, three times faster for 30 joints). We set the bandwidth relative to the duration,
 ``h = bandwidth * T``, i.e. ``lam = n (bandwidth T)^4 / T``, so that the smoothing does
 not depend on the sampling rate or on the duration. Generalised cross-validation
 (``lam=None`` in scipy) is available as ``bandwidth="gcv"``, but costs about 0.3 s per
@@ -39,6 +41,10 @@ from ._validation import as_float_array
 #:     forehand30     5.0 %   1.9 %   0.9 %   0.6 %  1.1 %   2.7 %
 #:
 #: 1 % is best or near-best everywhere; position error there is <= 0.06 % of range.
+#: The alternative, Savitzky-Golay after cubic resampling to an even grid (order 3 or 5,
+#: windows of 2-10 % of the duration), is worse at its best setting (1.2 % via_points,
+#: 1.6 % out_and_back, 2.7 % uneven, 1.1 % forehand30) and not faster (12 ms against
+#: 6 ms for 30 joints x 1000 samples), so the spline is the only method offered.
 DEFAULT_BANDWIDTH = 0.01
 
 

@@ -175,11 +175,22 @@ class ForcingTable:
                     radius[j] = float(np.max(np.sqrt(qmax[j] / dm)))
         return cls(nrf=nrf, qmax=qmax, radius=radius, **arrays)
 
-    def as_tuple(self) -> tuple[np.ndarray, ...]:
-        """The arrays in the kernels' order."""
-        hint = np.zeros(self.nrf.shape[0], dtype=np.int64)  # search scratch of the kernels
-        return (self.centers, self.dmetric, self.beta, self.b0, self.umean, self.nrf, self.qmax,
-                self.radius, hint)  # fmt: skip
+    def packed(self) -> np.ndarray:
+        """The table in the kernels' layout: one float array (J, 6, max(K_max, 4)).
+
+        Rows ``centers, dmetric, beta, b0, umean`` and a lane row ``nrf, qmax, radius,
+        hint`` (see :mod:`dmp_lwppr._primitive_kernels`); ``hint`` is the kernels' scratch.
+        """
+        nj, kmax = self.centers.shape
+        tab = np.zeros((nj, 6, max(kmax, 4)))
+        for row, arr in zip((_k.RF_C, _k.RF_D, _k.RF_BETA, _k.RF_B0, _k.RF_U),
+                            (self.centers, self.dmetric, self.beta, self.b0, self.umean),
+                            strict=True):  # fmt: skip
+            tab[:, row, :kmax] = arr
+        tab[:, _k.LANE, _k.L_NRF] = self.nrf
+        tab[:, _k.LANE, _k.L_QMAX] = self.qmax
+        tab[:, _k.LANE, _k.L_RADIUS] = self.radius
+        return tab
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
@@ -404,7 +415,7 @@ class Primitive:
         self._c = self.canonical.constants(a_z=self.params["a_z"], b_z=self.params["b_z"],
                                            a_y=self.params["a_y"])  # fmt: skip
         self._table = ForcingTable.from_regressors(self.regressors)
-        self._rf = self._table.as_tuple()
+        self._rf = self._table.packed()
         self._proportional = np.array([p == "proportional" for p in self.policies])
 
     @property
