@@ -42,9 +42,11 @@ synthetic suite at the demonstration's own goal and duration, ``benchmarks/primi
   0.45 % for ``b_z = 3``, 0.71 % for ``b_z = 12``, 0.45 % for ``a_y = 0.5``, 0.75 % for
   ``a_y = 2``;
 - canonical constants: see :class:`dmp_lwppr.canonical.CanonicalSystem`;
-- LWPPR ``init_D = 20000`` (in ``s`` units; RFs 0.013 apart in ``s``, about 60 per joint):
-  0.33-0.40 % over seeds 0-2, against 0.56-0.69 % with ``init_D = 10000`` (46 RFs);
-  ``w_gen = 0.2`` (0.5 gives the same error with 50 % more RFs); ``w_cutoff = 1e-5``
+- LWPPR ``init_D = 20000`` (in ``s`` units, RF standard deviation 0.007): 0.33-0.40 %
+  over seeds 0-2, against 0.56-0.69 % with ``init_D = 10000``; the error is set by the
+  width, not the spacing: ``w_gen = 0.05`` (RFs 0.017 apart, 47 per joint) gives
+  0.39 / 0.38 / 0.33 %, ``w_gen = 0.2`` (64 RFs) 0.40 / 0.37 / 0.33 %, ``w_gen = 0.5``
+  (97 RFs) 0.39 / 0.37 / 0.33 %, so the fewest RFs (the fastest fit) win; ``w_cutoff = 1e-5``
   (LWPPR's 1e-3 makes ``f`` jump by up to 1.5e-4 of the peak velocity where an RF crosses
   the cutoff; 1e-5 brings that to 3e-5, so ``ydd`` integrates back to ``yd`` within
   6e-5 instead of 6e-3, for about 30 % more RF evaluations);
@@ -91,7 +93,7 @@ DEFAULT_B_Z = 6.25
 DEFAULT_AMPLITUDE_THRESHOLD = 0.2
 
 #: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
-DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.2, "w_cutoff": 1e-5}
+DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.05, "w_cutoff": 1e-5}
 
 #: A proportional joint whose new ``|g - y0|`` is below this fraction of its demonstrated
 #: amplitude is treated like an opposite goal (its canonical system would be degenerate).
