@@ -113,7 +113,7 @@ class CanonicalSystem:
     Defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) were chosen by the
     worst reproduction error (RMS / range of motion, worst joint) over the synthetic suite
     (:mod:`dmp_lwppr.synthetic`, seeds 0/1/2) with LWPPR RFs of width ``init_D = 20000``
-    (``python benchmarks/primitive.py --sweep``)::
+    and ``w_gen = 0.2`` (``python benchmarks/primitive.py --sweep``)::
 
         a_s  a_r  b   b_v   s(tau)/s0  1-x(tau)  RFs  worst (seeds 0/1/2)
         5    4    20  3     0.070      0.017     69   0.42 / 0.42 / 0.43 %

@@ -136,5 +136,17 @@ def test_bad_integration_input():
         cs.integrate(np.array([0.0, np.nan]), y0=np.zeros(1), gc=np.ones(1), tau=1.0)
 
 
+def test_stiff_phase_steps_stay_bounded_and_accurate():
+    # a coarse max_step makes a_s (1 + b) h > 1: the phase is integrated exponentially
+    coarse = CanonicalSystem(max_step=0.05)
+    fine = CanonicalSystem()
+    t = np.linspace(0.0, 1.0, 21)
+    a = coarse.integrate(t, y0=np.zeros(1), gc=np.ones(1), tau=1.0)
+    b = fine.integrate(t, y0=np.zeros(1), gc=np.ones(1), tau=1.0)
+    assert np.all((a["s"] > 0) & (a["s"] < 1))
+    assert np.all(np.diff(a["s"], axis=0) <= 0)
+    np.testing.assert_allclose(a["s"], b["s"], atol=0.02)
+
+
 def test_phase_start_formula():
     assert phase_start(4.0) == pytest.approx(0.8)

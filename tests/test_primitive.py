@@ -211,9 +211,11 @@ def test_goal_change_mid_movement_is_continuous(via, frac, scale):
     states[2].step(dt / 2000)
     dy = [np.abs(st_.y - y_before) for st_ in states[1:]]
     dyd = [np.abs(st_.yd - yd_before) for st_ in states[1:]]
+    # (atol: f itself jumps by ~w_cutoff where an RF crosses the cutoff of eq. 8)
     rom = via.range_of_motion
+    peak_yd = np.abs(via.rollout().yd).max(axis=0)
     assert np.all(dy[1] <= dy[0] / 20 + 1e-9 * rom)
-    assert np.all(dyd[1] <= dyd[0] / 20 + 1e-7 * rom / via.tau)
+    assert np.all(dyd[1] <= dyd[0] / 20 + 1e-4 * peak_yd)
     for _ in range(4 * 500):
         states[0].step(dt)
     scale = np.maximum(via.range_of_motion, np.abs(new_goal - via.y0))
@@ -445,6 +447,22 @@ def test_rollout_rejects_bad_goals(fitted):
         prim.rollout(dt=-1.0)
     with pytest.raises(ValueError, match="dt"):
         prim.start().step(float("nan"))
+
+
+def test_learning_targets_reject_another_joint_count(via, suite):
+    t, Y, _ = suite["fast"]
+    with pytest.raises(ValueError, match="Y: has 2 joints, the primitive has 7"):
+        via.learning_targets(t, Y)
+
+
+def test_too_short_demo_gives_a_plain_spring():
+    # 5 samples: no receptive field has seen enough data to be trusted, f = 0
+    t = np.linspace(0.0, 1.0, 5)
+    prim = Primitive.fit(t, t**2)
+    assert prim.forcing_table.nrf.tolist() == [0]
+    tr = prim.rollout(duration=3.0)
+    np.testing.assert_array_equal(tr.states["f"], 0.0)
+    assert abs(tr.y[-1, 0] - prim.goal[0]) < 1e-3
 
 
 def test_goal_dict_changes_only_named_joints(fitted):
