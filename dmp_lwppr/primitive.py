@@ -50,6 +50,10 @@ synthetic suite at the demonstration's own goal and duration, ``benchmarks/primi
   (LWPPR's 1e-3 makes ``f`` jump by up to 1.5e-4 of the peak velocity where an RF crosses
   the cutoff; 1e-5 brings that to 3e-5, so ``ydd`` integrates back to ``yd`` within
   6e-5 instead of 6e-3, for about 30 % more RF evaluations);
+- where the error is: with these defaults the worst joint's RMS error over the first /
+  middle / last tenth of the suite's demonstrations is 0.73 / 0.42 / 0.88 % of its range
+  (both ends are where ``v`` is small and ``s`` compressed); ``init_D = 30000`` lowers
+  that to 0.53 / 0.31 / 0.65 % (0.30 % overall) for 20 % more RFs and fit time;
 - ``amplitude_threshold = 0.2``: a joint whose ``|g - y0|`` is below 20 % of its range
   (an out-and-back joint) would have its whole excursion rescaled by more than five times
   the relative goal change under the proportional policy, so it gets ``fixed``.

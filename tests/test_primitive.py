@@ -54,6 +54,19 @@ def test_reproduces_every_suite_demo_within_one_percent(fitted, suite, name):
     assert err.max() <= 0.01, f"{name}: worst joint RMS/range {err.max():.4f}"
 
 
+def test_beginning_and_end_are_reproduced_too(fitted, suite):
+    # v = 0 at the start and v -> 0 at the end make f = beta v weak there, and s is
+    # compressed near s(0) and near 0: the first and last tenth are the hardest parts
+    for name, (t, Y, _) in suite.items():
+        prim = fitted[name]
+        tr = prim.rollout(dt=prim.tau / 2000)
+        y = make_interp_spline(tr.t, tr.y, k=3)(np.clip(t - t[0], 0, tr.t[-1]))
+        m = t.shape[0]
+        for part in (slice(0, m // 10), slice(m - m // 10, m)):
+            err = np.sqrt(np.mean((y[part] - Y[part]) ** 2, axis=0)) / np.ptp(Y, axis=0)
+            assert err.max() <= 0.015, f"{name} {part}: {err.max():.4f}"
+
+
 def test_default_policies_follow_the_amplitude(fitted, suite):
     prim = fitted["out_and_back"]
     # the 4 out-and-back joints end where they start: fixed amplitude, the others scale
