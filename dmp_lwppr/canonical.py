@@ -196,8 +196,10 @@ class CanonicalSystem:
         Returns
         -------
         dict
-            ``s, r, v, x`` each of shape (N, J), RK4 with substeps of at most
-            ``max_step * tau``.
+            ``s, r, v, x`` each of shape (N, J): classical RK4 with substeps of at most
+            ``max_step * tau``, the scheme of the rollouts (``s`` is integrated
+            exponentially in the rare steps where its equation is stiff, see
+            :func:`dmp_lwppr._primitive_kernels._canon_stages`).
         """
         t = as_float_array("t", t, ndim=1, min_rows=1)
         if t.shape[0] > 1 and np.any(np.diff(t) <= 0):
