@@ -31,6 +31,7 @@ _EXPORTS: dict[str, str] = {
     "Primitive": ".primitive",
     "PrimitiveState": ".primitive",
     "Demonstration": ".recording",
+    "LearnedInverseKinematics": ".inverse_kinematics",
 }
 
 __all__ = ["__version__", *_EXPORTS]
@@ -38,6 +39,7 @@ __all__ = ["__version__", *_EXPORTS]
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from ._h5 import FileFormatError
     from .canonical import CanonicalSystem
+    from .inverse_kinematics import LearnedInverseKinematics
     from .primitive import Primitive, PrimitiveState
     from .recording import Demonstration
     from .regressor import LWPPR
