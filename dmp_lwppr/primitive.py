@@ -264,6 +264,20 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
     return p
 
 
+def _joint_scales(v: np.ndarray, f: np.ndarray) -> dict[str, float]:
+    """LWPPR normalisation of one joint: ``norm_u`` = max |v|, ``norm_out`` = max |f_target|.
+
+    The regressor works in normalised units (LWPR's ``norm_in`` / ``norm_out``), and its
+    ridge prior ``init_S2`` is in those units. Without per-joint scales, a joint whose ``v``
+    is small (a small amplitude ``A``: ``v`` is proportional to it) has ``sum w v^2`` below
+    the prior and its slopes shrink towards 0: on the shipped forehand this made
+    ``r_ankle_flex`` (A = -0.011 rad) miss its demonstration by 34% of its range. Scales of
+    0 (a joint that does not move) fall back to 1. User-given values win.
+    """
+    su, sf = float(np.max(np.abs(v))), float(np.max(np.abs(f)))
+    return {"norm_u": su if su > 0 else 1.0, "norm_out": sf if sf > 0 else 1.0}
+
+
 def _canonical(p: Mapping[str, Any]) -> CanonicalSystem:
     return CanonicalSystem(a_s=p["a_s"], a_r=p["a_r"], b=p["b"], b_v=p["b_v"], a_v=p["a_v"],
                            max_step=p["max_step"])  # fmt: skip
@@ -481,8 +495,9 @@ class Primitive:
         lwppr = _regressor_class()
         regressors = []
         for j in range(Y.shape[1]):
-            reg = lwppr(**p["regressor"])
-            reg.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+            v, f = tg["v"][:, j : j + 1], tg["f_target"][:, j]
+            reg = lwppr(**{**_joint_scales(v, f), **p["regressor"]})
+            reg.fit(tg["s"][:, j : j + 1], f, U=v)
             regressors.append(reg)
         return cls(
             joint_names=names, y0=tg["_y0"], goal=tg["_g"], canonical_goal=tg["_gc"],
@@ -793,6 +808,35 @@ class PrimitiveState:
         self.goal = g
         self.switched = switched
         self._lanes = (g, gc, inv_a2)
+        _k.outputs(self._st, self.tau, self._lanes, p._c, p._rf, self._out)
+
+    def perturb(self, *, y: Any = None, yd: Any = None) -> None:
+        """Overwrite the current position and/or velocity: a perturbation from outside.
+
+        A collision, a hand holding the arm, or a robot whose measured state lags its plan
+        moves the movement system's state away from where it was going. The canonical
+        system (``s, r, v, x``) is untouched, so the phase runs on; the transformation
+        system of eq. (9) pulls ``y`` back, and it still converges to ``g``.
+
+        Parameters
+        ----------
+        y : array_like, shape (J,), or dict of str to float, optional
+            New positions (rad or m); a dict sets only the named joints.
+        yd : array_like, shape (J,), or dict of str to float, optional
+            New velocities (per s), set through ``z``: from ``tau y' = a_y (f + z)``,
+            ``z = tau yd / a_y - f``.
+
+        Raises
+        ------
+        ValueError
+            For a wrong shape, a non-finite value or an unknown joint name.
+        """
+        p = self.primitive
+        if y is not None:
+            self._st[_k.Y] = p._vector("y", y, self._st[_k.Y].copy())
+        if yd is not None:
+            new_yd = p._vector("yd", yd, self._out[0].copy())
+            self._st[_k.Z] = self.tau * new_yd / p.params["a_y"] - self._out[2]
         _k.outputs(self._st, self.tau, self._lanes, p._c, p._rf, self._out)
 
     def step(self, dt: float) -> np.ndarray:

@@ -54,6 +54,30 @@ def test_reproduces_every_suite_demo_within_one_percent(fitted, suite, name):
     assert err.max() <= 0.01, f"{name}: worst joint RMS/range {err.max():.4f}"
 
 
+def test_reproduction_does_not_depend_on_the_joint_scale(suite):
+    # The system is linear in y - y0, so a demonstration scaled by 1e-3 must be reproduced
+    # with the same relative error. A regressor prior in absolute units breaks this: small
+    # joints (an ankle moving 0.04 rad) were reproduced 34% off before per-joint scales.
+    t, Y, names = suite["via_points"]
+    y0 = Y[0]
+    big = _rms_over_range(Primitive.fit(t, Y, names), t, Y)
+    Ys = y0 + 1e-3 * (Y - y0)
+    small = _rms_over_range(Primitive.fit(t, Ys, names), t, Ys)
+    np.testing.assert_allclose(small, big, rtol=1e-4)
+
+
+def test_reproduces_the_shipped_forehand_within_one_percent():
+    from dmp_lwppr import Demonstration
+    from dmp_lwppr.showcase import demo_path
+
+    demo = Demonstration.load(demo_path())
+    moving = np.ptp(demo.positions, axis=0) > 1e-6
+    prim = Primitive.fit(demo.t, demo.positions[:, moving],
+                         [n for n, m in zip(demo.joint_names, moving, strict=True) if m])  # fmt: skip
+    err = _rms_over_range(prim, demo.t, demo.positions[:, moving])
+    assert err.max() <= 0.01, f"worst joint RMS/range {err.max():.4f}"
+
+
 def test_beginning_and_end_are_reproduced_too(fitted, suite):
     # v = 0 at the start and v -> 0 at the end make f = beta v weak there, and s is
     # compressed near s(0) and near 0: the first and last tenth are the hardest parts
@@ -249,6 +273,24 @@ def test_goal_change_that_shrinks_the_amplitude_stays_stable(via, shrink):
         assert np.all(np.isfinite(state.y)) and np.all(np.isfinite(state.yd))
         assert np.all((state.states["s"] >= 0) & (state.states["s"] <= 1))
     np.testing.assert_allclose(state.y, goal, atol=2e-3 * via.range_of_motion.max())
+
+
+def test_perturbation_sets_the_state_and_is_recovered_from(via):
+    state = via.start()
+    for _ in range(100):
+        state.step(via.tau / 500)
+    y, yd = state.y + 0.1, state.yd - 0.5
+    state.perturb(y=y, yd=yd)
+    np.testing.assert_allclose(state.y, y, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(state.yd, yd, rtol=0, atol=1e-9)
+    first = via.joint_names[0]
+    state.perturb(y={first: 0.5})
+    assert state.y[0] == 0.5 and np.allclose(state.y[1:], y[1:])
+    while state.t < 3 * via.tau:
+        state.step(via.tau / 200)
+    np.testing.assert_allclose(state.y, via.goal, atol=1e-3 * np.abs(via.amplitude).max())
+    with pytest.raises(ValueError, match="nope"):
+        state.perturb(y={"nope": 1.0})
 
 
 def test_set_goal_accepts_a_partial_dict(via):
