@@ -386,7 +386,10 @@ def test_learning_targets_follow_the_formulation(via, suite):
     v = via.amplitude * lam**2 * ph[:, None] * np.exp(-lam * ph[:, None])
     np.testing.assert_allclose(tg["v"], v, atol=1e-7 * np.abs(v).max())
     # the regressors were fitted on exactly these data
-    refit = type(via.regressors[j])(**p["regressor"])
+    params = via.regressors[j].get_params()
+    assert params["norm_u"] == np.abs(tg["v"][:, j]).max()
+    assert params["norm_out"] == np.abs(tg["f_target"][:, j]).max()
+    refit = type(via.regressors[j])(**params)
     refit.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
     q = np.linspace(0.05, 0.9, 7)[:, None]
     np.testing.assert_array_equal(refit.predict(q, U=q), via.regressors[j].predict(q, U=q))
