@@ -31,13 +31,39 @@ import numpy as np  # noqa: E402
 
 from dmp_lwppr.regressor import LWPPR  # noqa: E402
 
-#: LWPR's cross example settings as the starting point (init_D 50 I, init_alpha 250,
-#: w_gen 0.2, meta learning), tuned on seed 0 only.
+#: Started from LWPR's cross example (init_D 50 I, init_alpha 250, w_gen 0.2, meta
+#: learning, meta_rate 250) and tuned on seed 0 of the 2D protocol only (grid over init_D,
+#: w_gen, init_alpha, penalty, meta): smaller initial RFs (init_D 100), much faster
+#: metric learning (init_alpha 1e4 with meta) and a smaller penalty; ARD on the slopes.
 SETTINGS_2D = dict(
-    init_D=50.0, init_alpha=250.0, w_gen=0.2, meta=True, meta_rate=250.0, penalty=1e-6
+    init_D=100.0,
+    init_alpha=1e4,
+    w_gen=0.2,
+    meta=True,
+    meta_rate=250.0,
+    penalty=1e-8,
+    ard=True,
 )
-SETTINGS_20D = dict(SETTINGS_2D)
-SETTINGS_BATCH = dict(init_D=50.0, w_gen=0.2)
+#: 20D (tuned on seed 0 of the 20D protocol): init_D 100 would allocate an RF for nearly
+#: every sample (the 18 irrelevant inputs lower every activation), so LWPR's init_D 50
+#: with w_gen 0.1; ARD keeps the 20-input local models from fitting the noise, and a
+#: constant forgetting factor 0.995 (instead of annealing to 0.99999) keeps the metric
+#: learning alive and stops ARD from growing over-confident on data repeated for 25
+#: epochs (nMSE 0.071 with the default lambda schedule, 0.051 with 0.995).
+SETTINGS_20D = dict(
+    init_D=50.0,
+    init_alpha=2000.0,
+    w_gen=0.1,
+    meta=True,
+    meta_rate=250.0,
+    penalty=1e-6,
+    ard=True,
+    init_lambda=0.995,
+    final_lambda=0.995,
+)
+#: Batch fit keeps the metric at init_D: isotropic RFs of the size the streaming model
+#: ends up with on average.
+SETTINGS_BATCH = dict(init_D=150.0, w_gen=0.4)
 
 
 def cross(X: np.ndarray) -> np.ndarray:

@@ -100,6 +100,23 @@ def activation(x, c, M, diag):
 
 
 @_jit
+def all_finite(X, U, Yt):
+    """Whether every value of X (n, d_x), U (n, d_u) and Yt (n_out, n) is finite."""
+    for i in range(X.shape[0]):
+        for j in range(X.shape[1]):
+            if not np.isfinite(X[i, j]):
+                return False
+        for j in range(U.shape[1]):
+            if not np.isfinite(U[i, j]):
+                return False
+    for o in range(Yt.shape[0]):
+        for i in range(Yt.shape[1]):
+            if not np.isfinite(Yt[o, i]):
+                return False
+    return True
+
+
+@_jit
 def _qcut(wcut):
     """``w > wcut`` is ``q < -2 log(wcut)`` for ``w = exp(-q / 2)``."""
     return -2.0 * math.log(wcut) if wcut > 0.0 else np.inf
@@ -238,13 +255,15 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
                 D[j, i] = sd
     for r in range(dx):
         # a_r = (M dx)_r and sum_j M_rj^2
-        ar = 0.0
-        sumM2 = 0.0
-        for j in range(r, dx):
-            if diag and j != r:
-                continue
-            ar += M[r, j] * (x[j] - C[k, 0, j])
-            sumM2 += M[r, j] * M[r, j]
+        if diag:
+            ar = M[r, r] * (x[r] - C[k, 0, r])
+            sumM2 = M[r, r] * M[r, r]
+        else:
+            ar = 0.0
+            sumM2 = 0.0
+            for j in range(r, dx):
+                ar += M[r, j] * (x[j] - C[k, 0, j])
+                sumM2 += M[r, j] * M[r, j]
         hi = r + 1 if diag else dx
         for col in range(r, hi):
             dxc = x[col] - C[k, 0, col]
@@ -294,7 +313,7 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
 
 
 @_jit
-def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
+def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     """Incremental PPLS update of RF ``k`` by one weighted sample (paper 2.1, 2.3).
 
     Discounted weighted moments with the RF's forgetting factor (exact for the
@@ -307,8 +326,8 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
     lam = S[k, S_LAM]
     Wold = S[k, S_W]
     Wn = lam * Wold + w
-    ut = np.empty(du)
-    d0 = np.empty(du)
+    ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
+    d0 = ws[1]
     if intercept:
         # centred moments: C <- lam C + w (lam W / W') d0 d0^T with d0 = u - old mean
         f = w * lam * Wold / Wn
@@ -335,7 +354,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
     S[k, S_W] = Wn
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
-    _e_sums(k, V, S, CC, P, du)
+    _e_sums(k, V, S, CC, P, du, ws[2])
     _m_step(k, V, S, P, du)
     S[k, S_NDATA] = lam * S[k, S_NDATA] + 1.0
     S[k, S_NSEEN] += 1.0
@@ -376,7 +395,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric):
 
 
 @_jit
-def _e_sums(k, V, S, CC, P, du):
+def _e_sums(k, V, S, CC, P, du, Cb):
     """Weighted sums of the E-step terms of eq. (5) over an RF's data, from its moments.
 
     Moments: ``W = S_W``, ``C = CC[k]``, ``b = V_B``, ``syy = S_SYY``; parameters
@@ -391,7 +410,6 @@ def _e_sums(k, V, S, CC, P, du):
     Ssum = S[k, S_PSIY] + sp
     bb = 0.0
     bCb = 0.0
-    Cb = np.empty(du)
     for m in range(du):
         s = 0.0
         for j in range(du):
@@ -471,6 +489,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
     """
     n = X.shape[0]
     cap = C.shape[0]
+    ws = np.empty((3, U.shape[1]))
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
     for i in range(start, n):
@@ -491,7 +510,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
                 wmax = w
                 kmax = k
             if w > wcut:
-                update_rf(k, x, u, y, w, C, MM, V, S, CC, P, True)
+                update_rf(k, x, u, y, w, C, MM, V, S, CC, P, True, ws)
             if w > w1:
                 w2 = w1
                 k2 = k1
@@ -521,7 +540,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
                 _copy_rf(kill, K, C, MM, V, S, CC)
         elif wmax <= P[P_W_GEN]:
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax)
-            update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False)
+            update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws)
             K += 1
     return n, K
 
@@ -698,6 +717,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
     largest number of iterations used.
     """
     du = Cuu.shape[1]
+    Cb = np.empty(du)
     intercept = P[P_INTERCEPT] > 0.5
     it_max = 0
     for k in range(K):
@@ -721,13 +741,13 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
         S[k, S_SYY] = syy if syy > 0.0 else 0.0
         it = 0
         while True:
-            _e_sums(k, V, S, CC, P, du)
+            _e_sums(k, V, S, CC, P, du, Cb)
             if it >= max_iter:
                 break
             d = _m_step(k, V, S, P, du)
             it += 1
             if d <= tol:
-                _e_sums(k, V, S, CC, P, du)
+                _e_sums(k, V, S, CC, P, du, Cb)
                 break
         if it > it_max:
             it_max = it

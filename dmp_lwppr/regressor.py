@@ -259,6 +259,14 @@ class _RFSet:
             setattr(self, name, b)
 
 
+def _raise_if_nonfinite(X: np.ndarray, y: np.ndarray, U: np.ndarray | None) -> None:
+    """Raise a ``ValueError`` naming the first non-finite value of X, y or U."""
+    for name, a in (("X", X), ("y", y), ("U", U)):
+        if a is not None and not np.isfinite(a).all():
+            bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
+            raise ValueError(f"{name}: non-finite value {a[bad]!r} at index {bad}")
+
+
 def _check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:
     v = float(value)
     if not np.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
@@ -531,7 +539,7 @@ class LWPPR:
     def _check_xy(
         self, X: Any, y: Any, U: Any, *, first: bool
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Validate and normalise (X, U, y); returns contiguous X (n,dx), U (n,du), Y^T."""
+        """Validate the shapes of (X, y, U) (finiteness is checked after scaling)."""
         X = np.asarray(X, dtype=np.float64)
         if X.ndim != 2 or X.shape[0] < 1 or X.shape[1] < 1:
             raise ValueError(f"X: expected shape (n_samples, n_features), got shape {X.shape}")
@@ -557,11 +565,17 @@ class LWPPR:
                     f"y: has {nout} output(s), the model was trained with {self.n_outputs_}"
                 )
             self._check_u(U, X)
-        for name, a in (("X", X), ("y", y), ("U", U)):
-            if a is not None and not np.isfinite(a).all():
-                bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
-                raise ValueError(f"{name}: non-finite value {a[bad]!r} at index {bad}")
         return X, y, U
+
+    @staticmethod
+    def _check_finite(
+        Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray, X: np.ndarray, y: Any, U: Any
+    ) -> None:
+        """One cheap pass over the scaled arrays; the message is built only on failure."""
+        if kr.all_finite(Xn, Un, Yt):
+            return
+        _raise_if_nonfinite(X, y, U)
+        raise ValueError("X: values overflow after scaling by norm_in/norm_u/norm_out")
 
     def _check_u(self, U: np.ndarray | None, X: np.ndarray) -> None:
         if self.split_ and U is None:
@@ -614,12 +628,14 @@ class LWPPR:
             ``self``.
         """
         X, y, U = self._check_xy(X, y, U, first=True)
+        _raise_if_nonfinite(X, y, U)
         n, dx = X.shape
         du = dx if U is None else U.shape[1]
         n_out = 1 if y.ndim == 1 else y.shape[1]
         self._init_model(dx, du, n_out, U is not None)
         self._y1d = y.ndim == 1
         Xn, Un, Yt = self._scaled(X, U, y)
+        self._check_finite(Xn, Un, Yt, X, y, U)
         P, M0 = self._P, self._M0
         for o, rs in enumerate(self._sets):
             Y = Yt[o]
@@ -679,11 +695,13 @@ class LWPPR:
         first = not hasattr(self, "_sets")
         X, y, U = self._check_xy(X, y, U, first=first)
         if first:
+            _raise_if_nonfinite(X, y, U)  # before any state exists
             dx = X.shape[1]
             du = dx if U is None else U.shape[1]
             self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None)
             self._y1d = y.ndim == 1
         Xn, Un, Yt = self._scaled(X, U, y)
+        self._check_finite(Xn, Un, Yt, X, y, U)
         P, M0 = self._P, self._M0
         n = Xn.shape[0]
         for o, rs in enumerate(self._sets):

@@ -101,6 +101,25 @@ def test_no_rf_active_gives_zero_and_infinite_std():
     assert mu[0] == 0.0 and np.isinf(sd[0])
 
 
+def test_ard_shrinks_irrelevant_slopes_and_generalises_better():
+    rng = np.random.default_rng(10)
+    n = 60
+    X = np.c_[rng.uniform(-0.1, 0.1, (n, 2)), rng.normal(0, 0.05, (n, 18))]
+    y = 2 * X[:, 0] - X[:, 1] + 0.1 * rng.standard_normal(n)
+    Xq = np.c_[rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.05, (500, 18))]
+    yq = 2 * Xq[:, 0] - Xq[:, 1]
+    kw = dict(init_D=1e-6, w_gen=0.1)
+    plain = LWPPR(**kw).fit(X, y)
+    ard = LWPPR(ard=True, **kw).fit(X, y)
+    mse_plain = np.mean((plain.predict(Xq) - yq) ** 2)
+    mse_ard = np.mean((ard.predict(Xq) - yq) ** 2)
+    assert mse_ard < 0.6 * mse_plain
+    b_plain = plain.local_models().beta[0]
+    b_ard = ard.local_models().beta[0]
+    assert np.sum(np.abs(b_ard[2:])) < 0.5 * np.sum(np.abs(b_plain[2:]))
+    assert np.abs(b_ard[0] - 2.0) < 0.5
+
+
 # ---------------------------------------------------------------------- split mode
 def test_split_mode_no_intercept_f_vanishes_with_v_and_recovers_beta():
     t = np.linspace(0.0, 1.0, 1000)
