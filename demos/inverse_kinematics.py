@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
+from dmp_lwppr.inverse_dynamics import Figure8Task
 from dmp_lwppr.inverse_kinematics import (
     Figure3Result,
-    Figure8,
     TrackingRun,
     figure3_experiment,
     humanoid_right_arm,
@@ -49,12 +49,12 @@ def _trace(rec: rr.RecordingStream, case: str, run: TrackingRun, color) -> None:
                      columns=rr.Scalars.columns(scalars=run.error))  # fmt: skip
 
 
-def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8,
+def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Task,
                        summary_text: str) -> Path:  # fmt: skip
     """Write the Figure 3 recording (desired figure-8, traces, errors) to ``path``."""
     rec = rr.RecordingStream("dmp_lwppr_inverse_kinematics")
     rec.save(str(path))
-    x_des, _ = path8(np.linspace(0.0, path8.period, 400))
+    x_des = path8.evaluate(np.linspace(0.0, path8.period, 400))[0]
     rec.log("world/figure8/desired",
             rr.LineStrips3D([x_des], colors=[COLORS["desired"]], radii=0.003),
             static=True)  # fmt: skip

@@ -53,19 +53,19 @@ perfect model), the closed loop :func:`track`, and the Figure 3 protocol
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
 from ._validation import as_float_array
+from .inverse_dynamics import Figure8Task
 
 __all__ = [
     "ArmKinematics",
     "Exploration",
     "Figure3Result",
-    "Figure8",
     "InverseModel",
     "JacobianPseudoInverse",
     "LearnedInverseKinematics",
@@ -85,85 +85,6 @@ __all__ = [
 # --------------------------------------------------------------------------------------
 # Pure functions
 # --------------------------------------------------------------------------------------
-
-
-def _unit(name: str, v: Any) -> np.ndarray:
-    a = as_float_array(name, v, ndim=1)
-    if a.shape != (3,):
-        raise ValueError(f"{name}: expected shape (3,), got {a.shape}")
-    n = float(np.linalg.norm(a))
-    if n < 1e-12:
-        raise ValueError(f"{name}: must be a non-zero vector, got {a.tolist()}")
-    return a / n
-
-
-@dataclass(frozen=True)
-class Figure8:
-    """A planar figure-8 (a 1:2 Lissajous curve), the test pattern of Figures 2 and 3.
-
-    ``x(t) = c + (h/2) sin(w t) e_v + (w_8/2) sin(2 w t) e_h`` with ``w = 2 pi / period``:
-    an upright "8" of height ``h`` (along ``vertical``) and width ``w_8`` (along
-    ``horizontal``), crossing itself at ``c`` at ``t = 0`` and ``t = period / 2``.
-
-    Parameters
-    ----------
-    center : array_like, shape (3,)
-        Crossing point, m.
-    width, height : float
-        Extents along ``horizontal`` and ``vertical``, m (> 0).
-    period : float
-        Duration of one full "8", s (> 0).
-    horizontal, vertical : array_like, shape (3,)
-        Directions spanning the plane (normalised; ``vertical`` is orthogonalised
-        against ``horizontal``).
-    """
-
-    center: np.ndarray
-    width: float = 0.2
-    height: float = 0.3
-    period: float = 4.0
-    horizontal: np.ndarray = field(default_factory=lambda: np.array([0.0, 1.0, 0.0]))
-    vertical: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
-
-    def __post_init__(self) -> None:
-        c = as_float_array("center", self.center, ndim=1)
-        if c.shape != (3,):
-            raise ValueError(f"center: expected shape (3,), got {c.shape}")
-        for name in ("width", "height", "period"):
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: must be a positive number, got {v!r}")
-            object.__setattr__(self, name, v)
-        h = _unit("horizontal", self.horizontal)
-        v = _unit("vertical", self.vertical)
-        v = v - (v @ h) * h
-        if np.linalg.norm(v) < 1e-9:
-            raise ValueError("vertical: must not be parallel to horizontal")
-        object.__setattr__(self, "center", c)
-        object.__setattr__(self, "horizontal", h)
-        object.__setattr__(self, "vertical", v / np.linalg.norm(v))
-
-    def __call__(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
-        """Desired position and velocity.
-
-        Parameters
-        ----------
-        t : float or array_like, shape (M,)
-            Time, s.
-
-        Returns
-        -------
-        x, xd : ndarray, shape (3,) or (M, 3)
-            Position (m) and velocity (m/s).
-        """
-        tt = np.asarray(t, dtype=float)
-        w = 2.0 * np.pi / self.period
-        a_v, a_h = 0.5 * self.height, 0.5 * self.width
-        sv, cv = np.sin(w * tt)[..., None], np.cos(w * tt)[..., None]
-        sh, ch = np.sin(2 * w * tt)[..., None], np.cos(2 * w * tt)[..., None]
-        x = self.center + a_v * sv * self.vertical + a_h * sh * self.horizontal
-        xd = a_v * w * cv * self.vertical + a_h * 2 * w * ch * self.horizontal
-        return x, xd
 
 
 def rmrc_command(
@@ -459,28 +380,17 @@ class ArmKinematics:
         return np.clip(theta, self.lower, self.upper)
 
 
-#: The humanoid's right arm (``data/humanoid.xml``), shoulder to wrist: 7 DoF, redundant
-#: for the 3-D hand position.
-RIGHT_ARM_JOINTS = (
-    "r_shoulder_flex",
-    "r_shoulder_abd",
-    "r_shoulder_rot",
-    "r_elbow",
-    "r_forearm_rot",
-    "r_wrist_flex",
-    "r_wrist_dev",
-)
 #: End effector: the grip site in the right palm (``r_hand`` body, 0.085 m below the wrist
 #: joints), so that all seven joints move it.
 HAND_SITE = "r_grip"
-#: Posture at the start of every figure-8 (deg, order of :data:`RIGHT_ARM_JOINTS`): upper
+#: Posture at the start of every figure-8 (deg, order of ``sim.ARM_JOINTS``): upper
 #: arm forward and slightly out, elbow bent; the hand is in front of the right shoulder.
 START_POSTURE_DEG = (45.0, 15.0, 10.0, 80.0, 0.0, 0.0, 0.0)
 
 
 def humanoid_right_arm(
     *, width: float = 0.2, height: float = 0.3, period: float = 5.0
-) -> tuple[ArmKinematics, np.ndarray, Figure8]:
+) -> tuple[ArmKinematics, np.ndarray, Figure8Task]:
     """The humanoid's right arm, its start posture and a figure-8 in front of the body.
 
     The figure-8 lies in the frontal (y-z) plane of the body (which faces +x) and crosses
@@ -496,22 +406,25 @@ def humanoid_right_arm(
     Returns
     -------
     kinematics : ArmKinematics
-        Joints :data:`RIGHT_ARM_JOINTS`, end effector site :data:`HAND_SITE`.
+        Joints ``sim.ARM_JOINTS`` (shoulder flexion, abduction, rotation, elbow, forearm
+        rotation, wrist flexion, deviation: 7 DoF, redundant for the 3-D hand position),
+        end effector site :data:`HAND_SITE`.
     theta0 : ndarray, shape (7,)
         Start posture, rad.
-    path : Figure8
+    path : Figure8Task
+        No drift, ``frequency = 1 / period``.
     """
-    from .sim import load_humanoid
+    from .sim import ARM_JOINTS, load_humanoid
 
-    kin = ArmKinematics(load_humanoid(), RIGHT_ARM_JOINTS, site=HAND_SITE)
+    kin = ArmKinematics(load_humanoid(), ARM_JOINTS, site=HAND_SITE)
     theta0 = np.radians(START_POSTURE_DEG)
-    path = Figure8(
-        center=kin.position(theta0),
+    path = Figure8Task(
+        center=tuple(kin.position(theta0)),
         width=width,
         height=height,
-        period=period,
-        horizontal=[0.0, 1.0, 0.0],
-        vertical=[0.0, 0.0, 1.0],
+        frequency=1.0 / period,
+        horizontal=(0.0, 1.0, 0.0),
+        vertical=(0.0, 0.0, 1.0),
     )
     return kin, theta0, path
 
@@ -934,7 +847,7 @@ def _concatenate(runs: Sequence[TrackingRun]) -> TrackingRun:
 def track(
     kinematics: ArmKinematics,
     model: InverseModel,
-    path: Callable[[Any], tuple[np.ndarray, np.ndarray]],
+    path: Figure8Task,
     *,
     theta0: Any,
     duration: float,
@@ -959,8 +872,9 @@ def track(
     ----------
     kinematics : ArmKinematics
     model : InverseModel
-    path : callable
-        ``t -> (x_des (3,), xd_des (3,))``, e.g. a :class:`Figure8`.
+    path : Figure8Task
+        Or any object whose ``evaluate(t)`` gives the desired positions (M, 3) m and
+        velocities (M, 3) m/s (and more, ignored) at times ``t`` (M,).
     theta0 : array_like, shape (J,)
         Initial posture, rad.
     duration : float
@@ -993,7 +907,7 @@ def track(
         raise ValueError(f"update_every: must be >= 1, got {update_every!r}")
     n = int(round(duration / dt))
     t = t0 + dt * np.arange(n + 1)
-    x_des, xd_des = path(t)
+    x_des, xd_des = path.evaluate(t)[:2]
     expl = exploration.signal(t, J) if exploration is not None else None
     theta = np.empty((n + 1, J))
     x = np.empty((n + 1, 3))
@@ -1106,7 +1020,7 @@ class Figure3Result:
 
 def figure3_experiment(
     kinematics: ArmKinematics,
-    path: Figure8,
+    path: Figure8Task,
     *,
     theta0: Any,
     random_minutes: float = 10.0,
@@ -1135,7 +1049,7 @@ def figure3_experiment(
     Parameters
     ----------
     kinematics : ArmKinematics
-    path : Figure8
+    path : Figure8Task
     theta0 : array_like, shape (J,)
         Start posture of (a), (b)'s learning and (c) (the hand is then at ``path(0)`` if
         ``path.center`` was taken from it), rad.
@@ -1263,7 +1177,7 @@ def figure3_experiment(
 
 def posture_experiment(
     kinematics: ArmKinematics,
-    path: Figure8,
+    path: Figure8Task,
     *,
     theta0: Any,
     posture: Any = None,

@@ -6,10 +6,10 @@ import mujoco
 import numpy as np
 import pytest
 
+from dmp_lwppr.inverse_dynamics import Figure8Task
 from dmp_lwppr.inverse_kinematics import (
     ArmKinematics,
     Exploration,
-    Figure8,
     JacobianPseudoInverse,
     LearnedInverseKinematics,
     humanoid_right_arm,
@@ -55,14 +55,9 @@ def arm() -> ArmKinematics:
     return ArmKinematics(mujoco.MjModel.from_xml_string(ARM_XML), JOINTS, site="tip")
 
 
-def small_figure8(arm: ArmKinematics, period: float = 4.0) -> Figure8:
-    return Figure8(
-        center=arm.position(THETA0),
-        width=0.08,
-        height=0.12,
-        period=period,
-        horizontal=[0, 1, 0],
-        vertical=[0, 0, 1],
+def small_figure8(arm: ArmKinematics, period: float = 4.0) -> Figure8Task:
+    return Figure8Task(
+        center=tuple(arm.position(THETA0)), width=0.08, height=0.12, frequency=1.0 / period
     )
 
 
@@ -72,40 +67,26 @@ def small_figure8(arm: ArmKinematics, period: float = 4.0) -> Figure8:
 
 
 def test_figure8_geometry():
-    c = np.array([0.4, -0.2, 1.3])
-    h = np.array([0.0, 1.0, 0.0])
-    v = np.array([0.0, 0.5, 1.0])  # not orthogonal: must be orthogonalised
-    f8 = Figure8(center=c, width=0.2, height=0.3, period=5.0, horizontal=h, vertical=v)
-    t = np.linspace(0.0, 5.0, 20001)
-    x, xd = f8(t)
-    assert x.shape == (t.size, 3) and xd.shape == (t.size, 3)
-    # crosses itself at the centre at t = 0 and T/2, closed after one period
-    np.testing.assert_allclose(f8(0.0)[0], c, atol=1e-15)
-    np.testing.assert_allclose(f8(2.5)[0], c, atol=1e-12)
+    # the test pattern as this module uses it (Figure8Task is shared with inverse_dynamics)
+    kin, th0, path = humanoid_right_arm()
+    c = kin.position(th0)
+    t = np.linspace(0.0, path.period, 20001)
+    x, xd, _ = path.evaluate(t)
+    assert path.period == pytest.approx(5.0)
+    # crosses itself at the hand's start position at t = 0 and T/2, closed after a period
+    np.testing.assert_allclose(x[0], c, atol=1e-12)
+    np.testing.assert_allclose(x[10000], c, atol=1e-12)
     np.testing.assert_allclose(x[-1], x[0], atol=1e-12)
-    # planar: no component along the normal of (horizontal, vertical)
-    e_v = np.array([0.0, 0.0, 1.0])
-    normal = np.cross(h, e_v)
-    np.testing.assert_allclose((x - c) @ normal, 0.0, atol=1e-12)
-    # extents: width along horizontal, height along the orthogonalised vertical
-    ph, pv = (x - c) @ h, (x - c) @ e_v
-    assert ph.max() - ph.min() == pytest.approx(0.2, rel=1e-6)
-    assert pv.max() - pv.min() == pytest.approx(0.3, rel=1e-6)
-    # an "8": at the top and bottom of the vertical sweep the horizontal offset is zero
-    top = np.argmax(pv)
-    assert abs(ph[top]) < 1e-6
+    # in the frontal plane (y-z) of the body, which faces +x: x stays constant
+    np.testing.assert_allclose(x[:, 0], c[0], atol=1e-12)
+    assert np.ptp(x[:, 1]) == pytest.approx(0.2, rel=1e-6)  # width, sideways
+    assert np.ptp(x[:, 2]) == pytest.approx(0.3, rel=1e-6)  # height
+    # an upright "8": at the top and the bottom it is back at the centre line
+    for i in (np.argmax(x[:, 2]), np.argmin(x[:, 2])):
+        assert abs(x[i, 1] - c[1]) < 1e-6
     # velocity is the derivative of position
     dt = t[1] - t[0]
     np.testing.assert_allclose(np.gradient(x, dt, axis=0)[1:-1], xd[1:-1], atol=1e-6)
-
-
-def test_figure8_rejects_bad_arguments():
-    with pytest.raises(ValueError, match="width"):
-        Figure8(center=[0, 0, 0], width=-1.0)
-    with pytest.raises(ValueError, match="vertical"):
-        Figure8(center=[0, 0, 0], horizontal=[0, 1, 0], vertical=[0, 2, 0])
-    with pytest.raises(ValueError, match="center"):
-        Figure8(center=[0, 0])
 
 
 # ---------------------------------------------------------------------------------------
@@ -116,6 +97,25 @@ def test_figure8_rejects_bad_arguments():
 def test_rmrc_command_closed_form():
     u = rmrc_command([1.0, 2.0, 3.0], [0.1, 0.0, -0.1], [1.0, 1.0, 4.0], gain=5.0)
     np.testing.assert_allclose(u, [0.1, 5.0, -5.1])
+
+
+def test_rmrc_command_saturates_the_error():
+    u = rmrc_command([0.3, 0.4, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0], gain=10.0,
+                     max_error=0.05)  # fmt: skip
+    np.testing.assert_allclose(u, [0.3, 0.4, 1.0])  # |e| = 0.5 m scaled to 0.05 m
+    small = rmrc_command([0.01, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], gain=10.0,
+                         max_error=0.05)  # fmt: skip
+    np.testing.assert_allclose(small, [0.1, 0.0, 0.0])
+
+
+def test_exploration_signal():
+    t = np.arange(0.0, 60.0, 0.01)
+    e = Exploration(speed=0.3, seed=4).signal(t, 3)
+    np.testing.assert_allclose(np.abs(e).max(axis=0), 0.3)
+    assert np.all(np.std(e, axis=0) > 0.05)
+    d = Exploration(speed=0.3, decay=10.0, floor=0.1, seed=4).signal(t, 3)
+    np.testing.assert_allclose(d[:100], e[:100] * np.exp(-t[:100, None] / 10.0))
+    np.testing.assert_allclose(d[-100:], 0.1 * e[-100:])
 
 
 def test_sinusoidal_motion_bounded_and_differentiated():
@@ -199,8 +199,8 @@ def test_tracking_with_true_jacobian_is_accurate(arm):
 def test_humanoid_right_arm_setup():
     kin, th0, path = humanoid_right_arm()
     assert kin.n_joints == 7 and kin.end_effector == "r_grip"
-    np.testing.assert_allclose(path(0.0)[0], kin.position(th0))
-    assert path.center[0] > 0.3  # in front of the body (it faces +x)
+    np.testing.assert_allclose(path.evaluate(0.0)[0][0], kin.position(th0))
+    assert kin.position(th0)[0] > 0.3  # in front of the body (it faces +x)
     s = np.linalg.svd(kin.jacobian(th0), compute_uv=False)
     assert s.min() > 0.1  # far from a singularity
     assert np.all(th0 > kin.lower) and np.all(th0 < kin.upper)
