@@ -7,33 +7,53 @@ D'Souza, Vijayakumar & Schaal (2001), "Learning inverse kinematics":
   on ``theta``, with intercept); its local slopes are local Jacobians.
 - A second LWPPR, in split mode, learns *within each receptive field* the inverse mapping
   from Cartesian to joint velocities: kernel input ``theta`` (J,), regression input
-  ``xdot`` (3,) (plus an optional posture term), output ``thetadot`` (J,), no intercept.
+  ``xdot`` (3,), output ``thetadot`` (J,), no intercept.
   Each local model is then a local inverse Jacobian ``G_k`` (J, 3) estimated from data:
   the regression of ``thetadot`` on ``xdot = J_k thetadot`` is
   ``G_k = Sigma J_k^T (J_k Sigma J_k^T)^-1`` with ``Sigma`` the local covariance of the
   observed joint velocities, a right inverse of ``J_k`` (``J_k G_k = I``) that resolves the
   redundancy by the data's own statistics. For isotropic data it is the Moore-Penrose
   pseudo-inverse. Because the data are physically realised movements, no ill-conditioned
-  matrix is ever inverted (no singularity problem).
+  matrix is ever inverted (no singularity problem). Learning on line while tracking is
+  self-correcting: data produced by a wrong ``G`` (``J G != I``) regress to
+  ``G (J G)^-1``, a right inverse again.
 - Control law (RMRC with feedback)::
 
       thetadot = G(theta) (xdot_des + K (x_des - x)),   G(theta) u = sum_k w_k G_k u / sum_k w_k
 
   which is exactly ``LWPPR.predict(theta, U=u)`` in split mode (eq. 8 of the paper, the
   prediction being linear in the regression input).
-- Optional kinematic optimisation criterion (a preferred posture ``theta_p``, i.e. the
-  cost ``g = 0.5 |theta - theta_p|^2``): every training target is shifted by a null-space
-  motion down the cost's gradient, ``thetadot' = thetadot + alpha N(theta) (theta_p -
-  theta)``, ``N = I - J^+ J`` with ``J`` the *learned* forward Jacobian. Since ``J N = 0``
-  the shifted sample still maps to the measured ``xdot``, so it is as physically
-  consistent as the original. The posture error ``e = theta_p - theta`` is appended to
-  the regression input and the inverse model gets an intercept: each RF learns
-  ``thetadot = b0_k + G_k (xdot - xdot_bar_k) + B_k (e - e_bar_k)`` with
-  ``b0_k - G_k xdot_bar_k - B_k e_bar_k + B_k e ~ alpha N_k e``: a null-space drift
-  towards ``theta_p`` that vanishes there, i.e. a local inverse biased towards the
-  preferred posture, learned from data like the rest. (An intercept alone would hold a
-  drift constant over each RF, which overshoots ``theta_p``; the centred posture input
-  gives the within-RF slope.)
+- Optional kinematic optimisation criterion: a preferred posture ``theta_p``, i.e. the
+  cost ``g = 0.5 |theta - theta_p|^2``, biases the local inverse towards
+  ``thetadot = G u + alpha N (theta_p - theta)``, ``N = I - J^+ J`` with ``J`` the
+  *learned* forward Jacobian (``J N = 0``: the hand is not disturbed). Two ways
+  (:class:`LearnedInverseKinematics`, ``posture_mode``):
+
+  - ``"null_space"`` (default): the term is added at lookup, from the forward model.
+  - ``"learned"``: the bias is learned into the local models, as in [26]: every training
+    target is shifted, ``thetadot' = thetadot + alpha N(theta) (theta_p - theta)``; the
+    shifted sample still maps to the measured ``xdot`` (``J N = 0``), so it is as
+    physically consistent as the original. The posture error ``e = theta_p - theta`` is
+    appended to the regression input and the inverse model gets an intercept: each RF
+    learns ``thetadot = b0_k + G_k (xdot - xdot_bar_k) + B_k (e - e_bar_k)`` with
+    ``b0_k - G_k xdot_bar_k - B_k e_bar_k + B_k e ~ alpha N_k e``, a null-space drift
+    towards ``theta_p`` that vanishes there. (An intercept alone holds a drift constant
+    over each RF, which overshoots ``theta_p``: measured, the arm ran 1.3 rad past it.)
+    **Decision:** not the default, because learning from scratch on line, the intercept of
+    a young RF absorbs the mean of the exploratory joint velocity over its few samples, a
+    drift that drove the humanoid's arm into its joint limits within 10 s (hand error
+    0.2 m), where the null-space mode had 15-30 mm in the first minute.
+
+Measured (``benchmarks/inverse_kinematics.py``, humanoid right arm, 0.2 m x 0.3 m
+figure-8, 5 s period, K = 10 /s, control 100 Hz, on-line learning 25 Hz, random training
+data 10 min at 50 Hz; the true-Jacobian reference tracks to 0.24 mm RMS): (a) 2.7 mm,
+(b) 2.9 mm, (c) tests after minutes 1-3: 5.6, 3.5, 3.3 mm (posture-biased learner; about
+12 mm while still learning and exploring). The residual error is mostly out of the
+figure's plane: the local inverse's column for the plane normal is poorly determined from
+figure-8 data (little hand velocity along it, and the variation of ``J`` inside an RF acts
+as noise in the regressor), hence the exploration in (c). **Decision:** ``init_D = 25``
+(rad^-2) for both models: ``init_D = 10`` gave (a) 3.7, (c) 4.5 mm; 50 costs twice the
+time for (a) 2.4 mm.
 
 Everything is kinematic: the arm is a MuJoCo model whose joint angles are integrated with
 the commanded joint velocities (explicit Euler, clipped to the joint ranges and a speed
@@ -43,8 +63,9 @@ limit); the hand position is read from ``mj_kinematics``. The learner only sees 
 Units: joint angles in rad, joint velocities in rad/s, positions in m, velocities in m/s,
 time in s, gains in 1/s.
 
-Layout: pure functions (paths, excitation signals, the RMRC command, sample construction)
-first; then :class:`ArmKinematics` (the simulated arm), the inverse models
+Layout: pure functions (excitation signals, the RMRC command, sample construction) first
+(the figure-8 is :class:`dmp_lwppr.inverse_dynamics.Figure8Task`, shared with the inverse
+dynamics experiment); then :class:`ArmKinematics` (the simulated arm), the inverse models
 (:class:`LearnedInverseKinematics`, :class:`JacobianPseudoInverse` as the reference with a
 perfect model), the closed loop :func:`track`, and the Figure 3 protocol
 :func:`figure3_experiment`.
