@@ -257,6 +257,27 @@ def test_learned_inverse_follows_the_data_statistics():
         assert np.linalg.norm(Gk - P) > 3 * np.linalg.norm(Gk - Gw)
 
 
+def test_learned_inverse_of_the_arm_near_a_posture(arm):
+    # isotropic joint velocities in a small neighbourhood of THETA0, measured through the
+    # arm (finite differences of mj_kinematics): G(THETA0) is the pseudo-inverse of the
+    # arm's Jacobian there (the closed-form one of test_arm_jacobian_...)
+    rng = np.random.default_rng(2)
+    n, dt = 4000, 0.01
+    theta = THETA0 + rng.uniform(-0.03, 0.03, (n, 4))
+    thetad = rng.normal(size=(n, 4)) * 0.5
+    th2 = np.stack([theta, theta + dt * thetad], axis=1)  # pairs of samples dt apart
+    x2 = arm.position(th2.reshape(-1, 4)).reshape(n, 2, 3)
+    tm, qd, xd, xm = (np.concatenate(a) for a in zip(
+        *(velocity_samples(th2[i], x2[i], dt) for i in range(n)), strict=True))  # fmt: skip
+    learner = LearnedInverseKinematics(4, learn_forward=False)
+    learner.update(tm, qd, xd, xm)
+    G = np.stack([learner.joint_velocity(THETA0, e) for e in np.eye(3)], axis=1)
+    P = np.linalg.pinv(arm.jacobian(THETA0))
+    cos = np.sum(G * P, axis=0) / (np.linalg.norm(G, axis=0) * np.linalg.norm(P, axis=0))
+    assert np.all(cos > 0.999), cos
+    np.testing.assert_allclose(arm.jacobian(THETA0) @ G, np.eye(3), atol=0.02)
+
+
 def test_update_rejects_bad_shapes():
     learner = LearnedInverseKinematics(4, learn_forward=False)
     with pytest.raises(ValueError, match="xd"):
