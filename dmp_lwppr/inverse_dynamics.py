@@ -727,9 +727,9 @@ class OnlineInverseDynamics:
     """On-line inverse dynamics model ``tau = f(q, qd, qdd)`` learned with LWPPR.
 
     Input ``x = [q, qd, qdd] / input_scale`` (3n dimensions, each divided by its expected
-    range so that all inputs are of order 1 and one isotropic ``init_D`` fits them all),
-    output the n joint torques (Nm), or the subset ``outputs`` of them (the others are
-    predicted as 0).
+    range so that all inputs are of order 1 and one isotropic ``init_D`` fits them all;
+    or the subset of joints ``inputs``), output the n joint torques (Nm), or the subset
+    ``outputs`` of them (the others are predicted as 0).
 
     Parameters
     ----------
@@ -740,6 +740,11 @@ class OnlineInverseDynamics:
         (rad, rad/s, rad/s^2); floored by the caller for joints that hardly move.
     outputs : array_like of int, optional
         Indices of the joints whose torque is learned; default all.
+    inputs : array_like of int, optional
+        Indices of the joints whose ``q, qd, qdd`` are inputs; default all.
+    output_scale : array_like, shape (n,), optional
+        Expected range of every torque (Nm): the regressor's ``norm_out`` (unless
+        ``regressor_params`` sets it).
     regressor_params : dict, optional
         Keyword arguments of :class:`~dmp_lwppr.regressor.LWPPR`; default
         :attr:`DEFAULT_REGRESSOR_PARAMS`.
@@ -763,6 +768,8 @@ class OnlineInverseDynamics:
         *,
         input_scale: Any,
         outputs: Any | None = None,
+        inputs: Any | None = None,
+        output_scale: Any | None = None,
         regressor_params: dict[str, Any] | None = None,
     ) -> None:
         from .regressor import LWPPR
@@ -775,29 +782,49 @@ class OnlineInverseDynamics:
                 f"{scale.shape}, min {scale.min() if scale.size else None!r}"
             )
         self.input_scale = scale
-        self._inv_scale = 1.0 / scale
-        self.outputs = (
-            np.arange(self.n_joints) if outputs is None else np.asarray(outputs, dtype=int)
-        )
-        if self.outputs.size == 0 or np.any((self.outputs < 0) | (self.outputs >= self.n_joints)):
-            raise ValueError(f"outputs: indices must be in 0..{self.n_joints - 1}")
+        n = self.n_joints
+        self.outputs = self._indices("outputs", outputs)
+        self.inputs = self._indices("inputs", inputs)
+        self._cols = np.concatenate([self.inputs, self.inputs + n, self.inputs + 2 * n])
+        self._inv_scale = 1.0 / scale[self._cols]
         params = dict(self.DEFAULT_REGRESSOR_PARAMS)
         params.update(regressor_params or {})
+        if output_scale is not None and "norm_out" not in params:
+            out_scale = as_float_array("output_scale", output_scale, ndim=1)
+            if out_scale.shape != (n,) or np.any(out_scale <= 0):
+                raise ValueError(
+                    f"output_scale: expected {n} positive values, got shape {out_scale.shape}"
+                )
+            params["norm_out"] = out_scale[self.outputs]
         self.regressor_params = params
         self.regressor = LWPPR(**params)
         self.n_updates = 0
-        self._x = np.empty((1, 3 * self.n_joints))
+        self._full = np.empty(3 * n)
+        self._x = np.empty((1, self._cols.size))
         self._y = np.empty((1, self.outputs.size))
-        self._tau = np.zeros(self.n_joints)
+        self._tau = np.zeros(n)
+
+    def _indices(self, name: str, value: Any) -> np.ndarray:
+        if value is None:
+            return np.arange(self.n_joints)
+        idx = np.unique(np.asarray(value, dtype=int))
+        if idx.size == 0 or np.any((idx < 0) | (idx >= self.n_joints)):
+            raise ValueError(f"{name}: indices must be in 0..{self.n_joints - 1}, got {value!r}")
+        return idx
+
+    @property
+    def n_inputs(self) -> int:
+        """Dimension of the regressor's input, ``3 len(inputs)``."""
+        return int(self._cols.size)
 
     def _input(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         n = self.n_joints
-        x = self._x
-        x[0, :n] = q
-        x[0, n : 2 * n] = qd
-        x[0, 2 * n :] = qdd
-        x *= self._inv_scale
-        return x
+        full = self._full
+        full[:n] = q
+        full[n : 2 * n] = qd
+        full[2 * n :] = qdd
+        np.multiply(full[self._cols], self._inv_scale, out=self._x[0])
+        return self._x
 
     def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray) -> None:
         """Train on one sample ``(q, qd, qdd) -> tau``, each shape (n,)."""
@@ -818,7 +845,7 @@ class OnlineInverseDynamics:
         X = np.hstack([np.atleast_2d(q), np.atleast_2d(qd), np.atleast_2d(qdd)])
         out = np.zeros((X.shape[0], self.n_joints))
         if self.n_updates:
-            pred = np.asarray(self.regressor.predict(X * self._inv_scale))
+            pred = np.asarray(self.regressor.predict(X[:, self._cols] * self._inv_scale))
             out[:, self.outputs] = pred.reshape(X.shape[0], -1)
         return out
 
@@ -1177,7 +1204,10 @@ class Experiment:
     train, test : DesiredTrajectory
     gains : PDGains
     input_scale : ndarray, shape (3 n,)
-        Expected range of every learner input (see :meth:`make_learner`).
+        Expected range of every learner input (:func:`expected_input_scale`).
+    output_scale : ndarray, shape (n,)
+        Expected range of every torque (Nm): twice the standard deviation of the torques
+        applied during the PD-only probe run, at least 1 Nm.
     q_home : ndarray, shape (nq,)
     """
 
@@ -1188,6 +1218,7 @@ class Experiment:
     test: DesiredTrajectory
     gains: PDGains
     input_scale: np.ndarray
+    output_scale: np.ndarray
     q_home: np.ndarray
 
     @property
@@ -1217,13 +1248,30 @@ class Experiment:
         }
 
     def make_learner(
-        self, *, outputs: Any | None = None, **regressor_params: Any
+        self, *, outputs: Any | None = None, inputs: Any | None = None, **regressor_params: Any
     ) -> OnlineInverseDynamics:
-        """A fresh :class:`OnlineInverseDynamics` over all actuated joints."""
+        """A fresh :class:`OnlineInverseDynamics` (default: all joints in and out).
+
+        ``outputs`` / ``inputs``: joint indices, ``"all"`` (or None) or ``"chain"``
+        (:meth:`hand_chain`); further keywords are LWPPR parameters, on top of
+        :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`.
+        """
+
+        def pick(name: str, v: Any) -> Any:
+            if v is None or (isinstance(v, str) and v == "all"):
+                return None
+            if isinstance(v, str):
+                if v != "chain":
+                    raise ValueError(f"{name}: expected 'all', 'chain' or indices, got {v!r}")
+                return self.hand_chain()
+            return v
+
         return OnlineInverseDynamics(
             self.joints.n,
             input_scale=self.input_scale,
-            outputs=outputs,
+            output_scale=self.output_scale,
+            outputs=pick("outputs", outputs),
+            inputs=pick("inputs", inputs),
             regressor_params=regressor_params or None,
         )
 
@@ -1304,6 +1352,7 @@ def make_experiment(
         test=test,
         gains=gains,
         input_scale=expected_input_scale(train, probe),
+        output_scale=np.maximum(2.0 * probe.tau.std(axis=0), 1.0),
         q_home=q_home,
     )
 
@@ -1317,6 +1366,14 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
             raise ValueError(f"model: no joint named {name!r} (not the dmp_lwppr humanoid?)")
         q[model.jnt_qposadr[j]] = np.deg2rad(deg)
     return q
+
+
+#: Learner settings of the humanoid experiment (keywords of :meth:`Experiment.make_learner`).
+HUMANOID_LEARNER: dict[str, Any] = {
+    "inputs": "chain",
+    "outputs": "chain",
+    "init_D": 1.0,
+}
 
 
 def humanoid_experiment(

@@ -258,7 +258,9 @@ def test_learning_reduces_torque_error_on_held_out_samples(arm, arm_experiment):
         arm, ex.test, controller=ex.baselines()["exact_model"], gains=ex.gains
     )
     learner = ex.make_learner()
-    assert learner.regressor_params == idn.OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS
+    for key, value in idn.OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS.items():
+        assert learner.regressor_params[key] == value
+    np.testing.assert_array_equal(learner.regressor_params["norm_out"], ex.output_scale)
 
     def torque_rms() -> float:
         pred = learner.predict_batch(held_out.q, held_out.qd, held_out.qdd)

@@ -1,0 +1,149 @@
+"""On-line inverse dynamics learning (paper section 3.1, Figure 2), humanoid right hand.
+
+The 32-joint humanoid draws an upright 0.1 m x 0.2 m figure-8 at 2 Hz with its right
+hand under a computed-torque controller with low PD gains. LWPPR learns the inverse
+dynamics on line (inputs q, qd, qdd of the joints, outputs their torques, one update per
+2 ms control step) while the hand follows a pseudo-randomly drifting figure-8; at 10, 20,
+30 and 60 s learning is frozen and the fixed test figure-8 is drawn. Compared with the
+PD controller alone, the exact model (``mj_inverse``) and a rigid-body model whose masses
+and inertias are 20 % off.
+
+Writes a rerun recording: the desired figure-8 and the hand trace of every controller as
+3-D line strips under ``/world/figure8/<controller>`` (Figure 2a/b), the moving hand
+under ``/world/hand/<controller>`` (timeline ``time``, s), the test RMS over learning time
+under ``/rms/<controller>`` (timeline ``learning_time``, s) and the tracking error during
+on-line learning under ``/errors/training`` (timeline ``learning_time``). Prints the
+figures. Open it with ``rerun id_figure2.rrd``.
+
+    python demos/inverse_dynamics.py [--out id_figure2.rrd] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import rerun as rr
+
+from dmp_lwppr import inverse_dynamics as idn
+
+TIMELINE = "time"
+LEARNING = "learning_time"
+COLORS = {
+    "desired": (200, 200, 200),
+    "pd_only": (220, 60, 60),
+    "exact_model": (40, 170, 80),
+    "rigid_body_wrong": (230, 150, 30),
+}
+LWPPR_COLORS = [(160, 200, 255), (110, 160, 245), (70, 120, 235), (30, 70, 200), (10, 30, 150)]
+
+
+def _trace(rec: rr.RecordingStream, label: str, run: idn.TrackingResult, color, t_from: float):
+    sel = run.t >= run.t[0] + t_from
+    rec.log(
+        f"world/figure8/{label}",
+        rr.LineStrips3D([run.x[sel]], colors=[color], radii=0.0015),
+        static=True,
+    )
+    rec.send_columns(
+        f"world/hand/{label}",
+        indexes=[rr.TimeColumn(TIMELINE, duration=run.t)],
+        columns=rr.Points3D.columns(positions=run.x),
+    )
+
+
+def write_id_recording(
+    path: str | Path,
+    ex: idn.Experiment,
+    baselines: dict[str, idn.TrackingResult],
+    curve: idn.LearningCurve,
+    summary: str,
+    *,
+    t_from: float = 0.5,
+) -> Path:
+    """Write the Figure 2 recording to ``path`` (see the module docstring)."""
+    rec = rr.RecordingStream("dmp_lwppr_inverse_dynamics")
+    rec.save(str(path))
+    t = np.linspace(0.0, ex.test_task.period, 400)
+    rec.log(
+        "world/figure8/desired",
+        rr.LineStrips3D([ex.test_task.position(t)], colors=[COLORS["desired"]], radii=0.003),
+        static=True,
+    )
+    for name, run in baselines.items():
+        _trace(rec, name, run, COLORS[name], t_from)
+    for i, c in enumerate(curve.checkpoints):
+        _trace(rec, f"lwppr_{int(c)}s", curve.tests[c], LWPPR_COLORS[i % 5], t_from)
+    times = np.asarray(curve.checkpoints)
+    rec.send_columns(
+        "rms/lwppr",
+        indexes=[rr.TimeColumn(LEARNING, duration=times)],
+        columns=rr.Scalars.columns(scalars=[curve.rms[c] for c in curve.checkpoints]),
+    )
+    for name, run in baselines.items():
+        rec.send_columns(
+            f"rms/{name}",
+            indexes=[rr.TimeColumn(LEARNING, duration=np.r_[0.0, times[-1]])],
+            columns=rr.Scalars.columns(scalars=np.full(2, run.rms(t_from))),
+        )
+    seg_t = np.concatenate([s.t for s in curve.training])
+    seg_e = np.concatenate([np.linalg.norm(s.x - s.x_des, axis=1) for s in curve.training])
+    step = max(1, len(seg_t) // 20000)
+    rec.send_columns(
+        "errors/training",
+        indexes=[rr.TimeColumn(LEARNING, duration=seg_t[::step])],
+        columns=rr.Scalars.columns(scalars=seg_e[::step]),
+    )
+    rec.log("summary", rr.TextDocument(summary), static=True)
+    rec.flush()
+    return Path(path)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="id_figure2.rrd", help="rerun recording to write")
+    ap.add_argument("--quick", action="store_true", help="20 s of learning instead of 60 s")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    train_seconds = 20.0 if args.quick else 60.0
+    ex = idn.humanoid_experiment(train_seconds=train_seconds)
+    baselines = {
+        name: idn.run_tracking(ex.model, ex.test, controller=ff, gains=ex.gains)
+        for name, ff in ex.baselines().items()
+    }
+    learner = ex.make_learner(**idn.HUMANOID_LEARNER)
+    checkpoints = tuple(c for c in (10.0, 20.0, 30.0, 60.0) if c <= train_seconds)
+    curve = idn.learning_curve(
+        ex.model,
+        train=ex.train,
+        test=ex.test,
+        gains=ex.gains,
+        learner=learner,
+        checkpoints=checkpoints,
+    )
+    task = ex.test_task
+    lines = [
+        f"figure-8 {task.width:.2f} m x {task.height:.2f} m at {task.frequency:g} Hz, "
+        f"right hand; control {1 / ex.train.dt:.0f} Hz, PD gains 4 Hz; test RMS over "
+        f"t >= 0.5 s of {ex.test.t[-1]:.1f} s",
+    ]
+    for name, run in baselines.items():
+        lines.append(f"{name:18s} RMS {1000 * run.rms(0.5):7.2f} mm")
+    for c in checkpoints:
+        lines.append(f"lwppr after {c:4.0f} s  RMS {1000 * curve.rms[c]:7.2f} mm")
+    lines.append(
+        f"learner: {learner.n_inputs} inputs, {learner.outputs.size} torques, "
+        f"{learner.n_receptive_fields} RFs; lookup "
+        f"{curve.n_updates / curve.lookup_seconds:.0f} Hz, update "
+        f"{curve.n_updates / curve.update_seconds:.0f} Hz"
+    )
+    text = "\n".join(lines)
+    print(text)
+    out = write_id_recording(args.out, ex, baselines, curve, text)
+    print(f"wrote {out} in {time.perf_counter() - t0:.1f} s (open with: rerun {out})")
+
+
+if __name__ == "__main__":
+    main()
