@@ -10,9 +10,13 @@ Protocol (fixed seeds):
   epochs.
 - Batch: ``fit`` on the 2D training data.
 
-Timings: ``us_update`` per ``partial_fit`` call of one row (the whole training loop divided
-by the number of calls, so Python overhead included), ``us_predict_batch`` per row of one
-``predict`` call on the whole grid, ``us_predict_single`` per one-row ``predict`` call.
+Timings (wall clock, the minimum over 3 identical repeats, so that load from other
+processes on this shared machine counts less): ``us_update`` per ``partial_fit`` call of
+one row (the whole training loop divided by the number of calls, Python overhead
+included), ``us_predict_batch`` per row of one ``predict`` call on the whole grid,
+``us_predict_single`` per one-row ``predict`` call; ``ms_fit`` the median of 20 batch
+fits. The table also shows the process CPU time per update (not in the JSON line) and the
+movement system's use, a 1000-row 1-D split-mode batch fit.
 Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N]``; the table shows the
 figures of seed 0 and the mean (std) over seeds; the last line is one JSON object with the
 seed-0 figures.
@@ -49,7 +53,8 @@ SETTINGS_2D = dict(
 #: with w_gen 0.1; ARD keeps the 20-input local models from fitting the noise, and a
 #: constant forgetting factor 0.995 (instead of annealing to 0.99999) keeps the metric
 #: learning alive and stops ARD from growing over-confident on data repeated for 25
-#: epochs (nMSE 0.071 with the default lambda schedule, 0.051 with 0.995).
+#: epochs (nMSE 0.071 with the default lambda schedule, 0.051 with 0.995); a stronger
+#: ridge prior init_S2 = 0.01 (0.048; 0.049-0.050 for 0.005-0.03).
 SETTINGS_20D = dict(
     init_D=50.0,
     init_alpha=2000.0,
@@ -60,6 +65,7 @@ SETTINGS_20D = dict(
     ard=True,
     init_lambda=0.995,
     final_lambda=0.995,
+    init_S2=0.01,
 )
 #: Batch fit keeps the metric at init_D: isotropic RFs of the size the streaming model
 #: ends up with on average.
@@ -88,33 +94,43 @@ def make_data(seed: int, n_irrelevant: int) -> tuple[np.ndarray, ...]:
     return X, y, Xt, yt
 
 
-def run_streaming(seed: int, n_irrelevant: int, epochs: int, settings: dict) -> dict:
+def run_streaming(
+    seed: int, n_irrelevant: int, epochs: int, settings: dict, *, repeats: int = 3
+) -> dict:
+    """Train ``repeats`` identical models (deterministic, so the same model each time);
+    timings are the minimum over the repeats (wall clock), which discounts load spikes
+    from other processes on the machine; ``cpu_us_update`` is the process CPU time."""
     X, y, Xt, yt = make_data(seed, n_irrelevant)
-    model = LWPPR(**settings)
     rng = np.random.default_rng(1000 + seed)
     order = [rng.permutation(len(X)) for _ in range(epochs)]
     rows = [(X[i : i + 1], y[i : i + 1]) for perm in order for i in perm]
-    t0 = time.perf_counter()
-    for xr, yr in rows:
-        model.partial_fit(xr, yr)
-    t_update = (time.perf_counter() - t0) / len(rows)
+    t_update = cpu_update = np.inf
+    for _ in range(repeats):
+        model = LWPPR(**settings)
+        t0, c0 = time.perf_counter(), time.process_time()
+        for xr, yr in rows:
+            model.partial_fit(xr, yr)
+        t_update = min(t_update, (time.perf_counter() - t0) / len(rows))
+        cpu_update = min(cpu_update, (time.process_time() - c0) / len(rows))
     pred = model.predict(Xt)
-    reps = 20
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        model.predict(Xt)
-    t_batch = (time.perf_counter() - t0) / reps / len(Xt)
+    t_batch = t_single = np.inf
     singles = [Xt[i : i + 1] for i in range(0, len(Xt), 3)]
-    t0 = time.perf_counter()
-    for xq in singles:
-        model.predict(xq)
-    t_single = (time.perf_counter() - t0) / len(singles)
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(10):
+            model.predict(Xt)
+        t_batch = min(t_batch, (time.perf_counter() - t0) / 10 / len(Xt))
+        t0 = time.perf_counter()
+        for xq in singles:
+            model.predict(xq)
+        t_single = min(t_single, (time.perf_counter() - t0) / len(singles))
     return {
         "nmse": float(np.mean((pred - yt) ** 2) / np.var(yt)),
         "rfs": int(model.n_receptive_fields_),
         "us_update": t_update * 1e6,
         "us_predict_batch": t_batch * 1e6,
         "us_predict_single": t_single * 1e6,
+        "cpu_us_update": cpu_update * 1e6,
     }
 
 
@@ -126,12 +142,31 @@ def run_batch(seed: int) -> dict:
         t0 = time.perf_counter()
         LWPPR(**SETTINGS_BATCH).fit(X, y)
         times.append(time.perf_counter() - t0)
+    # the median of 20 fits (wall clock)
     pred = model.predict(Xt)
     return {
         "nmse": float(np.mean((pred - yt) ** 2) / np.var(yt)),
         "rfs": int(model.n_receptive_fields_),
         "ms_fit": float(np.median(times)) * 1e3,
     }
+
+
+def run_split_1d() -> dict:
+    """The movement system's use: batch ``fit`` of 1000 rows, kernel ``s``, regression ``v``.
+
+    Not part of the JSON line (its keys are fixed); printed in the table.
+    """
+    t = np.linspace(0.0, 1.0, 1000)
+    s = np.exp(-4.0 * t)[:, None]
+    v = (t * np.exp(-4.0 * t))[:, None]
+    f = np.sin(5.0 * t) * v[:, 0]
+    kw = dict(init_D=1000.0, w_gen=0.05, intercept=False)
+    times = []
+    for _ in range(30):
+        t0 = time.perf_counter()
+        model = LWPPR(**kw).fit(s, f, U=v)
+        times.append(time.perf_counter() - t0)
+    return {"ms_fit": float(np.median(times)) * 1e3, "rfs": int(model.n_receptive_fields_)}
 
 
 def warm_up() -> None:
@@ -159,10 +194,15 @@ def main() -> None:
     for name, runs in results.items():
         for key in runs[0]:
             vals = np.array([r[key] for r in runs], dtype=float)
-            flat[f"{name}.{key}"] = runs[0][key]
-            print(
-                f"{name + '.' + key:34s} {runs[0][key]:10.4g} {vals.mean():10.4g} {vals.std():9.2g}"
-            )
+            label = f"{name}.{key}"
+            if key.startswith("cpu_"):
+                label += " (not in JSON)"
+            else:
+                flat[label] = runs[0][key]
+            print(f"{label:34s} {runs[0][key]:10.4g} {vals.mean():10.4g} {vals.std():9.2g}")
+    split = run_split_1d()
+    print(f"{'split1d_batch.ms_fit (not in JSON)':34s} {split['ms_fit']:10.4g}")
+    print(f"{'split1d_batch.rfs (not in JSON)':34s} {split['rfs']:10d}")
     print(json.dumps(flat))
 
 

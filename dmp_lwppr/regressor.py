@@ -979,7 +979,7 @@ def metric_cost_and_gradient(
         Centre of the local model; ``None`` means no intercept (``b0`` ignored).
     b0 : float
     penalty : float
-        ``gamma``.
+        ``gamma`` (the model uses ``gamma = penalty / d_x``).
     diag_only : bool
         Gradient only on the diagonal of ``M`` (else on its upper triangle).
 
