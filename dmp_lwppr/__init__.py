@@ -27,6 +27,7 @@ _EXPORTS: dict[str, str] = {
     "FileFormatError": "._h5",
     "Trajectory": ".trajectory",
     "LWPPR": ".regressor",
+    "LocalModels": ".regressor",
     "CanonicalSystem": ".canonical",
     "Primitive": ".primitive",
     "PrimitiveState": ".primitive",
@@ -42,7 +43,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from .inverse_kinematics import LearnedInverseKinematics
     from .primitive import Primitive, PrimitiveState
     from .recording import Demonstration
-    from .regressor import LWPPR
+    from .regressor import LWPPR, LocalModels
     from .trajectory import Trajectory
 
 

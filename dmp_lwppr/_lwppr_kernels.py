@@ -82,24 +82,6 @@ _jit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
 @_jit
-def activation(x, c, M, diag):
-    """Eq. (1): ``w = exp(-0.5 (x-c)^T M^T M (x-c))`` for one RF; x, c (d_x,), M (d_x, d_x)."""
-    d = x.shape[0]
-    q = 0.0
-    if diag:
-        for j in range(d):
-            a = M[j, j] * (x[j] - c[j])
-            q += a * a
-    else:
-        for r in range(d):
-            a = 0.0
-            for j in range(r, d):
-                a += M[r, j] * (x[j] - c[j])
-            q += a * a
-    return math.exp(-0.5 * q)
-
-
-@_jit
 def all_finite(X, U, Yt):
     """Whether every value of X (n, d_x), U (n, d_u) and Yt (n_out, n) is finite."""
     for i in range(X.shape[0]):
