@@ -41,8 +41,9 @@ Streaming (paper 2.3, 2.4; :meth:`LWPPR.partial_fit`)
     data, whose sums are exact functions of the moments (eq. B1), and the M-step from
     those sums. (Accumulating only the current sample's E-step terms, O(d) instead of
     O(d^2), was tried first: those sums keep terms computed with long-outdated
-    parameters, and with lambda near 1 the slopes stayed 1e-3 (2-D) to 2 (20-D) away
-    from least squares after 6000 samples; the moment form reaches 1e-3 in all cases.)
+    parameters, and with lambda near 1 the slopes stayed 0.02 (2-D) to 2 (20-D) away
+    from least squares after 6000 samples of one global linear model; the moment form is
+    within 1.5e-3 in all cases.)
     Then the LOO traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1``
     as in LWPR), one metric step (D6); finally
     ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``. If no RF has

@@ -281,6 +281,39 @@ def test_metric_gradient_matches_finite_differences(diag_only, intercept):
     assert G[1, 0] == 0.0
 
 
+@pytest.mark.parametrize("intercept", [True, False])
+def test_kernel_weight_derivative_sums_to_the_batch_gradient(intercept):
+    # the incremental rule's per-sample dJ1/dw (numba kernel, eq. D3), fed with the batch
+    # traces, summed with dw/dM over the data is the finite-difference-checked gradient
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    rng = np.random.default_rng(11)
+    X = rng.uniform(-1, 1, (200, 2))
+    U = X if intercept else rng.uniform(0.2, 1.0, (200, 2))
+    y = np.sin(3 * X[:, 0]) + 0.1 * rng.standard_normal(200)
+    M = np.diag([2.0, 1.5])
+    c = np.array([0.2, 0.1])
+    beta = np.array([0.7, -0.4])
+    um = np.array([0.1, 0.0]) if intercept else None
+    _, G = metric_cost_and_gradient(M, c, X, U, y, beta=beta, u_mean=um, b0=0.2)
+    d = X - c
+    w = np.exp(-0.5 * np.sum((d @ M.T) ** 2, axis=1))
+    ut = U - (um if intercept else 0.0)
+    e = y - (0.2 if intercept else 0.0) - ut @ beta
+    W = w.sum()
+    SS = (w[:, None] * ut**2).sum(axis=0)
+    h = ut**2 @ (1 / SS) + (1 / W if intercept else 0.0)
+    q = 1 / (1 - w * h)
+    E, E3 = np.sum(w * e**2 * q**2), np.sum(w**2 * e**2 * q**3)
+    R = (w**2 * e**2 * q**3) @ ut**2
+    Gk = np.zeros((2, 2))
+    for i in range(len(X)):
+        g = kr.dJ1_dw(w[i], e[i], h[i], W, E, E3, R, np.ascontiguousarray(ut[i]), SS, intercept)
+        a = M @ d[i]
+        Gk -= g * w[i] * np.diag(a * d[i])
+    np.testing.assert_allclose(Gk, G, rtol=1e-10, atol=1e-14)
+
+
 def test_streaming_metric_shrinks_rf_on_curved_data_and_grows_on_linear_data():
     rng = np.random.default_rng(8)
     X = rng.uniform(-1, 1, (4000, 1))
