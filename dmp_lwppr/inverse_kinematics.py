@@ -51,7 +51,11 @@ data 10 min at 50 Hz; the true-Jacobian reference tracks to 0.24 mm RMS): (a) 2.
 12 mm while still learning and exploring). The residual error is mostly out of the
 figure's plane: the local inverse's column for the plane normal is poorly determined from
 figure-8 data (little hand velocity along it, and the variation of ``J`` inside an RF acts
-as noise in the regressor), hence the exploration in (c). **Decision:** ``init_D = 25``
+as noise in the regressor), hence the exploration in (c). For the same reason the minute
+of on-line learning on the figure-8 (b) does not improve on (a) here, unlike the paper's
+Figure 3b; from wider random data it even degrades the model (measured, half range
+0.8 rad: (a) 3.5 mm, (b) 7.2 mm; 6.1 mm with 0.15 rad/s exploration during (b)), since the
+figure-8 data overwrite the out-of-plane part of the local inverses they cannot determine. **Decision:** ``init_D = 25``
 (rad^-2) for both models: ``init_D = 10`` gave (a) 3.7, (c) 4.5 mm; 50 costs twice the
 time for (a) 2.4 mm.
 
@@ -1054,6 +1058,7 @@ def figure3_experiment(
     gain: float = 10.0,
     update_every: int = 4,
     exploration: Exploration | None = None,
+    figure8_exploration: Exploration | None = None,
     learner_params: dict[str, Any] | None = None,
     seed: int = 0,
 ) -> Figure3Result:
@@ -1089,6 +1094,8 @@ def figure3_experiment(
         the paper looked up at 480 Hz and learned at about 70 Hz).
     exploration : Exploration, optional
         For (c); default ``Exploration(speed=0.3, seed=seed + 1)`` (constant).
+    figure8_exploration : Exploration, optional
+        For (b)'s on-line learning; default none.
     learner_params : dict, optional
         Keyword arguments of :class:`LearnedInverseKinematics` (e.g. ``posture``).
     seed : int
@@ -1125,6 +1132,7 @@ def figure3_experiment(
         duration=extra_seconds,
         learn=True,
         update_every=update_every,
+        exploration=figure8_exploration,
         **common,
     )
     timings["figure8_learning"] = fig8_learning.seconds
