@@ -104,22 +104,43 @@ def _qcut(wcut):
     return -2.0 * math.log(wcut) if wcut > 0.0 else np.inf
 
 
-@_jit
-def quad(X, i, C, MM, k, diag):
-    """``(x_i - c_k)^T D_k (x_i - c_k)`` (the exponent of eq. 1 times -2), no array views."""
+# The quadratic forms are inlined at numba-IR level: they run K x n times per batch fit,
+# and an out-of-line call costs more than its few flops (array arguments are
+# reference-counted per call). Loops over samples call the diagonal or the full form
+# chosen once outside the loop: with the branch inside, the loop is not optimised
+# (measured on a 1-D split-mode fit, 47 RFs x 1001 rows: 1.76 ms -> 0.19 ms).
+_inline = nb.njit(cache=True, fastmath=False, nogil=True, inline="always")
+
+
+@_inline
+def quad_diag(X, i, C, k):
+    """``(x_i - c_k)^T D_k (x_i - c_k)`` for a diagonal metric (``C[k, 1]`` = diag of M)."""
+    q = 0.0
+    for j in range(X.shape[1]):
+        a = C[k, 1, j] * (X[i, j] - C[k, 0, j])
+        q += a * a
+    return q
+
+
+@_inline
+def quad_full(X, i, C, MM, k):
+    """``(x_i - c_k)^T M_k^T M_k (x_i - c_k)`` for an upper-triangular ``M_k = MM[k, 0]``."""
     d = X.shape[1]
     q = 0.0
-    if diag:
-        for j in range(d):
-            a = C[k, 1, j] * (X[i, j] - C[k, 0, j])
-            q += a * a
-    else:
-        for r in range(d):
-            a = 0.0
-            for j in range(r, d):
-                a += MM[k, 0, r, j] * (X[i, j] - C[k, 0, j])
-            q += a * a
+    for r in range(d):
+        a = 0.0
+        for j in range(r, d):
+            a += MM[k, 0, r, j] * (X[i, j] - C[k, 0, j])
+        q += a * a
     return q
+
+
+@_inline
+def quad(X, i, C, MM, k, diag):
+    """``(x_i - c_k)^T D_k (x_i - c_k)`` (the exponent of eq. 1 times -2), no array views."""
+    if diag:
+        return quad_diag(X, i, C, k)
+    return quad_full(X, i, C, MM, k)
 
 
 @_jit
@@ -663,9 +684,21 @@ def batch_moments(X, U, Y, K, C, MM, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, Wma
     diag = P[P_DIAG_ONLY] > 0.5
     qcut = _qcut(P[P_W_CUTOFF])
     keep = Wmat.shape[0] >= K and Wmat.shape[1] == n
+    qv = np.empty(n)
     for k in range(K):
+        if diag:
+            for i in range(n):
+                qv[i] = quad_diag(X, i, C, k)
+        else:
+            for i in range(n):
+                qv[i] = quad_full(X, i, C, MM, k)
+        # scalar sums in locals (registers), written back once per RF
+        nd = 0.0
+        wsum = 0.0
+        ysum = 0.0
+        cyy = 0.0
         for i in range(n):
-            q = quad(X, i, C, MM, k, diag)
+            q = qv[i]
             if q >= qcut:
                 if keep:
                     Wmat[k, i] = 0.0
@@ -673,17 +706,21 @@ def batch_moments(X, U, Y, K, C, MM, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, Wma
             w = math.exp(-0.5 * q)
             if keep:
                 Wmat[k, i] = w
-            Nd[k] += 1.0
-            Wsum[k] += w
+            nd += 1.0
+            wsum += w
             y = Y[i]
-            Ysum[k] += w * y
-            Cyy[k] += w * y * y
+            ysum += w * y
+            cyy += w * y * y
             for a in range(du):
                 wu = w * U[i, a]
                 Usum[k, a] += wu
                 Cuy[k, a] += wu * y
                 for b in range(a, du):
                     Cuu[k, a, b] += wu * U[i, b]
+        Nd[k] += nd
+        Wsum[k] += wsum
+        Ysum[k] += ysum
+        Cyy[k] += cyy
         for a in range(du):
             for b in range(a):
                 Cuu[k, a, b] = Cuu[k, b, a]
