@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> dict:
     ]
 
     if not args.no_all_inputs:
-        settings = dict(idn.HUMANOID_LEARNER, inputs="all", init_D=0.3)
+        settings = dict(idn.HUMANOID_LEARNER, inputs="all")
         learner, curve = _curve(ex, settings, checkpoints, "all_inputs", t0)
         for c in checkpoints:
             result[f"all_inputs.lwppr_{int(c)}s"] = curve.rms[c]

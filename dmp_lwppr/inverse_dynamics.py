@@ -755,10 +755,23 @@ class OnlineInverseDynamics:
     n_updates : int
     """
 
-    #: LWPPR settings for ~90-dimensional inputs (see the module's docs for why).
+    #: LWPPR settings for high-dimensional inputs normalised by their expected ranges
+    #: (inputs of std about 0.5, see :func:`expected_input_scale`):
+    #:
+    #: - ``diag_only`` (LWPPR's default): a diagonal metric, O(d) per RF and update;
+    #: - ``init_D = 4``: an RF's half-width ``1 / sqrt(4) = 0.5`` normalised units is one
+    #:   input standard deviation in every direction. Along the task's 1-D figure-8
+    #:   manifold (plus slow drift) this tiles the data with 10^2 RFs per output; wider
+    #:   RFs (``init_D`` 0.3 - 2) learn fast but level off at 1.5 - 3 mm of tracking
+    #:   error, narrower ones (8) need many more RFs and data (humanoid, 60 s: init_D 1:
+    #:   2.8 mm, 2: 1.9 mm, 4: 0.6 - 0.7 mm, 8: 1.2 mm);
+    #: - ``w_gen = 0.1``: fewer, more overlapping RFs than 0.2 for the same accuracy
+    #:   (1350 instead of 2540 RFs, half the update time, 0.70 vs 0.60 mm);
+    #: - ``update_D = False``: the metric stays at ``init_D``: the incremental metric
+    #:   gradient is slow to pay off in 60 s of data and doubles the update cost.
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
-        "init_D": 0.3,
-        "w_gen": 0.2,
+        "init_D": 4.0,
+        "w_gen": 0.1,
         "update_D": False,
     }
 
@@ -1368,11 +1381,15 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
     return q
 
 
-#: Learner settings of the humanoid experiment (keywords of :meth:`Experiment.make_learner`).
+#: Learner settings of the humanoid experiment (keywords of :meth:`Experiment.make_learner`):
+#: inputs ``q, qd, qdd`` and outputs the torques of the 10 joints of the hand's chain
+#: (torso 3, right arm 7; 30 inputs). The other 22 joints (neck, left arm, legs) are under
+#: the PD controller alone in the learned controller: they do not move the hand, and with
+#: their 66 extra inputs (the paper's full 96-dimensional input) the on-line model was not
+#: stable in closed loop (see ``benchmarks/inverse_dynamics.py``, ``all_inputs.*``).
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "chain",
     "outputs": "chain",
-    "init_D": 1.0,
 }
 
 
