@@ -7,8 +7,8 @@ on-line learning on the figure-8, (c) from scratch, learning while doing the fig
 (a test after each minute). The learner uses the preferred-posture criterion (the start
 posture). Prints the figures and writes a rerun recording with the desired figure-8 and
 the traces of the three cases under ``/world/figure8/<case>``, the moving hand under
-``/world/hand/<case>`` and the tracking error over time under ``/errors/<case>``
-(timeline ``time``, s). Open it with ``rerun ik_figure3.rrd``.
+``/world/hand/<case>``, the humanoid drawing the 8 after (b) under ``/world/arm``, and the
+tracking error over time under ``/errors/<case>`` (timeline ``time``, s). Open it with ``rerun ik_figure3.rrd``.
 
     python demos/inverse_kinematics.py [--out ik_figure3.rrd] [--quick] [--seed 0]
 """
@@ -24,6 +24,7 @@ import rerun as rr
 
 from dmp_lwppr.inverse_dynamics import Figure8Task
 from dmp_lwppr.inverse_kinematics import (
+    ArmKinematics,
     Figure3Result,
     TrackingRun,
     figure3_experiment,
@@ -49,11 +50,29 @@ def _trace(rec: rr.RecordingStream, case: str, run: TrackingRun, color) -> None:
                      columns=rr.Scalars.columns(scalars=run.error))  # fmt: skip
 
 
+def _arm_scene(kin: ArmKinematics, run: TrackingRun, label: str, step: int = 4):
+    """The humanoid moving its arm along ``run`` (every ``step``-th sample)."""
+    from dmp_lwppr.viz.scene import SceneReplay
+
+    qpos = np.tile(kin.model.qpos0, (run.t[::step].size, 1))
+    qpos[:, kin.qpos_indices] = run.theta[::step]
+    return SceneReplay(kin.model, run.t[::step], qpos, label=label,
+                       site_paths={"hand": kin.end_effector})  # fmt: skip
+
+
 def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Task,
-                       summary_text: str) -> Path:  # fmt: skip
-    """Write the Figure 3 recording (desired figure-8, traces, errors) to ``path``."""
+                       summary_text: str, kin: ArmKinematics | None = None) -> Path:  # fmt: skip
+    """Write the Figure 3 recording (desired figure-8, traces, errors) to ``path``.
+
+    With ``kin``, also the humanoid drawing the 8 of the test after (b) under
+    ``/world/arm``.
+    """
     rec = rr.RecordingStream("dmp_lwppr_inverse_kinematics")
     rec.save(str(path))
+    if kin is not None:
+        from dmp_lwppr.viz.scene import log_scene
+
+        log_scene(rec, _arm_scene(kin, result.after_figure8, "arm"), timeline=TIMELINE)
     x_des = path8.evaluate(np.linspace(0.0, path8.period, 400))[0]
     rec.log("world/figure8/desired",
             rr.LineStrips3D([x_des], colors=[COLORS["desired"]], radii=0.003),
@@ -104,7 +123,7 @@ def main() -> None:
                  f"{s['rfs_from_scratch']} from scratch")  # fmt: skip
     text = "\n".join(lines)
     print(text)
-    out = write_ik_recording(args.out, res, path8, text)
+    out = write_ik_recording(args.out, res, path8, text, kin=kin)
     print(f"wrote {out} in {time.perf_counter() - t0:.1f} s (open with: rerun {out})")
 
 

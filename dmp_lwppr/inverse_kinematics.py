@@ -343,6 +343,11 @@ class ArmKinematics:
         """Number of controlled joints J."""
         return len(self.joint_names)
 
+    @property
+    def qpos_indices(self) -> np.ndarray:
+        """Indices (J,) of the controlled joints in ``qpos``."""
+        return self._qadr.copy()
+
     def _set(self, theta: np.ndarray) -> None:
         self.data.qpos[self._qadr] = theta
         self._mj.mj_kinematics(self.model, self.data)
