@@ -514,7 +514,8 @@ class JacobianPseudoInverse:
             qd = qd + e - Jm.T @ np.linalg.solve(A, Jm @ e)
         return qd
 
-    def update(self, theta, thetad, xd, x) -> None:  # noqa: D102 - nothing to learn
+    def update(self, theta: Any, thetad: Any, xd: Any, x: Any) -> None:
+        """Nothing to learn: the model is exact (same signature as the learner's)."""
         return None
 
 
@@ -804,16 +805,20 @@ class Exploration:
     seed: int = 0
 
     def signal(self, t: np.ndarray, n_joints: int) -> np.ndarray:
-        """Excitation (M, J) rad/s at times ``t`` (M,) s."""
+        """Excitation (M, J) rad/s at times ``t`` (M,) s (the same at a time whatever ``t``).
+
+        Three sinusoids per joint, periods log-uniform in [1.5, 6] s, as
+        :func:`sinusoidal_joint_motion`; ``|thetadot_e| <= speed``.
+        """
         rng = np.random.default_rng(self.seed)
-        # amplitude of the angle sinusoids so that their derivatives peak at `speed`
-        _, qd = sinusoidal_joint_motion(
-            t, center=np.zeros(n_joints), amplitude=np.ones(n_joints), rng=rng
-        )
-        peak = np.max(np.abs(qd), axis=0)
-        peak[peak == 0] = 1.0
-        scale = np.maximum(self.floor, np.exp(-np.asarray(t) / self.decay))
-        return self.speed * qd / peak * scale[:, None]
+        tt = np.asarray(t, dtype=float)
+        periods = np.exp(rng.uniform(np.log(1.5), np.log(6.0), (n_joints, 3)))
+        phases = rng.uniform(0, 2 * np.pi, (n_joints, 3))
+        weights = rng.uniform(0.5, 1.0, (n_joints, 3))
+        weights *= self.speed / weights.sum(axis=1, keepdims=True)
+        arg = tt[:, None, None] * (2 * np.pi / periods)[None] + phases[None]
+        scale = np.maximum(self.floor, np.exp(-tt / self.decay))
+        return np.sum(weights * np.cos(arg), axis=2) * scale[:, None]
 
 
 @dataclass

@@ -111,8 +111,10 @@ def test_rmrc_command_saturates_the_error():
 def test_exploration_signal():
     t = np.arange(0.0, 60.0, 0.01)
     e = Exploration(speed=0.3, seed=4).signal(t, 3)
-    np.testing.assert_allclose(np.abs(e).max(axis=0), 0.3)
+    assert np.all(np.abs(e).max(axis=0) <= 0.3) and np.all(np.abs(e).max(axis=0) > 0.2)
     assert np.all(np.std(e, axis=0) > 0.05)
+    # a segment of the same signal is the same signal
+    np.testing.assert_allclose(Exploration(speed=0.3, seed=4).signal(t[3000:], 3), e[3000:])
     d = Exploration(speed=0.3, decay=10.0, floor=0.1, seed=4).signal(t, 3)
     np.testing.assert_allclose(d[:100], e[:100] * np.exp(-t[:100, None] / 10.0))
     np.testing.assert_allclose(d[-100:], 0.1 * e[-100:])
