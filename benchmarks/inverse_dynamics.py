@@ -15,8 +15,10 @@ metres.
 - ``all_inputs.*``: the same with the paper's full input (q, qd, qdd of all 32 joints,
   96 inputs) and the same 10 outputs (skip with ``--no-all-inputs``).
 
-``lookup_hz`` / ``update_hz``: single-sample ``predict`` / ``partial_fit`` calls from
-Python through ``OnlineInverseDynamics``, timed inside the training loop.
+``lookup_hz`` / ``update_hz``: single-sample ``predict`` / ``partial_fit`` calls per second
+from Python through ``OnlineInverseDynamics`` after the 60 s of training (2000 calls
+each on the samples of the last test run); ``*_in_loop``: the same calls timed inside the
+closed training loop (between MuJoCo steps, so with colder caches).
 
 Run: ``OMP_NUM_THREADS=1 python benchmarks/inverse_dynamics.py`` (a few minutes).
 The last line printed is one JSON object.
@@ -58,6 +60,27 @@ def _curve(ex: idn.Experiment, settings: dict, checkpoints, label: str, t0: floa
     return learner, curve
 
 
+def call_rates(learner: idn.OnlineInverseDynamics, run: idn.TrackingResult, n: int = 2000):
+    """Single-sample ``predict`` and ``update`` calls per second on the samples of ``run``.
+
+    Timed after training, on a quiet loop (``run`` is a test-pattern run; the updates
+    continue training on its measured samples). Returns ``(lookup_hz, update_hz)``.
+    """
+    m = len(run.t)
+    learner.predict(run.q[0], run.qd[0], run.qdd[0])
+    t0 = time.perf_counter()
+    for i in range(n):
+        k = i % m
+        learner.predict(run.q[k], run.qd[k], run.qdd[k])
+    lookup = n / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for i in range(n):
+        k = i % m
+        learner.update(run.q[k], run.qd[k], run.qdd[k], run.tau[k])
+    update = n / (time.perf_counter() - t0)
+    return lookup, update
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-seconds", type=float, default=60.0)
@@ -86,29 +109,31 @@ def main(argv: list[str] | None = None) -> dict:
         rows.append((f"lwppr_{int(c)}s", curve.rms[c]))
     result["n_inputs"] = learner.n_inputs
     result["n_outputs"] = int(learner.outputs.size)
-    result["lookup_hz"] = curve.n_updates / curve.lookup_seconds
-    result["update_hz"] = curve.n_updates / curve.update_seconds
     result["rfs"] = learner.n_receptive_fields
+    result["lookup_hz_in_loop"] = curve.n_updates / curve.lookup_seconds
+    result["update_hz_in_loop"] = curve.n_updates / curve.update_seconds
+    result["lookup_hz"], result["update_hz"] = call_rates(learner, curve.tests[checkpoints[-1]])
     summary = [
         f"lwppr: {learner.n_inputs} inputs, {learner.outputs.size} outputs, "
-        f"lookup {result['lookup_hz']:.0f} Hz, update {result['update_hz']:.0f} Hz, "
-        f"{result['rfs']} RFs"
+        f"{result['rfs']} RFs; lookup {result['lookup_hz']:.0f} Hz, update "
+        f"{result['update_hz']:.0f} Hz (in the control loop: "
+        f"{result['lookup_hz_in_loop']:.0f} Hz, {result['update_hz_in_loop']:.0f} Hz)"
     ]
 
     if not args.no_all_inputs:
-        settings = dict(idn.HUMANOID_LEARNER, inputs="all")
+        # best found for 96 inputs (init_D 4 there leaves every RF below min_data)
+        settings = dict(idn.HUMANOID_LEARNER, inputs="all", init_D=0.3, w_gen=0.2)
         learner, curve = _curve(ex, settings, checkpoints, "all_inputs", t0)
         for c in checkpoints:
             result[f"all_inputs.lwppr_{int(c)}s"] = curve.rms[c]
             rows.append((f"all_inputs.lwppr_{int(c)}s", curve.rms[c]))
         result["all_inputs.n_inputs"] = learner.n_inputs
-        result["all_inputs.lookup_hz"] = curve.n_updates / curve.lookup_seconds
-        result["all_inputs.update_hz"] = curve.n_updates / curve.update_seconds
         result["all_inputs.rfs"] = learner.n_receptive_fields
+        lookup, update = call_rates(learner, curve.tests[checkpoints[-1]])
+        result["all_inputs.lookup_hz"], result["all_inputs.update_hz"] = lookup, update
         summary.append(
             f"all_inputs: {learner.n_inputs} inputs, {learner.outputs.size} outputs, "
-            f"lookup {result['all_inputs.lookup_hz']:.0f} Hz, update "
-            f"{result['all_inputs.update_hz']:.0f} Hz, {result['all_inputs.rfs']} RFs"
+            f"{result['all_inputs.rfs']} RFs; lookup {lookup:.0f} Hz, update {update:.0f} Hz"
         )
     result["control_hz"] = 1.0 / ex.train.dt
     result["test_frequency_hz"] = ex.test_task.frequency

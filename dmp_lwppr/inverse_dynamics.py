@@ -20,6 +20,25 @@ with low PD gains, so that tracking quality is decided by the feedforward model
 The module is generic over an ``mujoco.MjModel`` whose actuators are joint ``motor``
 actuators on hinge or slide joints; the end effector is a site.
 
+Decisions (the humanoid experiment, :func:`humanoid_experiment`):
+
+- Control at 500 Hz: each command is held for two 1 ms simulation steps (the paper's
+  robot looked its model up at 480 Hz). The learner is updated at every control step.
+- Learning target: the torque the actuators applied (``qfrc_actuator``) for the measured
+  ``(q, qd, qdd)``, with ``qdd`` the velocity change over the first simulation step of
+  the hold. That is what a robot knows; ``mj_inverse`` of the true model would leak the
+  answer into the learner. (Both agree to the integrator's implicit damping term.)
+- Test pattern: the training figure-8 without drift, at 2 Hz, 2.5 s, RMS over
+  ``t >= 0.5 s`` (the first half second holds the start-up transient of the PD-only and
+  wrong-model runs). All runs start on the desired trajectory.
+- Low gains: ``kp = M_jj (2 pi 4 Hz)^2``, critically damped (:func:`pd_gains`); the PD
+  controller alone then misses the 0.1 m x 0.2 m figure by 5 cm RMS.
+- Learned joints (:data:`HUMANOID_LEARNER`): the model's inputs and outputs are the 10
+  joints between the hand and the welded pelvis (torso, right arm), 30 inputs; the
+  paper's full input (all 32 joints, 96 inputs) is measured by the benchmark too. The
+  regressor's settings for these high-dimensional inputs are
+  :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`, with the reasons there.
+
 Layout (pure functions apart from stateful classes):
 
 - :class:`Figure8Task`: the Cartesian figure-8, closed form position / velocity /
@@ -767,8 +786,8 @@ class OnlineInverseDynamics:
     #:   2.8 mm, 2: 1.9 mm, 4: 0.6 - 0.7 mm, 8: 1.2 mm);
     #: - ``w_gen = 0.1``: fewer, more overlapping RFs than 0.2 for the same accuracy
     #:   (1350 instead of 2540 RFs, half the update time, 0.70 vs 0.60 mm);
-    #: - ``update_D = False``: the metric stays at ``init_D``: the incremental metric
-    #:   gradient is slow to pay off in 60 s of data and doubles the update cost.
+    #: - ``update_D = False``: the metric stays at ``init_D``: learning it (init_alpha 1)
+    #:   gave the same 0.70 mm after 60 s at 2.7 times the update cost.
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
         "w_gen": 0.1,
@@ -1185,16 +1204,6 @@ def learning_curve(
 # The experiment, set up once for the benchmark, the demo and the tests
 # --------------------------------------------------------------------------------------
 
-#: The humanoid's right arm: the joints the figure-8 IK moves.
-HUMANOID_ARM = (
-    "r_shoulder_flex",
-    "r_shoulder_abd",
-    "r_shoulder_rot",
-    "r_elbow",
-    "r_forearm_rot",
-    "r_wrist_flex",
-    "r_wrist_dev",
-)
 #: Ready posture (degrees) of the humanoid; every other joint at 0.
 HUMANOID_HOME_DEG = {
     "r_shoulder_flex": 50.0,
@@ -1409,11 +1418,11 @@ def humanoid_experiment(
     figure-8 ``width`` x ``height`` metres (default 0.1 x 0.2) in the frontal plane
     ``x = 0.45 m``, centred 0.25 m right of the midline at 1.25 m height (in front of
     the chest), at ``frequency`` traversals per second (default 2 Hz, the paper's test
-    pattern). The IK moves the 7 joints of the right arm (:data:`HUMANOID_ARM`); all 32
+    pattern). The IK moves the 7 joints of the right arm (:data:`dmp_lwppr.sim.ARM_JOINTS`); all 32
     joints are controlled, learned and hold :data:`HUMANOID_HOME_DEG` otherwise.
     Further keyword arguments go to :func:`make_experiment`.
     """
-    from .sim import load_humanoid
+    from .sim import ARM_JOINTS, load_humanoid
 
     model = load_humanoid()
     task = Figure8Task(
@@ -1429,7 +1438,7 @@ def humanoid_experiment(
         task,
         site="r_grip",
         q_home=humanoid_home(model),
-        ik_joints=HUMANOID_ARM,
+        ik_joints=ARM_JOINTS,
         seed=seed,
         train_seconds=train_seconds,
         test_seconds=test_seconds,
