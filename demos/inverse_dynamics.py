@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 import rerun as rr
+import rerun.blueprint as rrb
 
 from dmp_lwppr import inverse_dynamics as idn
 
@@ -44,7 +45,7 @@ def _trace(rec: rr.RecordingStream, label: str, run: idn.TrackingResult, color, 
     sel = run.t >= run.t[0] + t_from
     rec.log(
         f"world/figure8/{label}",
-        rr.LineStrips3D([run.x[sel]], colors=[color], radii=0.0015),
+        rr.LineStrips3D([run.x[sel]], colors=[color], radii=0.0007),
         static=True,
     )
     rec.send_columns(
@@ -66,10 +67,34 @@ def write_id_recording(
     """Write the Figure 2 recording to ``path`` (see the module docstring)."""
     rec = rr.RecordingStream("dmp_lwppr_inverse_dynamics")
     rec.save(str(path))
+    center = np.asarray(ex.test_task.center, dtype=float)
+    rec.send_blueprint(
+        rrb.Blueprint(
+            rrb.Horizontal(
+                rrb.Spatial3DView(
+                    name="figure-8 (Fig. 2a/b), seen from in front of the robot",
+                    origin="/world",
+                    eye_controls=rrb.EyeControls3D(
+                        kind=rrb.Eye3DKind.Orbital,
+                        position=center + np.array([0.6, 0.0, 0.05]),
+                        look_target=center,
+                        eye_up=(0.0, 0.0, 1.0),
+                    ),
+                ),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(name="test RMS (m) over learning time", origin="/rms"),
+                    rrb.TimeSeriesView(name="hand error while learning (m)", origin="/errors"),
+                    rrb.TextDocumentView(name="summary", origin="/summary"),
+                ),
+                column_shares=[3, 2],
+            ),
+            collapse_panels=True,
+        )
+    )
     t = np.linspace(0.0, ex.test_task.period, 400)
     rec.log(
         "world/figure8/desired",
-        rr.LineStrips3D([ex.test_task.position(t)], colors=[COLORS["desired"]], radii=0.003),
+        rr.LineStrips3D([ex.test_task.position(t)], colors=[COLORS["desired"]], radii=0.0015),
         static=True,
     )
     for name, run in baselines.items():
