@@ -8,7 +8,8 @@ feedback gain 10 /s, on-line learning at 25 Hz:
 (a) after 10 minutes of pseudo-random sinusoidal arm movement (sampled at 50 Hz),
 (b) after one more minute of on-line learning while tracking the figure-8,
 (c) from scratch, learning while tracking the figure-8 for 3 minutes (with a constant
-    0.3 rad/s pseudo-random joint exploration); a figure-8 test after each minute.
+    0.3 rad/s pseudo-random joint exploration); a figure-8 test every 15 s (by minute in
+    the table, all in ``rms_from_scratch_curve_m``).
 
 Each test is two cycles with learning off. Two learners: the headline one has the
 preferred-posture criterion (``theta_p`` = the start posture, null-space mode), the other
@@ -53,6 +54,8 @@ def _rows(label: str, s: dict) -> list[tuple[str, float]]:
     ):
         rows.append((f"{label} (c) from scratch, test after minute {i + 1}", v))
         rows.append((f"{label}     during minute {i + 1} (exploring)", w))
+    curve = ", ".join(f"{t:.0f} s {1000 * v:.1f}" for t, v in s["rms_from_scratch_curve_m"])
+    print(f"{label} (c) test RMS [mm] after learning for: {curve}")
     return rows
 
 
@@ -66,6 +69,7 @@ def main() -> None:
         "random_minutes": 10.0 * scale,
         "extra_seconds": 60.0 * scale,
         "scratch_minutes": 1.0 if args.quick else 3.0,
+        "test_every": 15.0,
         "seed": args.seed,
     }
 

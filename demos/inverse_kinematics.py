@@ -8,7 +8,9 @@ on-line learning on the figure-8, (c) from scratch, learning while doing the fig
 posture). Prints the figures and writes a rerun recording with the desired figure-8 and
 the traces of the three cases under ``/world/figure8/<case>``, the moving hand under
 ``/world/hand/<case>``, the humanoid drawing the 8 after (b) under ``/world/arm``, and the
-tracking error over time under ``/errors/<case>`` (timeline ``time``, s). Open it with ``rerun ik_figure3.rrd``.
+tracking error over time under ``/errors/<case>`` (timeline ``time``, s), with the RMS
+of the tests of (c) (every 15 s) under
+``/errors/from_scratch_test_rms``. Open it with ``rerun ik_figure3.rrd``.
 
     python demos/inverse_kinematics.py [--out ik_figure3.rrd] [--quick] [--seed 0]
 """
@@ -80,8 +82,13 @@ def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Ta
     _trace(rec, "after_random", result.after_random, COLORS["after_random"])
     _trace(rec, "after_figure8", result.after_figure8, COLORS["after_figure8"])
     _trace(rec, "from_scratch", result.from_scratch, COLORS["from_scratch"])
-    for i, run in enumerate(result.scratch_tests):
-        _trace(rec, f"from_scratch_test_minute_{i + 1}", run, COLORS["from_scratch"])
+    for t, run in zip(result.scratch_test_times, result.scratch_tests, strict=True):
+        if abs(t / 60.0 - round(t / 60.0)) < 1e-6:
+            _trace(rec, f"from_scratch_test_minute_{round(t / 60.0)}", run, COLORS["from_scratch"])
+    rec.send_columns("errors/from_scratch_test_rms",
+                     indexes=[rr.TimeColumn(TIMELINE, duration=result.scratch_test_times)],
+                     columns=rr.Scalars.columns(
+                         scalars=[r.rms() for r in result.scratch_tests]))  # fmt: skip
     rec.send_columns("errors/figure8_learning",
                      indexes=[rr.TimeColumn(TIMELINE, duration=result.figure8_learning.t)],
                      columns=rr.Scalars.columns(scalars=result.figure8_learning.error))  # fmt: skip
@@ -103,6 +110,7 @@ def main() -> None:
     res = figure3_experiment(
         kin, path8, theta0=theta0, random_minutes=10.0 * scale, extra_seconds=60.0 * scale,
         scratch_minutes=1.0 if args.quick else 3.0, learner_params={"posture": theta0},
+        test_every=15.0,
         seed=args.seed,
     )  # fmt: skip
     s = res.summary()

@@ -1023,8 +1023,10 @@ class Figure3Result:
         (c): on-line learning from an untrained system while doing the figure-8 (with
         exploration), all minutes joined.
     scratch_tests : list of TrackingRun
-        (c): a figure-8 test (learning and exploration off) after each minute of
-        learning, continuing from where the learning had left the arm.
+        (c): a figure-8 test (learning and exploration off) after every ``test_every`` s
+        of learning, continuing from where the learning had left the arm.
+    scratch_test_times : list of float
+        Learning time (s) before each of ``scratch_tests``.
     rfs : dict
         Receptive fields of the inverse models.
     timings : dict
@@ -1037,6 +1039,7 @@ class Figure3Result:
     figure8_learning: TrackingRun
     from_scratch: TrackingRun
     scratch_tests: list[TrackingRun]
+    scratch_test_times: list[float]
     rfs: dict[str, int]
     timings: dict[str, float]
     settings: dict[str, Any]
@@ -1046,7 +1049,15 @@ class Figure3Result:
         return {
             "rms_after_random_m": self.after_random.rms(),
             "rms_after_figure8_m": self.after_figure8.rms(),
-            "rms_from_scratch_by_minute_m": [r.rms() for r in self.scratch_tests],
+            "rms_from_scratch_by_minute_m": [
+                r.rms()
+                for r, t in zip(self.scratch_tests, self.scratch_test_times, strict=True)
+                if abs(t / 60.0 - round(t / 60.0)) < 1e-6
+            ],
+            "rms_from_scratch_curve_m": [
+                [t, r.rms()]
+                for r, t in zip(self.scratch_tests, self.scratch_test_times, strict=True)
+            ],
             "rms_from_scratch_during_learning_by_minute_m": self.from_scratch.rms_by_window(60.0),
             "rfs": self.rfs["after_figure8"],
             "rfs_from_scratch": self.rfs["from_scratch"],
@@ -1063,6 +1074,7 @@ def figure3_experiment(
     extra_seconds: float = 60.0,
     scratch_minutes: float = 3.0,
     test_cycles: int = 2,
+    test_every: float = 60.0,
     dt: float = 0.01,
     random_dt: float = 0.02,
     gain: float = 10.0,
@@ -1097,6 +1109,8 @@ def figure3_experiment(
         Duration of (c), min.
     test_cycles : int
         Figure-8 periods per test.
+    test_every : float, default 60
+        Interval of (c)'s tests, s (must divide 60).
     dt, gain : float
         Control interval (s) and feedback gain (1/s) of :func:`track`.
     update_every : int, default 4
@@ -1161,22 +1175,25 @@ def figure3_experiment(
 
     scratch = LearnedInverseKinematics(J, **lp)
     expl = exploration if exploration is not None else Exploration(speed=0.3, seed=seed + 1)
-    # (c) in one-minute segments of learning, each followed by a figure-8 test (learning
-    # and exploration off) from where the learning left the arm: the time course of
-    # learning. Learning then resumes from the end of its own segment.
+    # (c) in segments of `test_every` s of learning, each followed by a figure-8 test
+    # (learning and exploration off) from where the learning left the arm: the time course
+    # of learning. Learning then resumes from the end of its own segment.
+    per_minute = 60.0 / test_every
+    if test_every <= 0 or abs(per_minute - round(per_minute)) > 1e-9:
+        raise ValueError(f"test_every: must divide 60 s, got {test_every!r}")
     segments: list[TrackingRun] = []
     scratch_tests: list[TrackingRun] = []
+    test_times: list[float] = []
     theta_k, t_k = th0, 0.0
-    n_seg = int(np.ceil(scratch_minutes - 1e-9))
-    for i in range(n_seg):
-        seg_T = 60.0 * min(1.0, scratch_minutes - i)
+    total = 60.0 * scratch_minutes
+    while t_k < total - 1e-9:
         seg = track(
             kinematics,
             scratch,
             path,
             theta0=theta_k,
             t0=t_k,
-            duration=seg_T,
+            duration=min(test_every, total - t_k),
             learn=True,
             update_every=update_every,
             exploration=expl,
@@ -1184,6 +1201,7 @@ def figure3_experiment(
         )
         segments.append(seg)
         theta_k, t_k = seg.theta[-1], float(seg.t[-1])
+        test_times.append(t_k)
         scratch_tests.append(
             track(kinematics, scratch, path, theta0=theta_k, t0=t_k, duration=test_T, **common)
         )
@@ -1198,6 +1216,7 @@ def figure3_experiment(
         "extra_seconds": extra_seconds,
         "scratch_minutes": scratch_minutes,
         "test_cycles": test_cycles,
+        "test_every": test_every,
         "update_every": update_every,
         "seed": seed,
         "random_samples": int(t_rand.size - 1),
@@ -1208,6 +1227,7 @@ def figure3_experiment(
         figure8_learning=fig8_learning,
         from_scratch=from_scratch,
         scratch_tests=scratch_tests,
+        scratch_test_times=test_times,
         rfs=rfs,
         timings=timings,
         settings=settings,
