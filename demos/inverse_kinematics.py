@@ -4,7 +4,7 @@ LWPPR learns, on line, resolved motion rate control for the 7-DoF right arm (han
 ``r_grip``), which then tracks a 0.2 m x 0.3 m figure-8 in front of the body:
 (a) after 10 min of pseudo-random sinusoidal arm movement, (b) after one more minute of
 on-line learning on the figure-8, (c) from scratch, learning while doing the figure-8
-(a test after each minute). The learner uses the preferred-posture criterion (the start
+(a test every 15 s). The learner uses the preferred-posture criterion (the start
 posture). Prints the figures and writes a rerun recording with the desired figure-8 and
 the traces of the three cases under ``/world/figure8/<case>``, the moving hand under
 ``/world/hand/<case>``, the humanoid drawing the 8 after (b) under ``/world/arm``, and the
