@@ -775,22 +775,27 @@ class OnlineInverseDynamics:
     """
 
     #: LWPPR settings for high-dimensional inputs normalised by their expected ranges
-    #: (inputs of std about 0.5, see :func:`expected_input_scale`):
+    #: (inputs of std about 0.5, see :func:`expected_input_scale`). Measured on the
+    #: humanoid (30 inputs, 10 outputs, RMS on the test figure-8 after 60 s of learning;
+    #: exact model 0.55 mm, wrong rigid-body model 10.4 mm):
     #:
     #: - ``diag_only`` (LWPPR's default): a diagonal metric, O(d) per RF and update;
-    #: - ``init_D = 4``: an RF's half-width ``1 / sqrt(4) = 0.5`` normalised units is one
-    #:   input standard deviation in every direction. Along the task's 1-D figure-8
-    #:   manifold (plus slow drift) this tiles the data with 10^2 RFs per output; wider
-    #:   RFs (``init_D`` 0.3 - 2) learn fast but level off at 1.5 - 3 mm of tracking
-    #:   error, narrower ones (8) need many more RFs and data (humanoid, 60 s: init_D 1:
-    #:   2.8 mm, 2: 1.9 mm, 4: 0.6 - 0.7 mm, 8: 1.2 mm);
-    #: - ``w_gen = 0.1``: fewer, more overlapping RFs than 0.2 for the same accuracy
-    #:   (1350 instead of 2540 RFs, half the update time, 0.70 vs 0.60 mm);
+    #: - ``init_D = 4``: an RF's half-width ``1 / sqrt(4) = 0.5`` normalised units is about
+    #:   one input standard deviation in every direction. Wider RFs learn faster but level
+    #:   off higher, narrower ones need more RFs and data (w_gen 0.1: init_D 1: 2.8 mm,
+    #:   2: 1.9 mm, 3: 0.88 mm, 4: 0.70 mm, 8: 1.2 mm);
+    #: - ``w_gen = 0.01``: a new RF only where no RF is activated above 0.01, i.e. RFs
+    #:   about 1.5 normalised units (3 standard deviations) apart, heavily overlapping. In
+    #:   30-D the activations fall fast, and LWPR's usual 0.1 - 0.2 tile the data far more
+    #:   densely than accuracy needs (init_D 4, w_gen 0.2 / 0.1 / 0.05 / 0.02 / 0.01 /
+    #:   0.005: 0.60 / 0.70 / 0.57 / 0.57 / 0.58 / 0.63 mm with 2540 / 1350 / 860 / 620 /
+    #:   500 / 460 RFs), while lookup and update cost grow with the RFs: w_gen 0.01
+    #:   looks up at ~15 kHz and updates at ~8 kHz where 0.1 managed ~3.4 kHz and ~2.3 kHz;
     #: - ``update_D = False``: the metric stays at ``init_D``: learning it (init_alpha 1)
-    #:   gave the same 0.70 mm after 60 s at 2.7 times the update cost.
+    #:   gave the same 0.70 mm after 60 s (w_gen 0.1) at 2.7 times the update cost.
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
-        "w_gen": 0.1,
+        "w_gen": 0.01,
         "update_D": False,
     }
 
