@@ -310,3 +310,28 @@ def test_learner_rejects_bad_scale_and_outputs():
         idn.OnlineInverseDynamics(2, input_scale=np.r_[np.ones(5), 0.0])
     with pytest.raises(ValueError, match="outputs"):
         idn.OnlineInverseDynamics(2, input_scale=np.ones(6), outputs=[2])
+
+
+def test_learning_curve_rejects_bad_checkpoints(arm, arm_experiment):
+    ex = arm_experiment
+    kw = dict(train=ex.train, test=ex.test, gains=ex.gains, learner=ex.make_learner())
+    with pytest.raises(ValueError, match="checkpoints"):
+        idn.learning_curve(arm, checkpoints=(2.0, 1.0), **kw)
+    with pytest.raises(ValueError, match="checkpoints"):
+        idn.learning_curve(arm, checkpoints=(10.0,), **kw)  # beyond the 4 s of training
+
+
+def test_humanoid_experiment_learns_the_hand_chain():
+    sim = pytest.importorskip("dmp_lwppr.sim")
+    ex = idn.humanoid_experiment(train_seconds=1.0, test_seconds=1.0, scale_probe_seconds=0.5)
+    names = [ex.joints.names[i] for i in ex.hand_chain()]
+    assert names == [*sim.TORSO_JOINTS, *sim.ARM_JOINTS]
+    learner = ex.make_learner(**idn.HUMANOID_LEARNER)
+    assert learner.n_inputs == 30 and learner.outputs.size == 10
+    assert ex.make_learner().n_inputs == 96  # the paper's full input
+    # the IK reaches the test figure-8 and the hand starts on it
+    assert ex.test.ik_error.max() < 1e-8
+    run = idn.run_tracking(
+        ex.model, ex.test, controller=ex.baselines()["exact_model"], gains=ex.gains, seconds=0.2
+    )
+    assert np.linalg.norm(run.x[0] - run.x_des[0]) < 1e-4
