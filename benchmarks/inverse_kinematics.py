@@ -83,6 +83,14 @@ def main() -> None:
     post = posture_experiment(
         kin, path, theta0=theta0, random_minutes=phases["random_minutes"], seed=args.seed
     )
+    post_l = posture_experiment(
+        kin,
+        path,
+        theta0=theta0,
+        random_minutes=phases["random_minutes"],
+        seed=args.seed,
+        learner_params={"posture_mode": "learned"},
+    )
     sb, su = biased.summary(), unbiased.summary()
     total = time.perf_counter() - t_start
 
@@ -95,6 +103,7 @@ def main() -> None:
     rows += _rows("posture-biased", sb) + _rows("unbiased", su)
     rows.append(("posture experiment: biased learner, figure-8 test", post["rms_m"]))
     rows.append(("posture experiment: unbiased learner, figure-8 test", post["rms_unbiased_m"]))
+    rows.append(("posture experiment: biased, bias learned into the RFs", post_l["rms_m"]))
     for name, v in rows:
         print(f"{name:<62} {1000 * v:>15.2f}")
     print(
@@ -107,7 +116,8 @@ def main() -> None:
         f"{post['posture_distance_biased_rad']:.3f} rad biased, "
         f"{post['posture_distance_unbiased_rad']:.3f} rad unbiased, "
         f"{post['posture_distance_reference_rad']:.3f} rad with the true Jacobian "
-        f"(start {np.linalg.norm(post['posture'] - theta0):.3f} rad)"
+        f"(start {np.linalg.norm(post['posture'] - theta0):.3f} rad); bias learned into the "
+        f"RFs: {post_l['posture_distance_biased_rad']:.3f} rad"
     )
     print(
         "timings [s]: "
@@ -126,6 +136,8 @@ def main() -> None:
             "posture_distance_biased_rad": post["posture_distance_biased_rad"],
             "posture_distance_unbiased_rad": post["posture_distance_unbiased_rad"],
             "posture_distance_reference_rad": post["posture_distance_reference_rad"],
+            "learned_mode_rms_m": post_l["rms_m"],
+            "learned_mode_posture_distance_rad": post_l["posture_distance_biased_rad"],
         },
         "settings": biased.settings,
         "timings_s": {**biased.timings, "total": total},

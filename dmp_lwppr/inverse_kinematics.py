@@ -1129,6 +1129,8 @@ def figure3_experiment(
     Figure3Result
     """
     th0 = as_float_array("theta0", theta0, ndim=1)
+    if not test_every > 0 or abs(60.0 / test_every - round(60.0 / test_every)) > 1e-9:
+        raise ValueError(f"test_every: must divide 60 s, got {test_every!r}")
     rng = np.random.default_rng(seed)
     J = kinematics.n_joints
     lp = dict(learner_params or {})
@@ -1178,9 +1180,6 @@ def figure3_experiment(
     # (c) in segments of `test_every` s of learning, each followed by a figure-8 test
     # (learning and exploration off) from where the learning left the arm: the time course
     # of learning. Learning then resumes from the end of its own segment.
-    per_minute = 60.0 / test_every
-    if test_every <= 0 or abs(per_minute - round(per_minute)) > 1e-9:
-        raise ValueError(f"test_every: must divide 60 s, got {test_every!r}")
     segments: list[TrackingRun] = []
     scratch_tests: list[TrackingRun] = []
     test_times: list[float] = []

@@ -12,6 +12,7 @@ from dmp_lwppr.inverse_kinematics import (
     Exploration,
     JacobianPseudoInverse,
     LearnedInverseKinematics,
+    figure3_experiment,
     humanoid_right_arm,
     joint_box,
     rmrc_command,
@@ -365,3 +366,27 @@ def test_preferred_posture_biases_the_inverse(arm, mode):
     # ... while the hand still draws the 8
     assert runs["biased"].rms() < 0.01
     assert runs["biased"].rms(t_from=4.0) < 0.006
+
+
+def test_figure3_protocol_on_the_small_arm(arm):
+    path = small_figure8(arm)
+    res = figure3_experiment(arm, path, theta0=THETA0, random_minutes=1.0, extra_seconds=8.0,
+                             scratch_minutes=1.0, test_every=30.0, test_cycles=1,
+                             learner_params={"posture": THETA0})  # fmt: skip
+    s = res.summary()
+    assert len(s["rms_from_scratch_by_minute_m"]) == 1
+    assert [t for t, _ in s["rms_from_scratch_curve_m"]] == pytest.approx([30.0, 60.0])
+    assert s["rms_from_scratch_curve_m"][-1][1] == s["rms_from_scratch_by_minute_m"][0]
+    # (b)'s test continues where its learning ended, on the path's clock
+    np.testing.assert_allclose(res.after_figure8.theta[0], res.figure8_learning.theta[-1])
+    assert res.after_figure8.t[0] == pytest.approx(8.0)
+    # the learning run of (c) is the minutes joined, without repeated samples
+    assert res.from_scratch.t.size == 6001
+    assert np.all(np.diff(res.from_scratch.t) > 0)
+    for key in ("rms_after_random_m", "rms_after_figure8_m"):
+        assert 0 < s[key] < 0.01
+    assert s["rms_from_scratch_by_minute_m"][0] < 0.01
+    assert s["rfs"] > 0 and s["rfs_from_scratch"] > 0
+    with pytest.raises(ValueError, match="test_every"):
+        figure3_experiment(arm, path, theta0=THETA0, random_minutes=0.1, extra_seconds=1.0,
+                           scratch_minutes=0.1, test_every=25.0)  # fmt: skip
