@@ -48,15 +48,7 @@ def _curve(ex: idn.Experiment, settings: dict, checkpoints, label: str, t0: floa
             flush=True,
         )
 
-    curve = idn.learning_curve(
-        ex.model,
-        train=ex.train,
-        test=ex.test,
-        gains=ex.gains,
-        learner=learner,
-        checkpoints=checkpoints,
-        progress=progress,
-    )
+    curve = ex.learning_curve(learner, checkpoints, progress)
     return learner, curve
 
 

@@ -140,14 +140,7 @@ def main() -> None:
     }
     learner = ex.make_learner(**idn.HUMANOID_LEARNER)
     checkpoints = tuple(c for c in (10.0, 20.0, 30.0, 60.0) if c <= train_seconds)
-    curve = idn.learning_curve(
-        ex.model,
-        train=ex.train,
-        test=ex.test,
-        gains=ex.gains,
-        learner=learner,
-        checkpoints=checkpoints,
-    )
+    curve = ex.learning_curve(learner, checkpoints)
     task = ex.test_task
     lines = [
         f"figure-8 {task.width:.2f} m x {task.height:.2f} m at {task.frequency:g} Hz, "

@@ -1274,6 +1274,23 @@ class Experiment:
             ),
         }
 
+    def learning_curve(
+        self,
+        learner: OnlineInverseDynamics,
+        checkpoints: tuple[float, ...] = (10.0, 20.0, 30.0, 60.0),
+        progress: Any | None = None,
+    ) -> LearningCurve:
+        """:func:`learning_curve` on this experiment's model, trajectories and gains."""
+        return learning_curve(
+            self.model,
+            train=self.train,
+            test=self.test,
+            gains=self.gains,
+            learner=learner,
+            checkpoints=checkpoints,
+            progress=progress,
+        )
+
     def make_learner(
         self, *, outputs: Any | None = None, inputs: Any | None = None, **regressor_params: Any
     ) -> OnlineInverseDynamics:
