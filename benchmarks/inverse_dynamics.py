@@ -11,9 +11,10 @@ metres.
   ``rigid_body_wrong``: ``mj_inverse`` of a copy with all masses and inertias +20 %;
 - ``lwppr_<T>s``: the LWPPR model after T seconds of on-line learning (one update per
   control step) on the pseudo-randomly drifting figure-8, frozen for the test, with the
-  settings ``HUMANOID_LEARNER`` (inputs and outputs: the 10 joints of the hand's chain);
-- ``all_inputs.*``: the same with the paper's full input (q, qd, qdd of all 32 joints,
-  96 inputs) and the same 10 outputs (skip with ``--no-all-inputs``).
+  settings ``HUMANOID_LEARNER``: inputs q, qd, qdd of all 32 joints (96), outputs the
+  torques of the 10 joints of the hand's chain (torso, right arm);
+- ``chain_inputs.*``: the same with ``CHAIN_LEARNER``, inputs only the 30 of those 10
+  joints (skip with ``--no-chain-inputs``).
 
 ``lookup_hz`` / ``update_hz``: single-sample ``predict`` / ``partial_fit`` calls per second
 from Python through ``OnlineInverseDynamics`` after the 60 s of training (2000 calls
@@ -76,7 +77,7 @@ def call_rates(learner: idn.OnlineInverseDynamics, run: idn.TrackingResult, n: i
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-seconds", type=float, default=60.0)
-    ap.add_argument("--no-all-inputs", action="store_true", help="skip the 96-input run")
+    ap.add_argument("--no-chain-inputs", action="store_true", help="skip the 30-input alternative")
     args = ap.parse_args(argv)
     t0 = time.perf_counter()
     ex = idn.humanoid_experiment(train_seconds=args.train_seconds)
@@ -112,20 +113,18 @@ def main(argv: list[str] | None = None) -> dict:
         f"{result['lookup_hz_in_loop']:.0f} Hz, {result['update_hz_in_loop']:.0f} Hz)"
     ]
 
-    if not args.no_all_inputs:
-        # best found for 96 inputs (init_D 4 there leaves every RF below min_data)
-        settings = dict(idn.HUMANOID_LEARNER, inputs="all", init_D=0.3, w_gen=0.2)
-        learner, curve = _curve(ex, settings, checkpoints, "all_inputs", t0)
+    if not args.no_chain_inputs:
+        learner, curve = _curve(ex, idn.CHAIN_LEARNER, checkpoints, "chain_inputs", t0)
         for c in checkpoints:
-            result[f"all_inputs.lwppr_{int(c)}s"] = curve.rms[c]
-            rows.append((f"all_inputs.lwppr_{int(c)}s", curve.rms[c]))
-        result["all_inputs.n_inputs"] = learner.n_inputs
-        result["all_inputs.rfs"] = learner.n_receptive_fields
+            result[f"chain_inputs.lwppr_{int(c)}s"] = curve.rms[c]
+            rows.append((f"chain_inputs.lwppr_{int(c)}s", curve.rms[c]))
+        result["chain_inputs.n_inputs"] = learner.n_inputs
+        result["chain_inputs.rfs"] = learner.n_receptive_fields
         lookup, update = call_rates(learner, curve.tests[checkpoints[-1]])
-        result["all_inputs.lookup_hz"], result["all_inputs.update_hz"] = lookup, update
+        result["chain_inputs.lookup_hz"], result["chain_inputs.update_hz"] = lookup, update
         summary.append(
-            f"all_inputs: {learner.n_inputs} inputs, {learner.outputs.size} outputs, "
-            f"{result['all_inputs.rfs']} RFs; lookup {lookup:.0f} Hz, update {update:.0f} Hz"
+            f"chain_inputs: {learner.n_inputs} inputs, {learner.outputs.size} outputs, "
+            f"{result['chain_inputs.rfs']} RFs; lookup {lookup:.0f} Hz, update {update:.0f} Hz"
         )
     result["control_hz"] = 1.0 / ex.train.dt
     result["test_frequency_hz"] = ex.test_task.frequency

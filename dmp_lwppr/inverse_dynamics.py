@@ -33,11 +33,11 @@ Decisions (the humanoid experiment, :func:`humanoid_experiment`):
   wrong-model runs). All runs start on the desired trajectory.
 - Low gains: ``kp = M_jj (2 pi 4 Hz)^2``, critically damped (:func:`pd_gains`); the PD
   controller alone then misses the 0.1 m x 0.2 m figure by 5 cm RMS.
-- Learned joints (:data:`HUMANOID_LEARNER`): the model's inputs and outputs are the 10
-  joints between the hand and the welded pelvis (torso, right arm), 30 inputs; the
-  paper's full input (all 32 joints, 96 inputs) is measured by the benchmark too. The
-  regressor's settings for these high-dimensional inputs are
-  :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`, with the reasons there.
+- Learner (:data:`HUMANOID_LEARNER`): inputs ``q, qd, qdd`` of all 32 joints (96), outputs
+  the torques of the 10 joints between the hand and the welded pelvis (torso, right
+  arm); :data:`CHAIN_LEARNER` is the 30-input alternative. The regressor's settings for
+  these high-dimensional inputs and the reasons are in
+  :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS` and :data:`HUMANOID_LEARNER`.
 
 Layout (pure functions apart from stateful classes):
 
@@ -1298,7 +1298,9 @@ class Experiment:
 
         ``outputs`` / ``inputs``: joint indices, ``"all"`` (or None) or ``"chain"``
         (:meth:`hand_chain`); further keywords are LWPPR parameters, on top of
-        :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`.
+        :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`. ``init_D`` may also be a
+        dict ``{"chain": a, "other": b}``: a diagonal initial metric with ``a`` on the
+        inputs (q, qd, qdd) of the hand-chain joints and ``b`` on all others.
         """
 
         def pick(name: str, v: Any) -> Any:
@@ -1310,12 +1312,22 @@ class Experiment:
                 return self.hand_chain()
             return v
 
+        ins = pick("inputs", inputs)
+        init_D = regressor_params.get("init_D")
+        if isinstance(init_D, dict):
+            if set(init_D) != {"chain", "other"}:
+                raise ValueError(f"init_D: a dict needs keys 'chain' and 'other', got {init_D!r}")
+            on_chain = np.zeros(self.joints.n, dtype=bool)
+            on_chain[self.hand_chain()] = True
+            sel = on_chain if ins is None else on_chain[np.unique(np.asarray(ins, dtype=int))]
+            per_input = np.where(sel, float(init_D["chain"]), float(init_D["other"]))
+            regressor_params = dict(regressor_params, init_D=np.tile(per_input, 3))
         return OnlineInverseDynamics(
             self.joints.n,
             input_scale=self.input_scale,
             output_scale=self.output_scale,
             outputs=pick("outputs", outputs),
-            inputs=pick("inputs", inputs),
+            inputs=ins,
             regressor_params=regressor_params or None,
         )
 
@@ -1413,15 +1425,32 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
 
 
 #: Learner settings of the humanoid experiment (keywords of :meth:`Experiment.make_learner`):
-#: inputs ``q, qd, qdd`` and outputs the torques of the 10 joints of the hand's chain
-#: (torso 3, right arm 7; 30 inputs). The other 22 joints (neck, left arm, legs) are under
-#: the PD controller alone in the learned controller: they do not move the hand, and with
-#: their 66 extra inputs (the paper's full 96-dimensional input) the on-line model was not
-#: stable in closed loop (see ``benchmarks/inverse_dynamics.py``, ``all_inputs.*``).
+#:
+#: - inputs: ``q, qd, qdd`` of all 32 joints (96 inputs, as in the paper);
+#: - outputs: the torques of the 10 joints between the hand and the welded pelvis (torso 3,
+#:   right arm 7), the joints that move the hand. The other 22 (neck, left arm, legs) stay
+#:   under the PD controller alone in the learned controller; their torques do not move
+#:   the hand;
+#: - kernel: ``init_D`` 4 (see :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`) on
+#:   the 30 inputs of those 10 joints and 1e-4 (RFs that do not localise) on the 66
+#:   others: along the task these only vary by tracking errors and the reactions of the
+#:   arm, and localising on them splits the data into ever more RFs;
+#: - ``ard``: the local slopes of inputs that do not explain the torque are shrunk to 0
+#:   (the regressor's relevance determination), the role LWPR's few PLS projections play.
+#:
+#: Measured (60 s of learning, test RMS; exact model 0.55 mm): this 0.66 mm. Without ARD
+#: 32 mm; isotropic init_D 0.3 on all 96 inputs 27.6 mm, 4 (any w_gen) predicts nothing
+#: (no RF reaches ``min_data``); 30 inputs (the chain joints only, init_D 4, no ARD) 0.58
+#: mm with 3 - 4 times faster lookups and updates (``CHAIN_LEARNER``).
 HUMANOID_LEARNER: dict[str, Any] = {
-    "inputs": "chain",
+    "inputs": "all",
     "outputs": "chain",
+    "init_D": {"chain": 4.0, "other": 1e-4},
+    "ard": True,
 }
+
+#: The reduced alternative: inputs and outputs the 10 hand-chain joints (30 inputs).
+CHAIN_LEARNER: dict[str, Any] = {"inputs": "chain", "outputs": "chain"}
 
 
 def humanoid_experiment(

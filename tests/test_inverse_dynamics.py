@@ -326,9 +326,15 @@ def test_humanoid_experiment_learns_the_hand_chain():
     ex = idn.humanoid_experiment(train_seconds=1.0, test_seconds=1.0, scale_probe_seconds=0.5)
     names = [ex.joints.names[i] for i in ex.hand_chain()]
     assert names == [*sim.TORSO_JOINTS, *sim.ARM_JOINTS]
-    learner = ex.make_learner(**idn.HUMANOID_LEARNER)
-    assert learner.n_inputs == 30 and learner.outputs.size == 10
-    assert ex.make_learner().n_inputs == 96  # the paper's full input
+    chain = ex.make_learner(**idn.CHAIN_LEARNER)
+    assert chain.n_inputs == 30 and chain.outputs.size == 10
+    full = ex.make_learner(**idn.HUMANOID_LEARNER)
+    assert full.n_inputs == 96 and full.outputs.size == 10  # the paper's full input
+    D = full.regressor_params["init_D"].reshape(3, 32)
+    on_chain = np.isin(np.arange(32), ex.hand_chain())
+    assert np.all(D[:, on_chain] == 4.0) and np.all(D[:, ~on_chain] == 1e-4)
+    with pytest.raises(ValueError, match="init_D"):
+        ex.make_learner(init_D={"chain": 1.0})
     # the IK reaches the test figure-8 and the hand starts on it
     assert ex.test.ik_error.max() < 1e-8
     run = idn.run_tracking(
