@@ -2,8 +2,9 @@
 
 The 32-joint humanoid draws an upright 0.1 m x 0.2 m figure-8 at 2 Hz with its right
 hand under a computed-torque controller with low PD gains. LWPPR learns the inverse
-dynamics on line (inputs q, qd, qdd of the joints, outputs their torques, one update per
-2 ms control step) while the hand follows a pseudo-randomly drifting figure-8; at 10, 20,
+dynamics on line (inputs q, qd, qdd of all 32 joints, outputs the torques of the 10 joints
+that move the hand, one update per 2 ms control step; ``HUMANOID_LEARNER``) while the
+hand follows a pseudo-randomly drifting figure-8; at 10, 20,
 30 and 60 s learning is frozen and the fixed test figure-8 is drawn. Compared with the
 PD controller alone, the exact model (``mj_inverse``) and a rigid-body model whose masses
 and inertias are 20 % off.
