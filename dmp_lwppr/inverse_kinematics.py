@@ -46,18 +46,23 @@ D'Souza, Vijayakumar & Schaal (2001), "Learning inverse kinematics":
 
 Measured (``benchmarks/inverse_kinematics.py``, humanoid right arm, 0.2 m x 0.3 m
 figure-8, 5 s period, K = 10 /s, control 100 Hz, on-line learning 25 Hz, random training
-data 10 min at 50 Hz; the true-Jacobian reference tracks to 0.24 mm RMS): (a) 2.7 mm,
-(b) 2.9 mm, (c) tests after minutes 1-3: 5.6, 3.5, 3.3 mm (posture-biased learner; about
-12 mm while still learning and exploring). The residual error is mostly out of the
-figure's plane: the local inverse's column for the plane normal is poorly determined from
+data 10 min at 50 Hz; the true-Jacobian reference tracks to 0.24 mm RMS), posture-biased
+learner, seeds 0 / 1 / 2: (a) 2.7 / 2.5 / 2.6 mm, (b) 2.9 / 2.4 / 2.7 mm, (c) after 3 min
+from scratch 4.3 / 5.7 / 3.9 mm (about 12 mm while still learning and exploring). Without
+the posture criterion (c) is erratic: up to 0.17 m after the first minute, 3-6 mm after
+the third, and its closed loop amplifies rounding differences (a different test schedule
+changes its result). The residual error is mostly out of the figure's plane: the local
+inverse's column for the plane normal is poorly determined from
 figure-8 data (little hand velocity along it, and the variation of ``J`` inside an RF acts
 as noise in the regressor), hence the exploration in (c). For the same reason the minute
 of on-line learning on the figure-8 (b) does not improve on (a) here, unlike the paper's
 Figure 3b; from wider random data it even degrades the model (measured, half range
 0.8 rad: (a) 3.5 mm, (b) 7.2 mm; 6.1 mm with 0.15 rad/s exploration during (b)), since the
-figure-8 data overwrite the out-of-plane part of the local inverses they cannot determine. **Decision:** ``init_D = 25``
-(rad^-2) for both models: ``init_D = 10`` gave (a) 3.7, (c) 4.5 mm; 50 costs twice the
-time for (a) 2.4 mm.
+figure-8 data overwrite the out-of-plane part of the local inverses they cannot determine.
+**Decision:** ``init_D = 25`` (rad^-2) for both models: ``init_D = 10`` gave (a) 3.7,
+(c) 4.5 mm; 50 costs twice the time for (a) 2.4 mm. Exploration in (c) is constant
+(0.3 rad/s peak per joint): decaying it (30 s time constant, 30 % floor) left the
+out-of-plane direction unlearned (tests 12-17 mm).
 
 Everything is kinematic: the arm is a MuJoCo model whose joint angles are integrated with
 the commanded joint velocities (explicit Euler, clipped to the joint ranges and a speed
