@@ -62,7 +62,7 @@ figure-8 data overwrite the out-of-plane part of the local inverses they cannot 
 **Decision:** ``init_D = 25`` (rad^-2) for both models: ``init_D = 10`` gave (a) 3.7,
 (c) 4.5 mm; 50 costs twice the time for (a) 2.4 mm. Exploration in (c) is constant
 (0.3 rad/s peak per joint): decaying it (30 s time constant, 30 % floor) left the
-out-of-plane direction unlearned (tests 12-17 mm).
+out-of-plane direction poorly learned (tests 7-16 mm after 1-3 min).
 
 Everything is kinematic: the arm is a MuJoCo model whose joint angles are integrated with
 the commanded joint velocities (explicit Euler, clipped to the joint ranges and a speed
