@@ -13,7 +13,8 @@ Writes a rerun recording: the desired figure-8 and the hand trace of every contr
 3-D line strips under ``/world/figure8/<controller>`` (Figure 2a/b), the moving hand
 under ``/world/hand/<controller>`` (timeline ``time``, s), the test RMS over learning time
 under ``/rms/<controller>`` (timeline ``learning_time``, s) and the tracking error during
-on-line learning under ``/errors/training`` (timeline ``learning_time``). Prints the
+on-line learning (RMS over each figure-8 period) under ``/errors/training`` (timeline
+``learning_time``). Prints the
 figures. Open it with ``rerun id_figure2.rrd``.
 
     python demos/inverse_dynamics.py [--out id_figure2.rrd] [--quick]
@@ -84,11 +85,14 @@ def write_id_recording(
                 ),
                 rrb.Vertical(
                     rrb.TimeSeriesView(name="test RMS (m) over learning time", origin="/rms"),
-                    rrb.TimeSeriesView(name="hand error while learning (m)", origin="/errors"),
+                    rrb.TimeSeriesView(
+                        name="hand RMS (m) per figure-8 while learning", origin="/errors"
+                    ),
                     rrb.TextDocumentView(name="summary", origin="/summary"),
                 ),
                 column_shares=[3, 2],
             ),
+            rrb.TimePanel(timeline=LEARNING),
             collapse_panels=True,
         )
     )
@@ -114,13 +118,16 @@ def write_id_recording(
             indexes=[rr.TimeColumn(LEARNING, duration=np.r_[0.0, times[-1]])],
             columns=rr.Scalars.columns(scalars=np.full(2, run.rms(t_from))),
         )
+    # hand error while learning: RMS over consecutive windows of one figure-8 period
     seg_t = np.concatenate([s.t for s in curve.training])
-    seg_e = np.concatenate([np.linalg.norm(s.x - s.x_des, axis=1) for s in curve.training])
-    step = max(1, len(seg_t) // 20000)
+    seg_e2 = np.concatenate([np.sum((s.x - s.x_des) ** 2, axis=1) for s in curve.training])
+    per = max(1, int(round(ex.train_task.period / ex.train.dt)))
+    n_win = len(seg_t) // per
+    win_rms = np.sqrt(seg_e2[: n_win * per].reshape(n_win, per).mean(axis=1))
     rec.send_columns(
         "errors/training",
-        indexes=[rr.TimeColumn(LEARNING, duration=seg_t[::step])],
-        columns=rr.Scalars.columns(scalars=seg_e[::step]),
+        indexes=[rr.TimeColumn(LEARNING, duration=seg_t[per - 1 : n_win * per : per])],
+        columns=rr.Scalars.columns(scalars=win_rms),
     )
     rec.log("summary", rr.TextDocument(summary), static=True)
     rec.flush()
