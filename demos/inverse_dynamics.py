@@ -17,7 +17,7 @@ on-line learning (RMS over each figure-8 period) under ``/errors/training`` (tim
 ``learning_time``). Prints the
 figures. Open it with ``rerun id_figure2.rrd``.
 
-    python demos/inverse_dynamics.py [--out id_figure2.rrd] [--quick]
+    python demos/inverse_dynamics.py [--out id_figure2.rrd | --rerun id_figure2.rrd] [--quick]
 """
 
 from __future__ import annotations
@@ -136,7 +136,9 @@ def write_id_recording(
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="id_figure2.rrd", help="rerun recording to write")
+    ap.add_argument(
+        "--out", "--rerun", dest="out", default="id_figure2.rrd", help="rerun recording to write"
+    )
     ap.add_argument("--quick", action="store_true", help="20 s of learning instead of 60 s")
     args = ap.parse_args()
     t0 = time.perf_counter()
