@@ -713,6 +713,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     _headless_rendering()
 
     run = _optional_function("showcase", "run", "demo")
+    summary_text = getattr(_optional_module("showcase", "demo"), "format_summary", None)
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{args.out}: is a file; --out needs a folder")
@@ -727,7 +728,10 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         optional["demo_file"] = Path(args.demo_file)
     with _about(args.out):
         result = run(out_dir=out_dir, n_balls=args.balls, **_supported_kwargs(run, optional))
-    if isinstance(result, dict):
+    if isinstance(result, dict) and summary_text is not None:
+        print(summary_text(result))
+        print(f"outputs in {out_dir}: {', '.join(map(str, result.get('outputs', [])))}")
+    elif isinstance(result, dict):
         print(json.dumps(result, indent=2, default=str))
     elif result is not None:
         print(result)
@@ -908,8 +912,8 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=fmt,
         epilog=_epilog("dmp-lwppr demo --out showcase --balls 5"),
     )
-    p.add_argument("--out", default="dmp_lwppr_demo", metavar="DIR",
-                   help="output folder (default ./dmp_lwppr_demo)")  # fmt: skip
+    p.add_argument("--out", default="out", metavar="DIR",
+                   help="output folder (default ./out)")  # fmt: skip
     p.add_argument("--balls", type=int, default=8, metavar="N", help="balls to hit (default 8)")
     p.add_argument("--seed", type=int, help="seed of the ball positions (default 0)")
     p.add_argument("--demo", dest="demo_file", metavar="DEMO.h5",

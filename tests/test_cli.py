@@ -377,6 +377,7 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
         return {"hits": n_balls}
 
     _fake_module(monkeypatch, "showcase", run=full_run)
+    # without format_summary the summary is printed as JSON
     demo = _demo_file(tmp_path)
     code, out, err = run(["demo", "--out", tmp_path / "show", "--balls", "2", "--seed", "5",
                           "--demo", demo], capsys)  # fmt: skip
@@ -384,6 +385,12 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     assert err == "" and calls[-1] == (5, demo) and '"hits": 2' in out
     code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "0"], capsys)
     assert_user_error(code, err, "--balls 0 must be at least 1")
+    # with it, its table
+    _fake_module(monkeypatch, "showcase", run=full_run,
+                 format_summary=lambda summary: f"table of {summary['hits']} hits")  # fmt: skip
+    code, out, err = run(["demo", "--out", tmp_path / "show", "--balls", "3"], capsys)
+    assert code == 0, err
+    assert out.splitlines()[0] == "table of 3 hits"
 
 
 # ----------------------------------------------------------------------------------------
