@@ -1438,10 +1438,12 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
 #: - ``ard``: the local slopes of inputs that do not explain the torque are shrunk to 0
 #:   (the regressor's relevance determination), the role LWPR's few PLS projections play.
 #:
-#: Measured (60 s of learning, test RMS; exact model 0.55 mm): this 0.66 mm. Without ARD
-#: 32 mm; isotropic init_D 0.3 on all 96 inputs 27.6 mm, 4 (any w_gen) predicts nothing
-#: (no RF reaches ``min_data``); 30 inputs (the chain joints only, init_D 4, no ARD) 0.58
-#: mm with 3 - 4 times faster lookups and updates (``CHAIN_LEARNER``).
+#: Measured (60 s of learning, test RMS; exact model 0.55 mm, wrong model 10.4 mm): this
+#: 0.66 / 1.03 / 3.23 mm for training-drift seeds 0 / 1 / 2. Without ARD 32 mm;
+#: isotropic init_D 0.3 on all 96 inputs 27.6 mm, 4 (any w_gen) predicts nothing (no RF
+#: reaches ``min_data``). The 30-input :data:`CHAIN_LEARNER` (the chain joints only,
+#: init_D 4, no ARD) is more robust, 0.58 / 0.68 / 0.66 mm, with 3 - 4 times faster
+#: lookups and updates.
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "chain",
