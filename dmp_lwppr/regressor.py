@@ -260,6 +260,41 @@ class _RFSet:
             setattr(self, name, b)
 
 
+class _PredictCache:
+    """The trusted RFs of all outputs in the compact form of the prediction kernel.
+
+    Built by :meth:`LWPPR._prediction_cache` from the RF sets and dropped by every change
+    of them (``fit``, ``partial_fit``, loading), so a prediction only reads it. Arrays as
+    documented at :func:`dmp_lwppr._lwppr_kernels.gather_trusted`: ``offs`` (n_out + 1,)
+    row offsets of the outputs, ``lead`` (n_out,) the output whose activations each output
+    shares (:func:`~dmp_lwppr._lwppr_kernels.share_kernels`).
+    """
+
+    __slots__ = ("offs", "lead", "KX", "MT", "KU", "KS")
+
+    def __init__(self, sets: list[_RFSet], P: np.ndarray, dx: int, du: int) -> None:
+        nk = sum(rs.K for rs in sets)
+        full = P[kr.P_DIAG_ONLY] <= 0.5
+        self.KX = np.empty((nk, 2, dx))
+        self.MT = np.empty((nk if full else 0, dx, dx))
+        self.KU = np.empty((nk, 3, du))
+        self.KS = np.empty((nk, 3))
+        offs = np.zeros(len(sets) + 1, dtype=np.int64)
+        for o, rs in enumerate(sets):
+            c = kr.gather_trusted(
+                rs.K, rs.C, rs.MM, rs.V, rs.S, P, int(offs[o]), self.KX, self.MT, self.KU, self.KS
+            )
+            offs[o + 1] = offs[o] + c
+        self.offs = offs
+        self.lead = np.empty(len(sets), dtype=np.int64)
+        kr.share_kernels(
+            self.KX.reshape(nk, 2 * dx).view(np.int64),
+            self.MT.reshape(self.MT.shape[0], dx * dx).view(np.int64),
+            offs,
+            self.lead,
+        )
+
+
 def _raise_if_nonfinite(X: np.ndarray, y: np.ndarray, U: np.ndarray | None) -> None:
     """Raise a ``ValueError`` naming the first non-finite value of X, y or U."""
     for name, a in (("X", X), ("y", y), ("U", U)):
@@ -497,6 +532,8 @@ class LWPPR:
             np.all(norm_in == 1.0) and np.all(norm_u == 1.0) and np.all(norm_out == 1.0)
         )
         self._sets = [_RFSet(dx, du) for _ in range(n_out)]
+        self._pcache: _PredictCache | None = None
+        self._n_uncached = 0
         self.n_features_in_ = dx
         self.n_regression_inputs_ = du
         self.n_outputs_ = n_out
@@ -705,6 +742,8 @@ class LWPPR:
         self._check_finite(Xn, Un, Yt, X, y, U)
         P, M0 = self._P, self._M0
         n = Xn.shape[0]
+        self._pcache = None  # the RFs change: the prediction's compact copy is stale
+        self._n_uncached = 0
         for o, rs in enumerate(self._sets):
             Y = Yt[o]
             i = 0
@@ -752,27 +791,69 @@ class LWPPR:
                     f"got shape {U.shape}"
                 )
         self._check_u(U, X)
-        if not np.isfinite(X).all():
-            bad = tuple(np.argwhere(~np.isfinite(X))[0].tolist())
-            raise ValueError(f"X: non-finite value {X[bad]!r} at index {bad}")
-        if U is not None and not np.isfinite(U).all():
-            bad = tuple(np.argwhere(~np.isfinite(U))[0].tolist())
-            raise ValueError(f"U: non-finite value {U[bad]!r} at index {bad}")
-        Xn, Un, _ = self._scaled(X, U, None)
-        n = Xn.shape[0]
-        n_out = self.n_outputs_
-        out = np.empty((n_out, n))
-        std = np.empty((n_out, n)) if return_std else np.empty((n_out, 0))
-        for o, rs in enumerate(self._sets):
-            kr.predict_rows(
-                Xn, Un, rs.K, rs.C, rs.MM, rs.V, rs.S, self._P, out[o], std[o], return_std
+        X = np.ascontiguousarray(X)
+        U = X if U is None else np.ascontiguousarray(U)
+        want_std = bool(return_std)
+        n = X.shape[0]
+        out = np.empty((n, self.n_outputs_))
+        std = np.empty((n, self.n_outputs_) if want_std else (0, 0))
+        cache = self._pcache
+        if cache is None and self._n_uncached == 0:
+            # first prediction since the model changed (on-line use alternates updates
+            # and predictions): straight from the RF arrays, no compact copy
+            self._n_uncached = 1
+            ok = True
+            for o, rs in enumerate(self._sets):
+                ok = ok and kr.predict_direct(
+                    X,
+                    U,
+                    self._norm_in,
+                    self._norm_u,
+                    o,
+                    float(self._norm_out[o]),
+                    rs.K,
+                    rs.C,
+                    rs.MM,
+                    rs.V,
+                    rs.S,
+                    self._P,
+                    out,
+                    std,
+                    want_std,
+                )
+        else:
+            if cache is None:
+                cache = self._pcache = self._prediction_cache()
+            ok = kr.predict_compact(
+                X,
+                U,
+                self._norm_in,
+                self._norm_u,
+                self._norm_out,
+                cache.offs,
+                cache.lead,
+                cache.KX,
+                cache.MT,
+                cache.KU,
+                cache.KS,
+                self._P,
+                out,
+                std,
+                want_std,
             )
-        out *= self._norm_out[:, None]
-        if return_std:
-            std *= self._norm_out[:, None]
+        if not ok:
+            for name, a in (("X", X), ("U", U)):
+                if not np.isfinite(a).all():
+                    bad = tuple(np.argwhere(~np.isfinite(a))[0].tolist())
+                    raise ValueError(f"{name}: non-finite value {a[bad]!r} at index {bad}")
+            raise ValueError("X: non-finite value")  # not reached: the kernels check X, U
         if self._y1d:
-            return (out[0], std[0]) if return_std else out[0]
-        return (out.T.copy(), std.T.copy()) if return_std else out.T.copy()
+            return (out[:, 0], std[:, 0]) if want_std else out[:, 0]
+        return (out, std) if want_std else out
+
+    def _prediction_cache(self) -> _PredictCache:
+        """The compact copy of the trusted RFs that :meth:`predict` evaluates."""
+        return _PredictCache(self._sets, self._P, self.n_features_in_, self.n_regression_inputs_)
 
     # ------------------------------------------------------------------ inspection
     @property
@@ -918,6 +999,8 @@ class LWPPR:
             rs.reserve(max(K, 1))
             rs.C[:K], rs.MM[:K], rs.V[:K], rs.S[:K], rs.CC[:K] = C, MM, V, S, CC
             rs.K = K
+        model._pcache = None
+        model._n_uncached = 0
         return model
 
     def save(self, path: str | os.PathLike[str]) -> None:

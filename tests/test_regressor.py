@@ -195,6 +195,101 @@ def test_local_models_raw_units_with_normalisation():
     assert np.all(lm.D[:, 1, 1] > 100 * lm.D[:, 0, 0])
 
 
+# ---------------------------------------------------------------------- prediction paths
+def _reference_prediction(m, X, U=None):
+    """Eq. (8) and (P1) in NumPy from the model's raw RF arrays, (n, n_out) each."""
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    Xn = X / m._norm_in
+    Un = (X if U is None else U) / m._norm_u
+    mean = np.zeros((len(X), m.n_outputs_))
+    std = np.full((len(X), m.n_outputs_), np.inf)
+    for o, rs in enumerate(m._sets):
+        k = np.flatnonzero(rs.S[: rs.K, kr.S_NDATA] > m._P[kr.P_MIN_DATA])
+        M = rs.MM[k, kr.MM_M]
+        a = np.einsum("krj,nkj->nkr", M, Xn[:, None, :] - rs.C[k, 0][None])
+        w = np.exp(-0.5 * np.sum(a * a, axis=2))
+        w = np.where(w > m.w_cutoff, w, 0.0)
+        d = Un[:, None, :] - rs.V[k, kr.V_UMEAN][None]
+        yk = rs.S[k, kr.S_B0][None] + np.einsum("km,nkm->nk", rs.V[k, kr.V_BETA], d)
+        h = np.einsum("nkm,km->nk", d * d, 1.0 / rs.V[k, kr.V_SSE])
+        if m.intercept:
+            h = h + 1.0 / rs.S[k, kr.S_W][None]
+        var_k = (rs.S[k, kr.S_E] / rs.S[k, kr.S_W])[None] * (1.0 + h)
+        sw = w.sum(axis=1)
+        cov = sw > 0
+        mu = (w * yk).sum(axis=1)[cov] / sw[cov]
+        mean[cov, o] = mu * m._norm_out[o]
+        if cov.any():
+            wc, ykc, vkc = w[cov], yk[cov], var_k[cov]
+            v = (wc * (vkc + (ykc - mu[:, None]) ** 2)).sum(axis=1) / sw[cov]
+            std[cov, o] = np.sqrt(v) * m._norm_out[o]
+    return mean, std
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(update_D=False),  # all outputs share their RFs: activations computed once
+        dict(meta=True, diag_only=False, w_prune=0.9),  # each output its own RFs
+        dict(split=True, intercept=False, norm_u=[0.5, 2.0]),
+    ],
+)
+def test_fast_prediction_paths_match_fresh_model_and_reference(tmp_path, kw):
+    # predict() keeps a compact copy of the trusted RFs for repeated calls and predicts
+    # straight from the RF arrays on the first call after a change: interleaved with
+    # partial_fit, both must give exactly what a freshly loaded model gives (so no stale
+    # copy is ever used), and eq. (8) / (P1) as computed independently in NumPy
+    kw = dict(kw)
+    split = kw.pop("split", False)
+    rng = np.random.default_rng(21)
+    n = 360
+    X = rng.uniform(-1, 1, (n, 3))
+    U = rng.uniform(0.2, 1.0, (n, 2)) if split else None
+    Y = np.c_[np.sin(3 * X[:, 0]), X[:, 1] ** 2, X[:, 0] * X[:, 2]] + 0.05 * rng.standard_normal(
+        (n, 3)
+    )
+    m = LWPPR(init_D=8.0, init_alpha=50.0, w_gen=0.3, norm_out=[1.0, 0.5, 2.0], **kw)
+    Xq = rng.uniform(-1.2, 1.2, (40, 3))
+    Uq = rng.uniform(0.2, 1.0, (40, 2)) if split else None
+    previous = None
+    for c in np.array_split(np.arange(n), 6):
+        m.partial_fit(X[c], Y[c], None if U is None else U[c])
+        path = tmp_path / "m.h5"
+        m.save(path)
+        fresh = LWPPR.load(path)
+        want, want_std = fresh.predict(Xq, Uq, return_std=True)
+        # single rows, first call after the update (uncached) then cached
+        for _rep in range(3):
+            for i in (0, 17, 39):
+                ui = None if Uq is None else Uq[i : i + 1]
+                got = m.predict(Xq[i : i + 1], ui)
+                np.testing.assert_array_equal(got, want[i : i + 1])
+                assert got.flags.c_contiguous and got.shape == (1, 3)
+        assert m._pcache is not None
+        got, got_std = m.predict(Xq, Uq, return_std=True)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(got_std, want_std)
+        # the fresh model's first call was uncached; its cached calls agree too
+        np.testing.assert_array_equal(fresh.predict(Xq, Uq), want)
+        np.testing.assert_array_equal(fresh.predict(Xq, Uq, return_std=True)[1], want_std)
+        ref, ref_std = _reference_prediction(m, Xq, Uq)
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(got_std, ref_std, rtol=1e-12)
+        if previous is not None:
+            assert not np.array_equal(got, previous)  # the update changed the predictions
+        previous = got
+    lead = m._pcache.lead
+    if kw.get("update_D", True):
+        assert np.array_equal(lead, np.arange(3))
+    else:
+        assert np.array_equal(lead, np.zeros(3))
+    # a one-output model returns 1-D results on both paths
+    m1 = LWPPR(init_D=8.0, w_gen=0.3).partial_fit(X, Y[:, 0])
+    first, second = m1.predict(Xq), m1.predict(Xq)
+    assert first.shape == (40,) and np.array_equal(first, second)
+
+
 # ---------------------------------------------------------------------- streaming invariants
 def test_row_by_row_equals_chunked_partial_fit():
     rng = np.random.default_rng(6)
