@@ -398,12 +398,46 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
 
 
 @_jit
+def _c_beta(k, CC, V, du, Cb):
+    """``Cb = C_k beta_k`` (d_u,), each entry summed over ``j = 0..d_u-1`` in order.
+
+    Four rows at a time: four independent running sums keep the floating-point adder
+    busy (one sum alone waits for its previous addition at every term), while each
+    entry is still the same sequence of operations, so the same bits.
+    """
+    m = 0
+    while m + 4 <= du:
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for j in range(du):
+            bj = V[k, V_BETA, j]
+            s0 += CC[k, m, j] * bj
+            s1 += CC[k, m + 1, j] * bj
+            s2 += CC[k, m + 2, j] * bj
+            s3 += CC[k, m + 3, j] * bj
+        Cb[m] = s0
+        Cb[m + 1] = s1
+        Cb[m + 2] = s2
+        Cb[m + 3] = s3
+        m += 4
+    while m < du:
+        s0 = 0.0
+        for j in range(du):
+            s0 += CC[k, m, j] * V[k, V_BETA, j]
+        Cb[m] = s0
+        m += 1
+
+
+@_jit
 def _e_sums(k, V, S, CC, P, du, Cb):
     """Weighted sums of the E-step terms of eq. (5) over an RF's data, from its moments.
 
     Moments: ``W = S_W``, ``C = CC[k]``, ``b = V_B``, ``syy = S_SYY``; parameters
     ``beta, psi_z, psi_y``. Results in ``V_SZU, V_SUU (= C_mm), V_SZM2`` and
-    ``S_SZY, S_SZZ`` (regressor docstring, eq. B1).
+    ``S_SZY, S_SZZ`` (regressor docstring, eq. B1). ``Cb`` (d_u,) is workspace (receives
+    ``C beta``).
     """
     W = S[k, S_W]
     syy = S[k, S_SYY]
@@ -411,15 +445,12 @@ def _e_sums(k, V, S, CC, P, du, Cb):
     for m in range(du):
         sp += V[k, V_PSIZ, m]
     Ssum = S[k, S_PSIY] + sp
+    _c_beta(k, CC, V, du, Cb)
     bb = 0.0
     bCb = 0.0
     for m in range(du):
-        s = 0.0
-        for j in range(du):
-            s += CC[k, m, j] * V[k, V_BETA, j]
-        Cb[m] = s
         bb += V[k, V_BETA, m] * V[k, V_B, m]
-        bCb += V[k, V_BETA, m] * s
+        bCb += V[k, V_BETA, m] * Cb[m]
     RR = syy - 2.0 * bb + bCb
     if RR < 0.0:
         RR = 0.0
