@@ -515,6 +515,40 @@ def _m_step(k, V, S, P, du):
 
 
 @_jit
+def _quad_diag_all(X, i, C, K, qv):
+    """``qv[k] = quad_diag(X, i, C, k)`` for ``k < K`` (diagonal metrics).
+
+    Four RFs at a time: four independent running sums instead of one dependent chain;
+    each sum is the same sequence of operations as :func:`quad_diag` (same bits).
+    """
+    dx = X.shape[1]
+    k = 0
+    while k + 4 <= K:
+        q0 = 0.0
+        q1 = 0.0
+        q2 = 0.0
+        q3 = 0.0
+        for j in range(dx):
+            xj = X[i, j]
+            a0 = C[k, 1, j] * (xj - C[k, 0, j])
+            a1 = C[k + 1, 1, j] * (xj - C[k + 1, 0, j])
+            a2 = C[k + 2, 1, j] * (xj - C[k + 2, 0, j])
+            a3 = C[k + 3, 1, j] * (xj - C[k + 3, 0, j])
+            q0 += a0 * a0
+            q1 += a1 * a1
+            q2 += a2 * a2
+            q3 += a3 * a3
+        qv[k] = q0
+        qv[k + 1] = q1
+        qv[k + 2] = q2
+        qv[k + 3] = q3
+        k += 4
+    while k < K:
+        qv[k] = quad_diag(X, i, C, k)
+        k += 1
+
+
+@_jit
 def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
@@ -524,6 +558,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
     n = X.shape[0]
     cap = C.shape[0]
     ws = np.empty((3, U.shape[1]))
+    qv = np.empty(cap)
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
     for i in range(start, n):
@@ -538,8 +573,14 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
         k1 = -1
         w2 = 0.0
         k2 = -1
+        # all activations first: an update of RF k changes only RF k
+        if diag:
+            _quad_diag_all(X, i, C, K, qv)
+        else:
+            for k in range(K):
+                qv[k] = quad_full(X, i, C, MM, k)
         for k in range(K):
-            w = math.exp(-0.5 * quad(X, i, C, MM, k, diag))
+            w = math.exp(-0.5 * qv[k])
             if w > wmax:
                 wmax = w
                 kmax = k
