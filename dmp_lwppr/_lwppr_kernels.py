@@ -704,6 +704,51 @@ def share_kernels(KXb, MTb, offs, lead):
                 break
 
 
+@_inline
+def _rows_finite(X, U):
+    """Whether every value of X (n, d_x) and U (n, d_u) is finite."""
+    for i in range(X.shape[0]):
+        for j in range(X.shape[1]):
+            if not np.isfinite(X[i, j]):
+                return False
+        for m in range(U.shape[1]):
+            if not np.isfinite(U[i, m]):
+                return False
+    return True
+
+
+@_inline
+def _scale_row(X, U, i, norm_in, norm_u, xn, un):
+    """Row ``i`` of X, U in normalised units into ``xn`` (d_x,), ``un`` (d_u,)."""
+    for j in range(X.shape[1]):
+        xn[j] = X[i, j] / norm_in[j]
+    for m in range(U.shape[1]):
+        un[m] = U[i, m] / norm_u[m]
+
+
+@_inline
+def _finish_row(i, o, sw, sy, nk, wk, yk, vk, scale, out, std, want_std):
+    """Eq. (8) mean and eq. (P1) std of row ``i``, output ``o``, times ``scale``.
+
+    ``sw = sum w``, ``sy = sum w yhat``; with ``want_std`` the per-RF ``w`` (0 for
+    inactive RFs), ``yhat`` and ``sigma^2 (1 + h)`` in ``wk, yk, vk`` (nk,).
+    """
+    if sw > 0.0:
+        mean = sy / sw
+        out[i, o] = mean * scale
+        if want_std:
+            sv = 0.0
+            for k in range(nk):
+                if wk[k] > 0.0:
+                    dv = yk[k] - mean
+                    sv += wk[k] * (vk[k] + dv * dv)
+            std[i, o] = math.sqrt(sv / sw) * scale
+    else:
+        out[i, o] = 0.0
+        if want_std:
+            std[i, o] = np.inf
+
+
 @_jit
 def predict_compact(
     X, U, norm_in, norm_u, norm_out, offs, lead, KX, MT, KU, KS, P, out, std, want_std
@@ -727,13 +772,8 @@ def predict_compact(
     dx = X.shape[1]
     du = U.shape[1]
     n_out = offs.shape[0] - 1
-    for i in range(n):
-        for j in range(dx):
-            if not np.isfinite(X[i, j]):
-                return False
-        for m in range(du):
-            if not np.isfinite(U[i, m]):
-                return False
+    if not _rows_finite(X, U):
+        return False
     full = MT.shape[0] > 0
     qcut = _qcut(P[P_W_CUTOFF])
     nmax = 0
@@ -748,10 +788,7 @@ def predict_compact(
     xn = np.empty(dx)
     un = np.empty(du)
     for i in range(n):
-        for j in range(dx):
-            xn[j] = X[i, j] / norm_in[j]
-        for m in range(du):
-            un[m] = U[i, m] / norm_u[m]
+        _scale_row(X, U, i, norm_in, norm_u, xn, un)
         for o in range(n_out):
             base = offs[o]
             nk = offs[o + 1] - base
@@ -799,20 +836,7 @@ def predict_compact(
                             yh += KU[kk, KU_BETA, m] * (un[m] - KU[kk, KU_UMEAN, m])
                     sw += w
                     sy += w * yh
-            if sw > 0.0:
-                mean = sy / sw
-                out[i, o] = mean * norm_out[o]
-                if want_std:
-                    sv = 0.0
-                    for k in range(nk):
-                        if wk[k] > 0.0:
-                            dv = yk[k] - mean
-                            sv += wk[k] * (vk[k] + dv * dv)
-                    std[i, o] = math.sqrt(sv / sw) * norm_out[o]
-            else:
-                out[i, o] = 0.0
-                if want_std:
-                    std[i, o] = np.inf
+            _finish_row(i, o, sw, sy, nk, wk, yk, vk, norm_out[o], out, std, want_std)
     return True
 
 
@@ -830,13 +854,8 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
     n = X.shape[0]
     dx = X.shape[1]
     du = U.shape[1]
-    for i in range(n):
-        for j in range(dx):
-            if not np.isfinite(X[i, j]):
-                return False
-        for m in range(du):
-            if not np.isfinite(U[i, m]):
-                return False
+    if not _rows_finite(X, U):
+        return False
     diag = P[P_DIAG_ONLY] > 0.5
     qcut = _qcut(P[P_W_CUTOFF])
     mind = P[P_MIN_DATA]
@@ -848,10 +867,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
     xn = np.empty(dx)
     un = np.empty(du)
     for i in range(n):
-        for j in range(dx):
-            xn[j] = X[i, j] / norm_in[j]
-        for m in range(du):
-            un[m] = U[i, m] / norm_u[m]
+        _scale_row(X, U, i, norm_in, norm_u, xn, un)
         sw = 0.0
         sy = 0.0
         for k in range(K):
@@ -892,20 +908,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
                         yh += V[k, V_BETA, m] * (un[m] - V[k, V_UMEAN, m])
                 sw += w
                 sy += w * yh
-        if sw > 0.0:
-            mean = sy / sw
-            out[i, o] = mean * norm_out
-            if want_std:
-                sv = 0.0
-                for k in range(K):
-                    if wk[k] > 0.0:
-                        dv = yk[k] - mean
-                        sv += wk[k] * (vk[k] + dv * dv)
-                std[i, o] = math.sqrt(sv / sw) * norm_out
-        else:
-            out[i, o] = 0.0
-            if want_std:
-                std[i, o] = np.inf
+        _finish_row(i, o, sw, sy, K, wk, yk, vk, norm_out, out, std, want_std)
     return True
 
 
