@@ -11,7 +11,7 @@ import time
 import numpy as np
 from _common import forehand, moving, parser
 
-from dmp_lwppr.showcase import reproduction_errors
+from dmp_lwppr.primitive import reproduction_errors
 
 
 def main() -> None:
@@ -20,7 +20,7 @@ def main() -> None:
     demo, prim = forehand()
     fit_s = time.perf_counter() - t0
     repro = prim.rollout()
-    err = reproduction_errors(demo, repro)
+    _, err = reproduction_errors(prim, demo.t, demo.positions)
     mask = moving(demo)
     print(f"{demo.n_joints} joints, {demo.n_samples} samples; fit in {fit_s * 1e3:.0f} ms")
     print(f"{'joint':18s} {'range (rad)':>11s} {'RMS/range':>10s}  RFs")

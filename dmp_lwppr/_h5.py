@@ -310,7 +310,7 @@ def read_array(
     if finite and target.kind == "f" and not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
         raise FileFormatError(
-            f"{label}: dataset {where!r} has a non-finite value {arr[tuple(bad)]!r} at index {tuple(bad.tolist())}"
+            f"{label}: dataset {where!r} has a non-finite value {float(arr[tuple(bad)])!r} at index {tuple(bad.tolist())}"
         )
     return arr
 

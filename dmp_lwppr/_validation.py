@@ -53,5 +53,5 @@ def as_float_array(
         raise ValueError(f"{name}: needs at least {min_rows} rows, got {arr.shape[0]}")
     if finite and arr.size and not np.all(np.isfinite(arr)):
         bad = tuple(np.argwhere(~np.isfinite(arr))[0].tolist())
-        raise ValueError(f"{name}: non-finite value {arr[bad]!r} at index {bad}")
+        raise ValueError(f"{name}: non-finite value {float(arr[bad])!r} at index {bad}")
     return arr

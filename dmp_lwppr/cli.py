@@ -402,47 +402,6 @@ def _fit_kwargs(args: argparse.Namespace, label: str, joint_names: Sequence[str]
     return kwargs
 
 
-def reproduction_errors(primitive: Any, t: Any, positions: Any) -> tuple[Any, Any]:
-    """RMS reproduction error of a primitive on its demonstration, per joint.
-
-    The primitive is rolled out on its own goal and duration with the demonstration's
-    median time step; the rollout is linearly interpolated onto the demonstration's time
-    stamps (taken relative to their first) and compared with the recorded positions.
-
-    Parameters
-    ----------
-    primitive : Primitive
-        A primitive fitted to the demonstration.
-    t : array_like, shape (N,)
-        The demonstration's time stamps in seconds.
-    positions : array_like, shape (N, J)
-        The demonstrated positions (joint units).
-
-    Returns
-    -------
-    rms : ndarray, shape (J,)
-        Root-mean-square error, joint units.
-    rel : ndarray, shape (J,)
-        ``rms`` divided by each joint's range of motion ``max - min`` (NaN for a joint
-        that does not move).
-    """
-    import numpy as np
-
-    t = np.asarray(t, dtype=float)
-    positions = np.asarray(positions, dtype=float)
-    rel_t = t - t[0]
-    dt = float(np.median(np.diff(t)))
-    traj = primitive.rollout(duration=float(rel_t[-1]), dt=dt)
-    y = np.column_stack(
-        [np.interp(rel_t, traj.t - traj.t[0], traj.y[:, j]) for j in range(positions.shape[1])]
-    )
-    rms = np.sqrt(np.mean((y - positions) ** 2, axis=0))
-    span = np.ptp(positions, axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rel = np.where(span > 0, rms / np.where(span > 0, span, 1.0), np.nan)
-    return rms, rel
-
-
 def _error_table(names: Sequence[str], rms: Any, rel: Any, units: Sequence[str],
                  primitive: Any) -> str:  # fmt: skip
     """The per-joint reproduction table printed by ``fit``."""
@@ -455,7 +414,7 @@ def _error_table(names: Sequence[str], rms: Any, rel: Any, units: Sequence[str],
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from .primitive import Primitive
+    from .primitive import Primitive, reproduction_errors
     from .recording import Demonstration
 
     src = args.demo

@@ -554,7 +554,7 @@ class Primitive:
         if not np.all(np.isfinite(arr)):
             j = int(np.flatnonzero(~np.isfinite(arr))[0])
             raise ValueError(
-                f"{name}: non-finite value {arr[j]!r} for joint {self.joint_names[j]!r}"
+                f"{name}: non-finite value {float(arr[j])!r} for joint {self.joint_names[j]!r}"
             )
         return arr
 
@@ -753,6 +753,47 @@ class Primitive:
             canonical_goal=arrays["canonical_goal"], range_of_motion=arrays["range_of_motion"],
             policies=policies, demo_t=demo_t, params=p, regressors=regressors,
         )  # fmt: skip
+
+
+def reproduction_errors(
+    primitive: Primitive, t: Any, positions: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """RMS reproduction error of a primitive on its demonstration, per joint.
+
+    The primitive is rolled out on its own goal and duration with the demonstration's
+    median time step; the rollout is linearly interpolated onto the demonstration's time
+    stamps (taken relative to their first) and compared with the recorded positions.
+
+    Parameters
+    ----------
+    primitive : Primitive
+        A primitive fitted to the demonstration.
+    t : array_like, shape (N,)
+        The demonstration's time stamps in seconds.
+    positions : array_like, shape (N, J)
+        The demonstrated positions (joint units).
+
+    Returns
+    -------
+    rms : ndarray, shape (J,)
+        Root-mean-square error, joint units.
+    rel : ndarray, shape (J,)
+        ``rms`` divided by each joint's range of motion ``max - min`` (NaN for a joint
+        that does not move).
+    """
+    t = np.asarray(t, dtype=float)
+    positions = np.asarray(positions, dtype=float)
+    rel_t = t - t[0]
+    dt = float(np.median(np.diff(t)))
+    traj = primitive.rollout(duration=float(rel_t[-1]), dt=dt)
+    y = np.column_stack(
+        [np.interp(rel_t, traj.t - traj.t[0], traj.y[:, j]) for j in range(positions.shape[1])]
+    )
+    rms = np.sqrt(np.mean((y - positions) ** 2, axis=0))
+    span = np.ptp(positions, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(span > 0, rms / np.where(span > 0, span, 1.0), np.nan)
+    return rms, rel
 
 
 def _initial_state(start: np.ndarray, b: float) -> np.ndarray:

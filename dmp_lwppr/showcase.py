@@ -72,23 +72,6 @@ def _resampled(traj: Any, t: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(t, traj.t, traj.y[:, j]) for j in range(traj.n_joints)], axis=1)
 
 
-def reproduction_errors(demo: Any, traj: Any) -> np.ndarray:
-    """Per-joint RMS error of ``traj`` against ``demo``, divided by each joint's range.
-
-    Joints that do not move in the demonstration (range below 1e-6) are measured in
-    absolute units instead (their error is reported as RMS itself).
-
-    Returns
-    -------
-    ndarray, shape (J,)
-        Dimensionless relative RMS errors.
-    """
-    y = _resampled(traj, demo.t - demo.t[0] + traj.t[0])
-    rms = np.sqrt(np.mean((y - demo.positions) ** 2, axis=0))
-    rng = np.ptp(demo.positions, axis=0)
-    return np.where(rng > 1e-6, rms / np.maximum(rng, 1e-12), rms)
-
-
 def time_scaling_error(base: Any, scaled: Any) -> float:
     """Worst joint of ``max_t |y_scaled(t) - y_base(t * speed)| / range`` (dimensionless)."""
     k = scaled.speed / base.speed
@@ -128,7 +111,7 @@ def run(
         The summary also written to ``summary.json``.
     """
     from . import sim, tennis
-    from .primitive import Primitive
+    from .primitive import Primitive, reproduction_errors
     from .recording import Demonstration
 
     if n_balls < 1:
@@ -157,8 +140,8 @@ def run(
     half = prim.rollout(speed=0.5)
     double = prim.rollout(speed=2.0)
     timings["rollouts_s"] = time.perf_counter() - t0
-    errors = reproduction_errors(demo, repro)
-    moving = np.ptp(demo.positions, axis=0) > 1e-6
+    _, errors = reproduction_errors(prim, demo.t, demo.positions)
+    moving = np.isfinite(errors)
     worst = int(np.argmax(np.where(moving, errors, -1.0)))
     speed_err = {"x0.5": time_scaling_error(repro, half), "x2": time_scaling_error(repro, double)}
     say(f"reproduction: worst joint {demo.joint_names[worst]} at {errors[worst]:.3%} of its range")

@@ -19,6 +19,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import cli
+from dmp_lwppr.primitive import reproduction_errors
 from dmp_lwppr.recording import Demonstration
 
 SUBCOMMANDS = ("record", "fit", "replay", "info", "view", "demo")
@@ -415,12 +416,12 @@ class _KnownRollout:
 def test_reproduction_errors_against_closed_form():
     t = 2.0 + np.linspace(0.0, 1.0, 101)  # the demonstration's clock need not start at 0
     demo = np.column_stack([np.sin(t - 2.0), t - 2.0])
-    rms, rel = cli.reproduction_errors(_KnownRollout([0.03, -0.2]), t, demo)
+    rms, rel = reproduction_errors(_KnownRollout([0.03, -0.2]), t, demo)
     np.testing.assert_allclose(rms, [0.03, 0.2], rtol=1e-9)
     np.testing.assert_allclose(rel, [0.03 / np.sin(1.0), 0.2 / 1.0], rtol=1e-9)
     flat = demo.copy()
     flat[:, 1] = 0.0
-    _, rel = cli.reproduction_errors(_KnownRollout([0.0, 0.0]), t, flat)
+    _, rel = reproduction_errors(_KnownRollout([0.0, 0.0]), t, flat)
     assert np.isnan(rel[1])
 
 
@@ -449,7 +450,7 @@ def test_fit_writes_primitive_and_prints_the_error_table(fitted, capsys):
     assert prim.joint_names == demo.joint_names
     assert tuple(prim.policies)[2] == "fixed"
     assert all(r.get_params()["w_gen"] == 0.2 for r in prim.regressors)
-    rms, rel = cli.reproduction_errors(prim, demo.t, demo.positions)
+    rms, rel = reproduction_errors(prim, demo.t, demo.positions)
     lines = stdout.splitlines()
     for j, name in enumerate(demo.joint_names):
         row = next(line for line in lines if line.split()[:1] == [name])
