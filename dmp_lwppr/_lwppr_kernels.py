@@ -705,19 +705,6 @@ def share_kernels(KXb, MTb, offs, lead):
 
 
 @_inline
-def _rows_finite(X, U):
-    """Whether every value of X (n, d_x) and U (n, d_u) is finite."""
-    for i in range(X.shape[0]):
-        for j in range(X.shape[1]):
-            if not np.isfinite(X[i, j]):
-                return False
-        for m in range(U.shape[1]):
-            if not np.isfinite(U[i, m]):
-                return False
-    return True
-
-
-@_inline
 def _scale_row(X, U, i, norm_in, norm_u, xn, un):
     """Row ``i`` of X, U in normalised units into ``xn`` (d_x,), ``un`` (d_u,)."""
     for j in range(X.shape[1]):
@@ -772,7 +759,7 @@ def predict_compact(
     dx = X.shape[1]
     du = U.shape[1]
     n_out = offs.shape[0] - 1
-    if not _rows_finite(X, U):
+    if not all_finite(X, U, np.empty((0, 0))):
         return False
     full = MT.shape[0] > 0
     qcut = _qcut(P[P_W_CUTOFF])
@@ -854,7 +841,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
     n = X.shape[0]
     dx = X.shape[1]
     du = U.shape[1]
-    if not _rows_finite(X, U):
+    if not all_finite(X, U, np.empty((0, 0))):
         return False
     diag = P[P_DIAG_ONLY] > 0.5
     qcut = _qcut(P[P_W_CUTOFF])
