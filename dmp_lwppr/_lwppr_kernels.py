@@ -705,12 +705,13 @@ def share_kernels(KXb, MTb, offs, lead):
 
 
 @_inline
-def _scale_row(X, U, i, norm_in, norm_u, xn, un):
-    """Row ``i`` of X, U in normalised units into ``xn`` (d_x,), ``un`` (d_u,)."""
-    for j in range(X.shape[1]):
-        xn[j] = X[i, j] / norm_in[j]
-    for m in range(U.shape[1]):
-        un[m] = U[i, m] / norm_u[m]
+def _scaled(X, norm):
+    """``X / norm`` (n, d) for raw inputs X (n, d) and scales norm (d,), in one pass."""
+    Xn = np.empty(X.shape)
+    for i in range(X.shape[0]):
+        for j in range(X.shape[1]):
+            Xn[i, j] = X[i, j] / norm[j]
+    return Xn
 
 
 @_inline
@@ -772,47 +773,46 @@ def predict_compact(
     yk = np.empty(nb_)
     vk = np.empty(nb_)
     qb = np.empty(offs[n_out])
-    xn = np.empty(dx)
-    un = np.empty(du)
+    Xn = _scaled(X, norm_in)
+    Un = _scaled(U, norm_u)
     for i in range(n):
-        _scale_row(X, U, i, norm_in, norm_u, xn, un)
         for o in range(n_out):
             base = offs[o]
             nk = offs[o + 1] - base
             qbase = offs[lead[o]]
-            if lead[o] == o:
-                for k in range(nk):
-                    kk = base + k
+            own = lead[o] == o
+            sw = 0.0
+            sy = 0.0
+            for k in range(nk):
+                kk = base + k
+                if own:
                     q = 0.0
                     if full:
                         for r in range(dx):
                             a = 0.0
                             for j in range(r, dx):
-                                a += MT[kk, r, j] * (xn[j] - KX[kk, 0, j])
+                                a += MT[kk, r, j] * (Xn[i, j] - KX[kk, 0, j])
                             q += a * a
                             if q >= qcut:
                                 break
                     else:
                         for j in range(dx):
-                            a = KX[kk, 1, j] * (xn[j] - KX[kk, 0, j])
+                            a = KX[kk, 1, j] * (Xn[i, j] - KX[kk, 0, j])
                             q += a * a
                             if q >= qcut:
                                 break
-                    qb[base + k] = q
-            sw = 0.0
-            sy = 0.0
-            for k in range(nk):
-                q = qb[qbase + k]
+                    qb[kk] = q
+                else:
+                    q = qb[qbase + k]
                 if want_std:
                     wk[k] = 0.0
                 if q < qcut:
-                    kk = base + k
                     w = math.exp(-0.5 * q)
                     yh = KS[kk, KS_B0]
                     if want_std:
                         h = KS[kk, KS_IW]
                         for m in range(du):
-                            d = un[m] - KU[kk, KU_UMEAN, m]
+                            d = Un[i, m] - KU[kk, KU_UMEAN, m]
                             yh += KU[kk, KU_BETA, m] * d
                             h += d * d * KU[kk, KU_ISS, m]
                         wk[k] = w
@@ -820,7 +820,7 @@ def predict_compact(
                         vk[k] = KS[kk, KS_S2] * (1.0 + h)
                     else:
                         for m in range(du):
-                            yh += KU[kk, KU_BETA, m] * (un[m] - KU[kk, KU_UMEAN, m])
+                            yh += KU[kk, KU_BETA, m] * (Un[i, m] - KU[kk, KU_UMEAN, m])
                     sw += w
                     sy += w * yh
             _finish_row(i, o, sw, sy, nk, wk, yk, vk, norm_out[o], out, std, want_std)
@@ -851,10 +851,9 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
     wk = np.empty(nb_)
     yk = np.empty(nb_)
     vk = np.empty(nb_)
-    xn = np.empty(dx)
-    un = np.empty(du)
+    Xn = _scaled(X, norm_in)
+    Un = _scaled(U, norm_u)
     for i in range(n):
-        _scale_row(X, U, i, norm_in, norm_u, xn, un)
         sw = 0.0
         sy = 0.0
         for k in range(K):
@@ -865,7 +864,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
             q = 0.0
             if diag:
                 for j in range(dx):
-                    a = C[k, 1, j] * (xn[j] - C[k, 0, j])
+                    a = C[k, 1, j] * (Xn[i, j] - C[k, 0, j])
                     q += a * a
                     if q >= qcut:
                         break
@@ -873,7 +872,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
                 for r in range(dx):
                     a = 0.0
                     for j in range(r, dx):
-                        a += MM[k, MM_M, r, j] * (xn[j] - C[k, 0, j])
+                        a += MM[k, MM_M, r, j] * (Xn[i, j] - C[k, 0, j])
                     q += a * a
                     if q >= qcut:
                         break
@@ -883,7 +882,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
                 if want_std:
                     h = 1.0 / S[k, S_W] if intercept else 0.0
                     for m in range(du):
-                        d = un[m] - V[k, V_UMEAN, m]
+                        d = Un[i, m] - V[k, V_UMEAN, m]
                         yh += V[k, V_BETA, m] * d
                         ss = V[k, V_SSE, m]
                         h += d * d * (1.0 / ss if ss > SS_FLOOR else 0.0)
@@ -892,7 +891,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
                     vk[k] = S[k, S_E] / S[k, S_W] * (1.0 + h)
                 else:
                     for m in range(du):
-                        yh += V[k, V_BETA, m] * (un[m] - V[k, V_UMEAN, m])
+                        yh += V[k, V_BETA, m] * (Un[i, m] - V[k, V_UMEAN, m])
                 sw += w
                 sy += w * yh
         _finish_row(i, o, sw, sy, K, wk, yk, vk, norm_out, out, std, want_std)
