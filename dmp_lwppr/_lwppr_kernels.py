@@ -16,8 +16,8 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
 - ``S``  (cap, NS): per-RF scalars, columns indexed by the ``S_*`` constants.
 - ``P``  (NP,): model parameters, indexed by the ``P_*`` constants.
 
-The equations (paper numbers refer to ``shared/reference``, section 2, and the corrected
-E-step of ``shared/design/FORMULATION.md``) are written in the docstrings of
+The equations (paper numbers refer to Schaal et al., section 2, and the corrected
+E-step of ``docs/formulation.md``) are written in the docstrings of
 :mod:`dmp_lwppr.regressor`; the comments here point to them.
 """
 

@@ -3,8 +3,8 @@ r"""LWPPR: locally weighted probabilistic projection regression (paper section 2
 An incremental regressor made of K receptive fields (RFs), each a local linear model
 fitted by probabilistic partial least squares (PPLS, EM) inside a Gaussian region of
 validity whose metric is learned by gradient descent on a leave-one-out (LOO) cost.
-``shared/design/FORMULATION.md`` section 1 is the binding specification; equation numbers
-are the paper's (``shared/reference/000_f0d7684e6dd82fb0.txt``).
+``docs/formulation.md`` section 1 is the binding specification; equation numbers
+are the paper's (Schaal et al., section 2).
 
 Inputs
 ------
