@@ -451,6 +451,20 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------------------
 
 
+def _humanoid_scene(traj: Any) -> Any:
+    """The humanoid tracking ``traj`` in MuJoCo, as a rerun scene, if every joint of the
+    trajectory is a joint of the shipped humanoid (a forehand replay); else None."""
+    from . import sim
+
+    model = sim.load_humanoid()
+    if not set(traj.joint_names) <= set(sim.joint_names(model)):
+        return None
+    from .viz import SceneReplay
+
+    _progress("simulating the humanoid ...")
+    return SceneReplay.from_sim(sim.run_trajectory(traj, model=model), model, label="replay")
+
+
 def _cmd_replay(args: argparse.Namespace) -> int:
     from .primitive import Primitive
 
@@ -481,9 +495,10 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                 render(traj, frames)
         if rrd is not None:
             write_recording = _optional_function("viz", "write_recording", args.rerun)
+            scene = _humanoid_scene(traj)
             _progress(f"writing {args.rerun} ...")
             with _about(args.rerun):
-                write_recording(rrd, primitive=prim, rollouts={"replay": traj})
+                write_recording(rrd, primitive=prim, rollouts={"replay": traj}, scene=scene)
         out.commit()
     print(
         f"wrote {args.output}: {len(traj)} samples over {traj.t[-1] - traj.t[0]:.4g} s, "

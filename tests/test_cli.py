@@ -513,7 +513,8 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
         (Path(out_dir) / "frame_0000.png").write_bytes(b"png")
 
     _fake_module(monkeypatch, "viz", write_recording=write_recording)
-    _fake_module(monkeypatch, "sim", render_frames=render_frames)
+    _fake_module(monkeypatch, "sim", render_frames=render_frames, load_humanoid=lambda: None,
+                 joint_names=lambda model: ())  # fmt: skip
     out = fitted / "rf"
     out.mkdir()
     code, _, err = run(["replay", fitted / "prim.h5", "-o", out / "r.h5", "--rerun",
@@ -522,6 +523,24 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
     assert calls["rrd"] == ["replay"] and calls["frames"] > 10
     assert sorted(os.listdir(out)) == ["frames", "r.h5", "r.rrd"]
     assert os.listdir(out / "frames") == ["frame_0000.png"]
+
+
+def test_forehand_replay_recording_holds_the_humanoid_scene(tmp_path, capsys):
+    # joints of the shipped humanoid: --rerun also simulates it and logs the 3-D scene
+    from rerun.chunk import RrdReader
+
+    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.showcase import demo_path
+
+    demo = Demonstration.load(demo_path())
+    Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names).save(tmp_path / "p.h5")
+    code, _, err = run(["replay", tmp_path / "p.h5", "-o", tmp_path / "r.h5", "--rerun",
+                        tmp_path / "r.rrd", "--goal", "torso_rot=0.8"], capsys)  # fmt: skip
+    assert code == 0, err
+    paths = {chunk.entity_path for chunk in RrdReader(tmp_path / "r.rrd").stream()}
+    world = {p for p in paths if p.startswith("/world/replay")}
+    assert world, sorted(paths)[:20]
+    assert any(p.startswith("/joints/torso_rot") for p in paths)
 
 
 def test_a_failing_extra_output_leaves_nothing(fitted, capsys, monkeypatch):
