@@ -28,6 +28,8 @@ from typing import Any
 import h5py
 import numpy as np
 
+from ._files import default_file_mode
+
 FORMAT_NAME = "dmp_lwppr"
 KINDS = ("demonstration", "primitive", "rollout", "lwppr")
 
@@ -92,11 +94,7 @@ def atomic_write(
             f.attrs["schema_version"] = np.int64(schema_version)
             f.attrs["created_by"] = f"dmp_lwppr {__version__}"
             yield f
-        # mkstemp creates the file private (0600); give the result the permissions an
-        # ordinary open() would, from the process umask.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp_name, 0o666 & ~umask)
+        os.chmod(tmp_name, default_file_mode())  # mkstemp creates it private (0600)
         os.replace(tmp_name, dest)
     except BaseException:
         with contextlib.suppress(OSError):

@@ -26,6 +26,8 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
+from ._files import default_file_mode
+
 PROG = "dmp-lwppr"
 
 
@@ -169,13 +171,6 @@ def _joint_list(text: str) -> list[str]:
 # ----------------------------------------------------------------------------------------
 
 
-def _default_file_mode() -> int:
-    """``0o666`` less the process umask: the mode ``open()`` would give a new file."""
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
 class _Outputs:
     """Stage a command's outputs so that they appear all together, or not at all.
 
@@ -227,7 +222,7 @@ class _Outputs:
         for stage, dest in self._staged:
             if not stage.exists():
                 raise RuntimeError(f"{dest}: the writer did not produce {stage}")
-        mode = _default_file_mode()
+        mode = default_file_mode()
         for stage, dest in self._staged:
             if stage.is_dir():
                 dest.mkdir(exist_ok=True)

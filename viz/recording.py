@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
+from dmp_lwppr._files import default_file_mode
+
 from . import series as _series
 from .blueprint import DETAIL_JOINTS, default_blueprint
 from .scene import SceneReplay, hidden_geom_paths, log_scene, scene_focus, validate_scenes
@@ -201,9 +203,7 @@ def write_recording(
             scenes=scenes,
             active_tab=active_tab,
         )
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+        os.chmod(tmp, default_file_mode())  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
