@@ -268,29 +268,66 @@ def _write_csv(path: Path, t: Any, y: Any, joint_names: Sequence[str]) -> None:
 # ----------------------------------------------------------------------------------------
 
 
+#: ``record`` input formats, by file extension (compared in lower case).
+RECORD_FORMATS: dict[str, str] = {".csv": "csv", ".npz": "npz", ".h5": "h5", ".hdf5": "h5"}
+
+
+def _record_input(args: argparse.Namespace) -> tuple[str | None, str | None]:
+    """``(format, path)`` of ``record``'s input: ``("csv" | "npz" | "h5", path)``, or
+    ``(None, None)`` for ``--teacher``.
+
+    A positional FILE gets its format from ``--format`` if given, else from its extension
+    (:data:`RECORD_FORMATS`); ``--csv/--npz/--h5 F`` name theirs.
+    """
+    flags = [(f, getattr(args, f)) for f in ("csv", "npz", "h5") if getattr(args, f)]
+    given = [f"--{f}" for f, _ in flags] + (["--teacher"] if args.teacher else [])
+    valid = ", ".join(sorted(RECORD_FORMATS))
+    if args.file is None:
+        if args.format:
+            src = flags[0][1] if flags else f"--teacher {args.teacher}"
+            raise UserError(f"{src}: --format applies to a positional FILE only")
+        if not given:
+            raise UserError(
+                "record: no input; give a recording FILE (" + valid + "), "
+                "--csv/--npz/--h5 F or --teacher forehand"
+            )
+        return (flags[0][0], flags[0][1]) if flags else (None, None)
+    if given:
+        raise UserError(f"{args.file}: give the input once, as FILE or with {given[0]}, not both")
+    if args.format:
+        return args.format, args.file
+    suffix = Path(args.file).suffix.lower()
+    fmt = RECORD_FORMATS.get(suffix)
+    if fmt is None:
+        what = f"extension {suffix!r}" if suffix else "no extension"
+        raise UserError(
+            f"{args.file}: cannot tell the format from {what}; valid extensions "
+            f"{valid} (or --format csv|npz|h5)"
+        )
+    return fmt, args.file
+
+
 def _cmd_record(args: argparse.Namespace) -> int:
     from . import recording
 
-    src = args.csv or args.npz or args.h5
+    fmt, src = _record_input(args)
     label = src if src is not None else f"--teacher {args.teacher}"
-    if args.time_column and not args.csv:
-        raise UserError(f"{label}: --time-column applies to --csv input only")
+    if args.time_column and fmt != "csv":
+        raise UserError(f"{label}: --time-column applies to CSV input only")
     with _Outputs([src] if src else []) as out:
         stage = out.claim(args.output)
         with _about(src):
-            if args.csv:
+            if fmt == "csv":
                 demo = recording.from_csv(
-                    args.csv,
+                    src,
                     time_column=args.time_column,
                     units=args.units or "rad",
                     name=args.name or "demo",
                 )
-            elif args.npz:
-                demo = recording.from_npz(
-                    args.npz, units=args.units or "rad", name=args.name or "demo"
-                )
-            elif args.h5:
-                demo = recording.from_h5(args.h5, name=args.name)
+            elif fmt == "npz":
+                demo = recording.from_npz(src, units=args.units or "rad", name=args.name or "demo")
+            elif fmt == "h5":
+                demo = recording.from_h5(src, name=args.name)
             else:
                 make = _optional_function("teacher", "forehand_demonstration", label)
                 _progress("simulating the forehand teacher ...")
@@ -305,7 +342,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
                 demo = demo.trim(*_parse_trim(args.trim, label))
             if args.resample:
                 demo = demo.resample(args.resample)
-            if args.units and not (args.csv or args.npz):
+            if args.units and fmt not in ("csv", "npz"):
                 demo = demo.with_units(args.units)
         existing: list = []
         if args.append and Path(args.output).exists():
@@ -756,20 +793,26 @@ def build_parser() -> argparse.ArgumentParser:
         description=_wrap("Import a recorded movement into a demonstration file (HDF5)."),
         formatter_class=fmt,
         epilog=_epilog("""
-            dmp-lwppr record --csv swing.csv -o demo.h5 --joints shoulder,elbow \\
+            dmp-lwppr record swing.csv -o demo.h5 --joints shoulder,elbow \\
                 --rename shoulder=r_shoulder --trim 0.1:1.3 --resample 200
+            dmp-lwppr record capture.txt --format csv -o demo.h5
             dmp-lwppr record --teacher forehand --seed 3 --rate 250 -o forehand.h5
             dmp-lwppr record --teacher forehand --seed 4 --name seed4 --append -o forehand.h5
         """),
     )
-    src = p.add_mutually_exclusive_group(required=True)
+    p.add_argument("file", nargs="?", metavar="FILE", help="recording to import: CSV (a "
+                   "header row of names, a time column), NPZ (arrays t and positions) or "
+                   "HDF5; the format from the extension (.csv, .npz, .h5/.hdf5)")  # fmt: skip
+    p.add_argument("--format", choices=["csv", "npz", "h5"],
+                   help="format of FILE, whatever its extension")  # fmt: skip
+    src = p.add_mutually_exclusive_group()
     src.add_argument("--csv", metavar="F", help="CSV file: header row of names, a time column")
     src.add_argument("--npz", metavar="F", help="NumPy archive with arrays t and positions")
     src.add_argument("--h5", metavar="F", help="HDF5 file (demonstration, rollout, or plain "
                      "datasets t and positions)")  # fmt: skip
     src.add_argument("--teacher", choices=["forehand"], help="simulated teacher movement")
     p.add_argument("-o", "--output", required=True, metavar="DEMO.h5", help="output file")
-    p.add_argument("--name", help="demonstration name (with --h5: which one to read)")
+    p.add_argument("--name", help="demonstration name (with HDF5 input: which one to read)")
     p.add_argument("--append", action="store_true",
                    help="add the demonstration to the output file if it exists")  # fmt: skip
     p.add_argument("--joints", type=_joint_list, metavar="a,b,c", help="joints to keep")
