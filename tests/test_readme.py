@@ -36,7 +36,7 @@ TEST_BALLS = 1
 
 _FENCE = re.compile(r"^(?P<indent>[ \t]*)```[ \t]*(?P<info>[^\n`]*)\n(?P<body>.*?)^(?P=indent)```[ \t]*$",
                     re.M | re.S)  # fmt: skip
-_SKIP = re.compile(r"<!--\s*skip-test\b:?(?P<reason>.*?)-->\s*\Z", re.S)
+_SKIP = re.compile(r"<!--\s*skip-test\b:?(?P<reason>(?:(?!-->).)*)-->\s*\Z", re.S)
 _DEMO = re.compile(r"\bdmp-lwppr\s+demo\b")
 
 
@@ -88,18 +88,20 @@ RUN = [b for b in README_BLOCKS if b.skip is None]
 
 
 def run_block(block: Block, folder: Path) -> subprocess.CompletedProcess:
+    """Run ``block`` with ``folder`` as working directory (the script is kept beside it,
+    so the folder starts empty)."""
     env = dict(os.environ)
     env["PATH"] = str(BIN) + os.pathsep + env.get("PATH", "")
     env.setdefault("MUJOCO_GL", "egl")
     kind = LANGUAGES[block.lang]
     if kind == "python":
-        script = folder / "readme_block.py"
+        script = folder.parent / "readme_block.py"
         script.write_text(block.code, encoding="utf-8")
-        argv = [sys.executable, script.name]
+        argv = [sys.executable, str(script)]
     else:
-        script = folder / "readme_block.sh"
+        script = folder.parent / "readme_block.sh"
         script.write_text(shell_script(block), encoding="utf-8")
-        argv = ["bash", "-e", "-o", "pipefail", script.name]
+        argv = ["bash", "-e", "-o", "pipefail", str(script)]
     return subprocess.run(argv, cwd=folder, env=env, capture_output=True, text=True,
                           timeout=600)  # fmt: skip
 
@@ -150,13 +152,18 @@ def test_block_extraction_and_skip_marker():
         echo hi
         ```
 
+        <!-- skip-test: a reason --> and text <!-- another comment -->
+        ```bash
+        echo run
+        ```
+
         ```
         output, no language
         ```
         """)
     found = blocks(text)
     assert [(b.lang, b.skip) for b in found] == [("bash", "makes a venv"), ("python", None),
-                                                 ("sh", None), ("", None)]  # fmt: skip
+                                                 ("sh", None), ("bash", None), ("", None)]  # fmt: skip
     assert found[1].code == "print(1)\n" and found[1].line == 8
     console = Block("console", "$ dmp-lwppr info a.h5\nprinted output\n$ ls\n", 1, None)
     assert shell_script(console) == "dmp-lwppr info a.h5\nls\n"
