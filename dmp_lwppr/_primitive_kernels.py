@@ -19,6 +19,16 @@ with the receptive fields of lane ``j`` padded into a (J, 6, K_max) table (see
 :data:`RF_C` ...), ``nrf[j]`` of them valid, sorted by centre. ``qmax[j] = -2 ln(w_cutoff_j)``
 so that the cutoff test ``D d^2 < qmax`` needs no ``exp``, and
 ``radius[j] = max_k sqrt(qmax[j] / D_jk)``.
+
+Kernel input. The RFs of a lane are Gaussians in ``u = phi_j(s)``, a fixed decreasing
+function of the phase: ``phi(s) = s`` (``warp = 0``) or (``warp = 1``, the default of the
+primitives) ``phi(s) = (a - ln(s / (1 - s))) b`` with ``a = ln(b_canonical)``,
+``b = 1 / (2 a_r)``, the inverse of the phase's equilibrium ``s_eq(p) = b q / (1 + b q)``,
+``q = exp(-2 a_r p)``: ``u`` is close to the fraction of the movement time ``p = t / tau``
+(``phi(s(0)) = 0``; about ``p - 0.05`` with the default constants, see
+:mod:`dmp_lwppr.primitive`), so RFs evenly spaced in ``u`` are evenly spaced in time.
+``f`` stays a function of ``s`` (and ``v``) alone. ``df/ds = df/du phi'(s)`` with
+``phi'(s) = -b / (s (1 - s))``.
 """
 
 from __future__ import annotations
@@ -38,9 +48,12 @@ Y, Z, S, R, V, X = range(6)
 
 
 #: Rows of the packed receptive-field table ``rf`` (J, 6, K): per RF ``c, D, beta, b0, u``;
-#: row ``LANE`` holds the lane's ``nrf, qmax, radius, hint`` in its first four columns.
+#: row ``LANE`` holds the lane's ``nrf, qmax, radius, hint, warp, warp_a, warp_b`` in its
+#: first seven columns (so ``K >= 7``).
 RF_C, RF_D, RF_BETA, RF_B0, RF_U, LANE = range(6)
-L_NRF, L_QMAX, L_RADIUS, L_HINT = range(4)
+L_NRF, L_QMAX, L_RADIUS, L_HINT, L_WARP, L_WA, L_WB = range(7)
+#: Number of lane entries.
+N_LANE = 7
 
 
 @njit(cache=True, inline="always")
@@ -52,8 +65,16 @@ def forcing(s, v, j, rf):  # pragma: no cover - jit
     of a lane are sorted by centre and ``radius`` bounds the distance at which any of them
     is above the cutoff, so only the few RFs in ``s -+ radius`` are visited; ``hint``
     (scratch) remembers where that window started (the result does not depend on it).
-    Returns ``(f, df/ds, df/dv)``; all zero when no receptive field is above the cutoff.
+    Returns ``(f, df/ds, df/dv)``; all zero when no receptive field is above the cutoff
+    (and, for the warped input, when ``s`` is outside ``(0, 1)``).
     """
+    dus = 1.0
+    if rf[j, LANE, L_WARP] != 0.0:
+        if not (0.0 < s < 1.0):
+            return 0.0, 0.0, 0.0
+        wb = rf[j, LANE, L_WB]
+        dus = -wb / (s * (1.0 - s))
+        s = (rf[j, LANE, L_WA] - math.log(s / (1.0 - s))) * wb
     n = int(rf[j, LANE, L_NRF])
     qm = rf[j, LANE, L_QMAX]
     rad = rf[j, LANE, L_RADIUS]
@@ -91,7 +112,7 @@ def forcing(s, v, j, rf):  # pragma: no cover - jit
     if den <= 0.0:
         return 0.0, 0.0, 0.0
     f = num / den
-    return f, (dnum - f * dden) / den, slope / den
+    return f, (dnum - f * dden) / den * dus, slope / den
 
 
 @njit(cache=True, inline="always")

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
+from scipy import sparse
 from scipy.linalg import solveh_banded
 
 from ._validation import as_float_array
@@ -45,7 +46,7 @@ from ._validation import as_float_array
 #: windows of 2-10 % of the duration), is worse at its best setting (1.2 % via_points,
 #: 1.6 % out_and_back, 2.7 % uneven, 1.1 % forehand30) and not faster (12 ms against
 #: 6 ms for 30 joints x 1000 samples), so the spline is the only method offered.
-DEFAULT_BANDWIDTH = 0.01
+DEFAULT_BANDWIDTH = 0.003
 
 
 @dataclass(frozen=True)
@@ -95,57 +96,153 @@ def check_samples(t: object, Y: object, *, min_samples: int = 5) -> tuple[np.nda
     return t, Y
 
 
-def smoothing_lambda(t: np.ndarray, bandwidth: float) -> float:
-    """``lam`` of the smoothing spline whose kernel bandwidth is ``bandwidth * duration``."""
+#: Penalised derivative of the smoothing spline (3: jerk, a quintic spline).
+ORDER = 3
+
+
+def smoothing_lambda(t: np.ndarray, bandwidth: float, order: int = ORDER) -> float:
+    """``lam`` of the smoothing spline whose kernel bandwidth is ``bandwidth * duration``.
+
+    The equivalent kernel of a spline penalising the ``m``-th derivative has bandwidth
+    ``h = (lam T / n)^(1 / (2 m))`` (Silverman 1984), so ``lam = n h^(2 m) / T``.
+    """
     duration = float(t[-1] - t[0])
     h = bandwidth * duration
-    return t.shape[0] * h**4 / duration
+    return t.shape[0] * h ** (2 * order) / duration
 
 
-def smoothing_spline(t: np.ndarray, Y: np.ndarray, lam: float) -> PPoly:
-    """Cubic smoothing spline of all columns of ``Y`` (N, J) at once (Reinsch's algorithm).
+#: Largest number of knots per bandwidth of the smoothing spline. The penalised system's
+#: condition number grows like ``(knots per bandwidth)^(2 m)``: with a knot at every sample,
+#: the cubic spline broke the Cholesky factorisation ("leading minor not positive
+#: definite") from ``bandwidth * N = 5000`` (500 000 samples at a bandwidth of 1 %). With
+#: at most 40 knots per bandwidth the quintic system stays below about 1e12 and the knot
+#: spacing is a fortieth of the bandwidth, where the spline differs from the one with a
+#: knot at every sample by 1e-5 of the noise-free signal's range (``docs/decisions.md``).
+KNOTS_PER_BANDWIDTH = 40
 
-    Minimises ``sum_i |y_i - f(t_i)|^2 + lam * integral f''^2`` (the objective of
-    :func:`scipy.interpolate.make_smoothing_spline`, unit weights), in O(N J): with
-    ``h_i = t_{i+1} - t_i``, the tridiagonal ``R`` ((N-2)^2; ``R_kk = (h_k + h_{k+1}) / 3``,
-    ``R_k,k+1 = h_{k+1} / 6``) and ``Q`` (N x (N-2); column ``k`` holds ``1/h_k``,
-    ``-1/h_k - 1/h_{k+1}``, ``1/h_{k+1}`` in rows ``k, k+1, k+2``), the second derivatives
-    at the interior knots solve the pentadiagonal SPD system
-    ``(R + lam Q^T Q) gamma = Q^T y`` and the fitted values are ``g = y - lam Q gamma``
-    (Green & Silverman 1994, section 2.3). The smoothing spline is the natural cubic
-    spline through ``g`` with these second derivatives, returned as a
-    :class:`scipy.interpolate.PPoly` (t (N,), values (N, J)). Requires N >= 3, ``lam > 0``.
+#: Boundary conditions of the smoothing spline: ``"rest"`` (zero velocity and acceleration
+#: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
+#: (natural boundary conditions).
+ENDS = ("rest", "free")
+
+
+def _knot_indices(n: int, max_knots: int) -> np.ndarray:
+    """Indices of the samples that carry a knot: all of them, or ``max_knots`` spread evenly."""
+    if n <= max_knots:
+        return np.arange(n)
+    return np.unique(np.round(np.linspace(0.0, n - 1.0, max_knots)).astype(np.int64))
+
+
+def _derivative_map(kv: np.ndarray, k: int, m: int) -> tuple[sparse.csr_array, np.ndarray]:
+    """Sparse map from B-spline coefficients (degree ``k``, knots ``kv``) to those of the
+    ``m``-th derivative, and that derivative's knot vector.
+
+    One derivative of a degree-``p`` spline on knots ``T`` has coefficients
+    ``d_i = p (c_{i+1} - c_i) / (T_{i+p+1} - T_{i+1})`` on the knots ``T[1:-1]``.
     """
-    h = np.diff(t)
+    n = kv.shape[0] - k - 1
+    D = sparse.eye_array(n, format="csr")
+    T, p = kv, k
+    for _ in range(m):
+        i = np.arange(n - 1)
+        w = p / (T[i + p + 1] - T[i + 1])
+        step = sparse.csr_array(
+            (np.concatenate([-w, w]), (np.concatenate([i, i]), np.concatenate([i, i + 1]))),
+            shape=(n - 1, n),
+        )
+        D = step @ D
+        T, p, n = T[1:-1], p - 1, n - 1
+    return D, T
+
+
+def smoothing_spline(
+    t: np.ndarray,
+    Y: np.ndarray,
+    lam: float,
+    *,
+    order: int = 3,
+    ends: str = "rest",
+    max_knots: int | None = None,
+) -> BSpline:
+    """Smoothing spline of all columns of ``Y`` (N, J) at once, in O(N J).
+
+    Minimises ``sum_i |y_i - f(t_i)|^2 + lam * integral (f^(m))^2`` with ``m = order``
+    over splines of degree ``k = 2 m - 1`` (``m = 2``: the cubic smoothing spline of
+    :func:`scipy.interpolate.make_smoothing_spline`; ``m = 3``, the default: a quintic
+    spline penalising jerk) with knots at the sample times, or at ``max_knots`` of them
+    spread evenly when there are more samples. With a knot at every sample and
+    ``ends="free"`` this is the exact minimiser over all functions (its natural boundary
+    conditions arise by themselves; Green & Silverman 1994, ch. 2). ``ends="rest"`` adds
+    ``f^(r)(t_0) = f^(r)(t_{N-1}) = 0`` for ``r = 1 .. m - 1`` (zero velocity, and for
+    ``m = 3`` zero acceleration): with the clamped knot vector ``f^(r)(t_0)`` depends on
+    ``c_0 .. c_r`` only, so the constraints are ``c_0 = ... = c_{m-1}`` (and the same at
+    the end), imposed by merging those coefficients (``c = Z c'``).
+
+    The normal equations ``Z^T (B^T B + lam Omega) Z c' = Z^T B^T Y`` are banded (bandwidth
+    ``k``) and solved by Cholesky (:func:`scipy.linalg.solveh_banded`). ``Omega = D^T G D``
+    is exact: ``D`` maps the coefficients to those of ``f^(m)`` (:func:`_derivative_map`),
+    ``G`` is the Gram matrix of the degree ``k - m`` B-splines, by Gauss-Legendre
+    quadrature with ``k - m + 1`` nodes per knot interval (exact for their products).
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Strictly increasing sample times (s), N >= 2 m.
+    Y : ndarray, shape (N, J)
+    lam : float
+        Smoothing parameter (> 0), units of ``s^(2 m - 1)``.
+    order : int
+        Penalised derivative ``m`` (2 or 3).
+    ends : {"rest", "free"}
+        Zero end derivatives up to ``m - 1``, or natural boundary conditions.
+    max_knots : int, optional
+        Cap on the number of knots (default: one per sample).
+
+    Returns
+    -------
+    scipy.interpolate.BSpline
+        Vector-valued (coefficients (N_basis, J)), degree ``2 m - 1``.
+    """
+    if ends not in ENDS:
+        raise ValueError(f"ends: expected one of {ENDS}, got {ends!r}")
+    if order not in (2, 3):
+        raise ValueError(f"order: expected 2 or 3, got {order!r}")
+    m, k = order, 2 * order - 1
     n = t.shape[0]
-    a = 1.0 / h[:-1]
-    c = 1.0 / h[1:]
-    b = -a - c
-    m = n - 2
-    ab = np.zeros((3, m))
-    ab[2] = (h[:-1] + h[1:]) / 3.0 + lam * (a * a + b * b + c * c)
-    ab[1, 1:] = h[1:-1] / 6.0 + lam * (b[:-1] * a[1:] + c[:-1] * b[1:])
-    ab[0, 2:] = lam * c[:-2] * a[2:]
-    rhs = a[:, None] * Y[:-2] + b[:, None] * Y[1:-1] + c[:, None] * Y[2:]
-    gamma = solveh_banded(ab, rhs, lower=False, check_finite=False)
-    qg = np.zeros_like(Y)
-    qg[:-2] += a[:, None] * gamma
-    qg[1:-1] += b[:, None] * gamma
-    qg[2:] += c[:, None] * gamma
-    g = Y - lam * qg
-    # the natural cubic spline through g with second derivatives gamma (0 at both ends)
-    s2 = np.zeros_like(Y)
-    s2[1:-1] = gamma
-    hh = h[:, None]
-    coef = np.empty((4, n - 1, Y.shape[1]))
-    coef[0] = (s2[1:] - s2[:-1]) / (6.0 * hh)
-    coef[1] = 0.5 * s2[:-1]
-    coef[2] = (g[1:] - g[:-1]) / hh - hh * (2.0 * s2[:-1] + s2[1:]) / 6.0
-    coef[3] = g[:-1]
-    return PPoly(coef, t, extrapolate=True)
+    knots = t[_knot_indices(n, n if max_knots is None else max(2 * m, int(max_knots)))]
+    kv = np.concatenate([np.repeat(knots[0], k), knots, np.repeat(knots[-1], k)])
+    nb = kv.shape[0] - k - 1
+    B = BSpline.design_matrix(t, kv, k)
+    BtY = np.asarray(B.T @ Y)
+    D, kq = _derivative_map(kv, k, m)
+    q = k - m
+    xg, wg = np.polynomial.legendre.leggauss(q + 1)
+    half = 0.5 * np.diff(knots)[:, None]
+    xq = (half * (xg[None] + 1.0) + knots[:-1, None]).ravel()
+    wq = (half * wg[None]).ravel()
+    Bq = BSpline.design_matrix(np.clip(xq, knots[0], knots[-1]), kq, q)
+    G = Bq.T @ (wq[:, None] * Bq)
+    A = (B.T @ B) + lam * (D.T @ G @ D)
+    if ends == "rest":
+        r = m - 1
+        cols = np.concatenate([np.zeros(r, np.int64), np.arange(nb - 2 * r),
+                               np.full(r, nb - 2 * r - 1)])  # fmt: skip
+        Z = sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
+        A = Z.T @ A @ Z
+        BtY = np.asarray(Z.T @ BtY)
+    A = sparse.dia_array(A)
+    ab = np.zeros((k + 1, A.shape[0]))
+    for d in range(k + 1):
+        ab[k - d, d:] = A.diagonal(d)
+    c = solveh_banded(ab, BtY, lower=False, check_finite=False)
+    if ends == "rest":
+        c = np.concatenate([np.repeat(c[:1], r, axis=0), c, np.repeat(c[-1:], r, axis=0)])
+    return BSpline(kv, c, k)
 
 
-def smooth(t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH) -> Smoothed:
+def smooth(
+    t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH, ends: str = "rest"
+) -> Smoothed:
     """Smooth ``Y`` (N, J) sampled at ``t`` (N,) and estimate its derivatives.
 
     Parameters
@@ -156,7 +253,12 @@ def smooth(t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH) 
         Samples (joint units).
     bandwidth : float or "gcv"
         Smoothing bandwidth as a fraction of the duration (0 interpolates), or ``"gcv"``
-        for generalised cross-validation per joint (slow).
+        for generalised cross-validation per joint (slow; natural ends only).
+    ends : {"rest", "free"}
+        ``"rest"``: the spline has zero velocity at both ends (a demonstration that starts
+        and ends at rest; the end values are then averages of the samples near the ends
+        rather than pulled by the neighbouring motion). ``"free"``: natural boundary
+        conditions (zero curvature at the ends).
 
     Returns
     -------
@@ -166,31 +268,29 @@ def smooth(t: object, Y: object, *, bandwidth: float | str = DEFAULT_BANDWIDTH) 
     Raises
     ------
     ValueError
-        Bad samples (see :func:`check_samples`) or bandwidth.
+        Bad samples (see :func:`check_samples`), bandwidth or ends.
     """
     t, Y = check_samples(t, Y)
+    if ends not in ENDS:
+        raise ValueError(f"ends: expected one of {ENDS}, got {ends!r}")
     if isinstance(bandwidth, str):
         if bandwidth != "gcv":
             raise ValueError(f"bandwidth: expected a number or 'gcv', got {bandwidth!r}")
+        if ends != "free":
+            raise ValueError("bandwidth: 'gcv' is only available with ends='free'")
         splines = [make_smoothing_spline(t, Y[:, j]) for j in range(Y.shape[1])]
-        y = np.column_stack([s(t) for s in splines])
-        yd = np.column_stack([s.derivative(1)(t) for s in splines])
-        ydd = np.column_stack([s.derivative(2)(t) for s in splines])
         # one vector-valued spline sharing the knots (make_smoothing_spline uses t as knots)
         coef = np.stack([s.c for s in splines], axis=1)
         spline = BSpline(splines[0].t, coef, splines[0].k)
-        return Smoothed(t=t, y=y, yd=yd, ydd=ydd, spline=spline)
-    if not (np.isfinite(bandwidth) and bandwidth >= 0):
-        raise ValueError(f"bandwidth: must be a non-negative finite number, got {bandwidth!r}")
-    lam = smoothing_lambda(t, float(bandwidth))
-    if lam == 0:
-        spline = CubicSpline(t, Y, axis=0, bc_type="natural")
-        return Smoothed(t=t, y=spline(t), yd=spline(t, 1), ydd=spline(t, 2), spline=spline)
-    spline = smoothing_spline(t, Y, lam)
-    c = spline.c
-    h = np.diff(t)[:, None]
-    y = np.concatenate([c[3], (((c[0, -1:] * h[-1:] + c[1, -1:]) * h[-1:] + c[2, -1:]) * h[-1:]
-                               + c[3, -1:])])  # fmt: skip
-    yd = np.concatenate([c[2], (3.0 * c[0, -1:] * h[-1:] + 2.0 * c[1, -1:]) * h[-1:] + c[2, -1:]])
-    ydd = np.concatenate([2.0 * c[1], 6.0 * c[0, -1:] * h[-1:] + 2.0 * c[1, -1:]])
-    return Smoothed(t=t, y=y, yd=yd, ydd=ydd, spline=spline)
+    else:
+        if not (np.isfinite(bandwidth) and bandwidth >= 0):
+            raise ValueError(
+                f"bandwidth: must be a non-negative finite number, got {bandwidth!r}"
+            )
+        lam = smoothing_lambda(t, float(bandwidth))
+        if lam == 0:
+            spline = CubicSpline(t, Y, axis=0, bc_type="natural" if ends == "free" else "clamped")
+        else:
+            max_knots = int(np.ceil(KNOTS_PER_BANDWIDTH / bandwidth))
+            spline = smoothing_spline(t, Y, lam, order=ORDER, ends=ends, max_knots=max_knots)
+    return Smoothed(t=t, y=spline(t), yd=spline(t, 1), ydd=spline(t, 2), spline=spline)

@@ -84,12 +84,17 @@ from .canonical import (
     DEFAULT_MAX_STEP,
     CanonicalSystem,
 )
-from .derivatives import DEFAULT_BANDWIDTH, check_samples, smooth
+from .derivatives import DEFAULT_BANDWIDTH, ENDS, check_samples, smooth
 from .trajectory import Trajectory
 
-PRIMITIVE_SCHEMA_VERSION = 1
+PRIMITIVE_SCHEMA_VERSION = 2
 POLICIES = ("proportional", "fixed")
 OPPOSITE_GOAL = ("fixed", "mirror", "raise")
+#: Kernel input of the forcing terms' receptive fields: ``"time"`` (default),
+#: :func:`phase_warp` of ``s``, close to the fraction of the movement time, so that RFs of
+#: one width resolve the same time span anywhere in the movement; ``"s"``, the phase itself
+#: (schema-1 files), whose RFs are wide in time where ``s`` moves slowly (both ends).
+PHASE_INPUTS = ("time", "s")
 
 #: Default transformation constants (per unit of tau); a_z = 4 a_y b_z unless given.
 DEFAULT_A_Y = 1.0
@@ -97,7 +102,9 @@ DEFAULT_B_Z = 6.25
 DEFAULT_AMPLITUDE_THRESHOLD = 0.2
 
 #: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
-DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {"init_D": 20000.0, "w_gen": 0.05, "w_cutoff": 1e-5}
+DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
+    "init_D": 100000.0, "w_gen": 0.05, "w_cutoff": 1e-5, "init_S2": 1e-6,
+}  # fmt: skip
 
 #: A proportional joint whose new ``|g - y0|`` is below this fraction of its demonstrated
 #: amplitude is treated like an opposite goal (its canonical system would be degenerate).
@@ -105,7 +112,8 @@ _AT_START = 1e-9
 
 _FIT_PARAMS = (
     "a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step",
-    "amplitude_threshold", "policies", "opposite_goal", "bandwidth", "regressor",
+    "amplitude_threshold", "policies", "opposite_goal", "bandwidth", "ends", "phase_input",
+    "regressor",
 )  # fmt: skip
 
 
@@ -119,13 +127,28 @@ def _regressor_class() -> type:
 # The function-approximator interface: padded receptive-field tables
 
 
+def phase_warp(s: Any, b: float, a_r: float) -> np.ndarray:
+    """The kernel input of the forcing terms: ``u = (ln b - ln(s / (1 - s))) / (2 a_r)``.
+
+    The inverse of the phase's equilibrium ``s_eq(p) = b q / (1 + b q)``, ``q =
+    exp(-2 a_r p)`` (``p = t / tau``): a decreasing function of ``s`` alone, 0 at
+    ``s(0) = b / (1 + b)``, close to ``p`` along a movement (see :data:`PHASE_INPUTS`).
+    ``s`` (any shape) in ``(0, 1)``; ``u`` is ``+inf`` at ``s = 0``.
+    """
+    s = np.asarray(s, dtype=float)
+    with np.errstate(divide="ignore"):
+        return (math.log(b) - np.log(s) + np.log1p(-s)) / (2.0 * a_r)
+
+
 @dataclass(frozen=True)
 class ForcingTable:
     """Receptive fields of all joints, padded into (J, K_max) arrays for the kernels.
 
     Built from each regressor's ``local_models()`` (raw units): lane ``j`` evaluates
     ``f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk`` over its first
-    ``nrf[j]`` RFs with ``w_jk = exp(-0.5 D_jk (s - c_jk)^2) > w_cutoff_j`` (paper eqs. 1, 8).
+    ``nrf[j]`` RFs with ``w_jk = exp(-0.5 D_jk (phi_j(s) - c_jk)^2) > w_cutoff_j`` (paper
+    eqs. 1, 8), where the kernel input ``phi_j(s)`` is ``s`` itself (``warp[j] = 0``) or
+    ``(warp_a[j] - ln(s / (1 - s))) warp_b[j]`` (``warp[j] = 1``; :func:`phase_warp`).
 
     Attributes
     ----------
@@ -136,6 +159,8 @@ class ForcingTable:
         ``-2 ln(w_cutoff)`` (``inf`` for a zero cutoff).
     radius : ndarray, shape (J,)
         ``max_k sqrt(qmax / D_k)``: no RF of the lane is active farther from its centre.
+    warp, warp_a, warp_b : ndarray, shape (J,)
+        Kernel input of each lane (see above).
     """
 
     centers: np.ndarray
@@ -146,10 +171,19 @@ class ForcingTable:
     nrf: np.ndarray
     qmax: np.ndarray
     radius: np.ndarray
+    warp: np.ndarray
+    warp_a: np.ndarray
+    warp_b: np.ndarray
 
     @classmethod
-    def from_regressors(cls, regressors: Sequence[Any]) -> ForcingTable:
-        """Collect ``local_models(0)`` of one regressor per joint (1-D kernel and slope input)."""
+    def from_regressors(
+        cls, regressors: Sequence[Any], warp: tuple[float, float] | None = None
+    ) -> ForcingTable:
+        """Collect ``local_models(0)`` of one regressor per joint (1-D kernel and slope input).
+
+        ``warp = (b, a_r)`` makes every lane's kernel input :func:`phase_warp` of ``s``
+        (the regressors were fitted on it); ``None`` means ``s`` itself.
+        """
         models = [reg.local_models(0) for reg in regressors]
         nj = len(models)
         kmax = max([1] + [int(np.asarray(m.centers).shape[0]) for m in models])
@@ -179,16 +213,23 @@ class ForcingTable:
                 arrays["umean"][j, :k] = np.asarray(m.u_mean, dtype=float)[order, 0]
                 with np.errstate(divide="ignore"):
                     radius[j] = float(np.max(np.sqrt(qmax[j] / dm)))
-        return cls(nrf=nrf, qmax=qmax, radius=radius, **arrays)
+        if warp is None:
+            kind, wa, wb = np.zeros(nj), np.zeros(nj), np.ones(nj)
+        else:
+            kind = np.ones(nj)
+            wa = np.full(nj, math.log(_positive("warp b", warp[0])))
+            wb = np.full(nj, 1.0 / (2.0 * _positive("warp a_r", warp[1])))
+        return cls(nrf=nrf, qmax=qmax, radius=radius, warp=kind, warp_a=wa, warp_b=wb, **arrays)
 
     def packed(self) -> np.ndarray:
-        """The table in the kernels' layout: one float array (J, 6, max(K_max, 4)).
+        """The table in the kernels' layout: one float array (J, 6, max(K_max, 7)).
 
         Rows ``centers, dmetric, beta, b0, umean`` and a lane row ``nrf, qmax, radius,
-        hint`` (see :mod:`dmp_lwppr._primitive_kernels`); ``hint`` is the kernels' scratch.
+        hint, warp, warp_a, warp_b`` (see :mod:`dmp_lwppr._primitive_kernels`); ``hint``
+        is the kernels' scratch.
         """
         nj, kmax = self.centers.shape
-        tab = np.zeros((nj, 6, max(kmax, 4)))
+        tab = np.zeros((nj, 6, max(kmax, _k.N_LANE)))
         for row, arr in zip((_k.RF_C, _k.RF_D, _k.RF_BETA, _k.RF_B0, _k.RF_U),
                             (self.centers, self.dmetric, self.beta, self.b0, self.umean),
                             strict=True):  # fmt: skip
@@ -196,15 +237,30 @@ class ForcingTable:
         tab[:, _k.LANE, _k.L_NRF] = self.nrf
         tab[:, _k.LANE, _k.L_QMAX] = self.qmax
         tab[:, _k.LANE, _k.L_RADIUS] = self.radius
+        tab[:, _k.LANE, _k.L_WARP] = self.warp
+        tab[:, _k.LANE, _k.L_WA] = self.warp_a
+        tab[:, _k.LANE, _k.L_WB] = self.warp_b
         return tab
+
+    def kernel_input(self, s: np.ndarray) -> np.ndarray:
+        """The RFs' input ``phi_j(s)`` for phases ``s`` (N, J) (``+inf`` outside (0, 1))."""
+        s = np.asarray(s, dtype=float)
+        warped = self.warp != 0
+        if not np.any(warped):
+            return s
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = (self.warp_a - np.log(s) + np.log1p(-s)) * self.warp_b
+        u = np.where((s > 0) & (s < 1), u, np.inf)
+        return np.where(warped, u, s)
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
-        s = np.asarray(s, dtype=float)[..., None]
+        x = self.kernel_input(s)[..., None]
         v = np.asarray(v, dtype=float)[..., None]
         k = np.arange(self.centers.shape[1])
         valid = k[None, :] < self.nrf[:, None]
-        q = self.dmetric * (s - self.centers) ** 2
+        with np.errstate(invalid="ignore"):
+            q = self.dmetric * (x - self.centers) ** 2
         keep = valid & (q < self.qmax[:, None])
         w = np.where(keep, np.exp(-0.5 * np.where(keep, q, 0.0)), 0.0)
         m = self.b0 + self.beta * (v - self.umean)
@@ -235,7 +291,8 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
         "a_y": DEFAULT_A_Y, "b_z": DEFAULT_B_Z, "a_z": None, "a_s": DEFAULT_A_S,
         "a_r": DEFAULT_A_R, "b": DEFAULT_B, "b_v": DEFAULT_B_V, "a_v": None,
         "max_step": DEFAULT_MAX_STEP, "amplitude_threshold": DEFAULT_AMPLITUDE_THRESHOLD,
-        "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH,
+        "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH, "ends": "rest",
+        "phase_input": "time",
     }  # fmt: skip
     p.update({k: v for k, v in params.items() if k not in ("policies", "regressor")})
     for name in ("a_y", "b_z", "a_s", "a_r", "b", "b_v", "max_step"):
@@ -253,6 +310,14 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
     bw = p["bandwidth"]
     if not (bw == "gcv" or (isinstance(bw, (int, float)) and math.isfinite(bw) and bw >= 0)):
         raise ValueError(f"bandwidth: expected a non-negative number or 'gcv', got {bw!r}")
+    if p["ends"] not in ENDS:
+        raise ValueError(f"ends: expected one of {ENDS}, got {p['ends']!r}")
+    if bw == "gcv" and p["ends"] != "free":
+        raise ValueError("bandwidth: 'gcv' is only available with ends='free'")
+    if p["phase_input"] not in PHASE_INPUTS:
+        raise ValueError(
+            f"phase_input: expected one of {PHASE_INPUTS}, got {p['phase_input']!r}"
+        )
     reg = dict(DEFAULT_REGRESSOR_PARAMS)
     user_reg = params.get("regressor")
     if user_reg is not None:
@@ -276,6 +341,16 @@ def _joint_scales(v: np.ndarray, f: np.ndarray) -> dict[str, float]:
     """
     su, sf = float(np.max(np.abs(v))), float(np.max(np.abs(f)))
     return {"norm_u": su if su > 0 else 1.0, "norm_out": sf if sf > 0 else 1.0}
+
+
+def _warp(p: Mapping[str, Any]) -> tuple[float, float] | None:
+    """``(b, a_r)`` of the forcing terms' :func:`phase_warp`, or None for ``phase_input="s"``."""
+    return (p["b"], p["a_r"]) if p["phase_input"] == "time" else None
+
+
+def _kernel_input(s: np.ndarray, p: Mapping[str, Any]) -> np.ndarray:
+    """The RFs' input for phases ``s``: :func:`phase_warp` of ``s``, or ``s`` itself."""
+    return phase_warp(s, p["b"], p["a_r"]) if p["phase_input"] == "time" else s
 
 
 def _canonical(p: Mapping[str, Any]) -> CanonicalSystem:
@@ -339,12 +414,38 @@ def _stage_times(t: np.ndarray, tau: float, max_h: float) -> tuple[np.ndarray, n
     return np.append(times, t[-1]), n_sub
 
 
+#: The learning data are the smoothed demonstration on its own time stamps when it has
+#: between LEARN_MIN and LEARN_MAX of them, otherwise on that many evenly spaced times
+#: (the spline is evaluated there): a sparsely sampled demonstration (120 Hz) leaves too
+#: few rows per receptive field, and beyond 5000 rows (a bandwidth of 0.2 % holds 10 of
+#: them) more rows only cost fitting time (see docs/decisions.md).
+LEARN_MIN = 1000
+LEARN_MAX = 5000
+
+
+def learning_grid(t: np.ndarray) -> np.ndarray:
+    """Times (s) of the learning data for a demonstration sampled at ``t`` (N,).
+
+    ``t`` itself if ``LEARN_MIN <= N <= LEARN_MAX``, else ``clip(N, LEARN_MIN, LEARN_MAX)``
+    evenly spaced times from ``t[0]`` to ``t[-1]``.
+    """
+    n = t.shape[0]
+    if LEARN_MIN <= n <= LEARN_MAX:
+        return t
+    return np.linspace(t[0], t[-1], min(max(n, LEARN_MIN), LEARN_MAX))
+
+
 def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: Any,
              names: tuple[str, ...]) -> dict[str, Any]:  # fmt: skip
-    sm = smooth(t, Y, bandwidth=p["bandwidth"])
+    sm = smooth(t, Y, bandwidth=p["bandwidth"], ends=p["ends"])
     y0 = sm.y[0].copy()
     g = sm.y[-1].copy()
     rom = np.ptp(sm.y, axis=0)
+    t_demo, t = t, learning_grid(t)
+    if t is t_demo:
+        y_l, yd_l = sm.y, sm.yd
+    else:
+        y_l, yd_l = sm.spline(t), sm.spline(t, 1)
     auto = np.abs(g - y0) > p["amplitude_threshold"] * rom
     auto &= g != y0
     policies = _policies(policy_spec, names, auto)
@@ -368,9 +469,10 @@ def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: An
     t_stage, n_sub = _stage_times(trel, tau, p["max_step"])
     y_stage = sm.spline(t_stage + t[0])
     z = _k.z_along(t_stage, np.ascontiguousarray(y_stage), n_sub, tau, g, p["a_z"], p["b_z"])
-    f_target = tau * sm.yd / p["a_y"] - z
+    f_target = tau * yd_l / p["a_y"] - z
+    u = _kernel_input(canon["s"], p)
     return {
-        "t": t, "y": sm.y, "yd": sm.yd, "z": z, "f_target": f_target, **canon,
+        "t": t, "y": y_l, "yd": yd_l, "z": z, "f_target": f_target, "u": u, **canon,
         "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom, "_policies": policies,
         "_tau": tau,
     }  # fmt: skip
@@ -434,7 +536,7 @@ class Primitive:
         self.canonical = _canonical(self.params)
         self._c = self.canonical.constants(a_z=self.params["a_z"], b_z=self.params["b_z"],
                                            a_y=self.params["a_y"])  # fmt: skip
-        self._table = ForcingTable.from_regressors(self.regressors)
+        self._table = ForcingTable.from_regressors(self.regressors, warp=_warp(self.params))
         self._rf = self._table.packed()
         self._proportional = np.array([p == "proportional" for p in self.policies])
 
@@ -476,7 +578,10 @@ class Primitive:
             the range below which ``|g - y0|`` makes a joint ``fixed``), ``policies``
             (one policy, ``{name: policy}`` or a sequence), ``opposite_goal``
             (``"fixed" | "mirror" | "raise"``), ``bandwidth`` (smoothing, fraction of the
-            duration, or ``"gcv"``), ``regressor`` (dict of LWPPR parameters).
+            duration, or ``"gcv"``), ``ends`` (``"rest"``: the demonstration starts and
+            ends at rest, its smoothed velocity is zero there; ``"free"``: natural
+            spline ends), ``phase_input`` (kernel input of the RFs, ``"time"`` or
+            ``"s"``, see :data:`PHASE_INPUTS`), ``regressor`` (dict of LWPPR parameters).
 
         Returns
         -------
@@ -497,7 +602,7 @@ class Primitive:
         for j in range(Y.shape[1]):
             v, f = tg["v"][:, j : j + 1], tg["f_target"][:, j]
             reg = lwppr(**{**_joint_scales(v, f), **p["regressor"]})
-            reg.fit(tg["s"][:, j : j + 1], f, U=v)
+            reg.fit(tg["u"][:, j : j + 1], f, U=v)
             regressors.append(reg)
         return cls(
             joint_names=names, y0=tg["_y0"], goal=tg["_g"], canonical_goal=tg["_gc"],
@@ -510,8 +615,9 @@ class Primitive:
 
         Uses this primitive's constants and policies; ``y0, g`` come from the given
         demonstration. Returns a dict with ``t`` (N,) and ``s, r, v, x, z, f_target``
-        (N, J) (plus the smoothed ``y, yd``). The regression input of joint ``j`` is
-        ``(s[:, j], v[:, j])``, its output ``f_target[:, j]``.
+        (N, J) (plus the smoothed ``y, yd`` and the RFs' kernel input ``u``, a fixed
+        function of ``s``: see ``phase_input``). The regressor of joint ``j`` has kernel
+        input ``u[:, j]``, regression input ``v[:, j]`` and output ``f_target[:, j]``.
         """
         t, Y = check_samples(t, Y)
         if Y.shape[1] != self.n_joints:
@@ -647,11 +753,12 @@ class Primitive:
     # ---- files --------------------------------------------------------------------
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the primitive to an HDF5 file of kind ``primitive`` (schema 1), atomically.
+        """Write the primitive to an HDF5 file of kind ``primitive`` (schema 2), atomically.
 
         Layout: root attrs ``tau``, ``n_demo_samples``; ``/demo_t`` (N,);
         ``/joint_names``; group ``/constants`` (attrs: every scalar constant,
-        ``opposite_goal``, ``bandwidth``); group ``/joints`` with datasets ``start, goal,
+        ``opposite_goal``, ``bandwidth``, ``ends``, ``phase_input``; schema 1 had neither
+        of the last two and means ``"free"``, ``"s"``); group ``/joints`` with datasets ``start, goal,
         canonical_goal, amplitude, range_of_motion`` (J,) and ``policy`` (strings);
         group ``/regressor_params`` (attrs); ``/regressors/<j>`` each an embedded LWPPR
         (``write_group``).
@@ -666,6 +773,8 @@ class Primitive:
                          "amplitude_threshold"):  # fmt: skip
                 cg.attrs[name] = float(self.params[name])
             cg.attrs["opposite_goal"] = str(self.params["opposite_goal"])
+            cg.attrs["ends"] = str(self.params["ends"])
+            cg.attrs["phase_input"] = str(self.params["phase_input"])
             cg.attrs["bandwidth"] = (
                 "gcv" if self.params["bandwidth"] == "gcv" else float(self.params["bandwidth"])
             )
@@ -695,7 +804,7 @@ class Primitive:
             names the file and the field.
         """
         lwppr = _regressor_class()
-        with _h5.open_for_reading(path, "primitive", (PRIMITIVE_SCHEMA_VERSION,)) as f:
+        with _h5.open_for_reading(path, "primitive", (1, PRIMITIVE_SCHEMA_VERSION)) as f:
             label = os.fspath(path)
             names = _h5.read_strings(f, "joint_names")
             nj = len(names)
@@ -721,6 +830,13 @@ class Primitive:
                     f"{label}: attribute '/constants@opposite_goal' is {p['opposite_goal']!r}, "
                     f"expected one of {OPPOSITE_GOAL}"
                 )
+            for name, choices, old in (("ends", ENDS, "free"), ("phase_input", PHASE_INPUTS, "s")):
+                p[name] = _h5.read_scalar(cg, name, str) if name in cg.attrs else old
+                if p[name] not in choices:
+                    raise _h5.FileFormatError(
+                        f"{label}: attribute '/constants@{name}' is {p[name]!r}, "
+                        f"expected one of {choices}"
+                    )
             bw = cg.attrs.get("bandwidth")
             p["bandwidth"] = (
                 "gcv" if bw in ("gcv", b"gcv") else _h5.read_scalar(cg, "bandwidth", float)

@@ -170,3 +170,115 @@ def suite(*, seed: int = 0, noise: float = DEFAULT_NOISE
           ) -> dict[str, tuple[np.ndarray, np.ndarray, tuple[str, ...]]]:  # fmt: skip
     """All demonstrations of the suite, ``{name: (t, Y, names)}`` in :data:`DEMO_NAMES` order."""
     return {name: make_demo(name, seed=seed, noise=noise) for name in DEMO_NAMES}
+
+
+# --------------------------------------------------------------------------------------
+# Sub-movements with fast segments (issue 16), judged against the noise-free movement
+
+#: Sampling rates (Hz) of :func:`submovement_suite`.
+SUBMOVEMENT_RATES: tuple[float, ...] = (120.0, 250.0, 500.0, 1000.0)
+
+#: Absolute noise (rad) of the sub-movement suite and of :func:`smooth_demo`: 1 mrad.
+SUBMOVEMENT_NOISE = 1e-3
+
+
+def _quintic(tau: np.ndarray) -> np.ndarray:
+    """Minimum-jerk profile from 0 to 1 over ``tau`` in [0, 1], at rest at both ends."""
+    tau = np.clip(tau, 0.0, 1.0)
+    return 10 * tau**3 - 15 * tau**4 + 6 * tau**5
+
+
+def _submovement_joint(rng: np.random.Generator, t: np.ndarray, duration: float) -> np.ndarray:
+    """One joint: 2-4 minimum-jerk sub-movements, at rest at each of the 1-3 via points.
+
+    One sub-movement is fast: duration 0.12-0.2 s and peak speed 15-25 rad/s (the peak
+    of a minimum-jerk segment of amplitude ``a`` over ``d`` seconds is ``1.875 a / d``);
+    the others share the rest of the time, with amplitudes of 0.2-1 rad, and the joint
+    rests for 0-4 % of the duration before, between and after them.
+    """
+    n_seg = int(rng.integers(2, 5))
+    fast = int(rng.integers(n_seg))
+    rests = rng.uniform(0.0, 0.04, n_seg + 1) * duration
+    d_fast = rng.uniform(0.12, 0.2)
+    share = rng.uniform(0.5, 1.5, n_seg)
+    share[fast] = 0.0
+    free = duration - rests.sum() - d_fast
+    seg_d = np.where(np.arange(n_seg) == fast, d_fast, free * share / share.sum())
+    amps = rng.choice([-1.0, 1.0], n_seg) * rng.uniform(0.2, 1.0, n_seg)
+    amps[fast] = rng.choice([-1.0, 1.0]) * rng.uniform(15.0, 25.0) * d_fast / 1.875
+    y = np.full_like(t, rng.uniform(-1.0, 1.0))
+    start = t[0] + rests[0]
+    for k in range(n_seg):
+        y += amps[k] * _quintic((t - start) / seg_d[k])
+        start += seg_d[k] + rests[k + 1]
+    return y
+
+
+def make_submovement_demo(
+    rate: float, *, seed: int = 0, n_joints: int = 7, duration: float = 2.0,
+    noise: float = SUBMOVEMENT_NOISE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:  # fmt: skip
+    """A demonstration of sub-movements with a fast segment per joint (issue 16's class).
+
+    Every joint stops at one to three via points; one of its sub-movements peaks at
+    15-25 rad/s for about 0.1 s (see :func:`_submovement_joint`).
+
+    Parameters
+    ----------
+    rate : float
+        Sampling rate (Hz).
+    seed : int
+        Seed of the shapes and the noise.
+    n_joints : int
+        Number of joints J.
+    duration : float
+        Duration (s).
+    noise : float
+        Absolute noise standard deviation (rad); default 1 mrad.
+
+    Returns
+    -------
+    t : ndarray, shape (N,)
+        Sample times (s), ``N = round(duration * rate) + 1``.
+    Y, clean : ndarray, shape (N, J)
+        Noisy and noise-free positions (rad).
+    names : tuple of str, length J
+    """
+    if not (np.isfinite(noise) and noise >= 0):
+        raise ValueError(f"noise: must be a non-negative number, got {noise!r}")
+    rng = np.random.default_rng([seed, 100, int(rate)])
+    noise_rng = np.random.default_rng([seed, 100, int(rate), 1])
+    t = np.linspace(0.0, duration, int(round(duration * rate)) + 1)
+    clean = np.column_stack([_submovement_joint(rng, t, duration) for _ in range(n_joints)])
+    Y = clean + noise * noise_rng.standard_normal(clean.shape)
+    names = tuple(f"sub{int(rate)}_j{j}" for j in range(n_joints))
+    return t, Y, clean, names
+
+
+def submovement_suite(
+    *, seed: int = 0, noise: float = SUBMOVEMENT_NOISE
+) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]]:
+    """One :func:`make_submovement_demo` per rate of :data:`SUBMOVEMENT_RATES`.
+
+    Returns ``{"sub<rate>": (t, Y, clean, names)}``.
+    """
+    return {f"sub{int(r)}": make_submovement_demo(r, seed=seed, noise=noise)
+            for r in SUBMOVEMENT_RATES}  # fmt: skip
+
+
+def smooth_demo(
+    *, seed: int = 0, noise: float = 0.0
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:
+    """The smooth 7-joint demonstration: minimum-jerk ramps plus bumps, 1000 samples in 1 s.
+
+    Joints shaped as those of the ``bumps`` demonstration (ramps of 0.4-1.2 rad, 3-4
+    bumps each). Noise-free by default (``noise`` is absolute, rad).
+
+    Returns ``t`` (1000,), ``Y`` and noise-free ``clean`` (1000, 7) in rad, and the names.
+    """
+    rng = np.random.default_rng([seed, 200])
+    noise_rng = np.random.default_rng([seed, 200, 1])
+    t = np.linspace(0.0, 1.0, 1000)
+    clean = np.column_stack([_bumps_joint(rng, t) for _ in range(7)])
+    Y = clean + noise * noise_rng.standard_normal(clean.shape)
+    return t, Y, clean, tuple(f"smooth_j{j}" for j in range(7))

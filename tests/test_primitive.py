@@ -368,21 +368,28 @@ def test_policies_can_be_overridden(suite):
 def test_learning_targets_follow_the_formulation(via, suite):
     t, Y, _ = suite["via_points"]
     tg = via.learning_targets(t, Y)
-    assert set(tg) >= {"t", "s", "r", "v", "x", "z", "f_target"}
+    assert set(tg) >= {"t", "s", "r", "v", "x", "z", "f_target", "u"}
     p = via.params
     tau = t[-1] - t[0]
-    sm = smooth(t, Y, bandwidth=p["bandwidth"])
+    sm = smooth(t, Y, bandwidth=p["bandwidth"], ends=p["ends"])
     np.testing.assert_allclose(via.y0, sm.y[0])
     np.testing.assert_allclose(via.goal, sm.y[-1])
+    # 601 samples: the learning data are on 1000 evenly spaced times over the same span
+    tl = tg["t"]
+    np.testing.assert_allclose(tl, np.linspace(t[0], t[-1], 1000), rtol=0, atol=1e-12)
     # z integrated independently along the smoothed demonstration
     j = 3
     sol = solve_ivp(lambda tt, z: p["a_z"] * (p["b_z"] * (via.goal[j] - sm.spline(tt)[j]) - z) / tau,
-                    (t[0], t[-1]), [0.0], t_eval=t, rtol=1e-10, atol=1e-12)  # fmt: skip
+                    (t[0], t[-1]), [0.0], t_eval=tl, rtol=1e-10, atol=1e-12)  # fmt: skip
     np.testing.assert_allclose(tg["z"][:, j], sol.y[0], atol=1e-7 * np.abs(sol.y[0]).max())
-    np.testing.assert_allclose(tg["f_target"], tau * sm.yd / p["a_y"] - tg["z"], rtol=1e-12)
-    # canonical states on the demo grid: closed form of v (critical damping)
+    yd = sm.spline(tl, 1)
+    np.testing.assert_allclose(tg["f_target"], tau * yd / p["a_y"] - tg["z"], rtol=1e-12)
+    # the kernel input: the inverse of the phase's equilibrium, a function of s alone
+    s_eq = p["b"] * np.exp(-2 * p["a_r"] * tg["u"]) / (1 + p["b"] * np.exp(-2 * p["a_r"] * tg["u"]))
+    np.testing.assert_allclose(s_eq, tg["s"], rtol=1e-12)
+    # canonical states on the learning grid: closed form of v (critical damping)
     lam = p["a_v"] / 2
-    ph = (t - t[0]) / tau
+    ph = (tl - t[0]) / tau
     v = via.amplitude * lam**2 * ph[:, None] * np.exp(-lam * ph[:, None])
     np.testing.assert_allclose(tg["v"], v, atol=1e-7 * np.abs(v).max())
     # the regressors were fitted on exactly these data
@@ -390,7 +397,7 @@ def test_learning_targets_follow_the_formulation(via, suite):
     assert params["norm_u"] == np.abs(tg["v"][:, j]).max()
     assert params["norm_out"] == np.abs(tg["f_target"][:, j]).max()
     refit = type(via.regressors[j])(**params)
-    refit.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+    refit.fit(tg["u"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
     q = np.linspace(0.05, 0.9, 7)[:, None]
     np.testing.assert_array_equal(refit.predict(q, U=q), via.regressors[j].predict(q, U=q))
 
@@ -401,7 +408,7 @@ def test_forcing_table_matches_regressor_predictions(via, suite):
     table = via.forcing_table
     f = table.evaluate(tg["s"], tg["v"])
     for j, reg in enumerate(via.regressors):
-        pred = reg.predict(tg["s"][:, j : j + 1], U=tg["v"][:, j : j + 1])
+        pred = reg.predict(tg["u"][:, j : j + 1], U=tg["v"][:, j : j + 1])
         np.testing.assert_allclose(f[:, j], pred, rtol=1e-10, atol=1e-12)
     # and the integrator's f is the same function
     tr = via.rollout()
@@ -452,6 +459,29 @@ def test_load_rejects_bad_files(fitted, tmp_path):
         del f["joints/goal"]
     with pytest.raises(FileFormatError, match="joints/goal"):
         Primitive.load(path)
+    fitted["fast"].save(path)
+    with h5py.File(path, "a") as f:
+        f["constants"].attrs["phase_input"] = "phi"
+    with pytest.raises(FileFormatError, match=r"constants@phase_input' is 'phi'"):
+        Primitive.load(path)
+
+
+def test_schema_1_files_load_with_the_phase_as_kernel_input(suite, tmp_path):
+    # schema 1 had RFs on s itself and natural spline ends: such a file must roll out as
+    # the primitive fitted with those options
+    import h5py
+
+    t, Y, names = suite["fast"]
+    old = Primitive.fit(t, Y, names, phase_input="s", ends="free")
+    path = tmp_path / "v1.h5"
+    old.save(path)
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = np.int64(1)
+        del f["constants"].attrs["ends"]
+        del f["constants"].attrs["phase_input"]
+    back = Primitive.load(path)
+    assert (back.params["phase_input"], back.params["ends"]) == ("s", "free")
+    np.testing.assert_array_equal(back.rollout().y, old.rollout().y)
 
 
 # ---- bad input ------------------------------------------------------------------------
@@ -513,13 +543,16 @@ def test_learning_targets_reject_another_joint_count(via, suite):
         via.learning_targets(t, Y)
 
 
-def test_too_short_demo_gives_a_plain_spring():
-    # 5 samples: no receptive field has seen enough data to be trusted, f = 0
+def test_short_demo_is_learned_from_its_spline():
+    # 5 samples at rest at both ends: the learning data are the spline through them on
+    # LEARN_MIN evenly spaced times, so the forcing term is trained and the rollout passes
+    # through the samples
     t = np.linspace(0.0, 1.0, 5)
-    prim = Primitive.fit(t, t**2)
-    assert prim.forcing_table.nrf.tolist() == [0]
-    tr = prim.rollout(duration=3.0)
-    np.testing.assert_array_equal(tr.states["f"], 0.0)
+    y = 3 * t**2 - 2 * t**3
+    prim = Primitive.fit(t, y)
+    assert prim.forcing_table.nrf[0] > 10
+    tr = prim.rollout(duration=3.0, dt=0.25)
+    np.testing.assert_allclose(tr.y[:5, 0], y, atol=2e-3)
     assert abs(tr.y[-1, 0] - prim.goal[0]) < 1e-3
 
 
@@ -536,14 +569,88 @@ def test_goal_dict_changes_only_named_joints(fitted):
 
 
 def test_smoothing_recovers_derivatives_of_uneven_noisy_samples():
+    # a curve that is not at rest at its ends: natural ends
     rng = np.random.default_rng(0)
     t = np.sort(np.concatenate([[0.0, 2.0], rng.uniform(0, 2, 400)]))
     y = np.sin(2 * t) + 0.3 * t**2
-    sm = smooth(t, y + 1e-4 * rng.standard_normal(t.shape))
+    sm = smooth(t, y + 1e-4 * rng.standard_normal(t.shape), ends="free")
     yd = 2 * np.cos(2 * t) + 0.6 * t
     inner = (t > 0.1) & (t < 1.9)
     assert np.abs(sm.yd[inner, 0] - yd[inner]).max() < 0.02 * np.abs(yd).max()
     assert np.abs(sm.y[:, 0] - y).max() < 1e-3
+
+
+def test_generic_spline_solver_equals_scipys_cubic_smoothing_spline():
+    from scipy.interpolate import make_smoothing_spline
+
+    from dmp_lwppr.derivatives import smoothing_lambda, smoothing_spline
+
+    rng = np.random.default_rng(1)
+    t = np.sort(np.concatenate([[0.0, 1.5], rng.uniform(0, 1.5, 300)]))
+    y = np.sin(3 * t) + 1e-3 * rng.standard_normal(t.shape)
+    lam = smoothing_lambda(t, 0.01, order=2)
+    ref = make_smoothing_spline(t, y, lam=lam)
+    ours = smoothing_spline(t, y[:, None], lam, order=2, ends="free")
+    np.testing.assert_allclose(ours(t)[:, 0], ref(t), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ours(t, 1)[:, 0], ref(t, 1), rtol=0, atol=1e-7)
+
+
+def test_rest_ends_have_zero_velocity_and_acceleration():
+    t, Y, _, _ = synthetic.make_submovement_demo(250.0, seed=2)
+    rest = smooth(t, Y)
+    scale = np.abs(rest.yd).max()
+    for arr, lim in ((rest.yd, 1e-9 * scale), (rest.ydd, 1e-6 * scale / (t[-1] - t[0]))):
+        assert np.abs(arr[[0, -1]]).max() <= lim
+    # natural ends let the noise and the motion nearby set a velocity at the ends
+    free = smooth(t, Y, ends="free")
+    assert np.abs(free.yd[[0, -1]]).max() > 1e-3 * scale
+
+
+def test_start_and_goal_estimates_are_at_the_noise_level():
+    # y0 and g of the primitive are the rest-ended spline's end values: over 56 joints of
+    # the sub-movement suite (fast segments may start right at t = 0) their RMS error
+    # against the noise-free start and end is below the 1 mrad noise of the samples
+    noise = synthetic.SUBMOVEMENT_NOISE
+    err, err_free = [], []
+    for seed in (0, 1):
+        for t, Y, clean, _ in synthetic.submovement_suite(seed=seed).values():
+            for ends, out in (("rest", err), ("free", err_free)):
+                sm = smooth(t, Y, ends=ends)
+                out.append(np.concatenate([sm.y[0] - clean[0], sm.y[-1] - clean[-1]]))
+    assert np.sqrt(np.mean(np.square(err))) <= 0.7 * noise
+    # (the raw first and last samples are off by the noise, 1 mrad RMS; the previous
+    # default, natural ends and a 1 % bandwidth, by 23 mrad: the spline pulled the ends)
+    assert np.sqrt(np.mean(np.square(err_free))) > 10 * noise
+    t, Y, clean, names = synthetic.make_submovement_demo(500.0, seed=0)
+    prim = Primitive.fit(t, Y, names)
+    np.testing.assert_array_equal(prim.rollout().y[0], prim.y0)
+    np.testing.assert_array_equal(prim.y0, smooth(t, Y).y[0])
+
+
+def test_many_samples_are_smoothed_without_breaking_the_cholesky_factorisation():
+    # A knot at every sample made the penalised system's condition number grow like
+    # (bandwidth * N)^4: 2e5 samples at a bandwidth of 5 % (as 1e6 at 1 %) raised
+    # "leading minor not positive definite". The knots are capped per bandwidth.
+    n = 200_000
+    t = np.linspace(0.0, 1.0, n)
+    clean = synthetic.minimum_jerk(t, np.array([0.0, 0.5, 1.0]), np.array([0.0, 1.0, 0.5]))
+    y = clean + 1e-3 * np.random.default_rng(0).standard_normal(n)
+    sm = smooth(t, y, bandwidth=0.05)
+    assert np.all(np.isfinite(sm.yd))
+    assert np.abs(sm.y[:, 0] - clean).max() < 0.02  # the bias of a 5 % bandwidth
+    sm = smooth(t, y)
+    assert np.abs(sm.y[:, 0] - clean).max() < 1e-3
+
+
+def test_a_demonstration_of_a_million_samples_is_fitted():
+    n = 1_000_000
+    t = np.linspace(0.0, 2.0, n)
+    clean = synthetic.minimum_jerk(t, np.array([0.0, 0.8, 2.0]), np.array([0.3, 1.0, -0.2]))
+    y = clean + 1e-3 * np.random.default_rng(0).standard_normal(n)
+    prim = Primitive.fit(t, y)
+    tr = prim.rollout(dt=1e-3)
+    err = np.interp(t[::1000], tr.t, tr.y[:, 0]) - clean[::1000]
+    assert np.sqrt(np.mean(err**2)) < 0.01 * np.ptp(clean)
 
 
 def test_suite_is_deterministic_and_at_rest():
