@@ -29,6 +29,12 @@ primitives) ``phi(s) = (a - ln(s / (1 - s))) b`` with ``a = ln(b_canonical)``,
 :mod:`dmp_lwppr.primitive`), so RFs evenly spaced in ``u`` are evenly spaced in time.
 ``f`` stays a function of ``s`` (and ``v``) alone. ``df/ds = df/du phi'(s)`` with
 ``phi'(s) = -b / (s (1 - s))``.
+
+Receptive-field density. A lane with ``gn > 0`` maps ``u`` once more through an
+increasing piecewise-linear function ``W_j`` given by its values on ``gn`` evenly spaced
+nodes ``glo + i / ginv`` (row ``GRID``; extrapolated linearly beyond the end nodes): the
+RFs are Gaussians of one width in ``W_j(phi_j(s))``, i.e. narrow where ``W_j`` is steep
+(where the forcing term changes quickly, see :mod:`dmp_lwppr.primitive`).
 """
 
 from __future__ import annotations
@@ -47,13 +53,13 @@ STATE_ROWS = ("y", "z", "s", "r", "v", "x")
 Y, Z, S, R, V, X = range(6)
 
 
-#: Rows of the packed receptive-field table ``rf`` (J, 6, K): per RF ``c, D, beta, b0, u``;
-#: row ``LANE`` holds the lane's ``nrf, qmax, radius, hint, warp, warp_a, warp_b`` in its
-#: first seven columns (so ``K >= 7``).
-RF_C, RF_D, RF_BETA, RF_B0, RF_U, LANE = range(6)
-L_NRF, L_QMAX, L_RADIUS, L_HINT, L_WARP, L_WA, L_WB = range(7)
+#: Rows of the packed receptive-field table ``rf`` (J, 7, K): per RF ``c, D, beta, b0, u``;
+#: row ``LANE`` holds the lane's ``nrf, qmax, radius, hint, warp, warp_a, warp_b, gn, glo,
+#: ginv`` in its first ten columns (so ``K >= 10``); row ``GRID`` the density map's values.
+RF_C, RF_D, RF_BETA, RF_B0, RF_U, LANE, GRID = range(7)
+L_NRF, L_QMAX, L_RADIUS, L_HINT, L_WARP, L_WA, L_WB, L_GN, L_GLO, L_GINV = range(10)
 #: Number of lane entries.
-N_LANE = 7
+N_LANE = 10
 
 
 @njit(cache=True, inline="always")
@@ -75,6 +81,19 @@ def forcing(s, v, j, rf):  # pragma: no cover - jit
         wb = rf[j, LANE, L_WB]
         dus = -wb / (s * (1.0 - s))
         s = (rf[j, LANE, L_WA] - math.log(s / (1.0 - s))) * wb
+    gn = int(rf[j, LANE, L_GN])
+    if gn > 1:
+        ginv = rf[j, LANE, L_GINV]
+        z = (s - rf[j, LANE, L_GLO]) * ginv
+        i = 0
+        if z >= gn - 1:
+            i = gn - 2
+        elif z > 0.0:
+            i = int(z)
+        w0 = rf[j, GRID, i]
+        sl = rf[j, GRID, i + 1] - w0
+        s = w0 + sl * (z - i)
+        dus *= sl * ginv
     n = int(rf[j, LANE, L_NRF])
     qm = rf[j, LANE, L_QMAX]
     rad = rf[j, LANE, L_RADIUS]

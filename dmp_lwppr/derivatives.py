@@ -24,8 +24,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
 from scipy import sparse
+from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
 from scipy.linalg import solveh_banded
 
 from ._validation import as_float_array
@@ -284,9 +284,7 @@ def smooth(
         spline = BSpline(splines[0].t, coef, splines[0].k)
     else:
         if not (np.isfinite(bandwidth) and bandwidth >= 0):
-            raise ValueError(
-                f"bandwidth: must be a non-negative finite number, got {bandwidth!r}"
-            )
+            raise ValueError(f"bandwidth: must be a non-negative finite number, got {bandwidth!r}")
         lam = smoothing_lambda(t, float(bandwidth))
         if lam == 0:
             spline = CubicSpline(t, Y, axis=0, bc_type="natural" if ends == "free" else "clamped")

@@ -103,7 +103,7 @@ DEFAULT_AMPLITUDE_THRESHOLD = 0.2
 
 #: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
 DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
-    "init_D": 100000.0, "w_gen": 0.05, "w_cutoff": 1e-5, "init_S2": 1e-6,
+    "init_D": 20000.0, "w_gen": 0.05, "w_cutoff": 1e-5, "init_S2": 1e-6,
 }  # fmt: skip
 
 #: A proportional joint whose new ``|g - y0|`` is below this fraction of its demonstrated
@@ -113,7 +113,7 @@ _AT_START = 1e-9
 _FIT_PARAMS = (
     "a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step",
     "amplitude_threshold", "policies", "opposite_goal", "bandwidth", "ends", "phase_input",
-    "regressor",
+    "rf_density", "regressor",
 )  # fmt: skip
 
 
@@ -140,15 +140,62 @@ def phase_warp(s: Any, b: float, a_r: float) -> np.ndarray:
         return (math.log(b) - np.log(s) + np.log1p(-s)) / (2.0 * a_r)
 
 
+def apply_density_map(u: Any, lo: float, step: float, values: np.ndarray) -> np.ndarray:
+    """``W(u)``: linear interpolation of ``values`` (G,) at nodes ``lo + i step``, extrapolated
+    linearly beyond the first and last node (``+-inf`` stay infinite)."""
+    u = np.asarray(u, dtype=float)
+    g = values.shape[0]
+    with np.errstate(invalid="ignore"):
+        z = (u - lo) / step
+        i = np.clip(np.floor(np.nan_to_num(z, posinf=g, neginf=-1)), 0, g - 2).astype(np.int64)
+        out = values[i] + (values[i + 1] - values[i]) * (z - i)
+    return np.where(np.isinf(u), u, out)
+
+
+#: Nodes of the RF density map, and the fraction of the largest density it never falls below.
+DENSITY_NODES = 256
+DEFAULT_DENSITY_FLOOR = 0.25
+
+
+def rf_density_map(u: np.ndarray, f: np.ndarray, *, floor: float = DEFAULT_DENSITY_FLOOR
+                   ) -> tuple[float, float, np.ndarray]:  # fmt: skip
+    """An increasing map ``W`` whose slope is the wanted RF density along ``u``.
+
+    The forcing term needs narrow RFs where it changes quickly and can use wide ones (which
+    average the noise of the demonstration) elsewhere. With ``f`` (N,) the learning target
+    along the (increasing) phase input ``u`` (N,), on ``DENSITY_NODES`` evenly spaced nodes::
+
+        a(u)   = |df/du|, smoothed by a Gaussian of 4 nodes, / its maximum
+        rho(u) = floor + (1 - floor) sqrt(a(u))
+        W(u)   = integral_{u_0}^{u} rho / integral rho         (0 .. 1 over the demo)
+
+    so RFs of one width in ``W`` are ``1 / floor`` times narrower (in ``u``) where ``f``
+    changes fastest than where it is flat. Returns ``(lo, step, values)`` of the nodes.
+    """
+    from scipy.ndimage import gaussian_filter1d
+
+    grid = np.linspace(u[0], u[-1], DENSITY_NODES)
+    fg = np.interp(grid, u, f)
+    a = gaussian_filter1d(np.abs(np.gradient(fg, grid)), 4.0, mode="nearest")
+    top = a.max()
+    a = a / top if top > 0 else np.ones_like(a)
+    rho = floor + (1.0 - floor) * np.sqrt(a)
+    w = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(grid))])
+    return float(grid[0]), float(grid[1] - grid[0]), w / w[-1]
+
+
 @dataclass(frozen=True)
 class ForcingTable:
     """Receptive fields of all joints, padded into (J, K_max) arrays for the kernels.
 
     Built from each regressor's ``local_models()`` (raw units): lane ``j`` evaluates
     ``f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk`` over its first
-    ``nrf[j]`` RFs with ``w_jk = exp(-0.5 D_jk (phi_j(s) - c_jk)^2) > w_cutoff_j`` (paper
-    eqs. 1, 8), where the kernel input ``phi_j(s)`` is ``s`` itself (``warp[j] = 0``) or
-    ``(warp_a[j] - ln(s / (1 - s))) warp_b[j]`` (``warp[j] = 1``; :func:`phase_warp`).
+    ``nrf[j]`` RFs with ``w_jk = exp(-0.5 D_jk (x_j(s) - c_jk)^2) > w_cutoff_j`` (paper
+    eqs. 1, 8). The kernel input is ``x_j = W_j(phi_j(s))``: ``phi_j(s)`` is ``s`` itself
+    (``warp[j] = 0``) or ``(warp_a[j] - ln(s / (1 - s))) warp_b[j]`` (``warp[j] = 1``;
+    :func:`phase_warp`), and ``W_j`` the identity (``density_n[j] = 0``) or the
+    piecewise-linear map with values ``density[j, :density_n[j]]`` at the nodes
+    ``density_lo[j] + i density_step[j]``, extrapolated linearly (:func:`rf_density_map`).
 
     Attributes
     ----------
@@ -160,7 +207,11 @@ class ForcingTable:
     radius : ndarray, shape (J,)
         ``max_k sqrt(qmax / D_k)``: no RF of the lane is active farther from its centre.
     warp, warp_a, warp_b : ndarray, shape (J,)
-        Kernel input of each lane (see above).
+        Phase warp of each lane (see above).
+    density : ndarray, shape (J, G)
+    density_n : ndarray of int64, shape (J,)
+    density_lo, density_step : ndarray, shape (J,)
+        RF density map of each lane (see above).
     """
 
     centers: np.ndarray
@@ -174,15 +225,24 @@ class ForcingTable:
     warp: np.ndarray
     warp_a: np.ndarray
     warp_b: np.ndarray
+    density: np.ndarray
+    density_n: np.ndarray
+    density_lo: np.ndarray
+    density_step: np.ndarray
 
     @classmethod
     def from_regressors(
-        cls, regressors: Sequence[Any], warp: tuple[float, float] | None = None
+        cls,
+        regressors: Sequence[Any],
+        warp: tuple[float, float] | None = None,
+        density: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> ForcingTable:
         """Collect ``local_models(0)`` of one regressor per joint (1-D kernel and slope input).
 
-        ``warp = (b, a_r)`` makes every lane's kernel input :func:`phase_warp` of ``s``
-        (the regressors were fitted on it); ``None`` means ``s`` itself.
+        ``warp = (b, a_r)`` makes every lane's phase input :func:`phase_warp` of ``s``
+        (``None``: ``s`` itself); ``density = (lo (J,), step (J,), values (J, G))`` maps it
+        through each lane's RF density map (``None``: no map). The regressors were fitted
+        on the resulting kernel input.
         """
         models = [reg.local_models(0) for reg in regressors]
         nj = len(models)
@@ -219,17 +279,35 @@ class ForcingTable:
             kind = np.ones(nj)
             wa = np.full(nj, math.log(_positive("warp b", warp[0])))
             wb = np.full(nj, 1.0 / (2.0 * _positive("warp a_r", warp[1])))
-        return cls(nrf=nrf, qmax=qmax, radius=radius, warp=kind, warp_a=wa, warp_b=wb, **arrays)
+        if density is None:
+            dens, dn, dlo, dstep = (
+                np.zeros((nj, 0)),
+                np.zeros(nj, np.int64),
+                np.zeros(nj),
+                np.ones(nj),
+            )
+        else:
+            dlo, dstep, dens = (np.asarray(a, dtype=float) for a in density)
+            if dens.ndim != 2 or dens.shape[0] != nj or dlo.shape != (nj,) or dstep.shape != (nj,):
+                raise ValueError(f"density: expected lo, step (J,) and values (J, G), J = {nj}")
+            if not np.all(np.isfinite(dens)) or np.any(np.diff(dens, axis=1) <= 0):
+                raise ValueError("density: the map values must be finite and increasing")
+            if not np.all(dstep > 0):
+                raise ValueError("density: the node spacing must be positive")
+            dn = np.full(nj, dens.shape[1], np.int64)
+        return cls(nrf=nrf, qmax=qmax, radius=radius, warp=kind, warp_a=wa, warp_b=wb,
+                   density=dens, density_n=dn, density_lo=dlo, density_step=dstep,
+                   **arrays)  # fmt: skip
 
     def packed(self) -> np.ndarray:
-        """The table in the kernels' layout: one float array (J, 6, max(K_max, 7)).
+        """The table in the kernels' layout: one float array (J, 7, max(K_max, 10, G)).
 
-        Rows ``centers, dmetric, beta, b0, umean`` and a lane row ``nrf, qmax, radius,
-        hint, warp, warp_a, warp_b`` (see :mod:`dmp_lwppr._primitive_kernels`); ``hint``
-        is the kernels' scratch.
+        Rows ``centers, dmetric, beta, b0, umean``, a lane row ``nrf, qmax, radius,
+        hint, warp, warp_a, warp_b, gn, glo, ginv`` and the density map's values (see
+        :mod:`dmp_lwppr._primitive_kernels`); ``hint`` is the kernels' scratch.
         """
         nj, kmax = self.centers.shape
-        tab = np.zeros((nj, 6, max(kmax, _k.N_LANE)))
+        tab = np.zeros((nj, 7, max(kmax, _k.N_LANE, self.density.shape[1])))
         for row, arr in zip((_k.RF_C, _k.RF_D, _k.RF_BETA, _k.RF_B0, _k.RF_U),
                             (self.centers, self.dmetric, self.beta, self.b0, self.umean),
                             strict=True):  # fmt: skip
@@ -240,18 +318,28 @@ class ForcingTable:
         tab[:, _k.LANE, _k.L_WARP] = self.warp
         tab[:, _k.LANE, _k.L_WA] = self.warp_a
         tab[:, _k.LANE, _k.L_WB] = self.warp_b
+        tab[:, _k.LANE, _k.L_GN] = self.density_n
+        tab[:, _k.LANE, _k.L_GLO] = self.density_lo
+        tab[:, _k.LANE, _k.L_GINV] = 1.0 / self.density_step
+        tab[:, _k.GRID, : self.density.shape[1]] = self.density
         return tab
 
     def kernel_input(self, s: np.ndarray) -> np.ndarray:
         """The RFs' input ``phi_j(s)`` for phases ``s`` (N, J) (``+inf`` outside (0, 1))."""
         s = np.asarray(s, dtype=float)
         warped = self.warp != 0
-        if not np.any(warped):
-            return s
-        with np.errstate(divide="ignore", invalid="ignore"):
-            u = (self.warp_a - np.log(s) + np.log1p(-s)) * self.warp_b
-        u = np.where((s > 0) & (s < 1), u, np.inf)
-        return np.where(warped, u, s)
+        u = s
+        if np.any(warped):
+            with np.errstate(divide="ignore", invalid="ignore"):
+                u = (self.warp_a - np.log(s) + np.log1p(-s)) * self.warp_b
+            u = np.where(warped, np.where((s > 0) & (s < 1), u, np.inf), s)
+        if not np.any(self.density_n):
+            return u
+        u = np.array(u, dtype=float, copy=True)
+        for j in np.flatnonzero(self.density_n):
+            u[..., j] = apply_density_map(u[..., j], self.density_lo[j], self.density_step[j],
+                                          self.density[j, : self.density_n[j]])  # fmt: skip
+        return u
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
@@ -292,7 +380,7 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
         "a_r": DEFAULT_A_R, "b": DEFAULT_B, "b_v": DEFAULT_B_V, "a_v": None,
         "max_step": DEFAULT_MAX_STEP, "amplitude_threshold": DEFAULT_AMPLITUDE_THRESHOLD,
         "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH, "ends": "rest",
-        "phase_input": "time",
+        "phase_input": "time", "rf_density": DEFAULT_DENSITY_FLOOR,
     }  # fmt: skip
     p.update({k: v for k, v in params.items() if k not in ("policies", "regressor")})
     for name in ("a_y", "b_z", "a_s", "a_r", "b", "b_v", "max_step"):
@@ -315,9 +403,14 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
     if bw == "gcv" and p["ends"] != "free":
         raise ValueError("bandwidth: 'gcv' is only available with ends='free'")
     if p["phase_input"] not in PHASE_INPUTS:
-        raise ValueError(
-            f"phase_input: expected one of {PHASE_INPUTS}, got {p['phase_input']!r}"
-        )
+        raise ValueError(f"phase_input: expected one of {PHASE_INPUTS}, got {p['phase_input']!r}")
+    dens = p["rf_density"]
+    if dens is not None and not (
+        isinstance(dens, (int, float)) and not isinstance(dens, bool) and 0 < dens <= 1
+    ):
+        raise ValueError(f"rf_density: expected None or a floor in (0, 1], got {dens!r}")
+    if dens is not None and p["phase_input"] != "time":
+        raise ValueError("rf_density: needs phase_input='time' (use rf_density=None)")
     reg = dict(DEFAULT_REGRESSOR_PARAMS)
     user_reg = params.get("regressor")
     if user_reg is not None:
@@ -436,7 +529,7 @@ def learning_grid(t: np.ndarray) -> np.ndarray:
 
 
 def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: Any,
-             names: tuple[str, ...]) -> dict[str, Any]:  # fmt: skip
+             names: tuple[str, ...], density: Any = None) -> dict[str, Any]:  # fmt: skip
     sm = smooth(t, Y, bandwidth=p["bandwidth"], ends=p["ends"])
     y0 = sm.y[0].copy()
     g = sm.y[-1].copy()
@@ -471,10 +564,20 @@ def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: An
     z = _k.z_along(t_stage, np.ascontiguousarray(y_stage), n_sub, tau, g, p["a_z"], p["b_z"])
     f_target = tau * yd_l / p["a_y"] - z
     u = _kernel_input(canon["s"], p)
+    if density is None and p["rf_density"] is not None:
+        maps = [rf_density_map(u[:, j], f_target[:, j], floor=p["rf_density"])
+                for j in range(u.shape[1])]  # fmt: skip
+        density = (np.array([m[0] for m in maps]), np.array([m[1] for m in maps]),
+                   np.stack([m[2] for m in maps]))  # fmt: skip
+    if density is None:
+        x = u
+    else:
+        x = np.column_stack([apply_density_map(u[:, j], density[0][j], density[1][j],
+                                               density[2][j]) for j in range(u.shape[1])])  # fmt: skip
     return {
-        "t": t, "y": y_l, "yd": yd_l, "z": z, "f_target": f_target, "u": u, **canon,
-        "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom, "_policies": policies,
-        "_tau": tau,
+        "t": t, "y": y_l, "yd": yd_l, "z": z, "f_target": f_target, "u": u,
+        "kernel_input": x, **canon, "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom,
+        "_policies": policies, "_tau": tau, "_density": density,
     }  # fmt: skip
 
 
@@ -506,7 +609,11 @@ class Primitive:
         The demonstration's time grid (s).
     params : dict
         All constants (``a_z, b_z, a_y, a_s, a_r, b, a_v, b_v, max_step,
-        amplitude_threshold, opposite_goal, bandwidth, regressor``).
+        amplitude_threshold, opposite_goal, bandwidth, ends, phase_input, rf_density,
+        regressor``).
+    density : tuple of ndarray or None
+        The RF density maps ``(lo (J,), step (J,), values (J, G))`` (see
+        :func:`rf_density_map`), or None.
     """
 
     def __init__(
@@ -521,6 +628,7 @@ class Primitive:
         demo_t: np.ndarray,
         params: Mapping[str, Any],
         regressors: Sequence[Any],
+        density: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.joint_names = tuple(joint_names)
         self.y0 = np.array(y0, dtype=float)
@@ -536,7 +644,9 @@ class Primitive:
         self.canonical = _canonical(self.params)
         self._c = self.canonical.constants(a_z=self.params["a_z"], b_z=self.params["b_z"],
                                            a_y=self.params["a_y"])  # fmt: skip
-        self._table = ForcingTable.from_regressors(self.regressors, warp=_warp(self.params))
+        self.density = density
+        self._table = ForcingTable.from_regressors(self.regressors, warp=_warp(self.params),
+                                                   density=density)  # fmt: skip
         self._rf = self._table.packed()
         self._proportional = np.array([p == "proportional" for p in self.policies])
 
@@ -602,12 +712,12 @@ class Primitive:
         for j in range(Y.shape[1]):
             v, f = tg["v"][:, j : j + 1], tg["f_target"][:, j]
             reg = lwppr(**{**_joint_scales(v, f), **p["regressor"]})
-            reg.fit(tg["u"][:, j : j + 1], f, U=v)
+            reg.fit(tg["kernel_input"][:, j : j + 1], f, U=v)
             regressors.append(reg)
         return cls(
             joint_names=names, y0=tg["_y0"], goal=tg["_g"], canonical_goal=tg["_gc"],
             range_of_motion=tg["_rom"], policies=tg["_policies"], demo_t=t, params=p,
-            regressors=regressors,
+            regressors=regressors, density=tg["_density"],
         )  # fmt: skip
 
     def learning_targets(self, t: Any, Y: Any) -> dict[str, np.ndarray]:
@@ -623,7 +733,7 @@ class Primitive:
         if Y.shape[1] != self.n_joints:
             raise ValueError(f"Y: has {Y.shape[1]} joints, the primitive has {self.n_joints}")
         tg = _targets(t, Y, self.params, dict(zip(self.joint_names, self.policies, strict=True)),
-                      self.joint_names)  # fmt: skip
+                      self.joint_names, density=self.density)  # fmt: skip
         return {k: v for k, v in tg.items() if not k.startswith("_")}
 
     # ---- goals and starts ---------------------------------------------------------
@@ -775,6 +885,8 @@ class Primitive:
             cg.attrs["opposite_goal"] = str(self.params["opposite_goal"])
             cg.attrs["ends"] = str(self.params["ends"])
             cg.attrs["phase_input"] = str(self.params["phase_input"])
+            dens = self.params["rf_density"]
+            cg.attrs["rf_density"] = "none" if dens is None else float(dens)
             cg.attrs["bandwidth"] = (
                 "gcv" if self.params["bandwidth"] == "gcv" else float(self.params["bandwidth"])
             )
@@ -785,6 +897,10 @@ class Primitive:
             jg.create_dataset("amplitude", data=self.amplitude)
             jg.create_dataset("range_of_motion", data=self.range_of_motion)
             _h5.write_strings(jg, "policy", self.policies)
+            if self.density is not None:
+                jg.create_dataset("density_lo", data=self.density[0])
+                jg.create_dataset("density_step", data=self.density[1])
+                jg.create_dataset("density", data=self.density[2])
             rp = f.create_group("regressor_params")
             for k, v in self.params["regressor"].items():
                 if v is not None:  # None means the LWPPR default
@@ -837,6 +953,10 @@ class Primitive:
                         f"{label}: attribute '/constants@{name}' is {p[name]!r}, "
                         f"expected one of {choices}"
                     )
+            dens = cg.attrs.get("rf_density", "none")
+            p["rf_density"] = (
+                None if dens in ("none", b"none") else _h5.read_scalar(cg, "rf_density", float)
+            )
             bw = cg.attrs.get("bandwidth")
             p["bandwidth"] = (
                 "gcv" if bw in ("gcv", b"gcv") else _h5.read_scalar(cg, "bandwidth", float)
@@ -855,6 +975,21 @@ class Primitive:
                 raise _h5.FileFormatError(
                     f"{label}: dataset '/joints/canonical_goal' equals the start"
                 )
+            density = None
+            if p["rf_density"] is not None:
+                values = _h5.read_array(jg, "density", ndim=2)
+                if values.shape[0] != nj or values.shape[1] < 2:
+                    raise _h5.FileFormatError(
+                        f"{label}: dataset '/joints/density' must be ({nj}, G >= 2), got "
+                        f"{values.shape}"
+                    )
+                density = (_h5.read_array(jg, "density_lo", shape=(nj,)),
+                           _h5.read_array(jg, "density_step", shape=(nj,)), values)  # fmt: skip
+                if np.any(np.diff(values, axis=1) <= 0) or not np.all(density[1] > 0):
+                    raise _h5.FileFormatError(
+                        f"{label}: dataset '/joints/density' must increase along each row "
+                        "and '/joints/density_step' be positive"
+                    )
             rp = _h5.require_group(f, "regressor_params")
             p["regressor"] = {
                 k: (
@@ -867,7 +1002,7 @@ class Primitive:
         return cls(
             joint_names=names, y0=arrays["start"], goal=arrays["goal"],
             canonical_goal=arrays["canonical_goal"], range_of_motion=arrays["range_of_motion"],
-            policies=policies, demo_t=demo_t, params=p, regressors=regressors,
+            policies=policies, demo_t=demo_t, params=p, regressors=regressors, density=density,
         )  # fmt: skip
 
 

@@ -54,6 +54,22 @@ def test_reproduces_every_suite_demo_within_one_percent(fitted, suite, name):
     assert err.max() <= 0.01, f"{name}: worst joint RMS/range {err.max():.4f}"
 
 
+def test_fast_segments_are_resolved():
+    # sub-movements with one 0.12-0.2 s segment at 15-25 rad/s per joint, 1 mrad noise,
+    # judged against the noise-free movement over the samples where a joint is fast
+    t, Y, clean, names = synthetic.make_submovement_demo(500.0, seed=0)
+    fast = np.abs(np.gradient(clean, t, axis=0)) > 5.0
+
+    def fast_part_error(**kw):
+        tr = Primitive.fit(t, Y, names, **kw).rollout()
+        e = (tr.y - clean) / np.ptp(clean, axis=0)
+        return max(np.sqrt(np.mean(e[fast[:, j], j] ** 2)) for j in range(Y.shape[1]))
+
+    assert fast_part_error() <= 0.01
+    # RFs of one width along the movement, as many as the density map makes: 3 % off
+    assert fast_part_error(rf_density=None) > 0.02
+
+
 def test_reproduction_does_not_depend_on_the_joint_scale(suite):
     # The system is linear in y - y0, so a demonstration scaled by 1e-3 must be reproduced
     # with the same relative error. A regressor prior in absolute units breaks this: small
@@ -385,7 +401,9 @@ def test_learning_targets_follow_the_formulation(via, suite):
     yd = sm.spline(tl, 1)
     np.testing.assert_allclose(tg["f_target"], tau * yd / p["a_y"] - tg["z"], rtol=1e-12)
     # the kernel input: the inverse of the phase's equilibrium, a function of s alone
-    s_eq = p["b"] * np.exp(-2 * p["a_r"] * tg["u"]) / (1 + p["b"] * np.exp(-2 * p["a_r"] * tg["u"]))
+    s_eq = (
+        p["b"] * np.exp(-2 * p["a_r"] * tg["u"]) / (1 + p["b"] * np.exp(-2 * p["a_r"] * tg["u"]))
+    )
     np.testing.assert_allclose(s_eq, tg["s"], rtol=1e-12)
     # canonical states on the learning grid: closed form of v (critical damping)
     lam = p["a_v"] / 2
@@ -397,7 +415,7 @@ def test_learning_targets_follow_the_formulation(via, suite):
     assert params["norm_u"] == np.abs(tg["v"][:, j]).max()
     assert params["norm_out"] == np.abs(tg["f_target"][:, j]).max()
     refit = type(via.regressors[j])(**params)
-    refit.fit(tg["u"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+    refit.fit(tg["kernel_input"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
     q = np.linspace(0.05, 0.9, 7)[:, None]
     np.testing.assert_array_equal(refit.predict(q, U=q), via.regressors[j].predict(q, U=q))
 
@@ -408,12 +426,53 @@ def test_forcing_table_matches_regressor_predictions(via, suite):
     table = via.forcing_table
     f = table.evaluate(tg["s"], tg["v"])
     for j, reg in enumerate(via.regressors):
-        pred = reg.predict(tg["u"][:, j : j + 1], U=tg["v"][:, j : j + 1])
+        pred = reg.predict(tg["kernel_input"][:, j : j + 1], U=tg["v"][:, j : j + 1])
         np.testing.assert_allclose(f[:, j], pred, rtol=1e-10, atol=1e-12)
     # and the integrator's f is the same function
     tr = via.rollout()
     f_kernel = table.evaluate(tr.states["s"], tr.states["v"])
     np.testing.assert_allclose(tr.states["f"], f_kernel, rtol=1e-12, atol=1e-12)
+
+
+def test_kernel_input_is_the_density_map_of_the_phase_warp(via, suite):
+    from dmp_lwppr.primitive import apply_density_map, phase_warp, rf_density_map
+
+    t, Y, _ = suite["via_points"]
+    tg = via.learning_targets(t, Y)
+    p = via.params
+    np.testing.assert_allclose(tg["u"], phase_warp(tg["s"], p["b"], p["a_r"]), rtol=1e-12)
+    lo, step, values = via.density
+    for j in range(via.n_joints):
+        m_lo, m_step, m_values = rf_density_map(tg["u"][:, j], tg["f_target"][:, j],
+                                                floor=p["rf_density"])  # fmt: skip
+        assert (m_lo, m_step) == (lo[j], step[j])
+        np.testing.assert_array_equal(m_values, values[j])
+        x = apply_density_map(tg["u"][:, j], lo[j], step[j], values[j])
+        np.testing.assert_array_equal(tg["kernel_input"][:, j], x)
+    np.testing.assert_allclose(via.forcing_table.kernel_input(tg["s"]), tg["kernel_input"],
+                               rtol=1e-12, atol=1e-12)  # fmt: skip
+
+
+def test_density_map_is_steep_where_the_target_changes_quickly():
+    from dmp_lwppr.primitive import apply_density_map, rf_density_map
+
+    u = np.linspace(0.0, 1.0, 2001)
+    f = np.tanh((u - 0.6) / 0.01) + 0.1 * u  # a fast change at 0.6 on a slow ramp
+    lo, step, w = rf_density_map(u, f, floor=0.25)
+    assert (lo, w[0], w[-1]) == (0.0, 0.0, 1.0)
+    slope = np.diff(w) / step
+    assert np.all(slope > 0)
+    # densest at the fast change, up to 1 / floor = 4 times denser than on the ramp
+    mid = lo + step * (np.arange(slope.size) + 0.5)
+    assert abs(mid[np.argmax(slope)] - 0.6) <= step
+    assert 3.0 < slope.max() / slope.min() <= 4.0
+    # linear inside, linear extrapolation outside, infinities kept
+    q = np.array([-0.1, 0.3, 1.2, np.inf])
+    x = apply_density_map(q, lo, step, w)
+    np.testing.assert_allclose(x[1], np.interp(0.3, lo + step * np.arange(w.size), w))
+    np.testing.assert_allclose(x[0], -0.1 * (w[1] - w[0]) / step)
+    np.testing.assert_allclose(x[2], 1.0 + 0.2 * (w[-1] - w[-2]) / step)
+    assert x[3] == np.inf
 
 
 def test_forcing_table_is_the_regressor_interface(via):
@@ -472,15 +531,17 @@ def test_schema_1_files_load_with_the_phase_as_kernel_input(suite, tmp_path):
     import h5py
 
     t, Y, names = suite["fast"]
-    old = Primitive.fit(t, Y, names, phase_input="s", ends="free")
+    old = Primitive.fit(t, Y, names, phase_input="s", ends="free", rf_density=None)
     path = tmp_path / "v1.h5"
     old.save(path)
     with h5py.File(path, "a") as f:
         f.attrs["schema_version"] = np.int64(1)
         del f["constants"].attrs["ends"]
         del f["constants"].attrs["phase_input"]
+        del f["constants"].attrs["rf_density"]
     back = Primitive.load(path)
     assert (back.params["phase_input"], back.params["ends"]) == ("s", "free")
+    assert back.params["rf_density"] is None and back.density is None
     np.testing.assert_array_equal(back.rollout().y, old.rollout().y)
 
 
@@ -614,8 +675,8 @@ def test_start_and_goal_estimates_are_at_the_noise_level():
     err, err_free = [], []
     for seed in (0, 1):
         for t, Y, clean, _ in synthetic.submovement_suite(seed=seed).values():
-            for ends, out in (("rest", err), ("free", err_free)):
-                sm = smooth(t, Y, ends=ends)
+            for kw, out in (({}, err), ({"ends": "free", "bandwidth": 0.01}, err_free)):
+                sm = smooth(t, Y, **kw)
                 out.append(np.concatenate([sm.y[0] - clean[0], sm.y[-1] - clean[-1]]))
     assert np.sqrt(np.mean(np.square(err))) <= 0.7 * noise
     # (the raw first and last samples are off by the noise, 1 mrad RMS; the previous
