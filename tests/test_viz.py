@@ -658,7 +658,7 @@ def test_real_primitive_recording(tmp_path, fitted):
             scalars(logged, f"/canonical/x/{jp}")[1], repro.states["x"][:, j]
         )
         tt, ft = scalars(logged, f"/canonical/f/{jp}/target")
-        np.testing.assert_array_equal(tt, ns(demo.t - demo.t[0]))
+        np.testing.assert_array_equal(tt, ns(targets["t"] - demo.t[0]))
         np.testing.assert_array_equal(ft, targets["f_target"][:, j])
         lm = prim.regressors[j].local_models()
         order = np.argsort(lm.centers[:, 0])
@@ -666,7 +666,7 @@ def test_real_primitive_recording(tmp_path, fitted):
         np.testing.assert_array_equal(bars, lm.centers[order, 0])
         w = np.array(logged[f"/lwppr/{jp}/activation"].rows["Scalars:scalars"])
         c, d = lm.centers[order, 0], lm.D[order, 0, 0]
-        s = repro.states["s"][:, j]
+        s = prim.forcing_table.kernel_input(repro.states["s"])[:, j]  # the RFs' input
         np.testing.assert_allclose(
             w, np.exp(-0.5 * d * (s[:, None] - c) ** 2), rtol=1e-12, atol=1e-300
         )

@@ -238,7 +238,8 @@ def _log_everything(
             cols = [names.index(j) for j in primitive.joint_names]
             t_demo = np.asarray(demonstration.t, dtype=float)
             Y = np.asarray(demonstration.positions, dtype=float)[:, cols]
-            targets = (t_demo - t_demo[0], primitive.learning_targets(t_demo, Y)["f_target"])
+            learned = primitive.learning_targets(t_demo, Y)  # on the learning grid
+            targets = (learned["t"] - t_demo[0], learned["f_target"])
     if canonical_label is not None:
         traj = rollouts[canonical_label]
         has_phase = "s" in traj.states
@@ -296,6 +297,11 @@ def _log_everything(
                 if repro is not None and "s" in repro.states and joint in repro.joint_names:
                     t = repro.t
                     s = repro.states["s"][:, repro.joint_names.index(joint)]
+                    # the RFs' input: a fixed function of s (Primitive.forcing_table)
+                    table = getattr(primitive, "forcing_table", None)
+                    if table is not None:
+                        lanes = np.repeat(s[:, None], len(primitive.joint_names), axis=1)
+                        s = table.kernel_input(lanes)[:, j]
                 _series.log_lwppr(
                     rec, joint, primitive.regressors[j].local_models(), t=t, s=s, timeline=TIMELINE
                 )

@@ -13,10 +13,11 @@ with ``rr.escape_entity_path_part``):
 - ``/canonical/r/<joint>``, ``/canonical/v/<joint>``, ``/canonical/x/<joint>``: the
   reproduction's goal tracker, scaling variable and its integral;
 - ``/canonical/f/<joint>/<label>``: forcing term ``f(s, v)`` of each rollout, and
-  ``/canonical/f/<joint>/target`` the learning target ``f_target`` on the demonstration's
+  ``/canonical/f/<joint>/target`` the learning target ``f_target`` on the learning
   time grid (from ``Primitive.learning_targets``);
 - ``/lwppr/<joint>/centers``, ``/widths``, ``/slopes``: bar charts over the receptive
-  fields (ordered by centre) of centre ``c_k`` (in ``s``), width ``1 / sqrt(D_k)`` and
+  fields (ordered by centre) of centre ``c_k`` (in the RFs' input, a fixed function of
+  ``s``: ``Primitive.forcing_table.kernel_input``), width ``1 / sqrt(D_k)`` and
   slope ``beta_k`` (f per unit of ``v``);
 - ``/lwppr/<joint>/fields``: each field's activation curve ``w_k(s)`` (eq. 1) over
   ``c_k +- 4`` widths, drawn as a 2-D line strip with ``s`` to the right and ``w`` upwards
