@@ -1,22 +1,31 @@
 """Derivative estimation from sampled, noisy, possibly unevenly sampled trajectories.
 
-The estimator is a cubic smoothing spline per joint
-(:func:`scipy.interpolate.make_smoothing_spline`, all joints in one call), which handles
-uneven sampling natively. It minimises::
+The estimator is a smoothing spline per joint (all joints in one call,
+:func:`smoothing_spline`), which handles uneven sampling natively. By default it is the
+quintic spline that penalises jerk (a minimum-jerk smoother: order ``m = 3``)::
 
-    sum_i (y_i - f(t_i))^2 + lam * integral f''(t)^2 dt
+    sum_i (y_i - f(t_i))^2 + lam * integral (f^(m)(t))^2 dt
 
-whose equivalent kernel (Silverman 1984) has bandwidth ``h = (lam T / n)^(1/4)`` for ``n``
-samples over a duration ``T``. It is solved in O(N J) by Reinsch's algorithm
-(:func:`smoothing_spline`; same result as scipy's ``make_smoothing_spline`` with the same
-``lam``, to 1e-10, three times faster for 30 joints). We set the bandwidth relative to the duration,
-``h = bandwidth * T``, i.e. ``lam = n (bandwidth T)^4 / T``, so that the smoothing does
-not depend on the sampling rate or on the duration. Generalised cross-validation
-(``lam=None`` in scipy) is available as ``bandwidth="gcv"``, but costs about 0.3 s per
-joint for 1000 samples, too slow for fitting 30 joints.
+subject, with ``ends="rest"`` (the default: a demonstration starts and ends at rest), to
+zero velocity and acceleration at both ends; ``ends="free"`` leaves the natural boundary
+conditions. Its equivalent kernel (Silverman 1984) has bandwidth
+``h = (lam T / n)^(1 / (2 m))`` for ``n`` samples over a duration ``T``; we set
+``h = bandwidth * T``, i.e. ``lam = n (bandwidth T)^(2 m) / T``, so that the smoothing does
+not depend on the sampling rate or on the duration. It is solved in O(N J) as a banded
+penalised least-squares problem in a B-spline basis with a knot at every sample, or at
+most :data:`KNOTS_PER_BANDWIDTH` knots per bandwidth (10^6 samples: a knot every 25th).
+``order=2``, ``ends="free"`` is :func:`scipy.interpolate.make_smoothing_spline` with the
+same ``lam`` (to 1e-10). Generalised cross-validation (``lam=None`` in scipy, cubic,
+natural ends) is available as ``bandwidth="gcv"``, but costs about 0.3 s per joint for
+1000 samples, too slow for fitting 30 joints.
 
-Measured on the synthetic suite (``python benchmarks/primitive.py``): see
-:data:`DEFAULT_BANDWIDTH`.
+Why the rest ends and the quintic (``docs/decisions.md``): on the sub-movement suite
+(fast segments may start right at ``t = 0``, 1 mrad noise, 84 joint starts), the natural
+cubic spline at the previous default bandwidth (1 %) put the start 34 mrad RMS (133 mrad
+at worst) from the noise-free one: the motion nearby pulled it. At 0.3 %: natural cubic
+1.0 mrad RMS (5.6 worst), cubic with zero end velocity 0.78 (3.6), quintic with zero end
+velocity and acceleration 0.52 (1.7); the raw first sample is off by the noise, 1 mrad.
+See :data:`DEFAULT_BANDWIDTH` for the bandwidth.
 """
 
 from __future__ import annotations
@@ -30,22 +39,23 @@ from scipy.linalg import solveh_banded
 
 from ._validation import as_float_array
 
-#: Default spline bandwidth as a fraction of the demonstration's duration. Measured on the
-#: synthetic suite (noise 0.1 % of range, 100 Hz - 1 kHz, uneven sampling included), worst
-#: joint of each demonstration, velocity RMS error / peak speed::
+#: Default spline bandwidth as a fraction of the demonstration's duration. Measured with
+#: the rest-ended quintic spline; the sub-movement suite
+#: (:func:`dmp_lwppr.synthetic.submovement_suite`: fast segments of 0.12-0.2 s, 120 Hz -
+#: 1 kHz, 1 mrad noise, seeds 0-2) against the noise-free movement, worst joint::
 #:
-#:     bandwidth      0.2 %   0.4 %   0.7 %   1 %    1.5 %   2 %
-#:     via_points     7.4 %   2.6 %   1.2 %   0.8 %  1.0 %   2.1 %
-#:     bumps          1.8 %   0.7 %   0.3 %   0.3 %  1.1 %   2.7 %
-#:     uneven         11 %    4.4 %   2.0 %   1.2 %  0.7 %   1.4 %
-#:     slow (100 Hz)  7.8 %   3.0 %   1.3 %   0.7 %  0.6 %   1.2 %
-#:     forehand30     5.0 %   1.9 %   0.9 %   0.6 %  1.1 %   2.7 %
+#:     bandwidth                  0.2 %    0.3 %    0.4 %    0.6 %    1 %
+#:     position RMS / range       0.056 %  0.049 %  0.055 %  0.17 %   1.0 %
+#:     velocity RMS / peak        0.68 %   0.40 %   0.33 %   0.85 %   3.5 %
+#:     start error, RMS (mrad)    0.54     0.52     0.63     1.8      9.9
 #:
-#: 1 % is best or near-best everywhere; position error there is <= 0.06 % of range.
-#: The alternative, Savitzky-Golay after cubic resampling to an even grid (order 3 or 5,
-#: windows of 2-10 % of the duration), is worse at its best setting (1.2 % via_points,
-#: 1.6 % out_and_back, 2.7 % uneven, 1.1 % forehand30) and not faster (12 ms against
-#: 6 ms for 30 joints x 1000 samples), so the spline is the only method offered.
+#: A wider bandwidth flattens the fast segments and pulls the ends. On the slower suite
+#: of :data:`dmp_lwppr.synthetic.DEMO_NAMES` (noise 0.1 % of range) the velocity estimate
+#: is noisier at 0.3 % (worst joint 1.9-7.0 % of the peak speed, against 0.3-1.2 % at 1 %),
+#: but the forcing term's RFs average that noise: the reproduction of that suite improved
+#: from 0.39 % to 0.21 % (``python benchmarks/primitive.py --sweep-rf`` has the
+#: bandwidth rows). Before the rest ends the default was 1 % (a cubic spline); at the
+#: time, Savitzky-Golay after resampling measured worse than the spline at every setting.
 DEFAULT_BANDWIDTH = 0.003
 
 
@@ -124,6 +134,10 @@ KNOTS_PER_BANDWIDTH = 40
 #: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
 #: (natural boundary conditions).
 ENDS = ("rest", "free")
+
+
+#: Gauss-Legendre nodes and weights on [-1, 1] by number of nodes.
+_GAUSS = {n: np.polynomial.legendre.leggauss(n) for n in (2, 3)}
 
 
 def _knot_indices(n: int, max_knots: int) -> np.ndarray:
@@ -216,7 +230,7 @@ def smoothing_spline(
     BtY = np.asarray(B.T @ Y)
     D, kq = _derivative_map(kv, k, m)
     q = k - m
-    xg, wg = np.polynomial.legendre.leggauss(q + 1)
+    xg, wg = _GAUSS[q + 1]
     half = 0.5 * np.diff(knots)[:, None]
     xq = (half * (xg[None] + 1.0) + knots[:-1, None]).ravel()
     wq = (half * wg[None]).ravel()
@@ -230,7 +244,7 @@ def smoothing_spline(
         Z = sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
         A = Z.T @ A @ Z
         BtY = np.asarray(Z.T @ BtY)
-    A = sparse.dia_array(A)
+    A = sparse.csr_array(A)
     ab = np.zeros((k + 1, A.shape[0]))
     for d in range(k + 1):
         ab[k - d, d:] = A.diagonal(d)

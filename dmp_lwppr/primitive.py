@@ -9,7 +9,8 @@ section 2)::
     tau r' = a_r (g_c - r)                             (dmp_lwppr.canonical)
     tau v' = a_v (b_v (g_c - x) - v)
     tau x' = v
-    f(s, v) = sum_k w_k(s) beta_k v / sum_k w_k(s)     LWPPR in split mode (eq. 8)
+    f(s, v) = sum_k w_k(x) beta_k v / sum_k w_k(x)     LWPPR in split mode (eq. 8),
+    x = W_j(u(s)),  u(s) = (ln b - ln(s / (1 - s))) / (2 a_r)     RF input, a function of s
 
 with ``A = g_c - y0``, critical damping ``a_z = 4 a_y b_z`` and ``a_v = 4 b_v``,
 ``s(0) = b / (1 + b)``, ``r = x = y = y0``, ``z = v = 0`` at ``t = 0``. ``tau`` multiplies
@@ -27,33 +28,55 @@ from the demonstrated goal for a proportional joint is handled as ``opposite_goa
 ``"raise"`` (``ValueError``).
 
 Learning (paper section 3.3, FORMULATION.md section 2): the demonstration is smoothed
-(:mod:`dmp_lwppr.derivatives`), ``y0, g`` are the smoothed first and last samples, the
-canonical system is integrated over the demonstration's own time grid and ``z`` along
-the demonstrated ``y``; the target ``f_target = tau ydot / a_y - z`` is fitted as a
-function of ``(s, v)`` by one :class:`dmp_lwppr.regressor.LWPPR` per joint (kernel input
-``X = s``, regression input ``U = v``, ``intercept=False``, batch ``fit``). The system
-starts at rest (``v = z = 0``, so ``y' = 0`` at ``t = 0``): a demonstration that does not
-start at rest cannot be reproduced at its beginning.
+(:mod:`dmp_lwppr.derivatives`; ``ends="rest"``: zero velocity and acceleration at both
+ends), ``y0, g`` are the smoothed first and last samples, the canonical system is
+integrated over the learning grid (:func:`learning_grid`: the demonstration's own time
+stamps, or 1000-5000 evenly spaced times of its spline) and ``z`` along the smoothed
+``y``; the target ``f_target = tau ydot / a_y - z`` is fitted as a function of
+``(s, v)`` by one :class:`dmp_lwppr.regressor.LWPPR` per joint (kernel input
+``X = W_j(u(s))``, regression input ``U = v``, ``intercept=False``, batch ``fit``). The
+system starts at rest (``v = z = 0``, so ``y' = 0`` at ``t = 0``): a demonstration that
+does not start at rest cannot be reproduced at its beginning (fit it with
+``ends="free"`` to keep its smoothed start velocity in ``f_target``).
+
+RF input (FORMULATION.md, "kernel input of the forcing term"). ``u(s)`` (:func:`phase_warp`)
+inverts the phase's equilibrium, so ``u`` is within 0.05 of ``t / tau`` along a movement
+(0 / 0.09 / 0.47 / 0.95 at ``t / tau`` = 0 / 0.1 / 0.5 / 1 with the default constants):
+RFs of one width in ``u`` have one width in time, where on ``s`` they were wide at both
+ends (``s`` moves slowly there). ``W_j`` (:func:`rf_density_map`) makes them narrower
+where ``f_target`` changes quickly: its slope is
+``floor + (1 - floor) sqrt(|df_target/du| / max)`` (``floor = rf_density = 0.25``), so
+the RFs are up to 4 times narrower in the fast segments of a movement than where it is
+slow, and the slow parts keep wide RFs that average the demonstration's noise.
 
 Defaults (measured; reproduction = worst joint's RMS error / range of motion over the
 synthetic suite at the demonstration's own goal and duration, ``benchmarks/primitive.py``):
 
-- transformation ``a_y = 1``, ``b_z = 6.25`` (``a_z = 25``): 0.40 % on seed 0, against
+- transformation ``a_y = 1``, ``b_z = 6.25`` (``a_z = 25``; measured with the forcing
+  term of schema 1, RFs on ``s``): 0.40 % on seed 0, against
   0.45 % for ``b_z = 3``, 0.71 % for ``b_z = 12``, 0.45 % for ``a_y = 0.5``, 0.75 % for
   ``a_y = 2``;
 - canonical constants: see :class:`dmp_lwppr.canonical.CanonicalSystem`;
-- LWPPR ``init_D = 20000`` (in ``s`` units, RF standard deviation 0.007): 0.33-0.40 %
-  over seeds 0-2, against 0.56-0.69 % with ``init_D = 10000``; the error is set by the
-  width, not the spacing: ``w_gen = 0.05`` (RFs 0.017 apart, 47 per joint) gives
-  0.39 / 0.38 / 0.33 %, ``w_gen = 0.2`` (64 RFs) 0.40 / 0.37 / 0.33 %, ``w_gen = 0.5``
-  (97 RFs) 0.39 / 0.37 / 0.33 %, so the fewest RFs (the fastest fit) win; ``w_cutoff = 1e-5``
-  (LWPPR's 1e-3 makes ``f`` jump by up to 1.5e-4 of the peak velocity where an RF crosses
-  the cutoff; 1e-5 brings that to 3e-5, so ``ydd`` integrates back to ``yd`` within
-  6e-5 instead of 6e-3, for about 30 % more RF evaluations);
-- where the error is: with these defaults the worst joint's RMS error over the first /
-  middle / last tenth of the suite's demonstrations is 0.73 / 0.42 / 0.88 % of its range
-  (both ends are where ``v`` is small and ``s`` compressed); ``init_D = 30000`` lowers
-  that to 0.53 / 0.31 / 0.65 % (0.30 % overall) for 20 % more RFs and fit time;
+- forcing term (``python benchmarks/primitive.py --sweep-rf``; sub-movement suite of
+  :func:`dmp_lwppr.synthetic.submovement_suite`, worst joint against the noise-free
+  movement, seeds 0/1/2; smooth 7-joint demonstration RMSE; the suite above): LWPPR
+  ``init_D = 20000`` in units of ``W`` (0 .. 1 over the demonstration), ``rf_density =
+  0.25``, ``init_S2 = 1e-6``: 0.22 / 0.26 / 0.25 %, 0.85 / 0.81 / 0.82 mrad, 0.21 / 0.21
+  / 0.18 %, 57 RFs per joint. ``init_D = 40000``: 0.12-0.13 %, 0.41-0.43 mrad, 81 RFs,
+  but the narrower RFs follow the noise: accelerations 12 % rougher than the noise-free
+  demonstration's (RMS ``ydd`` ratio on ``via_points``, 7.5 % at 20000), fit time +40 %.
+  Without the density map (one width in ``u``) the same accuracy takes ``init_D =
+  100000`` and 119 RFs (0.26-0.29 %), and the fast segments of ``sub500`` are 3.1 % off
+  against 0.64 % (``tests/test_primitive.py::test_fast_segments_are_resolved``); on ``s``
+  with the previous defaults the sub-movement suite was 2.0-3.9 % off. Floors: 0.1 gives
+  0.23 % (same RFs, rougher), 0.5 gives 0.45 %. ``init_S2 = 1e-6``: LWPPR's ridge prior
+  is in normalised units, ``v / max |v|`` is below 0.07 in the last tenth of a movement,
+  and ``init_S2 = 1e-3`` shrank the slopes there: 0.61 % instead of 0.24 %.
+  ``w_gen = 0.05``: ``w_gen = 0.1`` gives the same error with 15 % more RFs.
+  ``w_cutoff = 1e-5`` (LWPPR's 1e-3 makes ``f`` jump by up to 1.5e-4 of the peak
+  velocity where an RF crosses the cutoff; 1e-5 brings that to 3e-5, so ``ydd``
+  integrates back to ``yd`` within 6e-5 instead of 6e-3, for about 30 % more RF
+  evaluations);
 - ``amplitude_threshold = 0.2``: a joint whose ``|g - y0|`` is below 20 % of its range
   (an out-and-back joint) would have its whole excursion rescaled by more than five times
   the relative goal change under the proportional policy, so it gets ``fixed``.
