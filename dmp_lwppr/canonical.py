@@ -130,7 +130,10 @@ class CanonicalSystem:
     end of the movement: 0.6 % error with ``b_v = 4``; ``b_v = 2`` leaves ``x`` 9 % short).
     A large ``a_s`` keeps ``s`` on its equilibrium ``b q / (1 + b q)``, a logistic
     function of time, whose flanks are less compressed than an exponential decay: the
-    RFs, evenly spaced over ``s``, cover the start and the end of the movement better.
+    RFs, which were evenly spaced over ``s`` when this was measured, covered the start and
+    the end of the movement better. Since issue 16 the RFs' input is the inverse of that
+    equilibrium (:func:`dmp_lwppr.primitive.phase_warp`), which is within 0.05 of
+    ``t / tau`` precisely because ``s`` stays close to it.
     """
 
     a_s: float = DEFAULT_A_S

@@ -13,7 +13,8 @@ conditions. Its equivalent kernel (Silverman 1984) has bandwidth
 ``h = bandwidth * T``, i.e. ``lam = n (bandwidth T)^(2 m) / T``, so that the smoothing does
 not depend on the sampling rate or on the duration. It is solved in O(N J) as a banded
 penalised least-squares problem in a B-spline basis with a knot at every sample, or at
-most :data:`KNOTS_PER_BANDWIDTH` knots per bandwidth (10^6 samples: a knot every 25th).
+most :data:`KNOTS_PER_BANDWIDTH` knots per bandwidth (10^6 samples at the default
+bandwidth: 6667 knots, one every 150 samples).
 ``order=2``, ``ends="free"`` is :func:`scipy.interpolate.make_smoothing_spline` with the
 same ``lam`` (to 1e-10). Generalised cross-validation (``lam=None`` in scipy, cubic,
 natural ends) is available as ``bandwidth="gcv"``, but costs about 0.3 s per joint for
@@ -124,11 +125,13 @@ def smoothing_lambda(t: np.ndarray, bandwidth: float, order: int = ORDER) -> flo
 #: Largest number of knots per bandwidth of the smoothing spline. The penalised system's
 #: condition number grows like ``(knots per bandwidth)^(2 m)``: with a knot at every sample,
 #: the cubic spline broke the Cholesky factorisation ("leading minor not positive
-#: definite") from ``bandwidth * N = 5000`` (500 000 samples at a bandwidth of 1 %). With
-#: at most 40 knots per bandwidth the quintic system stays below about 1e12 and the knot
-#: spacing is a fortieth of the bandwidth, where the spline differs from the one with a
-#: knot at every sample by 1e-5 of the noise-free signal's range (``docs/decisions.md``).
-KNOTS_PER_BANDWIDTH = 40
+#: definite") from ``bandwidth * N = 5000`` (500 000 samples at a bandwidth of 1 %); the
+#: quintic degrades silently earlier: on a 20 kHz sub-movement demonstration (bandwidth
+#: 0.3 %, 120 samples per bandwidth) it was 9 mrad off the noise-free movement where 5,
+#: 10, 20 or 40 knots per bandwidth give the same 1.5 mrad (the smoothing bias) to 1e-5
+#: and 80 already differs (``docs/decisions.md``). 20 leaves a margin of 2^6 in the
+#: condition number.
+KNOTS_PER_BANDWIDTH = 20
 
 #: Boundary conditions of the smoothing spline: ``"rest"`` (zero velocity and acceleration
 #: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
