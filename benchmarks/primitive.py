@@ -28,7 +28,8 @@ below movement_primitives', fit <= 50 ms, rollout <= 20 ms, step <= 30 us (issue
 candidate canonical constants and RF widths over the suite (seeds 0-2, forehand30 cut to
 12 joints), the measurement behind the canonical defaults of :mod:`dmp_lwppr.primitive`;
 ``--sweep-rf`` that of the smoothing bandwidth, RF width and density floor over both
-suites (seeds 0-2), the measurement behind the forcing-term defaults.
+suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timings`` only
+the timings (to repeat them when the machine is quiet).
 """
 
 from __future__ import annotations
@@ -294,12 +295,16 @@ def main() -> int:
         return sweep()
     if "--sweep-rf" in sys.argv[1:]:
         return sweep_rf()
-    worst = reproduction_table(seed=0)
-    print()
-    sub = submovement_table()
-    print()
-    smooth7 = smooth_table()
-    print()
+    timings_only = "--timings" in sys.argv[1:]
+    if timings_only:
+        worst, sub, smooth7 = None, {}, {}
+    else:
+        worst = reproduction_table(seed=0)
+        print()
+        sub = submovement_table()
+        print()
+        smooth7 = smooth_table()
+        print()
     t, Y, names = synthetic.make_demo("forehand30", seed=0)
     assert Y.shape == (1001, 30)
     Primitive.fit(t, Y, names)  # compile and warm up
@@ -330,11 +335,12 @@ def main() -> int:
     tr = prim.rollout()
     err = repro_error(tr.y, tr.t, t, Y)
     print(f"  dmp_lwppr reproduction: worst {err.max() * 100:.3f}% mean {err.mean() * 100:.3f}%")
-    print()
-    print("Other libraries on the same demonstration (forehand30):")
-    others(t, Y)
+    if not timings_only:
+        print()
+        print("Other libraries on the same demonstration (forehand30):")
+        others(t, Y)
     print(json.dumps({
-        "repro_worst": round(worst, 6),
+        **({} if worst is None else {"repro_worst": round(worst, 6)}),
         **{k: round(v, 6) for k, v in sub.items()},
         **{k: round(v, 4) for k, v in smooth7.items()},
         "fit_ms_30x1000": round(fit_s * 1e3, 2),

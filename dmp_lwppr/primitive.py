@@ -714,7 +714,9 @@ class Primitive:
             duration, or ``"gcv"``), ``ends`` (``"rest"``: the demonstration starts and
             ends at rest, its smoothed velocity is zero there; ``"free"``: natural
             spline ends), ``phase_input`` (kernel input of the RFs, ``"time"`` or
-            ``"s"``, see :data:`PHASE_INPUTS`), ``regressor`` (dict of LWPPR parameters).
+            ``"s"``, see :data:`PHASE_INPUTS`), ``rf_density`` (floor of the RF density
+            maps in (0, 1], default 0.25, or None for RFs of one width; needs
+            ``phase_input="time"``), ``regressor`` (dict of LWPPR parameters).
 
         Returns
         -------
