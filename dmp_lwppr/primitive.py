@@ -405,6 +405,8 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
         "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH, "ends": "rest",
         "phase_input": "time", "rf_density": DEFAULT_DENSITY_FLOOR,
     }  # fmt: skip
+    if params.get("phase_input") == "s" and "rf_density" not in params:
+        p["rf_density"] = None  # the density maps are defined on the time-like input
     p.update({k: v for k, v in params.items() if k not in ("policies", "regressor")})
     for name in ("a_y", "b_z", "a_s", "a_r", "b", "b_v", "max_step"):
         p[name] = _positive(name, p[name])
@@ -716,7 +718,8 @@ class Primitive:
             spline ends), ``phase_input`` (kernel input of the RFs, ``"time"`` or
             ``"s"``, see :data:`PHASE_INPUTS`), ``rf_density`` (floor of the RF density
             maps in (0, 1], default 0.25, or None for RFs of one width; needs
-            ``phase_input="time"``), ``regressor`` (dict of LWPPR parameters).
+            ``phase_input="time"``, and defaults to None with ``"s"``), ``regressor``
+            (dict of LWPPR parameters).
 
         Returns
         -------

@@ -523,6 +523,11 @@ def test_load_rejects_bad_files(fitted, tmp_path):
         f["constants"].attrs["phase_input"] = "phi"
     with pytest.raises(FileFormatError, match=r"constants@phase_input' is 'phi'"):
         Primitive.load(path)
+    fitted["fast"].save(path)
+    with h5py.File(path, "a") as f:
+        f["joints/density"][0, 5] = f["joints/density"][0, 4]
+    with pytest.raises(FileFormatError, match="'/joints/density' must increase"):
+        Primitive.load(path)
 
 
 def test_schema_1_files_load_with_the_phase_as_kernel_input(suite, tmp_path):
@@ -580,6 +585,18 @@ def test_fit_rejects_bad_names_and_params(suite):
         Primitive.fit(t, Y, names, a_s=-1.0)
     with pytest.raises(ValueError, match="opposite_goal"):
         Primitive.fit(t, Y, names, opposite_goal="flip")
+    with pytest.raises(ValueError, match=r"ends: expected one of \('rest', 'free'\)"):
+        Primitive.fit(t, Y, names, ends="clamped")
+    with pytest.raises(ValueError, match="phase_input: expected one of"):
+        Primitive.fit(t, Y, names, phase_input="p")
+    for bad in (0.0, 1.5, "dense", True):
+        with pytest.raises(ValueError, match="rf_density: expected None or a floor"):
+            Primitive.fit(t, Y, names, rf_density=bad)
+    with pytest.raises(ValueError, match="rf_density: needs phase_input='time'"):
+        Primitive.fit(t, Y, names, phase_input="s", rf_density=0.25)
+    with pytest.raises(ValueError, match="'gcv' is only available with ends='free'"):
+        Primitive.fit(t, Y, names, bandwidth="gcv")
+    assert Primitive.fit(t, Y, names, phase_input="s").density is None
 
 
 def test_rollout_rejects_bad_goals(fitted):
