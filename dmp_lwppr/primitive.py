@@ -77,6 +77,9 @@ synthetic suite at the demonstration's own goal and duration, ``benchmarks/primi
   velocity where an RF crosses the cutoff; 1e-5 brings that to 3e-5, so ``ydd``
   integrates back to ``yd`` within 6e-5 instead of 6e-3, for about 30 % more RF
   evaluations);
+- ``time_scale = 2`` s: beyond it the smoothing bandwidth and the RF widths are absolute
+  (a 6 s sub-movement demonstration is reproduced at 0.09 % of range, against 0.69 %
+  with widths relative to its duration; ``docs/decisions.md``, decision 17);
 - ``amplitude_threshold = 0.2``: a joint whose ``|g - y0|`` is below 20 % of its range
   (an out-and-back joint) would have its whole excursion rescaled by more than five times
   the relative goal change under the proportional policy, so it gets ``fixed``.
@@ -123,6 +126,9 @@ PHASE_INPUTS = ("time", "s")
 DEFAULT_A_Y = 1.0
 DEFAULT_B_Z = 6.25
 DEFAULT_AMPLITUDE_THRESHOLD = 0.2
+#: Duration (s) beyond which the smoothing bandwidth and the RF widths stop growing with the
+#: demonstration: a fast sub-movement lasts about 0.1 s however long the recording.
+DEFAULT_TIME_SCALE = 2.0
 
 #: Default LWPPR parameters for the forcing terms (split mode, kernel on s, slope on v).
 DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
@@ -136,7 +142,7 @@ _AT_START = 1e-9
 _FIT_PARAMS = (
     "a_z", "b_z", "a_y", "a_s", "a_r", "b", "a_v", "b_v", "max_step",
     "amplitude_threshold", "policies", "opposite_goal", "bandwidth", "ends", "phase_input",
-    "rf_density", "regressor",
+    "rf_density", "time_scale", "regressor",
 )  # fmt: skip
 
 
@@ -404,6 +410,7 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
         "max_step": DEFAULT_MAX_STEP, "amplitude_threshold": DEFAULT_AMPLITUDE_THRESHOLD,
         "opposite_goal": "fixed", "bandwidth": DEFAULT_BANDWIDTH, "ends": "rest",
         "phase_input": "time", "rf_density": DEFAULT_DENSITY_FLOOR,
+        "time_scale": DEFAULT_TIME_SCALE,
     }  # fmt: skip
     if params.get("phase_input") == "s" and "rf_density" not in params:
         p["rf_density"] = None  # the density maps are defined on the time-like input
@@ -434,6 +441,9 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
         isinstance(dens, (int, float)) and not isinstance(dens, bool) and 0 < dens <= 1
     ):
         raise ValueError(f"rf_density: expected None or a floor in (0, 1], got {dens!r}")
+    ts = p["time_scale"]
+    if ts is not None:
+        p["time_scale"] = _positive("time_scale", ts)
     if dens is not None and p["phase_input"] != "time":
         raise ValueError("rf_density: needs phase_input='time' (use rf_density=None)")
     reg = dict(DEFAULT_REGRESSOR_PARAMS)
@@ -459,6 +469,25 @@ def _joint_scales(v: np.ndarray, f: np.ndarray) -> dict[str, float]:
     """
     su, sf = float(np.max(np.abs(v))), float(np.max(np.abs(f)))
     return {"norm_u": su if su > 0 else 1.0, "norm_out": sf if sf > 0 else 1.0}
+
+
+def _scaled(p: Mapping[str, Any], duration: float) -> tuple[Any, dict[str, Any]]:
+    """Smoothing bandwidth and regressor parameters for a demonstration of ``duration`` s.
+
+    Up to ``time_scale`` seconds both are relative to the duration; beyond, they are those
+    of ``time_scale`` seconds in absolute time: ``bandwidth * time_scale / duration`` and
+    ``init_D * (duration / time_scale)^2`` (the RFs' input spans ``0 .. 1`` over the
+    demonstration, so the same RF width in seconds needs that metric).
+    """
+    ts, bw, reg = p["time_scale"], p["bandwidth"], dict(p["regressor"])
+    if ts is None or duration <= ts:
+        return bw, reg
+    if bw != "gcv":
+        bw = bw * ts / duration
+    init_d = reg.get("init_D")
+    if isinstance(init_d, (int, float)) and not isinstance(init_d, bool):
+        reg["init_D"] = float(init_d) * (duration / ts) ** 2
+    return bw, reg
 
 
 def _warp(p: Mapping[str, Any]) -> tuple[float, float] | None:
@@ -541,25 +570,30 @@ LEARN_MIN = 1000
 LEARN_MAX = 5000
 
 
-def learning_grid(t: np.ndarray) -> np.ndarray:
+def learning_grid(t: np.ndarray, time_scale: float | None = DEFAULT_TIME_SCALE) -> np.ndarray:
     """Times (s) of the learning data for a demonstration sampled at ``t`` (N,).
 
-    ``t`` itself if ``LEARN_MIN <= N <= LEARN_MAX``, else ``clip(N, LEARN_MIN, LEARN_MAX)``
-    evenly spaced times from ``t[0]`` to ``t[-1]``.
+    With ``n_min = LEARN_MIN * max(1, duration / time_scale)`` (capped at ``LEARN_MAX``;
+    ``LEARN_MIN`` for ``time_scale=None``): ``t`` itself if ``n_min <= N <= LEARN_MAX``,
+    else ``clip(N, n_min, LEARN_MAX)`` evenly spaced times from ``t[0]`` to ``t[-1]``.
     """
     n = t.shape[0]
-    if LEARN_MIN <= n <= LEARN_MAX:
+    duration = float(t[-1] - t[0])
+    n_min = LEARN_MIN
+    if time_scale is not None and duration > time_scale:
+        n_min = min(LEARN_MAX, math.ceil(LEARN_MIN * duration / time_scale))
+    if n_min <= n <= LEARN_MAX:
         return t
-    return np.linspace(t[0], t[-1], min(max(n, LEARN_MIN), LEARN_MAX))
+    return np.linspace(t[0], t[-1], min(max(n, n_min), LEARN_MAX))
 
 
 def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: Any,
              names: tuple[str, ...], density: Any = None) -> dict[str, Any]:  # fmt: skip
-    sm = smooth(t, Y, bandwidth=p["bandwidth"], ends=p["ends"])
+    sm = smooth(t, Y, bandwidth=_scaled(p, float(t[-1] - t[0]))[0], ends=p["ends"])
     y0 = sm.y[0].copy()
     g = sm.y[-1].copy()
     rom = np.ptp(sm.y, axis=0)
-    t_demo, t = t, learning_grid(t)
+    t_demo, t = t, learning_grid(t, p["time_scale"])
     if t is t_demo:
         y_l, yd_l = sm.y, sm.yd
     else:
@@ -718,8 +752,10 @@ class Primitive:
             spline ends), ``phase_input`` (kernel input of the RFs, ``"time"`` or
             ``"s"``, see :data:`PHASE_INPUTS`), ``rf_density`` (floor of the RF density
             maps in (0, 1], default 0.25, or None for RFs of one width; needs
-            ``phase_input="time"``, and defaults to None with ``"s"``), ``regressor``
-            (dict of LWPPR parameters).
+            ``phase_input="time"``, and defaults to None with ``"s"``), ``time_scale``
+            (s, default 2: a longer demonstration gets the bandwidth and RF widths of
+            ``time_scale`` seconds in absolute time; None: always relative to the
+            duration), ``regressor`` (dict of LWPPR parameters).
 
         Returns
         -------
@@ -739,7 +775,7 @@ class Primitive:
         regressors = []
         for j in range(Y.shape[1]):
             v, f = tg["v"][:, j : j + 1], tg["f_target"][:, j]
-            reg = lwppr(**{**_joint_scales(v, f), **p["regressor"]})
+            reg = lwppr(**{**_joint_scales(v, f), **_scaled(p, tg["_tau"])[1]})
             reg.fit(tg["kernel_input"][:, j : j + 1], f, U=v)
             regressors.append(reg)
         return cls(
@@ -915,6 +951,8 @@ class Primitive:
             cg.attrs["phase_input"] = str(self.params["phase_input"])
             dens = self.params["rf_density"]
             cg.attrs["rf_density"] = "none" if dens is None else float(dens)
+            ts = self.params["time_scale"]
+            cg.attrs["time_scale"] = "none" if ts is None else float(ts)
             cg.attrs["bandwidth"] = (
                 "gcv" if self.params["bandwidth"] == "gcv" else float(self.params["bandwidth"])
             )
@@ -981,6 +1019,10 @@ class Primitive:
                         f"{label}: attribute '/constants@{name}' is {p[name]!r}, "
                         f"expected one of {choices}"
                     )
+            ts = cg.attrs.get("time_scale", "none")
+            p["time_scale"] = (
+                None if ts in ("none", b"none") else _h5.read_scalar(cg, "time_scale", float)
+            )
             dens = cg.attrs.get("rf_density", "none")
             p["rf_density"] = (
                 None if dens in ("none", b"none") else _h5.read_scalar(cg, "rf_density", float)

@@ -70,6 +70,24 @@ def test_fast_segments_are_resolved():
     assert fast_part_error(rf_density=None) > 0.02
 
 
+def test_a_long_recording_keeps_its_fast_segments_and_its_start():
+    # 6 s with the same 0.12-0.2 s fast segments: beyond time_scale = 2 s the bandwidth
+    # and the RF widths stay those of 2 s in absolute time
+    t, Y, clean, names = synthetic.make_submovement_demo(250.0, seed=0, duration=6.0)
+    rng = np.ptp(clean, axis=0)
+
+    def errors(**kw):
+        prim = Primitive.fit(t, Y, names, **kw)
+        tr = prim.rollout()
+        worst = (np.sqrt(np.mean((tr.y - clean) ** 2, axis=0)) / rng).max()
+        return worst, (np.abs(tr.y[0] - clean[0]) / rng).max()
+
+    worst, start = errors()
+    assert worst <= 0.003 and start <= 0.001
+    worst, start = errors(time_scale=None)  # relative to the duration: 3 times wider
+    assert worst > 0.004 and start > 0.002  # measured 0.60 % and 0.32 %
+
+
 def test_reproduction_does_not_depend_on_the_joint_scale(suite):
     # The system is linear in y - y0, so a demonstration scaled by 1e-3 must be reproduced
     # with the same relative error. A regressor prior in absolute units breaks this: small
