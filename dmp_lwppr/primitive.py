@@ -169,15 +169,26 @@ def phase_warp(s: Any, b: float, a_r: float) -> np.ndarray:
         return (math.log(b) - np.log(s) + np.log1p(-s)) / (2.0 * a_r)
 
 
-def apply_density_map(u: Any, lo: float, step: float, values: np.ndarray) -> np.ndarray:
-    """``W(u)``: linear interpolation of ``values`` (G,) at nodes ``lo + i step``, extrapolated
-    linearly beyond the first and last node (``+-inf`` stay infinite)."""
+def apply_density_map(u: Any, lo: Any, step: Any, values: np.ndarray) -> np.ndarray:
+    """``W(u)``: linear interpolation of ``values`` at nodes ``lo + i step``, extrapolated
+    linearly beyond the first and last node (``+-inf`` stay infinite).
+
+    One map: ``lo, step`` floats, ``values`` (G,), ``u`` any shape. Several: ``lo, step``
+    (J,), ``values`` (J, G), ``u`` (..., J), column ``j`` through map ``j``.
+    """
     u = np.asarray(u, dtype=float)
-    g = values.shape[0]
+    values = np.asarray(values, dtype=float)
+    g = values.shape[-1]
     with np.errstate(invalid="ignore"):
-        z = (u - lo) / step
+        z = (u - np.asarray(lo)) / np.asarray(step)
         i = np.clip(np.floor(np.nan_to_num(z, posinf=g, neginf=-1)), 0, g - 2).astype(np.int64)
-        out = values[i] + (values[i + 1] - values[i]) * (z - i)
+        if values.ndim == 1:
+            v0, v1 = values[i], values[i + 1]
+        else:
+            flat = values.ravel()
+            base = np.arange(values.shape[0]) * g
+            v0, v1 = flat[base + i], flat[base + i + 1]
+        out = v0 + (v1 - v0) * (z - i)
     return np.where(np.isinf(u), u, out)
 
 
@@ -187,12 +198,13 @@ DEFAULT_DENSITY_FLOOR = 0.25
 
 
 def rf_density_map(u: np.ndarray, f: np.ndarray, *, floor: float = DEFAULT_DENSITY_FLOOR
-                   ) -> tuple[float, float, np.ndarray]:  # fmt: skip
+                   ) -> tuple[Any, Any, np.ndarray]:  # fmt: skip
     """An increasing map ``W`` whose slope is the wanted RF density along ``u``.
 
     The forcing term needs narrow RFs where it changes quickly and can use wide ones (which
     average the noise of the demonstration) elsewhere. With ``f`` (N,) the learning target
-    along the (increasing) phase input ``u`` (N,), on ``DENSITY_NODES`` evenly spaced nodes::
+    along the (increasing) phase input ``u`` (N,), on ``DENSITY_NODES`` evenly spaced nodes
+    (``u, f`` (N, J): one map per column, returned as ``lo, step`` (J,), values (J, G))::
 
         a(u)   = |df/du|, smoothed by a Gaussian of 4 nodes, / its maximum
         rho(u) = floor + (1 - floor) sqrt(a(u))
@@ -203,14 +215,22 @@ def rf_density_map(u: np.ndarray, f: np.ndarray, *, floor: float = DEFAULT_DENSI
     """
     from scipy.ndimage import gaussian_filter1d
 
-    grid = np.linspace(u[0], u[-1], DENSITY_NODES)
-    fg = np.interp(grid, u, f)
-    a = gaussian_filter1d(np.abs(np.gradient(fg, grid)), 4.0, mode="nearest")
-    top = a.max()
-    a = a / top if top > 0 else np.ones_like(a)
+    one = np.ndim(u) == 1
+    u = np.asarray(u, dtype=float).reshape(u.shape[0], -1)
+    f = np.asarray(f, dtype=float).reshape(u.shape)
+    grid = np.linspace(u[0], u[-1], DENSITY_NODES)  # (G, J)
+    step = grid[1] - grid[0]
+    fg = np.column_stack([np.interp(grid[:, j], u[:, j], f[:, j]) for j in range(u.shape[1])])
+    a = gaussian_filter1d(np.abs(np.gradient(fg, axis=0)) / step, 4.0, axis=0, mode="nearest")
+    top = a.max(axis=0)
+    a = np.where(top > 0, a / np.where(top > 0, top, 1.0), 1.0)
     rho = floor + (1.0 - floor) * np.sqrt(a)
-    w = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(grid))])
-    return float(grid[0]), float(grid[1] - grid[0]), w / w[-1]
+    w = np.zeros_like(rho)
+    w[1:] = np.cumsum(0.5 * (rho[1:] + rho[:-1]) * step, axis=0)
+    w = (w / w[-1]).T
+    if one:
+        return float(grid[0, 0]), float(step[0]), w[0]
+    return grid[0], step, w
 
 
 @dataclass(frozen=True)
@@ -364,11 +384,8 @@ class ForcingTable:
             u = np.where(warped, np.where((s > 0) & (s < 1), u, np.inf), s)
         if not np.any(self.density_n):
             return u
-        u = np.array(u, dtype=float, copy=True)
-        for j in np.flatnonzero(self.density_n):
-            u[..., j] = apply_density_map(u[..., j], self.density_lo[j], self.density_step[j],
-                                          self.density[j, : self.density_n[j]])  # fmt: skip
-        return u
+        mapped = apply_density_map(u, self.density_lo, self.density_step, self.density)
+        return np.where(self.density_n > 0, mapped, u)
 
     def evaluate(self, s: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Forcing terms ``f`` (N, J) at phases ``s`` and scalings ``v`` (N, J) (numpy)."""
@@ -624,15 +641,8 @@ def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: An
     f_target = tau * yd_l / p["a_y"] - z
     u = _kernel_input(canon["s"], p)
     if density is None and p["rf_density"] is not None:
-        maps = [rf_density_map(u[:, j], f_target[:, j], floor=p["rf_density"])
-                for j in range(u.shape[1])]  # fmt: skip
-        density = (np.array([m[0] for m in maps]), np.array([m[1] for m in maps]),
-                   np.stack([m[2] for m in maps]))  # fmt: skip
-    if density is None:
-        x = u
-    else:
-        x = np.column_stack([apply_density_map(u[:, j], density[0][j], density[1][j],
-                                               density[2][j]) for j in range(u.shape[1])])  # fmt: skip
+        density = rf_density_map(u, f_target, floor=p["rf_density"])
+    x = u if density is None else apply_density_map(u, *density)
     return {
         "t": t, "y": y_l, "yd": yd_l, "z": z, "f_target": f_target, "u": u,
         "kernel_input": x, **canon, "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom,
