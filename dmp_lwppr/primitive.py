@@ -431,6 +431,8 @@ def _resolve_params(params: Mapping[str, Any]) -> dict[str, Any]:
     }  # fmt: skip
     if params.get("phase_input") == "s" and "rf_density" not in params:
         p["rf_density"] = None  # the density maps are defined on the time-like input
+    if params.get("bandwidth") == "gcv" and "ends" not in params:
+        p["ends"] = "free"  # scipy's GCV smoothing spline has natural ends
     p.update({k: v for k, v in params.items() if k not in ("policies", "regressor")})
     for name in ("a_y", "b_z", "a_s", "a_r", "b", "b_v", "max_step"):
         p[name] = _positive(name, p[name])
@@ -758,9 +760,10 @@ class Primitive:
             (one policy, ``{name: policy}`` or a sequence), ``opposite_goal``
             (``"fixed" | "mirror" | "raise"``), ``bandwidth`` (smoothing, fraction of the
             duration, or ``"gcv"``), ``ends`` (``"rest"``: the demonstration starts and
-            ends at rest, its smoothed velocity is zero there; ``"free"``: natural
-            spline ends), ``phase_input`` (kernel input of the RFs, ``"time"`` or
-            ``"s"``, see :data:`PHASE_INPUTS`), ``rf_density`` (floor of the RF density
+            ends at rest, its smoothed velocity and acceleration are zero there;
+            ``"free"``: natural spline ends, the default with ``bandwidth="gcv"``),
+            ``phase_input`` (kernel input of the RFs, ``"time"`` or ``"s"``, see
+            :data:`PHASE_INPUTS`), ``rf_density`` (floor of the RF density
             maps in (0, 1], default 0.25, or None for RFs of one width; needs
             ``phase_input="time"``, and defaults to None with ``"s"``), ``time_scale``
             (s, default 2: a longer demonstration gets the bandwidth and RF widths of

@@ -613,7 +613,8 @@ def test_fit_rejects_bad_names_and_params(suite):
     with pytest.raises(ValueError, match="rf_density: needs phase_input='time'"):
         Primitive.fit(t, Y, names, phase_input="s", rf_density=0.25)
     with pytest.raises(ValueError, match="'gcv' is only available with ends='free'"):
-        Primitive.fit(t, Y, names, bandwidth="gcv")
+        Primitive.fit(t, Y, names, bandwidth="gcv", ends="rest")
+    assert Primitive.fit(t, Y, names, bandwidth="gcv").params["ends"] == "free"
     assert Primitive.fit(t, Y, names, phase_input="s").density is None
 
 
