@@ -97,7 +97,9 @@ def reproduction_table(seed: int) -> float:
     return worst
 
 
-#: The defaults before issue 16: natural spline ends, bandwidth 1 %, RFs on s, one width.
+#: The defaults before issue 16, emulated: natural spline ends, bandwidth 1 %, RFs on s of
+#: one width, LWPPR's init_S2. (The smoother itself is now the quintic; the cubic of
+#: before measured a little worse: docs/decisions.md, decision 18.)
 PREVIOUS_DEFAULTS = {"bandwidth": 0.01, "ends": "free", "phase_input": "s", "rf_density": None,
                      "regressor": {"init_D": 20000.0, "init_S2": 1e-3}}  # fmt: skip
 
