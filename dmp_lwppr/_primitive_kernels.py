@@ -15,7 +15,7 @@ regression input ``v``, FORMULATION.md section 1, paper eqs. 1 and 8)::
     w_jk = exp(-0.5 D_jk (s - c_jk)^2),   kept when w_jk > w_cutoff_j
     f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk   (0 when no RF is kept)
 
-with the receptive fields of lane ``j`` padded into a (J, 6, K_max) table (see
+with the receptive fields of lane ``j`` padded into a (J, 7, K) table (see
 :data:`RF_C` ...), ``nrf[j]`` of them valid, sorted by centre. ``qmax[j] = -2 ln(w_cutoff_j)``
 so that the cutoff test ``D d^2 < qmax`` needs no ``exp``, and
 ``radius[j] = max_k sqrt(qmax[j] / D_jk)``.
