@@ -17,6 +17,12 @@ name               joints  duration  rate    what it exercises
 ``fast``           2       0.5 s     1 kHz   short, large amplitude
 ``forehand30``     30      1.0 s     1 kHz   30-joint swing: mixed point-to-point/out-and-back
 =================  ======  ========  ======  ==================================================
+
+Two more, returned with their noise-free curves ``(t, Y, clean, names)`` to judge a
+reproduction against the movement rather than the samples (issue 16):
+:func:`submovement_suite` (7 joints, 2 s at 120 / 250 / 500 / 1000 Hz, each joint stops at
+1-3 via points and has one 0.12-0.2 s sub-movement at 15-25 rad/s, 1 mrad noise) and
+:func:`smooth_demo` (7 joints of the ``bumps`` kind, 1000 samples over 1 s, noise-free).
 """
 
 from __future__ import annotations
