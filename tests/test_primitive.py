@@ -766,3 +766,18 @@ def test_suite_is_deterministic_and_at_rest():
         assert not np.array_equal(synthetic.make_demo(name, seed=4)[1], Y)
     _, back, _ = synthetic.make_demo("out_and_back", noise=0.0)
     np.testing.assert_allclose(back[-1, :4], back[0, :4], atol=1e-12)
+
+
+def test_submovement_suite_has_the_issues_fast_segments_and_rests():
+    for name, (t, Y, clean, names) in synthetic.submovement_suite(seed=5).items():
+        rate = (t.shape[0] - 1) / (t[-1] - t[0])
+        assert name == f"sub{round(rate)}" and len(names) == 7
+        np.testing.assert_array_equal(synthetic.submovement_suite(seed=5)[name][1], Y)
+        speed = np.abs(np.gradient(clean, t, axis=0))
+        # one segment per joint peaks at 15-25 rad/s (1.875 a / d, sampled)
+        assert np.all(speed.max(axis=0) <= 25.0) and np.all(speed.max(axis=0) >= 14.0)
+        assert np.abs(speed[[0, -1]]).max() < 1e-6  # at rest at both ends
+        assert 0.5e-3 < np.std(Y - clean) < 1.5e-3  # 1 mrad of noise
+    t, Y, clean, names = synthetic.smooth_demo(seed=1)
+    assert Y.shape == (1000, 7) and (t[0], t[-1]) == (0.0, 1.0)
+    np.testing.assert_array_equal(Y, clean)
