@@ -612,6 +612,10 @@ def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: An
     y0 = sm.y[0].copy()
     g = sm.y[-1].copy()
     rom = np.ptp(sm.y, axis=0)
+    # ranges and amplitudes at the rounding level of the spline (1e-11 relative) count as 0
+    tiny = 1e-9 * np.maximum(1.0, np.abs(sm.y).max(axis=0))
+    rom = np.where(rom > tiny, rom, 0.0)
+    g = np.where(np.abs(g - y0) > tiny, g, y0)
     t_demo, t = t, learning_grid(t, p["time_scale"])
     if t is t_demo:
         y_l, yd_l = sm.y, sm.yd

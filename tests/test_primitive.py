@@ -781,3 +781,19 @@ def test_submovement_suite_has_the_issues_fast_segments_and_rests():
     t, Y, clean, names = synthetic.smooth_demo(seed=1)
     assert Y.shape == (1000, 7) and (t[0], t[-1]) == (0.0, 1.0)
     np.testing.assert_array_equal(Y, clean)
+
+
+@pytest.mark.parametrize("n", [16, 151, 1500])
+def test_a_joint_that_does_not_move_stays_where_it_is(n):
+    # the spline of a constant column is that constant to rounding (1e-11): a range and an
+    # amplitude at that level made the canonical goal equal the start (a NaN phase input)
+    t = np.linspace(0.0, 0.3 * n / 151, n)
+    Y = np.column_stack([np.full(n, 0.4), synthetic.minimum_jerk(t / t[-1], np.array([0.0, 1.0]),
+                                                                 np.array([0.1, -0.5]))])  # fmt: skip
+    np.testing.assert_allclose(smooth(t, Y).y[:, 0], 0.4, rtol=0, atol=1e-10)
+    prim = Primitive.fit(t, Y)
+    assert prim.range_of_motion[0] == 0.0 and prim.goal[0] == prim.y0[0]
+    assert prim.policies[0] == "fixed"
+    tr = prim.rollout(duration=2 * prim.tau)
+    np.testing.assert_allclose(tr.y[:, 0], prim.y0[0], rtol=0, atol=1e-9)
+    assert np.all(np.isfinite(tr.y))
