@@ -54,6 +54,40 @@ def test_reproduces_every_suite_demo_within_one_percent(fitted, suite, name):
     assert err.max() <= 0.01, f"{name}: worst joint RMS/range {err.max():.4f}"
 
 
+def test_fast_segments_are_resolved():
+    # sub-movements with one 0.12-0.2 s segment at 15-25 rad/s per joint, 1 mrad noise,
+    # judged against the noise-free movement over the samples where a joint is fast
+    t, Y, clean, names = synthetic.make_submovement_demo(500.0, seed=0)
+    fast = np.abs(np.gradient(clean, t, axis=0)) > 5.0
+
+    def fast_part_error(**kw):
+        tr = Primitive.fit(t, Y, names, **kw).rollout()
+        e = (tr.y - clean) / np.ptp(clean, axis=0)
+        return max(np.sqrt(np.mean(e[fast[:, j], j] ** 2)) for j in range(Y.shape[1]))
+
+    assert fast_part_error() <= 0.01
+    # RFs of one width along the movement, as many as the density map makes: 3 % off
+    assert fast_part_error(rf_density=None) > 0.02
+
+
+def test_a_long_recording_keeps_its_fast_segments_and_its_start():
+    # 6 s with the same 0.12-0.2 s fast segments: beyond time_scale = 2 s the bandwidth
+    # and the RF widths stay those of 2 s in absolute time
+    t, Y, clean, names = synthetic.make_submovement_demo(250.0, seed=0, duration=6.0)
+    rng = np.ptp(clean, axis=0)
+
+    def errors(**kw):
+        prim = Primitive.fit(t, Y, names, **kw)
+        tr = prim.rollout()
+        worst = (np.sqrt(np.mean((tr.y - clean) ** 2, axis=0)) / rng).max()
+        return worst, (np.abs(tr.y[0] - clean[0]) / rng).max()
+
+    worst, start = errors()
+    assert worst <= 0.003 and start <= 0.001
+    worst, start = errors(time_scale=None)  # relative to the duration: 3 times wider
+    assert worst > 0.004 and start > 0.002  # measured 0.60 % and 0.32 %
+
+
 def test_reproduction_does_not_depend_on_the_joint_scale(suite):
     # The system is linear in y - y0, so a demonstration scaled by 1e-3 must be reproduced
     # with the same relative error. A regressor prior in absolute units breaks this: small
@@ -368,21 +402,30 @@ def test_policies_can_be_overridden(suite):
 def test_learning_targets_follow_the_formulation(via, suite):
     t, Y, _ = suite["via_points"]
     tg = via.learning_targets(t, Y)
-    assert set(tg) >= {"t", "s", "r", "v", "x", "z", "f_target"}
+    assert set(tg) >= {"t", "s", "r", "v", "x", "z", "f_target", "u"}
     p = via.params
     tau = t[-1] - t[0]
-    sm = smooth(t, Y, bandwidth=p["bandwidth"])
+    sm = smooth(t, Y, bandwidth=p["bandwidth"], ends=p["ends"])
     np.testing.assert_allclose(via.y0, sm.y[0])
     np.testing.assert_allclose(via.goal, sm.y[-1])
+    # 601 samples: the learning data are on 1000 evenly spaced times over the same span
+    tl = tg["t"]
+    np.testing.assert_allclose(tl, np.linspace(t[0], t[-1], 1000), rtol=0, atol=1e-12)
     # z integrated independently along the smoothed demonstration
     j = 3
     sol = solve_ivp(lambda tt, z: p["a_z"] * (p["b_z"] * (via.goal[j] - sm.spline(tt)[j]) - z) / tau,
-                    (t[0], t[-1]), [0.0], t_eval=t, rtol=1e-10, atol=1e-12)  # fmt: skip
+                    (t[0], t[-1]), [0.0], t_eval=tl, rtol=1e-10, atol=1e-12)  # fmt: skip
     np.testing.assert_allclose(tg["z"][:, j], sol.y[0], atol=1e-7 * np.abs(sol.y[0]).max())
-    np.testing.assert_allclose(tg["f_target"], tau * sm.yd / p["a_y"] - tg["z"], rtol=1e-12)
-    # canonical states on the demo grid: closed form of v (critical damping)
+    yd = sm.spline(tl, 1)
+    np.testing.assert_allclose(tg["f_target"], tau * yd / p["a_y"] - tg["z"], rtol=1e-12)
+    # the kernel input: the inverse of the phase's equilibrium, a function of s alone
+    s_eq = (
+        p["b"] * np.exp(-2 * p["a_r"] * tg["u"]) / (1 + p["b"] * np.exp(-2 * p["a_r"] * tg["u"]))
+    )
+    np.testing.assert_allclose(s_eq, tg["s"], rtol=1e-12)
+    # canonical states on the learning grid: closed form of v (critical damping)
     lam = p["a_v"] / 2
-    ph = (t - t[0]) / tau
+    ph = (tl - t[0]) / tau
     v = via.amplitude * lam**2 * ph[:, None] * np.exp(-lam * ph[:, None])
     np.testing.assert_allclose(tg["v"], v, atol=1e-7 * np.abs(v).max())
     # the regressors were fitted on exactly these data
@@ -390,7 +433,7 @@ def test_learning_targets_follow_the_formulation(via, suite):
     assert params["norm_u"] == np.abs(tg["v"][:, j]).max()
     assert params["norm_out"] == np.abs(tg["f_target"][:, j]).max()
     refit = type(via.regressors[j])(**params)
-    refit.fit(tg["s"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
+    refit.fit(tg["kernel_input"][:, j : j + 1], tg["f_target"][:, j], U=tg["v"][:, j : j + 1])
     q = np.linspace(0.05, 0.9, 7)[:, None]
     np.testing.assert_array_equal(refit.predict(q, U=q), via.regressors[j].predict(q, U=q))
 
@@ -401,12 +444,53 @@ def test_forcing_table_matches_regressor_predictions(via, suite):
     table = via.forcing_table
     f = table.evaluate(tg["s"], tg["v"])
     for j, reg in enumerate(via.regressors):
-        pred = reg.predict(tg["s"][:, j : j + 1], U=tg["v"][:, j : j + 1])
+        pred = reg.predict(tg["kernel_input"][:, j : j + 1], U=tg["v"][:, j : j + 1])
         np.testing.assert_allclose(f[:, j], pred, rtol=1e-10, atol=1e-12)
     # and the integrator's f is the same function
     tr = via.rollout()
     f_kernel = table.evaluate(tr.states["s"], tr.states["v"])
     np.testing.assert_allclose(tr.states["f"], f_kernel, rtol=1e-12, atol=1e-12)
+
+
+def test_kernel_input_is_the_density_map_of_the_phase_warp(via, suite):
+    from dmp_lwppr.primitive import apply_density_map, phase_warp, rf_density_map
+
+    t, Y, _ = suite["via_points"]
+    tg = via.learning_targets(t, Y)
+    p = via.params
+    np.testing.assert_allclose(tg["u"], phase_warp(tg["s"], p["b"], p["a_r"]), rtol=1e-12)
+    lo, step, values = via.density
+    for j in range(via.n_joints):
+        m_lo, m_step, m_values = rf_density_map(tg["u"][:, j], tg["f_target"][:, j],
+                                                floor=p["rf_density"])  # fmt: skip
+        assert (m_lo, m_step) == (lo[j], step[j])
+        np.testing.assert_array_equal(m_values, values[j])
+        x = apply_density_map(tg["u"][:, j], lo[j], step[j], values[j])
+        np.testing.assert_array_equal(tg["kernel_input"][:, j], x)
+    np.testing.assert_allclose(via.forcing_table.kernel_input(tg["s"]), tg["kernel_input"],
+                               rtol=1e-12, atol=1e-12)  # fmt: skip
+
+
+def test_density_map_is_steep_where_the_target_changes_quickly():
+    from dmp_lwppr.primitive import apply_density_map, rf_density_map
+
+    u = np.linspace(0.0, 1.0, 2001)
+    f = np.tanh((u - 0.6) / 0.01) + 0.1 * u  # a fast change at 0.6 on a slow ramp
+    lo, step, w = rf_density_map(u, f, floor=0.25)
+    assert (lo, w[0], w[-1]) == (0.0, 0.0, 1.0)
+    slope = np.diff(w) / step
+    assert np.all(slope > 0)
+    # densest at the fast change, up to 1 / floor = 4 times denser than on the ramp
+    mid = lo + step * (np.arange(slope.size) + 0.5)
+    assert abs(mid[np.argmax(slope)] - 0.6) <= step
+    assert 3.0 < slope.max() / slope.min() <= 4.0
+    # linear inside, linear extrapolation outside, infinities kept
+    q = np.array([-0.1, 0.3, 1.2, np.inf])
+    x = apply_density_map(q, lo, step, w)
+    np.testing.assert_allclose(x[1], np.interp(0.3, lo + step * np.arange(w.size), w))
+    np.testing.assert_allclose(x[0], -0.1 * (w[1] - w[0]) / step)
+    np.testing.assert_allclose(x[2], 1.0 + 0.2 * (w[-1] - w[-2]) / step)
+    assert x[3] == np.inf
 
 
 def test_forcing_table_is_the_regressor_interface(via):
@@ -452,6 +536,36 @@ def test_load_rejects_bad_files(fitted, tmp_path):
         del f["joints/goal"]
     with pytest.raises(FileFormatError, match="joints/goal"):
         Primitive.load(path)
+    fitted["fast"].save(path)
+    with h5py.File(path, "a") as f:
+        f["constants"].attrs["phase_input"] = "phi"
+    with pytest.raises(FileFormatError, match=r"constants@phase_input' is 'phi'"):
+        Primitive.load(path)
+    fitted["fast"].save(path)
+    with h5py.File(path, "a") as f:
+        f["joints/density"][0, 5] = f["joints/density"][0, 4]
+    with pytest.raises(FileFormatError, match="'/joints/density' must increase"):
+        Primitive.load(path)
+
+
+def test_schema_1_files_load_with_the_phase_as_kernel_input(suite, tmp_path):
+    # schema 1 had RFs on s itself and natural spline ends: such a file must roll out as
+    # the primitive fitted with those options
+    import h5py
+
+    t, Y, names = suite["fast"]
+    old = Primitive.fit(t, Y, names, phase_input="s", ends="free", rf_density=None)
+    path = tmp_path / "v1.h5"
+    old.save(path)
+    with h5py.File(path, "a") as f:
+        f.attrs["schema_version"] = np.int64(1)
+        del f["constants"].attrs["ends"]
+        del f["constants"].attrs["phase_input"]
+        del f["constants"].attrs["rf_density"]
+    back = Primitive.load(path)
+    assert (back.params["phase_input"], back.params["ends"]) == ("s", "free")
+    assert back.params["rf_density"] is None and back.density is None
+    np.testing.assert_array_equal(back.rollout().y, old.rollout().y)
 
 
 # ---- bad input ------------------------------------------------------------------------
@@ -489,6 +603,19 @@ def test_fit_rejects_bad_names_and_params(suite):
         Primitive.fit(t, Y, names, a_s=-1.0)
     with pytest.raises(ValueError, match="opposite_goal"):
         Primitive.fit(t, Y, names, opposite_goal="flip")
+    with pytest.raises(ValueError, match=r"ends: expected one of \('rest', 'free'\)"):
+        Primitive.fit(t, Y, names, ends="clamped")
+    with pytest.raises(ValueError, match="phase_input: expected one of"):
+        Primitive.fit(t, Y, names, phase_input="p")
+    for bad in (0.0, 1.5, "dense", True):
+        with pytest.raises(ValueError, match="rf_density: expected None or a floor"):
+            Primitive.fit(t, Y, names, rf_density=bad)
+    with pytest.raises(ValueError, match="rf_density: needs phase_input='time'"):
+        Primitive.fit(t, Y, names, phase_input="s", rf_density=0.25)
+    with pytest.raises(ValueError, match="'gcv' is only available with ends='free'"):
+        Primitive.fit(t, Y, names, bandwidth="gcv", ends="rest")
+    assert Primitive.fit(t, Y, names, bandwidth="gcv").params["ends"] == "free"
+    assert Primitive.fit(t, Y, names, phase_input="s").density is None
 
 
 def test_rollout_rejects_bad_goals(fitted):
@@ -513,13 +640,16 @@ def test_learning_targets_reject_another_joint_count(via, suite):
         via.learning_targets(t, Y)
 
 
-def test_too_short_demo_gives_a_plain_spring():
-    # 5 samples: no receptive field has seen enough data to be trusted, f = 0
+def test_short_demo_is_learned_from_its_spline():
+    # 5 samples at rest at both ends: the learning data are the spline through them on
+    # LEARN_MIN evenly spaced times, so the forcing term is trained and the rollout passes
+    # through the samples
     t = np.linspace(0.0, 1.0, 5)
-    prim = Primitive.fit(t, t**2)
-    assert prim.forcing_table.nrf.tolist() == [0]
-    tr = prim.rollout(duration=3.0)
-    np.testing.assert_array_equal(tr.states["f"], 0.0)
+    y = 3 * t**2 - 2 * t**3
+    prim = Primitive.fit(t, y)
+    assert prim.forcing_table.nrf[0] > 10
+    tr = prim.rollout(duration=3.0, dt=0.25)
+    np.testing.assert_allclose(tr.y[:5, 0], y, atol=2e-3)
     assert abs(tr.y[-1, 0] - prim.goal[0]) < 1e-3
 
 
@@ -536,14 +666,88 @@ def test_goal_dict_changes_only_named_joints(fitted):
 
 
 def test_smoothing_recovers_derivatives_of_uneven_noisy_samples():
+    # a curve that is not at rest at its ends: natural ends
     rng = np.random.default_rng(0)
     t = np.sort(np.concatenate([[0.0, 2.0], rng.uniform(0, 2, 400)]))
     y = np.sin(2 * t) + 0.3 * t**2
-    sm = smooth(t, y + 1e-4 * rng.standard_normal(t.shape))
+    sm = smooth(t, y + 1e-4 * rng.standard_normal(t.shape), ends="free")
     yd = 2 * np.cos(2 * t) + 0.6 * t
     inner = (t > 0.1) & (t < 1.9)
     assert np.abs(sm.yd[inner, 0] - yd[inner]).max() < 0.02 * np.abs(yd).max()
     assert np.abs(sm.y[:, 0] - y).max() < 1e-3
+
+
+def test_generic_spline_solver_equals_scipys_cubic_smoothing_spline():
+    from scipy.interpolate import make_smoothing_spline
+
+    from dmp_lwppr.derivatives import smoothing_lambda, smoothing_spline
+
+    rng = np.random.default_rng(1)
+    t = np.sort(np.concatenate([[0.0, 1.5], rng.uniform(0, 1.5, 300)]))
+    y = np.sin(3 * t) + 1e-3 * rng.standard_normal(t.shape)
+    lam = smoothing_lambda(t, 0.01, order=2)
+    ref = make_smoothing_spline(t, y, lam=lam)
+    ours = smoothing_spline(t, y[:, None], lam, order=2, ends="free")
+    np.testing.assert_allclose(ours(t)[:, 0], ref(t), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(ours(t, 1)[:, 0], ref(t, 1), rtol=0, atol=1e-7)
+
+
+def test_rest_ends_have_zero_velocity_and_acceleration():
+    t, Y, _, _ = synthetic.make_submovement_demo(250.0, seed=2)
+    rest = smooth(t, Y)
+    scale = np.abs(rest.yd).max()
+    for arr, lim in ((rest.yd, 1e-9 * scale), (rest.ydd, 1e-6 * scale / (t[-1] - t[0]))):
+        assert np.abs(arr[[0, -1]]).max() <= lim
+    # natural ends let the noise and the motion nearby set a velocity at the ends
+    free = smooth(t, Y, ends="free")
+    assert np.abs(free.yd[[0, -1]]).max() > 1e-3 * scale
+
+
+def test_start_and_goal_estimates_are_at_the_noise_level():
+    # y0 and g of the primitive are the rest-ended spline's end values: over 56 joints of
+    # the sub-movement suite (fast segments may start right at t = 0) their RMS error
+    # against the noise-free start and end is below the 1 mrad noise of the samples
+    noise = synthetic.SUBMOVEMENT_NOISE
+    err, err_free = [], []
+    for seed in (0, 1):
+        for t, Y, clean, _ in synthetic.submovement_suite(seed=seed).values():
+            for kw, out in (({}, err), ({"ends": "free", "bandwidth": 0.01}, err_free)):
+                sm = smooth(t, Y, **kw)
+                out.append(np.concatenate([sm.y[0] - clean[0], sm.y[-1] - clean[-1]]))
+    assert np.sqrt(np.mean(np.square(err))) <= 0.7 * noise
+    # (the raw first and last samples are off by the noise, 1 mrad RMS; the previous
+    # default, natural ends and a 1 % bandwidth, by 23 mrad: the spline pulled the ends)
+    assert np.sqrt(np.mean(np.square(err_free))) > 10 * noise
+    t, Y, clean, names = synthetic.make_submovement_demo(500.0, seed=0)
+    prim = Primitive.fit(t, Y, names)
+    np.testing.assert_array_equal(prim.rollout().y[0], prim.y0)
+    np.testing.assert_array_equal(prim.y0, smooth(t, Y).y[0])
+
+
+def test_many_samples_are_smoothed_without_breaking_the_cholesky_factorisation():
+    # A knot at every sample made the penalised system's condition number grow like
+    # (bandwidth * N)^4: 2e5 samples at a bandwidth of 5 % (as 1e6 at 1 %) raised
+    # "leading minor not positive definite". The knots are capped per bandwidth.
+    n = 200_000
+    t = np.linspace(0.0, 1.0, n)
+    clean = synthetic.minimum_jerk(t, np.array([0.0, 0.5, 1.0]), np.array([0.0, 1.0, 0.5]))
+    y = clean + 1e-3 * np.random.default_rng(0).standard_normal(n)
+    sm = smooth(t, y, bandwidth=0.05)
+    assert np.all(np.isfinite(sm.yd))
+    assert np.abs(sm.y[:, 0] - clean).max() < 0.02  # the bias of a 5 % bandwidth
+    sm = smooth(t, y)
+    assert np.abs(sm.y[:, 0] - clean).max() < 1e-3
+
+
+def test_a_demonstration_of_a_million_samples_is_fitted():
+    n = 1_000_000
+    t = np.linspace(0.0, 2.0, n)
+    clean = synthetic.minimum_jerk(t, np.array([0.0, 0.8, 2.0]), np.array([0.3, 1.0, -0.2]))
+    y = clean + 1e-3 * np.random.default_rng(0).standard_normal(n)
+    prim = Primitive.fit(t, y)
+    tr = prim.rollout(dt=1e-3)
+    err = np.interp(t[::1000], tr.t, tr.y[:, 0]) - clean[::1000]
+    assert np.sqrt(np.mean(err**2)) < 0.01 * np.ptp(clean)
 
 
 def test_suite_is_deterministic_and_at_rest():
@@ -562,3 +766,34 @@ def test_suite_is_deterministic_and_at_rest():
         assert not np.array_equal(synthetic.make_demo(name, seed=4)[1], Y)
     _, back, _ = synthetic.make_demo("out_and_back", noise=0.0)
     np.testing.assert_allclose(back[-1, :4], back[0, :4], atol=1e-12)
+
+
+def test_submovement_suite_has_the_issues_fast_segments_and_rests():
+    for name, (t, Y, clean, names) in synthetic.submovement_suite(seed=5).items():
+        rate = (t.shape[0] - 1) / (t[-1] - t[0])
+        assert name == f"sub{round(rate)}" and len(names) == 7
+        np.testing.assert_array_equal(synthetic.submovement_suite(seed=5)[name][1], Y)
+        speed = np.abs(np.gradient(clean, t, axis=0))
+        # one segment per joint peaks at 15-25 rad/s (1.875 a / d, sampled)
+        assert np.all(speed.max(axis=0) <= 25.0) and np.all(speed.max(axis=0) >= 14.0)
+        assert np.abs(speed[[0, -1]]).max() < 1e-6  # at rest at both ends
+        assert 0.5e-3 < np.std(Y - clean) < 1.5e-3  # 1 mrad of noise
+    t, Y, clean, names = synthetic.smooth_demo(seed=1)
+    assert Y.shape == (1000, 7) and (t[0], t[-1]) == (0.0, 1.0)
+    np.testing.assert_array_equal(Y, clean)
+
+
+@pytest.mark.parametrize("n", [16, 151, 1500])
+def test_a_joint_that_does_not_move_stays_where_it_is(n):
+    # the spline of a constant column is that constant to rounding (1e-11): a range and an
+    # amplitude at that level made the canonical goal equal the start (a NaN phase input)
+    t = np.linspace(0.0, 0.3 * n / 151, n)
+    Y = np.column_stack([np.full(n, 0.4), synthetic.minimum_jerk(t / t[-1], np.array([0.0, 1.0]),
+                                                                 np.array([0.1, -0.5]))])  # fmt: skip
+    np.testing.assert_allclose(smooth(t, Y).y[:, 0], 0.4, rtol=0, atol=1e-10)
+    prim = Primitive.fit(t, Y)
+    assert prim.range_of_motion[0] == 0.0 and prim.goal[0] == prim.y0[0]
+    assert prim.policies[0] == "fixed"
+    tr = prim.rollout(duration=2 * prim.tau)
+    np.testing.assert_allclose(tr.y[:, 0], prim.y0[0], rtol=0, atol=1e-9)
+    assert np.all(np.isfinite(tr.y))
