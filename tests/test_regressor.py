@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
@@ -528,3 +530,15 @@ def test_random_bad_shapes_raise_value_error_naming_argument(n, dx, extra):
         y, name = rng.standard_normal((n, 1, 2)), "y"
     with pytest.raises(ValueError, match=f"^{name}: "):
         m.partial_fit(X, y, U=U)
+
+
+def test_schema_1_file_written_before_metric_learning_rework_still_loads():
+    """``tests/data/lwppr_schema1.h5`` was written by the schema-1 code (commit dd7ebf2,
+    before issue 12); it must load and predict what it predicted then."""
+    data = Path(__file__).parent / "data"
+    ref = np.loadtxt(data / "lwppr_schema1_predictions.txt")
+    m = LWPPR.load(data / "lwppr_schema1.h5")
+    assert m.n_receptive_fields_ == 12
+    np.testing.assert_allclose(m.predict(ref[:, :2]), ref[:, 2], rtol=0, atol=1e-12)
+    # and it keeps training
+    m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))
