@@ -72,8 +72,10 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_INIT_S2,
     P_N_METRIC,
     P_ARD,
-) = range(21)
-NP = 21
+    P_PREQ,
+    P_MAX_RFS,
+) = range(23)
+NP = 23
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -210,12 +212,15 @@ def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
 
 
 @_jit
-def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
+def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     """One gradient step on M_k (eqs. D3-D6 of the regressor docstring), with IDBD meta.
 
     ``e`` is the sample's residual, ``h`` its hat value, ``ut`` its centred regression
     input; the traces W, E, E3, R, SS already include the sample. ``trans`` in [0, 1]
-    scales the step down while the RF is in transient (LWPR's ``transMul``).
+    scales the step down while the RF is in transient (LWPR's ``transMul``). With
+    ``metric_error="prequential"`` (``P_PREQ``) the LOO error of the cost is the RF's
+    prediction error *before* it saw the sample, ``epre`` (eq. D7: ``dJ1/dw = (epre^2 -
+    E3 / W) / W`` with ``E3 = sum w epre^2``, as LWPR's ``e_cv``).
     """
     dx = x.shape[0]
     diag = P[P_DIAG_ONLY] > 0.5
@@ -223,10 +228,18 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
     E = S[k, S_E]
     gam = P[P_PENALTY] / dx
     M = MM[k, MM_M]
-    dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
+    preq = P[P_PREQ] > 0.5
+    if preq:
+        E = S[k, S_E3]
+        dJdw = (epre * epre - E / W) / W
+    else:
+        dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
     meta = P[P_META] > 0.5
     d2Jdw2 = 0.0
-    if meta:
+    if meta and preq:
+        # own-sample second derivative of D7 (the W-dependence of its two terms)
+        d2Jdw2 = (2.0 * E / (W * W) - 2.0 * epre * epre / W) / W
+    elif meta:
         # own-sample second derivative of J1 (derivative of the first two terms of D3)
         wh = w * h
         q = 1.0 / (1.0 - wh)
@@ -331,6 +344,10 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     Wn = lam * Wold + w
     ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
     d0 = ws[1]
+    # prequential error: the RF's prediction error before it sees the sample (eq. D7)
+    epre = y - (S[k, S_B0] if intercept else 0.0)
+    for m in range(du):
+        epre -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
     if intercept:
         # centred moments: C <- lam C + w (lam W / W') d0 d0^T with d0 = u - old mean
         f = w * lam * Wold / Wn
@@ -380,18 +397,22 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
         e2 = e * e
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
-        S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
+        preq = P[P_PREQ] > 0.5
+        if preq:
+            S[k, S_E3] = lam * S[k, S_E3] + w * epre * epre
+        else:
+            S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
         for m in range(du):
             V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
         if do_metric and P[P_UPDATE_D] > 0.5 and S[k, S_NDATA] > P[P_N_METRIC]:
             # transient factor (LWPR): (training MSE / LOO MSE)^4, small while the LOO
             # error is far above the fit error
-            trans = S[k, S_E2] / (S[k, S_E] + 1e-300)
+            trans = S[k, S_E2] / ((S[k, S_E3] if preq else S[k, S_E]) + 1e-300)
             trans = trans * trans
             trans = trans * trans
             if trans > 1.0:
                 trans = 1.0
-            _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P)
+            _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre)
     # anneal the forgetting factor
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
@@ -549,11 +570,13 @@ def _quad_diag_all(X, i, C, K, qv):
 
 
 @_jit
-def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
+def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
     Returns ``(next_row, K)``; stops early (``next_row < n``) when the arrays are full
     and an allocation might be needed, so the caller can grow them and call again.
+    ``blocked[0]`` (shape (1,)) counts the samples that would have created an RF beyond
+    ``max_rfs``.
     """
     n = X.shape[0]
     cap = C.shape[0]
@@ -613,6 +636,8 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
             K -= 1
             if kill != K:
                 _copy_rf(kill, K, C, MM, V, S, CC)
+        elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
+            blocked[0] += 1.0
         elif wmax <= P[P_W_GEN]:
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax)
             update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws)
@@ -899,7 +924,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
 
 
 @_jit
-def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
+def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0, blocked):
     """Allocation pass of batch ``fit`` (paper 2.4 rule, no updates): returns the new K.
 
     Every RF gets the metric ``M0``. Caller guarantees capacity for one RF per row.
@@ -919,7 +944,9 @@ def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
                     covered = True
                     last = k
                     break
-        if not covered:
+        if not covered and K >= P[P_MAX_RFS]:
+            blocked[0] += 1.0
+        elif not covered:
             _init_rf(K, X[i], U[i], Y[i], C, MM, V, S, CC, P, M0, -1)
             last = K
             K += 1

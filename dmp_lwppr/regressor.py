@@ -130,6 +130,7 @@ Prediction (eq. 8) and predictive variance (P1)
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -139,7 +140,10 @@ import numpy as np
 from . import _h5
 from . import _lwppr_kernels as kr
 
-LWPPR_SCHEMA_VERSION = 1
+#: 2 (issue 12): parameters ``metric_error`` and ``max_rfs``, and the effective
+#: normalisation (``state_norm_in``, ``state_norm_u``, ``state_norm_out``) of a fitted model.
+#: Files of version 1 load with ``metric_error="hat"`` (their training rule).
+LWPPR_SCHEMA_VERSION = 2
 
 _PARAM_NAMES = (
     "init_D",
@@ -164,10 +168,19 @@ _PARAM_NAMES = (
     "tol",
     "init_S2",
     "ard",
+    "metric_error",
+    "max_rfs",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 _BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
-_INT_PARAMS = ("max_iter",)
+_INT_PARAMS = ("max_iter", "max_rfs")
+_STR_PARAMS = ("metric_error",)
+#: The values a schema-1 file (which has no such attribute) was trained with.
+_SCHEMA1_VALUES = {"metric_error": "hat", "max_rfs": 10_000}
+METRIC_ERRORS = ("prequential", "hat")
+#: A scale estimated from data replaces the unit default only outside this range, so that
+#: data in natural units keep ``norm = 1`` (and the meaning of ``init_D``).
+_AUTO_NORM_RANGE = (1e-6, 1e6)
 
 #: Initial PPLS noise variances (normalised units): a small output noise and unit
 #: projection noises, so that the first E-steps attribute the residual to ``z``.
@@ -326,7 +339,7 @@ class LWPPR:
     ----------
     init_D : float or array_like, shape (d_x,) or (d_x, d_x), default 25.0
         Initial distance metric of new RFs (scalar: ``init_D * I``; vector: diagonal).
-    init_alpha : float, default 50.0
+    init_alpha : float, default 250.0
         Initial learning rate of the metric (eq. D6).
     w_gen : float, default 0.1
         A sample activating no RF above ``w_gen`` creates one (paper 2.4).
@@ -339,19 +352,23 @@ class LWPPR:
         Diagonal metric ``M`` (else full upper triangular).
     update_D : bool, default True
         Learn the metric in ``partial_fit`` (batch ``fit`` keeps ``init_D``).
-    meta : bool, default False
+    meta : bool, default True
         Incremental delta-bar-delta adaptation of the metric's learning rates.
     meta_rate : float, default 250.0
         Meta learning rate.
     penalty : float, default 1e-6
         ``gamma`` of the metric cost (eq. D1): larger means smoother, larger RFs.
     norm_in : float or array_like, shape (d_x,), optional
-        Typical scale of each kernel input (default ones).
+        Typical scale of each kernel input. Default: 1, except for an input whose scale
+        in the first training call (its standard deviation; its magnitude if that call
+        has one row) is outside ``[1e-6, 1e6]``: then that scale (so that inputs around
+        1e8 or 1e-8 work with the default ``init_D``). The scales used are
+        :attr:`norm_in_`.
     norm_u : float or array_like, shape (d_u,), optional
         Typical scale of each regression input (default ``norm_in`` in standard mode,
-        ones in split mode).
+        in split mode 1 with the same exception as ``norm_in``).
     norm_out : float or array_like, shape (n_out,), optional
-        Typical scale of each output (default ones).
+        Typical scale of each output (default 1 with the same exception).
     intercept : bool, default True
         Local models ``b0 + beta^T (u - ubar)`` (True) or ``beta^T u`` (False).
     w_cutoff : float, default 1e-3
@@ -373,6 +390,14 @@ class LWPPR:
         prior ``beta_m ~ N(0, psi_z,m / alpha_m)``, alpha learned in the M-step):
         shrinks the slopes of inputs that do not explain the output, which keeps
         high-dimensional local models from over-fitting.
+    metric_error : {"prequential", "hat"}, default "prequential"
+        The leave-one-out error of the metric's cost in streaming (eq. D7): the RF's
+        prediction error before it saw the sample (as LWPR's ``e_cv``), or ``"hat"``, the
+        fitted residual inflated by its hat value (eq. D1, the rule of schema-1 files).
+    max_rfs : int, default 10000
+        Largest number of RFs per output. A sample that would create one more does not,
+        and a ``RuntimeWarning`` says so (once per model); the usual cause is inputs on
+        a scale far from ``norm_in``.
 
     Attributes
     ----------
@@ -387,12 +412,14 @@ class LWPPR:
         Whether the model was trained with a separate regression input ``U``.
     n_em_iter_ : int
         EM iterations the last batch ``fit`` needed (largest over RFs).
+    norm_in_, norm_u_, norm_out_ : ndarray
+        The normalisation scales in use (given, or estimated at the first training call).
     """
 
     def __init__(
         self,
         init_D: float | np.ndarray = 25.0,
-        init_alpha: float = 50.0,
+        init_alpha: float = 250.0,
         w_gen: float = 0.1,
         w_prune: float = 1.0,
         init_lambda: float = 0.999,
@@ -400,7 +427,7 @@ class LWPPR:
         tau_lambda: float = 0.9999,
         diag_only: bool = True,
         update_D: bool = True,
-        meta: bool = False,
+        meta: bool = True,
         meta_rate: float = 250.0,
         penalty: float = 1e-6,
         norm_in: float | np.ndarray | None = None,
@@ -413,6 +440,8 @@ class LWPPR:
         tol: float = 1e-6,
         init_S2: float = 1e-3,
         ard: bool = False,
+        metric_error: str = "prequential",
+        max_rfs: int = 10_000,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -436,6 +465,8 @@ class LWPPR:
         self.tol = tol
         self.init_S2 = init_S2
         self.ard = ard
+        self.metric_error = metric_error
+        self.max_rfs = max_rfs
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -469,8 +500,25 @@ class LWPPR:
         return hasattr(self, "_sets")
 
     # ------------------------------------------------------------------ setup
-    def _init_model(self, dx: int, du: int, n_out: int, split: bool) -> None:
-        """Validate the parameters and allocate empty RF sets."""
+    def _init_model(
+        self,
+        dx: int,
+        du: int,
+        n_out: int,
+        split: bool,
+        data: tuple[np.ndarray, np.ndarray | None, np.ndarray] | None = None,
+    ) -> None:
+        """Validate the parameters and allocate empty RF sets.
+
+        ``data = (X, U, y)`` of the first training call sets the default scales
+        (:meth:`_auto_scale`); without it (loading a file) they are 1.
+        """
+        if self.metric_error not in METRIC_ERRORS:
+            raise ValueError(
+                f"metric_error: expected one of {METRIC_ERRORS}, got {self.metric_error!r}"
+            )
+        if not isinstance(self.max_rfs, (int, np.integer)) or int(self.max_rfs) < 1:
+            raise ValueError(f"max_rfs: must be an integer >= 1, got {self.max_rfs!r}")
         for name in ("init_alpha", "meta_rate"):
             _check_positive(name, getattr(self, name))
         _check_positive("penalty", self.penalty, allow_zero=True)
@@ -490,10 +538,12 @@ class LWPPR:
             raise ValueError(f"max_iter: must be >= 1, got {self.max_iter!r}")
         _check_positive("tol", self.tol, allow_zero=True)
         M0 = self._metric_factor(dx)
-        norm_in = self._norm("norm_in", self.norm_in, dx, np.ones(dx))
-        norm_u_default = np.ones(du) if split else norm_in.copy()
+        X0, U0, y0 = data if data is not None else (None, None, None)
+        norm_in = self._norm("norm_in", self.norm_in, dx, _auto_scale(X0, dx))
+        norm_u_default = _auto_scale(U0, du) if split else norm_in.copy()
         norm_u = self._norm("norm_u", self.norm_u, du, norm_u_default)
-        norm_out = self._norm("norm_out", self.norm_out, n_out, np.ones(n_out))
+        y2 = None if y0 is None else (y0.reshape(-1, 1) if y0.ndim == 1 else y0)
+        norm_out = self._norm("norm_out", self.norm_out, n_out, _auto_scale(y2, n_out))
         min_data = (
             2.0 * (du + bool(self.intercept)) if self.min_data is None else float(self.min_data)
         )
@@ -520,17 +570,14 @@ class LWPPR:
         P[kr.P_MAX_STEP] = _MAX_STEP
         P[kr.P_INIT_S2] = _check_positive("init_S2", self.init_S2, allow_zero=True)
         P[kr.P_ARD] = float(bool(self.ard))
+        P[kr.P_PREQ] = float(self.metric_error == "prequential")
+        P[kr.P_MAX_RFS] = float(int(self.max_rfs))
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
         self._P = P
         self._M0 = M0
-        self._norm_in = norm_in
-        self._norm_u = norm_u
-        self._norm_out = norm_out
-        self._unit_norms = bool(
-            np.all(norm_in == 1.0) and np.all(norm_u == 1.0) and np.all(norm_out == 1.0)
-        )
+        self._set_norms(norm_in, norm_u, norm_out)
         self._sets = [_RFSet(dx, du) for _ in range(n_out)]
         self._pcache: _PredictCache | None = None
         self._n_uncached = 0
@@ -540,6 +587,45 @@ class LWPPR:
         self.split_ = split
         self.n_em_iter_ = 0
         self._y1d = True
+        self._warned_max_rfs = False
+
+    @property
+    def norm_in_(self) -> np.ndarray:
+        """Kernel-input scales in use, shape (d_x,)."""
+        if not hasattr(self, "_sets"):
+            raise AttributeError("norm_in_: the model has seen no data")
+        return self._norm_in.copy()
+
+    @property
+    def norm_u_(self) -> np.ndarray:
+        """Regression-input scales in use, shape (d_u,)."""
+        if not hasattr(self, "_sets"):
+            raise AttributeError("norm_u_: the model has seen no data")
+        return self._norm_u.copy()
+
+    @property
+    def norm_out_(self) -> np.ndarray:
+        """Output scales in use, shape (n_out,)."""
+        if not hasattr(self, "_sets"):
+            raise AttributeError("norm_out_: the model has seen no data")
+        return self._norm_out.copy()
+
+    def _set_norms(self, norm_in: np.ndarray, norm_u: np.ndarray, norm_out: np.ndarray) -> None:
+        self._norm_in, self._norm_u, self._norm_out = norm_in, norm_u, norm_out
+        self._unit_norms = bool(
+            np.all(norm_in == 1.0) and np.all(norm_u == 1.0) and np.all(norm_out == 1.0)
+        )
+
+    def _warn_blocked(self, blocked: float) -> None:
+        if blocked > 0 and not self._warned_max_rfs:
+            self._warned_max_rfs = True
+            warnings.warn(
+                f"max_rfs: the model reached max_rfs={int(self.max_rfs)} receptive fields "
+                f"and did not create more for {int(blocked)} sample(s); if the inputs are on "
+                f"a scale far from norm_in={self._norm_in.tolist()!r}, set norm_in",
+                RuntimeWarning,
+                stacklevel=3,
+            )
 
     def _metric_factor(self, dx: int) -> np.ndarray:
         """``M0`` with ``M0^T M0 = init_D`` (Cholesky, upper triangular)."""
@@ -670,15 +756,17 @@ class LWPPR:
         n, dx = X.shape
         du = dx if U is None else U.shape[1]
         n_out = 1 if y.ndim == 1 else y.shape[1]
-        self._init_model(dx, du, n_out, U is not None)
+        self._init_model(dx, du, n_out, U is not None, (X, U, y))
         self._y1d = y.ndim == 1
         Xn, Un, Yt = self._scaled(X, U, y)
         self._check_finite(Xn, Un, Yt, X, y, U)
         P, M0 = self._P, self._M0
         for o, rs in enumerate(self._sets):
             Y = Yt[o]
-            rs.reserve(n)
-            rs.K = kr.allocate_batch(Xn, Un, Y, 0, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0)
+            rs.reserve(min(n, int(self.max_rfs)))
+            blocked = np.zeros(1)
+            rs.K = kr.allocate_batch(Xn, Un, Y, 0, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked)
+            self._warn_blocked(blocked[0])
             K = rs.K
             Wsum = np.zeros(K)
             Usum = np.zeros((K, du))
@@ -736,7 +824,7 @@ class LWPPR:
             _raise_if_nonfinite(X, y, U)  # before any state exists
             dx = X.shape[1]
             du = dx if U is None else U.shape[1]
-            self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None)
+            self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None, (X, U, y))
             self._y1d = y.ndim == 1
         Xn, Un, Yt = self._scaled(X, U, y)
         self._check_finite(Xn, Un, Yt, X, y, U)
@@ -744,16 +832,19 @@ class LWPPR:
         n = Xn.shape[0]
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
+        blocked = np.zeros(1)
         for o, rs in enumerate(self._sets):
             Y = Yt[o]
             i = 0
             while True:
                 i, rs.K = kr.partial_fit_rows(
-                    Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0
+                    Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked
                 )
                 if i >= n:
                     break
                 rs.reserve(rs.K + 1)
+        if blocked[0] > 0:
+            self._warn_blocked(blocked[0])
         return self
 
     # ------------------------------------------------------------------ prediction
@@ -929,6 +1020,8 @@ class LWPPR:
                 pg.attrs[name] = bool(v)
             elif name in _INT_PARAMS:
                 pg.attrs[name] = np.int64(v)
+            elif name in _STR_PARAMS:
+                pg.attrs[name] = str(v)
             else:
                 pg.attrs[name] = float(v)
         group.attrs["fitted"] = hasattr(self, "_sets")
@@ -940,6 +1033,9 @@ class LWPPR:
         group.attrs["split"] = bool(self.split_)
         group.attrs["y1d"] = bool(self._y1d)
         group.attrs["n_em_iter"] = np.int64(self.n_em_iter_)
+        group.create_dataset("state_norm_in", data=self._norm_in)
+        group.create_dataset("state_norm_u", data=self._norm_u)
+        group.create_dataset("state_norm_out", data=self._norm_out)
         for o, rs in enumerate(self._sets):
             g = group.create_group(f"output_{o}")
             g.attrs["K"] = np.int64(rs.K)
@@ -959,7 +1055,9 @@ class LWPPR:
         pg = _h5.require_group(group, "params")
         params: dict[str, Any] = {}
         for name in _PARAM_NAMES:
-            if name + "_is_none" in pg.attrs:
+            if name in _SCHEMA1_VALUES and name not in pg.attrs:
+                params[name] = _SCHEMA1_VALUES[name]  # a schema-1 file
+            elif name + "_is_none" in pg.attrs:
                 params[name] = None
             elif name in _ARRAY_PARAMS:
                 a = _h5.read_array(pg, name)
@@ -968,6 +1066,8 @@ class LWPPR:
                 params[name] = _h5.read_scalar(pg, name, bool)
             elif name in _INT_PARAMS:
                 params[name] = _h5.read_scalar(pg, name, int)
+            elif name in _STR_PARAMS:
+                params[name] = _h5.read_scalar(pg, name, str)
             else:
                 params[name] = _h5.read_scalar(pg, name, float)
         model = cls(**params)
@@ -986,6 +1086,20 @@ class LWPPR:
             raise _h5.FileFormatError(f"{label}: {group.name}/params: {exc}") from None
         model._y1d = _h5.read_scalar(group, "y1d", bool)
         model.n_em_iter_ = _h5.read_scalar(group, "n_em_iter", int)
+        if "state_norm_in" in group:  # schema 2; schema-1 models used the given norms
+            norms = []
+            for name, n in (
+                ("state_norm_in", dx),
+                ("state_norm_u", du),
+                ("state_norm_out", n_out),
+            ):
+                a = _h5.read_array(group, name, shape=(n,))
+                if not (np.all(np.isfinite(a)) and np.all(a > 0)):
+                    raise _h5.FileFormatError(
+                        f"{label}: {group.name}/{name} must be positive and finite, got {a!r}"
+                    )
+                norms.append(np.asarray(a, dtype=float))
+            model._set_norms(*norms)
         for o, rs in enumerate(model._sets):
             g = _h5.require_group(group, f"output_{o}")
             K = _h5.read_scalar(g, "K", int)
@@ -1022,11 +1136,34 @@ class LWPPR:
         FileFormatError
             If the file is missing, of another kind, or inconsistent.
         """
-        with _h5.open_for_reading(path, "lwppr", (LWPPR_SCHEMA_VERSION,)) as f:
+        with _h5.open_for_reading(path, "lwppr", (1, LWPPR_SCHEMA_VERSION)) as f:
             return cls.read_group(f)
 
 
 # ---------------------------------------------------------------------- pure functions
+def _auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
+    """Default normalisation of the n columns of ``A`` (rows, n) (or ones if ``A`` is None).
+
+    A column's scale is its standard deviation (its largest magnitude when ``A`` has one
+    row or the column is constant); a scale outside ``_AUTO_NORM_RANGE`` replaces the
+    default 1 (issue 15, item 13: inputs around 1e8 made one RF per sample, inputs around
+    1e-8 one RF in all).
+    """
+    out = np.ones(n)
+    if A is None:
+        return out
+    A = np.asarray(A, dtype=float)
+    if A.ndim != 2 or A.shape[1] != n or A.shape[0] < 1 or not np.all(np.isfinite(A)):
+        return out
+    sd = A.std(axis=0) if A.shape[0] > 1 else np.zeros(n)
+    mag = np.abs(A).max(axis=0)
+    sc = np.where(sd > 0, sd, mag)
+    lo, hi = _AUTO_NORM_RANGE
+    far = (sc > 0) & ((sc < lo) | (sc > hi))
+    out[far] = sc[far]
+    return out
+
+
 def metric_cost_and_gradient(
     M: np.ndarray,
     c: np.ndarray,

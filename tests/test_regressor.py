@@ -186,7 +186,9 @@ def test_local_models_raw_units_with_normalisation():
     rng = np.random.default_rng(5)
     X = rng.uniform(-1, 1, (600, 2)) * np.array([10.0, 0.1])
     y = 100.0 * np.sin(0.3 * X[:, 0]) + 500.0 * X[:, 1]
-    m = LWPPR(init_D=20.0, w_gen=0.3, norm_in=[10.0, 0.1], norm_out=100.0)
+    # update_D=False: the metric stays init_D (in normalised units), so its raw value is
+    # known exactly (with metric learning on, D adapts and the ratio below is not fixed)
+    m = LWPPR(init_D=20.0, w_gen=0.3, norm_in=[10.0, 0.1], norm_out=100.0, update_D=False)
     for _ in range(3):
         m.partial_fit(X, y)
     lm = m.local_models()
@@ -194,7 +196,8 @@ def test_local_models_raw_units_with_normalisation():
     Xq = rng.uniform(-0.9, 0.9, (100, 2)) * np.array([10.0, 0.1])
     np.testing.assert_allclose(lm.predict(Xq), m.predict(Xq), rtol=1e-10, atol=1e-8)
     # D in raw units: D_raw = diag(1/n) D_norm diag(1/n) (init_D=20 in normalised units)
-    assert np.all(lm.D[:, 1, 1] > 100 * lm.D[:, 0, 0])
+    np.testing.assert_allclose(lm.D[:, 0, 0], 20.0 / 10.0**2, rtol=1e-12)
+    np.testing.assert_allclose(lm.D[:, 1, 1], 20.0 / 0.1**2, rtol=1e-12)
 
 
 # ---------------------------------------------------------------------- prediction paths
@@ -542,3 +545,84 @@ def test_schema_1_file_written_before_metric_learning_rework_still_loads():
     np.testing.assert_allclose(m.predict(ref[:, :2]), ref[:, 2], rtol=0, atol=1e-12)
     # and it keeps training
     m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))
+
+
+# ---------------------------------------------------------------------- issue 12 / 15.13
+@pytest.mark.parametrize("scale", [1e8, 1e-8])
+def test_defaults_survive_any_input_scale(scale, tmp_path):
+    """Issue 15 item 13: with default settings, inputs around 1e8 made one RF per sample
+    and inputs around 1e-8 one RF for all; the default normalisation now follows the
+    data's scale, so the model is the same as on unit-scale inputs."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1.0, 1.0, (600, 2))
+    y = np.sin(3.0 * X[:, 0]) + X[:, 1] ** 2
+    Xt = rng.uniform(-0.9, 0.9, (200, 2))
+    yt = np.sin(3.0 * Xt[:, 0]) + Xt[:, 1] ** 2
+    unit = LWPPR()
+    scaled = LWPPR()
+    for _ in range(3):
+        unit.partial_fit(X, y)
+        scaled.partial_fit(X * scale, y)
+    assert scaled.n_receptive_fields_ < 60
+    nmse = np.mean((scaled.predict(Xt * scale) - yt) ** 2) / np.var(yt)
+    nmse_unit = np.mean((unit.predict(Xt) - yt) ** 2) / np.var(yt)
+    assert nmse < 0.05 and nmse < 2.0 * nmse_unit + 0.01
+    assert 0.5 < scaled.norm_in_[0] / scale < 2.0
+    # natural units keep norm_in = 1 (init_D keeps its meaning)
+    np.testing.assert_array_equal(unit.norm_in_, np.ones(2))
+    # the estimated scales are saved with the model
+    path = tmp_path / "scaled.h5"
+    scaled.save(path)
+    np.testing.assert_array_equal(LWPPR.load(path).predict(Xt * scale), scaled.predict(Xt * scale))
+
+
+def test_rf_growth_is_bounded_with_a_warning():
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-1.0, 1.0, (400, 2))
+    y = X[:, 0]
+    m = LWPPR(init_D=1e5, max_rfs=30)
+    with pytest.warns(RuntimeWarning, match="max_rfs=30"):
+        m.partial_fit(X, y)
+    assert m.n_receptive_fields_ == 30
+    with pytest.warns(RuntimeWarning, match="max_rfs=30"):
+        mb = LWPPR(init_D=1e5, max_rfs=30).fit(X, y)
+    assert mb.n_receptive_fields_ == 30
+    with pytest.raises(ValueError, match="max_rfs"):
+        LWPPR(max_rfs=0).fit(X, y)
+    with pytest.raises(ValueError, match="metric_error"):
+        LWPPR(metric_error="exact").fit(X, y)
+
+
+def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
+    """A bump of width 0.15 seen by RFs of width 0.45 (init_D = 5): the metric learning
+    must narrow the RF at the bump below the bump's width and then fit its peak."""
+    rng = np.random.default_rng(0)
+    sig = 0.15
+    X = rng.uniform(-1.0, 1.0, (400, 1))
+    y = np.exp(-0.5 * (X[:, 0] / sig) ** 2) + 0.02 * rng.standard_normal(400)
+    xx = np.linspace(-0.3, 0.3, 61)[:, None]
+    truth = np.exp(-0.5 * (xx[:, 0] / sig) ** 2)
+    models = {ud: LWPPR(init_D=5.0, update_D=ud) for ud in (True, False)}
+    for _ in range(30):
+        p = rng.permutation(400)
+        for m in models.values():
+            m.partial_fit(X[p], y[p])
+    lm = models[True].local_models()
+    near = np.abs(lm.centers[:, 0]) < 0.2
+    assert near.any() and lm.D[near, 0, 0].max() > 1.0 / sig**2
+    assert np.max(np.abs(models[True].predict(xx) - truth)) < 0.2
+    # without metric learning the wide RFs cannot resolve the peak
+    assert np.max(np.abs(models[False].predict(xx) - truth)) > 0.3
+
+
+def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1.0, 1.0, (500, 2))
+    y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
+    m = LWPPR(init_D=10.0)
+    for _ in range(10):
+        p = rng.permutation(500)
+        m.partial_fit(X[p], y[p])
+    D = m.local_models().D
+    assert np.median(D[:, 0, 0]) > 10.0  # shrank along x1
+    assert np.median(D[:, 1, 1]) < 0.1 * np.median(D[:, 0, 0])
