@@ -17,9 +17,21 @@ included), ``us_predict_batch`` per row of one ``predict`` call on the whole gri
 ``us_predict_single`` per one-row ``predict`` call; ``ms_fit`` the median of 20 batch
 fits. The table also shows the process CPU time per update (not in the JSON line) and the
 movement system's use, a 1000-row 1-D split-mode batch fit.
-Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N]``; the table shows the
-figures of seed 0 and the mean (std) over seeds; the last line is one JSON object with the
-seed-0 figures.
+Settings compared on both problems (issue 12, point 4): ``LWPPR()`` (defaults), LWPR's
+recommended settings for its cross example (:data:`LWPR_SETTINGS_2D`; 20D
+:data:`LWPR_SETTINGS_20D`, wide RFs ``init_D=0.25, w_prune=0.7`` as LWPR starts them), a
+sweep of ``init_D`` over [5, 25, 100, 500] (defaults otherwise) and the tuned settings;
+each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0).
+``--dscan`` also times ``partial_fit`` for d in {2, 10, 20, 50, 100} inputs (cross plus
+irrelevant N(0, 0.05^2) inputs, defaults, 5 epochs).
+
+Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan]``; the table
+shows the figures of seed 0 and the mean (std) over seeds; the last line is one JSON object
+with the seed-0 figures of the tuned settings (keys ``cross2d.*``, ``cross20d.*``,
+``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
+``<problem>.lwpr_settings`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
+``nmse_mean, nmse_std, rfs, us_update``; with ``--dscan`` also ``dscan``
+(``{d: us_update}``).
 """
 
 from __future__ import annotations
@@ -67,6 +79,13 @@ SETTINGS_20D = dict(
     final_lambda=0.995,
     init_S2=0.01,
 )
+#: LWPR's recommended settings for its "cross" example (the issue's new user).
+LWPR_SETTINGS_2D = dict(
+    init_D=25.0, init_alpha=250.0, w_gen=0.2, diag_only=False, meta=True, meta_rate=250.0
+)
+#: The same from wide RFs, as LWPR starts them in 20D.
+LWPR_SETTINGS_20D = dict(LWPR_SETTINGS_2D, init_D=0.25, w_prune=0.7)
+SWEEP_D = (5.0, 25.0, 100.0, 500.0)
 #: Batch fit keeps the metric at init_D: isotropic RFs of the size the streaming model
 #: ends up with on average.
 SETTINGS_BATCH = dict(init_D=150.0, w_gen=0.4)
@@ -134,6 +153,43 @@ def run_streaming(
     }
 
 
+def summarise(runs: list[dict]) -> dict:
+    """nMSE mean and std over seeds, mean RF count, us per update of seed 0."""
+    nm = np.array([r["nmse"] for r in runs])
+    return {
+        "nmse_mean": float(nm.mean()),
+        "nmse_std": float(nm.std()),
+        "rfs": float(np.mean([r["rfs"] for r in runs])),
+        "us_update": float(runs[0]["us_update"]),
+    }
+
+
+def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> dict:
+    """Defaults, LWPR's settings and the init_D sweep on one problem (point 4)."""
+
+    def many(settings: dict) -> dict:
+        runs = [
+            run_streaming(s, n_irrelevant, epochs, settings, repeats=3 if s == 0 else 1)
+            for s in range(seeds)
+        ]
+        return summarise(runs)
+
+    return {
+        "defaults": many({}),
+        "lwpr_settings": many(lwpr),
+        "sweep": {f"{d:g}": many({"init_D": d}) for d in SWEEP_D},
+    }
+
+
+def run_dscan(dims: tuple[int, ...] = (2, 10, 20, 50, 100), epochs: int = 5) -> dict:
+    """us per ``partial_fit`` row (defaults) against the input dimension (point 5)."""
+    out = {}
+    for d in dims:
+        r = run_streaming(0, d - 2, epochs, {}, repeats=3)
+        out[str(d)] = {"us_update": r["us_update"], "rfs": r["rfs"], "nmse": r["nmse"]}
+    return out
+
+
 def run_batch(seed: int) -> dict:
     X, y, Xt, yt = make_data(seed, 0)
     model = LWPPR(**SETTINGS_BATCH).fit(X, y)
@@ -178,7 +234,8 @@ def warm_up() -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=3, help="seeds for the mean (default 3)")
+    parser.add_argument("--seeds", type=int, default=5, help="seeds for the mean (default 5)")
+    parser.add_argument("--dscan", action="store_true", help="also time d = 2 ... 100")
     args = parser.parse_args()
     warm_up()
     cases = {
@@ -200,6 +257,30 @@ def main() -> None:
             else:
                 flat[label] = runs[0][key]
             print(f"{label:34s} {runs[0][key]:10.4g} {vals.mean():10.4g} {vals.std():9.2g}")
+    for prob, ni, ep, lw in (
+        ("cross2d", 0, 20, LWPR_SETTINGS_2D),
+        ("cross20d", 18, 25, LWPR_SETTINGS_20D),
+    ):
+        comp = compare_settings(ni, ep, args.seeds, lw)
+        rows = [("defaults", comp["defaults"]), ("lwpr_settings", comp["lwpr_settings"])]
+        rows += [(f"init_D={d}", v) for d, v in comp["sweep"].items()]
+        rows.append(("tuned", summarise(results[prob])))
+        print(
+            f"\n{prob}: {'settings':16s} {'nMSE mean':>10s} {'std':>8s} {'RFs':>7s} {'us/upd':>8s}"
+        )
+        for label, v in rows:
+            print(
+                f"{prob}: {label:16s} {v['nmse_mean']:10.4f} {v['nmse_std']:8.4f} "
+                f"{v['rfs']:7.1f} {v['us_update']:8.2f}"
+            )
+        for key in ("defaults", "lwpr_settings", "sweep"):
+            flat[f"{prob}.{key}"] = comp[key]
+    if args.dscan:
+        scan = run_dscan()
+        print("\nd-scan (defaults, 5 epochs): d, us/update, RFs, nMSE")
+        for d, v in scan.items():
+            print(f"  d={d:>3s} {v['us_update']:9.2f} {v['rfs']:6d} {v['nmse']:8.4f}")
+        flat["dscan"] = {d: v["us_update"] for d, v in scan.items()}
     split = run_split_1d()
     print(f"{'split1d_batch.ms_fit (not in JSON)':34s} {split['ms_fit']:10.4g}")
     print(f"{'split1d_batch.rfs (not in JSON)':34s} {split['rfs']:10d}")

@@ -12,6 +12,8 @@ Targets (issue 3): repro_worst <= 0.01, fit <= 50 ms, rollout <= 20 ms, step <= 
 ``python benchmarks/primitive.py --sweep`` instead measures the reproduction error of
 candidate canonical constants and RF widths over the suite (seeds 0-2, forehand30 cut to
 12 joints), the measurement behind the defaults of :mod:`dmp_lwppr.primitive`.
+``--regressor JSON`` passes LWPPR parameters to every ``Primitive.fit`` (e.g.
+``--regressor '{"fit_metric_passes": 10}'``).
 """
 
 from __future__ import annotations
@@ -56,6 +58,12 @@ def best_of_both(fn, repeat: int) -> tuple[float, float]:
     return wall, cpu
 
 
+#: LWPPR parameters given with ``--regressor JSON`` (None: the primitive's defaults).
+REGRESSOR = (
+    json.loads(sys.argv[sys.argv.index("--regressor") + 1]) if "--regressor" in sys.argv else None
+)
+
+
 def reproduction_table(seed: int) -> float:
     print(f"Reproduction on the synthetic suite (seed {seed}), RMS error / range of motion")
     print(
@@ -63,7 +71,7 @@ def reproduction_table(seed: int) -> float:
     )
     worst = 0.0
     for name, (t, Y, names) in synthetic.suite(seed=seed).items():
-        prim = Primitive.fit(t, Y, names)
+        prim = Primitive.fit(t, Y, names, regressor=REGRESSOR)
         tr = prim.rollout(dt=prim.tau / 4000)
         err = repro_error(tr.y, tr.t, t, Y)
         worst = max(worst, float(err.max()))

@@ -45,8 +45,13 @@ NV = 10
     S_NDATA,
     S_NSEEN,
     S_E2,
-) = range(12)
-NS = 12
+    S_WM,
+    S_EM,
+    S_E2M,
+) = range(15)
+NS = 15
+#: Columns of S in schema-1 files (before the metric traces S_WM, S_EM, S_E2M).
+NS_SCHEMA1 = 12
 # planes of MM
 MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
 # entries of P
@@ -74,8 +79,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_ARD,
     P_PREQ,
     P_MAX_RFS,
-) = range(23)
-NP = 23
+    P_METRIC_LAMBDA,
+) = range(24)
+NP = 24
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -220,7 +226,8 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     scales the step down while the RF is in transient (LWPR's ``transMul``). With
     ``metric_error="prequential"`` (``P_PREQ``) the LOO error of the cost is the RF's
     prediction error *before* it saw the sample, ``epre`` (eq. D7: ``dJ1/dw = (epre^2 -
-    E3 / W) / W`` with ``E3 = sum w epre^2``, as LWPR's ``e_cv``).
+    E_m / W_m) / W_m`` with the metric traces ``W_m = sum w``, ``E_m = sum w epre^2``
+    discounted by ``metric_lambda``, as LWPR's ``e_cv``).
     """
     dx = x.shape[0]
     diag = P[P_DIAG_ONLY] > 0.5
@@ -230,7 +237,9 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     M = MM[k, MM_M]
     preq = P[P_PREQ] > 0.5
     if preq:
-        E = S[k, S_E3]
+        # the metric's own traces (forgetting factor metric_lambda)
+        W = S[k, S_WM]
+        E = S[k, S_EM]
         dJdw = (epre * epre - E / W) / W
     else:
         dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
@@ -398,16 +407,21 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
         preq = P[P_PREQ] > 0.5
+        S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
         if preq:
-            S[k, S_E3] = lam * S[k, S_E3] + w * epre * epre
-        else:
-            S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
+            lm = P[P_METRIC_LAMBDA]
+            S[k, S_WM] = lm * S[k, S_WM] + w
+            S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
+            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
         for m in range(du):
             V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
         if do_metric and P[P_UPDATE_D] > 0.5 and S[k, S_NDATA] > P[P_N_METRIC]:
             # transient factor (LWPR): (training MSE / LOO MSE)^4, small while the LOO
             # error is far above the fit error
-            trans = S[k, S_E2] / ((S[k, S_E3] if preq else S[k, S_E]) + 1e-300)
+            if preq:
+                trans = S[k, S_E2M] / (S[k, S_EM] + 1e-300)
+            else:
+                trans = S[k, S_E2] / (S[k, S_E] + 1e-300)
             trans = trans * trans
             trans = trans * trans
             if trans > 1.0:

@@ -170,13 +170,20 @@ _PARAM_NAMES = (
     "ard",
     "metric_error",
     "max_rfs",
+    "metric_lambda",
+    "fit_metric_passes",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 _BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
-_INT_PARAMS = ("max_iter", "max_rfs")
+_INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes")
 _STR_PARAMS = ("metric_error",)
 #: The values a schema-1 file (which has no such attribute) was trained with.
-_SCHEMA1_VALUES = {"metric_error": "hat", "max_rfs": 10_000}
+_SCHEMA1_VALUES = {
+    "metric_error": "hat",
+    "max_rfs": 10_000,
+    "metric_lambda": 0.995,
+    "fit_metric_passes": 0,
+}
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
 #: data in natural units keep ``norm = 1`` (and the meaning of ``init_D``).
@@ -398,6 +405,15 @@ class LWPPR:
         Largest number of RFs per output. A sample that would create one more does not,
         and a ``RuntimeWarning`` says so (once per model); the usual cause is inputs on
         a scale far from ``norm_in``.
+    metric_lambda : float, default 0.99
+        Forgetting factor of the metric's own traces ``W_m, E_m`` (eq. D7, prequential
+        mode), separate from the regression's annealed ``lambda``: the gradient then
+        compares the sample's error with the RF's *recent* mean error, not with errors of
+        long-outdated metrics and fits (measured in ``docs/decisions.md``).
+    fit_metric_passes : int, default 0
+        Batch ``fit`` only: passes of metric learning on the batch cost (D1) after the
+        allocation, each one accepted-or-halved relative step per RF (see
+        :meth:`_fit_metrics`); 0 keeps ``init_D`` (the movement primitive's use).
 
     Attributes
     ----------
@@ -442,6 +458,8 @@ class LWPPR:
         ard: bool = False,
         metric_error: str = "prequential",
         max_rfs: int = 10_000,
+        metric_lambda: float = 0.99,
+        fit_metric_passes: int = 0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -467,6 +485,8 @@ class LWPPR:
         self.ard = ard
         self.metric_error = metric_error
         self.max_rfs = max_rfs
+        self.metric_lambda = metric_lambda
+        self.fit_metric_passes = fit_metric_passes
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -572,6 +592,14 @@ class LWPPR:
         P[kr.P_ARD] = float(bool(self.ard))
         P[kr.P_PREQ] = float(self.metric_error == "prequential")
         P[kr.P_MAX_RFS] = float(int(self.max_rfs))
+        if not isinstance(self.fit_metric_passes, (int, np.integer)) or self.fit_metric_passes < 0:
+            raise ValueError(
+                f"fit_metric_passes: must be an integer >= 0, got {self.fit_metric_passes!r}"
+            )
+        ml = float(self.metric_lambda)
+        if not (0.0 < ml <= 1.0):
+            raise ValueError(f"metric_lambda: must be in (0, 1], got {self.metric_lambda!r}")
+        P[kr.P_METRIC_LAMBDA] = ml
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
@@ -767,6 +795,8 @@ class LWPPR:
             blocked = np.zeros(1)
             rs.K = kr.allocate_batch(Xn, Un, Y, 0, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked)
             self._warn_blocked(blocked[0])
+            if self.update_D and int(self.fit_metric_passes) > 0:
+                self._fit_metrics(Xn, Un, Y, rs, int(self.fit_metric_passes))
             K = rs.K
             Wsum = np.zeros(K)
             Usum = np.zeros((K, du))
@@ -799,6 +829,79 @@ class LWPPR:
             kr.loo_traces(Xn, Un, Y, K, rs.C, rs.MM, rs.V, rs.S, P, Wmat)
             rs.S[:K, kr.S_LAM] = float(self.final_lambda)
         return self
+
+    def _fit_metrics(
+        self, Xn: np.ndarray, Un: np.ndarray, Y: np.ndarray, rs: _RFSet, passes: int
+    ) -> None:
+        """Batch metric learning (eq. 7): ``passes`` accepted-or-halved steps per RF.
+
+        Each RF's local model is refitted by weighted (ridge ``init_S2``) least squares,
+        the EM fixed point, at every trial metric; the step on ``M`` is relative,
+        ``M_rl <- M_rl - eta J^-1 dJ/dM_rl M_rr M_ll`` clipped to a tenth of the entry's
+        scale (``log M`` steps on the diagonal, scale-free in inputs and outputs), taken if
+        it lowers J (D1, :func:`metric_cost_and_gradient`) and ``eta`` grows by 1.5, else
+        refused and ``eta`` halves. After each pass rows that no RF covers above
+        ``w_gen`` get new RFs (paper 2.4), which join the following passes.
+        """
+        P = self._P
+        dx = Xn.shape[1]
+        gam = float(self.penalty) / dx
+        diag = bool(self.diag_only)
+        qcut = -2.0 * np.log(max(float(self.w_cutoff), 1e-300))
+        min_n = float(P[kr.P_MIN_DATA]) + 1.0
+        s2 = float(self.init_S2)
+        du = Un.shape[1]
+        mask = np.eye(dx) if diag else np.triu(np.ones((dx, dx)))
+
+        def cost(M: np.ndarray, c: np.ndarray) -> tuple[float, np.ndarray]:
+            a = (Xn - c) @ M.T
+            q = np.einsum("ij,ij->i", a, a)
+            sel = q < qcut
+            if sel.sum() < min_n:
+                return np.inf, np.zeros_like(M)
+            Xs, Us, ys = Xn[sel], Un[sel], Y[sel]
+            w = np.exp(-0.5 * q[sel])
+            W = w.sum()
+            if self.intercept:
+                um = w @ Us / W
+                b0 = float(w @ ys / W)
+                ut = Us - um
+            else:
+                um, b0, ut = None, 0.0, Us
+            A = (ut * w[:, None]).T @ ut + s2 * np.eye(du)
+            beta = np.linalg.solve(A, (ut * w[:, None]).T @ (ys - b0))
+            return metric_cost_and_gradient(
+                M, c, Xs, Us, ys, beta=beta, u_mean=um, b0=b0, penalty=gam, diag_only=diag
+            )
+
+        eta = np.full(rs.C.shape[0], 0.5)
+        for _ in range(passes):
+            for k in range(rs.K):
+                M = rs.MM[k, kr.MM_M]
+                c = rs.C[k, 0]
+                J, G = cost(M, c)
+                if not np.isfinite(J) or J <= 0:
+                    continue
+                dg = np.abs(np.diag(M))
+                scale = np.sqrt(np.outer(dg, dg)) * mask
+                rel = np.clip(eta[k] * G * np.outer(dg, dg) / J, -0.1 * scale, 0.1 * scale)
+                Mn = M - rel
+                Jn, _ = cost(Mn, c)
+                if Jn < J:
+                    rs.MM[k, kr.MM_M] = Mn
+                    rs.C[k, 1] = np.diag(Mn)
+                    eta[k] *= 1.5
+                else:
+                    eta[k] *= 0.5
+            # rows no RF covers above w_gen get new RFs (metric init_D)
+            K0 = rs.K
+            rs.reserve(min(rs.K + Xn.shape[0], int(self.max_rfs)))
+            blocked = np.zeros(1)
+            rs.K = kr.allocate_batch(
+                Xn, Un, Y, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, self._M0, blocked
+            )
+            if rs.K > K0 and eta.shape[0] < rs.C.shape[0]:
+                eta = np.r_[eta, np.full(rs.C.shape[0] - eta.shape[0], 0.5)]
 
     def partial_fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
         """Streaming training: the paper's incremental algorithm, row by row.
@@ -1108,7 +1211,13 @@ class LWPPR:
             C = _h5.read_array(g, "C", shape=(K, 2, dx))
             MM = _h5.read_array(g, "MM", shape=(K, 4, dx, dx))
             V = _h5.read_array(g, "V", shape=(K, kr.NV, du))
-            S = _h5.read_array(g, "S", shape=(K, kr.NS))
+            S = _h5.read_array(g, "S")
+            if S.shape == (K, kr.NS_SCHEMA1):  # schema 1: no metric traces (hat rule)
+                S = np.concatenate([S, np.zeros((K, kr.NS - kr.NS_SCHEMA1))], axis=1)
+            elif S.shape != (K, kr.NS):
+                raise _h5.FileFormatError(
+                    f"{label}: dataset {g.name}/S has shape {S.shape}, expected ({K}, {kr.NS})"
+                )
             CC = _h5.read_array(g, "CC", shape=(K, du, du))
             rs.reserve(max(K, 1))
             rs.C[:K], rs.MM[:K], rs.V[:K], rs.S[:K], rs.CC[:K] = C, MM, V, S, CC
