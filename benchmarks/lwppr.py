@@ -51,7 +51,11 @@ from dmp_lwppr.regressor import LWPPR  # noqa: E402
 #: learning, meta_rate 250) and tuned on seed 0 of the 2D protocol only (grid over init_D,
 #: w_gen, init_alpha, penalty, meta): smaller initial RFs (init_D 100), much faster
 #: metric learning (init_alpha 1e4 with meta) and a smaller penalty; ARD on the slopes.
+#: Tuned with the hat-value LOO rule (``metric_error="hat"``), which these fast-learning
+#: settings keep: with the prequential default they measured 0.0261 (0.0015) / 109 RFs
+#: against 0.0245 (0.0027) / 90 (seeds 0-2), and 20D 0.058 (0.009) against 0.045 (0.003).
 SETTINGS_2D = dict(
+    metric_error="hat",
     init_D=100.0,
     init_alpha=1e4,
     w_gen=0.2,
@@ -68,6 +72,7 @@ SETTINGS_2D = dict(
 #: epochs (nMSE 0.071 with the default lambda schedule, 0.051 with 0.995); a stronger
 #: ridge prior init_S2 = 0.01 (0.048; 0.049-0.050 for 0.005-0.03).
 SETTINGS_20D = dict(
+    metric_error="hat",
     init_D=50.0,
     init_alpha=2000.0,
     w_gen=0.1,

@@ -10,7 +10,11 @@ Inputs
 ------
 ``x`` (d_x,) is the *kernel input*, ``u`` (d_u,) the *regression input* (split mode; in
 standard mode ``u = x``). All computations run in normalised units ``x / norm_in``,
-``u / norm_u``, ``y / norm_out``; :meth:`LWPPR.local_models` converts back.
+``u / norm_u``, ``y / norm_out``; :meth:`LWPPR.local_models` converts back. A scale the
+user does not give is 1, unless the first training call shows a column of scale (std,
+or magnitude for one row) outside ``[1e-6, 1e6]``: then that scale (``norm_in_``, saved
+with the model), so that the defaults work on inputs around 1e8 or 1e-8. At most
+``max_rfs`` RFs per output are created (a ``RuntimeWarning`` says when the bound bites).
 
 Activation (eq. 1)
     ``w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k))``, ``D_k = M_k^T M_k``, ``M_k`` upper
@@ -45,7 +49,7 @@ Streaming (paper 2.3, 2.4; :meth:`LWPPR.partial_fit`)
     from least squares after 6000 samples of one global linear model; the moment form is
     within 1.5e-3 in all cases.)
     Then the LOO traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1``
-    as in LWPR), one metric step (D6); finally
+    as in LWPR), one metric step (D6, with D7 by default); finally
     ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``. If no RF has
     ``w > w_gen`` a new RF is created at ``x`` (metric copied from the most activated RF
     when one exists, as LWPR does, else ``init_D``); if the two most activated RFs both
@@ -64,7 +68,12 @@ Batch (:meth:`LWPPR.fit`), eq. (B1)
     + 2 rs (beta^T b - beta^T C beta) + rs^2 RR``.
     EM iterates on these until ``beta`` converges; its fixed point is weighted least
     squares (the paper's remark after eq. 5), ridge with ``init_S2`` / ARD (A1). The
-    metric stays at ``init_D``.
+    metric stays at ``init_D`` unless ``fit_metric_passes > 0``: then, before the
+    moments, each pass takes per RF one relative step on the batch cost D1 (local model
+    refitted by weighted ridge least squares at each trial metric)
+    ``M_rl <- M_rl - eta (dJ/dM_rl) M_rr M_ll / J`` (clipped to a tenth of
+    ``sqrt(M_rr M_ll)``), kept if J falls (``eta *= 1.5``), else refused (``eta /= 2``);
+    rows no RF covers above ``w_gen`` get new RFs between passes.
 
 Relevance determination (A1, option ``ard``)
     Prior ``beta_m ~ N(0, tau_m^2)`` on the RF's regression with noise variance
@@ -117,6 +126,19 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
     LOO error is far above the fit error), the penalty is ``gamma = penalty / d_x``, and a
     step that would grow the RF (decrease an ``M`` entry) by more than a tenth of the
     largest ``M`` entry is not taken, the entry's rate being halved instead.
+
+    Prequential error (``metric_error="prequential"``, the default; D7). The LOO residual
+    of D1 is replaced by the RF's error on the sample *before* updating on it, ``epre = yt
+    - beta_old^T ut_old`` (LWPR's ``e_cv``), and the mean error it is compared with by the
+    metric's own traces ``W_m = sum w``, ``E_m = sum w epre^2``, ``E2_m = sum w e^2``,
+    discounted by ``metric_lambda`` (0.99) instead of the regression's annealed lambda::
+
+        dJ1/dw = (epre^2 - E_m / W_m) / W_m,
+        d2J1/dw2 = (2 E_m / W_m^2 - 2 epre^2 / W_m) / W_m   (meta),               (D7)
+
+    the penalty term uses ``w / W_m`` and the transient factor ``(E2_m / E_m)^4``.
+    (With the regression's lambda the traces keep errors of metrics and fits long
+    outdated, and the comparison ``epre^2 - E / W`` is biased towards growing the RF.)
 
 Prediction (eq. 8) and predictive variance (P1)
     ``yhat = sum_k w_k yhat_k / sum_k w_k`` over RFs with ``w_k > w_cutoff`` and
