@@ -80,8 +80,11 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_PREQ,
     P_MAX_RFS,
     P_METRIC_LAMBDA,
-) = range(24)
-NP = 24
+    P_NPROJ,
+) = range(25)
+NP = 25
+#: Largest number of PLS projections (``n_projections``).
+MAX_PROJ = 8
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -383,8 +386,11 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     S[k, S_W] = Wn
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
-    _e_sums(k, V, S, CC, P, du, ws[2])
-    _m_step(k, V, S, P, du)
+    if P[P_NPROJ] > 0.5:
+        _pls_beta(k, V, CC, P, du, ws[3:])
+    else:
+        _e_sums(k, V, S, CC, P, du, ws[2])
+        _m_step(k, V, S, P, du)
     S[k, S_NDATA] = lam * S[k, S_NDATA] + 1.0
     S[k, S_NSEEN] += 1.0
     # residual of the updated model, hat value, LOO memory traces
@@ -463,6 +469,100 @@ def _c_beta(k, CC, V, du, Cb):
             s0 += CC[k, m, j] * V[k, V_BETA, j]
         Cb[m] = s0
         m += 1
+
+
+@_jit
+def _pls_beta(k, V, CC, P, du, ws):
+    """Slopes of RF ``k`` by partial least squares with ``r = n_projections`` directions.
+
+    From the RF's moments ``C = CC[k]`` (with the ridge ``init_S2``) and ``b = V_B``: PLS
+    with r components is least squares restricted to the Krylov space ``span{b, C b, ...,
+    C^(r-1) b}`` (Helland 1988), so with an orthonormal basis ``Q`` (r, d_u) of it,
+    ``beta = Q^T (Q C Q^T)^-1 Q b`` (eq. PLS1). O(r d_u^2); ``r >= d_u`` is least squares.
+    ``ws`` (>= 2 MAX_PROJ, d_u) is workspace. Also sets ``V_SUU = V_SSE = diag C`` (the
+    hat values' sums).
+    """
+    r = int(P[P_NPROJ])
+    if r > du:
+        r = du
+    if r > MAX_PROJ:
+        r = MAX_PROJ
+    Q = ws[:MAX_PROJ]
+    CQ = ws[MAX_PROJ : 2 * MAX_PROJ]
+    bn = 0.0
+    for m in range(du):
+        bn += V[k, V_B, m] * V[k, V_B, m]
+    nq = 0
+    if bn > 0.0:
+        for j in range(r):
+            for m in range(du):
+                Q[j, m] = V[k, V_B, m] if j == 0 else CQ[j - 1, m]
+            for _ in range(2):  # Gram-Schmidt, twice for stability
+                for i in range(j):
+                    d = 0.0
+                    for m in range(du):
+                        d += Q[i, m] * Q[j, m]
+                    for m in range(du):
+                        Q[j, m] -= d * Q[i, m]
+            nv = 0.0
+            for m in range(du):
+                nv += Q[j, m] * Q[j, m]
+            nv = math.sqrt(nv)
+            ref = math.sqrt(bn) if j == 0 else 0.0
+            if j > 0:
+                for m in range(du):
+                    ref += CQ[j - 1, m] * CQ[j - 1, m]
+                ref = math.sqrt(ref)
+            if not nv > 1e-10 * ref:
+                break
+            for m in range(du):
+                Q[j, m] /= nv
+            for a in range(du):
+                sa = 0.0
+                for c in range(du):
+                    sa += CC[k, a, c] * Q[j, c]
+                CQ[j, a] = sa
+            nq = j + 1
+    # reduced system A a = g, A = Q C Q^T (nq, nq) symmetric positive definite
+    A = np.zeros((MAX_PROJ, MAX_PROJ))
+    g = np.zeros(MAX_PROJ)
+    for i in range(nq):
+        for j in range(nq):
+            sa = 0.0
+            for m in range(du):
+                sa += Q[i, m] * CQ[j, m]
+            A[i, j] = sa
+        sg = 0.0
+        for m in range(du):
+            sg += Q[i, m] * V[k, V_B, m]
+        g[i] = sg
+    # Cholesky solve
+    for i in range(nq):
+        for j in range(i + 1):
+            sa = A[i, j]
+            for t in range(j):
+                sa -= A[i, t] * A[j, t]
+            if i == j:
+                A[i, i] = math.sqrt(sa) if sa > 0.0 else 1e-300
+            else:
+                A[i, j] = sa / A[j, j]
+    for i in range(nq):
+        sa = g[i]
+        for t in range(i):
+            sa -= A[i, t] * g[t]
+        g[i] = sa / A[i, i]
+    for i in range(nq - 1, -1, -1):
+        sa = g[i]
+        for t in range(i + 1, nq):
+            sa -= A[t, i] * g[t]
+        g[i] = sa / A[i, i]
+    for m in range(du):
+        bm = 0.0
+        for i in range(nq):
+            bm += g[i] * Q[i, m]
+        V[k, V_BETA, m] = bm
+        V[k, V_SUU, m] = CC[k, m, m]
+        V[k, V_SSE, m] = CC[k, m, m]
 
 
 @_jit
@@ -594,7 +694,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
     """
     n = X.shape[0]
     cap = C.shape[0]
-    ws = np.empty((3, U.shape[1]))
+    ws = np.empty((3 + 2 * MAX_PROJ, U.shape[1]))
     qv = np.empty(cap)
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
@@ -1032,6 +1132,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
     """
     du = Cuu.shape[1]
     Cb = np.empty(du)
+    wsp = np.empty((2 * MAX_PROJ, du))
     intercept = P[P_INTERCEPT] > 0.5
     it_max = 0
     for k in range(K):
@@ -1053,6 +1154,9 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
         S[k, S_B0] = yb
         syy = Cyy[k] - W * yb * yb
         S[k, S_SYY] = syy if syy > 0.0 else 0.0
+        if P[P_NPROJ] > 0.5:
+            _pls_beta(k, V, CC, P, du, wsp)
+            continue
         it = 0
         while True:
             _e_sums(k, V, S, CC, P, du, Cb)

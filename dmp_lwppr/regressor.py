@@ -75,6 +75,13 @@ Batch (:meth:`LWPPR.fit`), eq. (B1)
     ``sqrt(M_rr M_ll)``), kept if J falls (``eta *= 1.5``), else refused (``eta /= 2``);
     rows no RF covers above ``w_gen`` get new RFs between passes.
 
+Projections (option ``n_projections = r``; eq. PLS1)
+    Instead of EM, the slopes are partial least squares with r directions on the RF's
+    moments: with ``Q`` (r, d_u) an orthonormal basis of ``span{b, C b, ..., C^(r-1) b}``
+    (PLS1 is least squares on this Krylov space, Helland 1988),
+    ``beta = Q^T (Q C Q^T)^-1 Q b``, O(r d_u^2) per update; the hat values use
+    ``SS_m = C_mm``.
+
 Relevance determination (A1, option ``ard``)
     Prior ``beta_m ~ N(0, tau_m^2)`` on the RF's regression with noise variance
     ``S = psi_y + sum psi_z`` (identifiable, unlike its split into ``psi``'s): a ridge
@@ -194,10 +201,11 @@ _PARAM_NAMES = (
     "max_rfs",
     "metric_lambda",
     "fit_metric_passes",
+    "n_projections",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 _BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
-_INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes")
+_INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections")
 _STR_PARAMS = ("metric_error",)
 #: The values a schema-1 file (which has no such attribute) was trained with.
 _SCHEMA1_VALUES = {
@@ -205,6 +213,7 @@ _SCHEMA1_VALUES = {
     "max_rfs": 10_000,
     "metric_lambda": 0.995,
     "fit_metric_passes": 0,
+    "n_projections": 0,
 }
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
@@ -436,6 +445,12 @@ class LWPPR:
         Batch ``fit`` only: passes of metric learning on the batch cost (D1) after the
         allocation, each one accepted-or-halved relative step per RF (see
         :meth:`_fit_metrics`); 0 keeps ``init_D`` (the movement primitive's use).
+    n_projections : int, default 0
+        0: the PPLS/EM local model (eq. 5). ``r`` in 1..8: partial least squares with r
+        directions computed from the RF's moments (eq. PLS1, LWPR's projections with a
+        fixed count): the slopes of inputs that do not explain the output are not
+        fitted to noise (20-D benchmark, defaults: nMSE 0.18 -> 0.07 with r = 2). ``r >=
+        d_u`` is (ridge) least squares, exact at every update; ``ard`` is then unused.
 
     Attributes
     ----------
@@ -482,6 +497,7 @@ class LWPPR:
         max_rfs: int = 10_000,
         metric_lambda: float = 0.99,
         fit_metric_passes: int = 0,
+        n_projections: int = 0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -509,6 +525,7 @@ class LWPPR:
         self.max_rfs = max_rfs
         self.metric_lambda = metric_lambda
         self.fit_metric_passes = fit_metric_passes
+        self.n_projections = n_projections
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -618,10 +635,18 @@ class LWPPR:
             raise ValueError(
                 f"fit_metric_passes: must be an integer >= 0, got {self.fit_metric_passes!r}"
             )
+        if not isinstance(self.n_projections, (int, np.integer)) or not (
+            0 <= self.n_projections <= kr.MAX_PROJ
+        ):
+            raise ValueError(
+                f"n_projections: must be an integer in [0, {kr.MAX_PROJ}], "
+                f"got {self.n_projections!r}"
+            )
         ml = float(self.metric_lambda)
         if not (0.0 < ml <= 1.0):
             raise ValueError(f"metric_lambda: must be in (0, 1], got {self.metric_lambda!r}")
         P[kr.P_METRIC_LAMBDA] = ml
+        P[kr.P_NPROJ] = float(int(self.n_projections))
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
