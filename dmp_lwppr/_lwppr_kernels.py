@@ -29,8 +29,10 @@ import numba as nb
 import numpy as np
 
 # rows of V (per regression input m)
-V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE = range(10)
-NV = 10
+V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE, V_BLO = range(11)
+NV = 11
+#: Rows of V in schema-1 files (before V_BLO, the slopes of r - 1 projections).
+NV_SCHEMA1 = 10
 # columns of S (per RF)
 (
     S_W,
@@ -48,8 +50,12 @@ NV = 10
     S_WM,
     S_EM,
     S_E2M,
-) = range(15)
-NS = 15
+    S_NPROJ,
+    S_EPR,
+    S_EPRM1,
+    S_NADD,
+) = range(19)
+NS = 19
 #: Columns of S in schema-1 files (before the metric traces S_WM, S_EM, S_E2M).
 NS_SCHEMA1 = 12
 # planes of MM
@@ -81,8 +87,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_MAX_RFS,
     P_METRIC_LAMBDA,
     P_NPROJ,
-) = range(25)
-NP = 25
+    P_ADD,
+) = range(26)
+NP = 26
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 
@@ -191,6 +198,7 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
     S[k, S_PSIY] = P[P_INIT_PSI_Y]
     S[k, S_LAM] = P[P_INIT_LAMBDA]
     S[k, S_B0] = y if P[P_INTERCEPT] > 0.5 else 0.0
+    S[k, S_NPROJ] = P[P_NPROJ]
 
 
 @_jit
@@ -358,8 +366,11 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     d0 = ws[1]
     # prequential error: the RF's prediction error before it sees the sample (eq. D7)
     epre = y - (S[k, S_B0] if intercept else 0.0)
+    elo = epre
     for m in range(du):
-        epre -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+        um = u[m] - (V[k, V_UMEAN, m] if intercept else 0.0)
+        epre -= V[k, V_BETA, m] * um
+        elo -= V[k, V_BLO, m] * um
     if intercept:
         # centred moments: C <- lam C + w (lam W / W') d0 d0^T with d0 = u - old mean
         f = w * lam * Wold / Wn
@@ -387,7 +398,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
     if P[P_NPROJ] > 0.5:
-        _pls_beta(k, V, CC, P, du, ws[3:])
+        _pls_beta(k, V, S, CC, P, du, ws[3:])
     else:
         _e_sums(k, V, S, CC, P, du, ws[2])
         _m_step(k, V, S, P, du)
@@ -419,6 +430,24 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
             S[k, S_WM] = lm * S[k, S_WM] + w
             S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
             S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
+        if P[P_NPROJ] > 0.5:
+            # LWPR's rule: one more projection when the last one at least divided the
+            # (prequential) error by 1 / add_threshold, with enough data since the last
+            # (traces with the metric's short memory, metric_lambda, so that they compare
+            # the two models as they are now; 2 / (1 - metric_lambda) samples in between)
+            lmp = P[P_METRIC_LAMBDA]
+            S[k, S_EPR] = lmp * S[k, S_EPR] + w * epre * epre
+            S[k, S_EPRM1] = lmp * S[k, S_EPRM1] + w * elo * elo
+            r = S[k, S_NPROJ]
+            if (
+                r < du
+                and r < MAX_PROJ
+                and (S[k, S_NSEEN] - S[k, S_NADD]) * (1.0 - lmp) > 2.0
+                and S[k, S_EPR] < P[P_ADD] * S[k, S_EPRM1]
+            ):
+                S[k, S_NPROJ] = r + 1.0
+                S[k, S_NADD] = S[k, S_NSEEN]
+                S[k, S_EPRM1] = S[k, S_EPR]
         for m in range(du):
             V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
         if do_metric and P[P_UPDATE_D] > 0.5 and S[k, S_NDATA] > P[P_N_METRIC]:
@@ -472,17 +501,18 @@ def _c_beta(k, CC, V, du, Cb):
 
 
 @_jit
-def _pls_beta(k, V, CC, P, du, ws):
+def _pls_beta(k, V, S, CC, P, du, ws):
     """Slopes of RF ``k`` by partial least squares with ``r = n_projections`` directions.
 
     From the RF's moments ``C = CC[k]`` (with the ridge ``init_S2``) and ``b = V_B``: PLS
     with r components is least squares restricted to the Krylov space ``span{b, C b, ...,
     C^(r-1) b}`` (Helland 1988), so with an orthonormal basis ``Q`` (r, d_u) of it,
     ``beta = Q^T (Q C Q^T)^-1 Q b`` (eq. PLS1). O(r d_u^2); ``r >= d_u`` is least squares.
-    ``ws`` (>= 2 MAX_PROJ, d_u) is workspace. Also sets ``V_SUU = V_SSE = diag C`` (the
-    hat values' sums).
+    ``ws`` (>= 2 MAX_PROJ, d_u) is workspace. r is the RF's ``S_NPROJ``; the slopes of
+    r - 1 directions go to ``V_BLO`` (the comparison of LWPR's projection-adding rule).
+    Also sets ``V_SUU = V_SSE = diag C`` (the hat values' sums).
     """
-    r = int(P[P_NPROJ])
+    r = int(S[k, S_NPROJ])
     if r > du:
         r = du
     if r > MAX_PROJ:
@@ -551,18 +581,41 @@ def _pls_beta(k, V, CC, P, du, ws):
         for t in range(i):
             sa -= A[i, t] * g[t]
         g[i] = sa / A[i, i]
+    z = g.copy()
     for i in range(nq - 1, -1, -1):
         sa = g[i]
         for t in range(i + 1, nq):
             sa -= A[t, i] * g[t]
         g[i] = sa / A[i, i]
+    nlo = nq - 1 if r > 1 else 0
+    for i in range(nlo - 1, -1, -1):
+        sa = z[i]
+        for t in range(i + 1, nlo):
+            sa -= A[t, i] * z[t]
+        z[i] = sa / A[i, i]
     for m in range(du):
         bm = 0.0
+        bl = 0.0
         for i in range(nq):
             bm += g[i] * Q[i, m]
+        for i in range(nlo):
+            bl += z[i] * Q[i, m]
         V[k, V_BETA, m] = bm
+        V[k, V_BLO, m] = bl
         V[k, V_SUU, m] = CC[k, m, m]
         V[k, V_SSE, m] = CC[k, m, m]
+
+
+@_jit
+def _rss(k, V, S, CC, du, row):
+    """Weighted residual sum ``syy - 2 beta^T b + beta^T C beta`` of slopes ``V[k, row]``."""
+    t = S[k, S_SYY]
+    for a in range(du):
+        ba = V[k, row, a]
+        t -= 2.0 * ba * V[k, V_B, a]
+        for c in range(du):
+            t += ba * CC[k, a, c] * V[k, row, c]
+    return t
 
 
 @_jit
@@ -1155,7 +1208,21 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
         syy = Cyy[k] - W * yb * yb
         S[k, S_SYY] = syy if syy > 0.0 else 0.0
         if P[P_NPROJ] > 0.5:
-            _pls_beta(k, V, CC, P, du, wsp)
+            # r from n_projections, one more while the last one divided the weighted
+            # residual sum by at least 1 / add_threshold (the batch form of LWPR's rule)
+            S[k, S_NPROJ] = P[P_NPROJ]
+            while True:
+                _pls_beta(k, V, S, CC, P, du, wsp)
+                r = S[k, S_NPROJ]
+                if r >= du or r >= MAX_PROJ:
+                    break
+                # (for r = 1, V_BLO = 0: the intercept-only model)
+                rss = _rss(k, V, S, CC, du, V_BETA)
+                rlo = _rss(k, V, S, CC, du, V_BLO)
+                if rss < P[P_ADD] * rlo:
+                    S[k, S_NPROJ] = r + 1.0
+                else:
+                    break
             continue
         it = 0
         while True:

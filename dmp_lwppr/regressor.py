@@ -202,6 +202,7 @@ _PARAM_NAMES = (
     "metric_lambda",
     "fit_metric_passes",
     "n_projections",
+    "add_threshold",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 _BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
@@ -214,6 +215,7 @@ _SCHEMA1_VALUES = {
     "metric_lambda": 0.995,
     "fit_metric_passes": 0,
     "n_projections": 0,
+    "add_threshold": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
@@ -451,6 +453,13 @@ class LWPPR:
         fixed count): the slopes of inputs that do not explain the output are not
         fitted to noise (20-D benchmark, defaults: nMSE 0.18 -> 0.07 with r = 2). ``r >=
         d_u`` is (ridge) least squares, exact at every update; ``ard`` is then unused.
+        Not the default: a learner that needs the full regression (the inverse
+        kinematics' pseudo-inverse) loses it.
+    add_threshold : float, default 0.5
+        With ``n_projections > 0``, LWPR's rule: an RF takes one more projection when
+        its last one brought the (prequential; batch: residual) error below
+        ``add_threshold`` times that of one projection fewer, with ``n_data (1 -
+        lambda) > 0.5`` since the previous addition. 0 keeps ``n_projections`` fixed.
 
     Attributes
     ----------
@@ -498,6 +507,7 @@ class LWPPR:
         metric_lambda: float = 0.99,
         fit_metric_passes: int = 0,
         n_projections: int = 0,
+        add_threshold: float = 0.5,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -526,6 +536,7 @@ class LWPPR:
         self.metric_lambda = metric_lambda
         self.fit_metric_passes = fit_metric_passes
         self.n_projections = n_projections
+        self.add_threshold = add_threshold
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -647,6 +658,7 @@ class LWPPR:
             raise ValueError(f"metric_lambda: must be in (0, 1], got {self.metric_lambda!r}")
         P[kr.P_METRIC_LAMBDA] = ml
         P[kr.P_NPROJ] = float(int(self.n_projections))
+        P[kr.P_ADD] = _check_positive("add_threshold", self.add_threshold, allow_zero=True)
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
@@ -1257,7 +1269,14 @@ class LWPPR:
                 raise _h5.FileFormatError(f"{label}: attribute {g.name}@K is {K}, expected >= 0")
             C = _h5.read_array(g, "C", shape=(K, 2, dx))
             MM = _h5.read_array(g, "MM", shape=(K, 4, dx, dx))
-            V = _h5.read_array(g, "V", shape=(K, kr.NV, du))
+            V = _h5.read_array(g, "V")
+            if V.shape == (K, kr.NV_SCHEMA1, du):  # schema 1: no V_BLO
+                V = np.concatenate([V, np.zeros((K, kr.NV - kr.NV_SCHEMA1, du))], axis=1)
+            elif V.shape != (K, kr.NV, du):
+                raise _h5.FileFormatError(
+                    f"{label}: dataset {g.name}/V has shape {V.shape}, expected "
+                    f"({K}, {kr.NV}, {du})"
+                )
             S = _h5.read_array(g, "S")
             if S.shape == (K, kr.NS_SCHEMA1):  # schema 1: no metric traces (hat rule)
                 S = np.concatenate([S, np.zeros((K, kr.NS - kr.NS_SCHEMA1))], axis=1)

@@ -671,7 +671,7 @@ def test_pls_projections_full_rank_is_least_squares_and_few_resist_noise_inputs(
         solw = np.linalg.lstsq(Aw, y * np.sqrt(w), rcond=None)[0]
         np.testing.assert_allclose(lm.beta[0], solw[:d], rtol=0, atol=1e-8)
     # PLS1 with one direction is the regression on b = sum w ut yt
-    m1 = LWPPR(n_projections=1, **kw).fit(X, y)
+    m1 = LWPPR(n_projections=1, add_threshold=0.0, **kw).fit(X, y)
     b1 = m1.local_models().beta[0]
     Xc = X - X.mean(axis=0)
     bvec = Xc.T @ (y - y.mean())
@@ -687,8 +687,26 @@ def test_pls_projections_full_rank_is_least_squares_and_few_resist_noise_inputs(
         Xq = np.c_[rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.05, (500, 18))]
         yq = 2 * Xq[:, 0] - Xq[:, 1]
         for i, r in enumerate((0, 2)):
-            m = LWPPR(n_projections=r, init_D=1e-6, w_gen=0.1).fit(X, y)
+            m = LWPPR(n_projections=r, add_threshold=0.0, init_D=1e-6, w_gen=0.1).fit(X, y)
             mse[i] += np.mean((m.predict(Xq) - yq) ** 2)
     assert mse[1] < 0.75 * mse[0]  # measured 0.0106 against 0.0178
     with pytest.raises(ValueError, match="n_projections"):
         LWPPR(n_projections=99).fit(X, y)
+
+
+def test_projections_are_added_while_they_halve_the_error():
+    """add_threshold (LWPR's rule): starting from one projection on a 4-D linear map of
+    inputs of unequal spread, the RF adds projections until it is least squares (batch and
+    streaming); with add_threshold=0 it keeps one."""
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    rng = np.random.default_rng(6)
+    X = rng.standard_normal((2000, 4)) * [1.0, 0.5, 0.25, 0.125]  # one PLS direction is not LS
+    y = X @ np.array([1.0, -0.8, 0.6, 0.4]) + 0.01 * rng.standard_normal(2000)
+    kw = dict(init_D=1e-8, w_gen=0.5, update_D=False, n_projections=1)
+    for m in (LWPPR(**kw).fit(X, y), LWPPR(**kw).partial_fit(X, y)):
+        assert m._sets[0].S[0, kr.S_NPROJ] == 4
+        np.testing.assert_allclose(m.local_models().beta[0], [1.0, -0.8, 0.6, 0.4], atol=0.02)
+    fixed = LWPPR(add_threshold=0.0, **kw).fit(X, y)
+    b = fixed.local_models().beta[0]
+    assert np.max(np.abs(b - [1.0, -0.8, 0.6, 0.4])) > 0.1
