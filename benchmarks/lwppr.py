@@ -21,7 +21,8 @@ Settings compared on both problems (issue 12, point 4): ``LWPPR()`` (defaults), 
 recommended settings for its cross example (:data:`LWPR_SETTINGS_2D`; 20D
 :data:`LWPR_SETTINGS_20D`, wide RFs ``init_D=0.25, w_prune=0.7`` as LWPR starts them), a
 sweep of ``init_D`` over [5, 25, 100, 500] (defaults otherwise) and the tuned settings;
-each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0).
+each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0);
+also the defaults with ``n_projections=2`` (PLS local models, ``defaults_pls2``).
 ``--dscan`` also times ``partial_fit`` for d in {2, 10, 20, 50, 100} inputs (cross plus
 irrelevant N(0, 0.05^2) inputs, defaults, 5 epochs).
 
@@ -29,7 +30,7 @@ Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan]``;
 shows the figures of seed 0 and the mean (std) over seeds; the last line is one JSON object
 with the seed-0 figures of the tuned settings (keys ``cross2d.*``, ``cross20d.*``,
 ``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
-``<problem>.lwpr_settings`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
+``<problem>.lwpr_settings``, ``<problem>.defaults_pls2`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
 ``nmse_mean, nmse_std, rfs, us_update``; with ``--dscan`` also ``dscan``
 (``{d: us_update}``).
 """
@@ -181,6 +182,7 @@ def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> 
 
     return {
         "defaults": many({}),
+        "defaults_pls2": many({"n_projections": 2}),
         "lwpr_settings": many(lwpr),
         "sweep": {f"{d:g}": many({"init_D": d}) for d in SWEEP_D},
     }
@@ -267,7 +269,7 @@ def main() -> None:
         ("cross20d", 18, 25, LWPR_SETTINGS_20D),
     ):
         comp = compare_settings(ni, ep, args.seeds, lw)
-        rows = [("defaults", comp["defaults"]), ("lwpr_settings", comp["lwpr_settings"])]
+        rows = [(k, comp[k]) for k in ("defaults", "defaults_pls2", "lwpr_settings")]
         rows += [(f"init_D={d}", v) for d, v in comp["sweep"].items()]
         rows.append(("tuned", summarise(results[prob])))
         print(
@@ -278,7 +280,7 @@ def main() -> None:
                 f"{prob}: {label:16s} {v['nmse_mean']:10.4f} {v['nmse_std']:8.4f} "
                 f"{v['rfs']:7.1f} {v['us_update']:8.2f}"
             )
-        for key in ("defaults", "lwpr_settings", "sweep"):
+        for key in ("defaults", "defaults_pls2", "lwpr_settings", "sweep"):
             flat[f"{prob}.{key}"] = comp[key]
     if args.dscan:
         scan = run_dscan()

@@ -1248,7 +1248,7 @@ class LWPPR:
             raise _h5.FileFormatError(f"{label}: {group.name}/params: {exc}") from None
         model._y1d = _h5.read_scalar(group, "y1d", bool)
         model.n_em_iter_ = _h5.read_scalar(group, "n_em_iter", int)
-        if "state_norm_in" in group:  # schema 2; schema-1 models used the given norms
+        if "metric_error" in pg.attrs:  # schema 2 (schema-1 models used the given norms)
             norms = []
             for name, n in (
                 ("state_norm_in", dx),
