@@ -1319,8 +1319,8 @@ class LWPPR:
 def _auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
     """Default normalisation of the n columns of ``A`` (rows, n) (or ones if ``A`` is None).
 
-    A column's scale is its standard deviation (its largest magnitude when ``A`` has one
-    row or the column is constant); a scale outside ``_AUTO_NORM_RANGE`` replaces the
+    A column's scale is its standard deviation (its largest magnitude rounded up to a
+    power of ten when ``A`` has one row or the column is constant); a scale outside ``_AUTO_NORM_RANGE`` replaces the
     default 1 (issue 15, item 13: inputs around 1e8 made one RF per sample, inputs around
     1e-8 one RF in all).
     """
@@ -1332,6 +1332,10 @@ def _auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
         return out
     sd = A.std(axis=0) if A.shape[0] > 1 else np.zeros(n)
     mag = np.abs(A).max(axis=0)
+    # one row (streaming): its magnitude rounded up to a power of ten, which does not
+    # depend on where in its range the first sample fell
+    with np.errstate(divide="ignore"):
+        mag = np.where(mag > 0, 10.0 ** np.ceil(np.log10(np.where(mag > 0, mag, 1.0))), 0.0)
     sc = np.where(sd > 0, sd, mag)
     lo, hi = _AUTO_NORM_RANGE
     far = (sc > 0) & ((sc < lo) | (sc > hi))

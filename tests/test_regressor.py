@@ -570,6 +570,13 @@ def test_defaults_survive_any_input_scale(scale, tmp_path):
     nmse_unit = np.mean((unit.predict(Xt) - yt) ** 2) / np.var(yt)
     assert nmse < 0.05 and nmse < 2.0 * nmse_unit + 0.01
     assert 0.5 < scaled.norm_in_[0] / scale < 2.0
+    # row by row (the first call sees one row: its magnitude, rounded up to a power of 10)
+    rows = LWPPR()
+    for _ in range(2):
+        for i in range(600):
+            rows.partial_fit(X[i : i + 1] * scale, y[i : i + 1])
+    assert rows.n_receptive_fields_ < 60
+    assert np.mean((rows.predict(Xt * scale) - yt) ** 2) / np.var(yt) < 0.05
     # natural units keep norm_in = 1 (init_D keeps its meaning)
     np.testing.assert_array_equal(unit.norm_in_, np.ones(2))
     # the estimated scales are saved with the model
