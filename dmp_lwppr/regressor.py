@@ -400,8 +400,8 @@ class LWPPR:
         ``gamma`` of the metric cost (eq. D1): larger means smoother, larger RFs.
     norm_in : float or array_like, shape (d_x,), optional
         Typical scale of each kernel input. Default: 1, except for an input whose scale
-        in the first training call (its standard deviation; its magnitude if that call
-        has one row) is outside ``[1e-6, 1e6]``: then that scale (so that inputs around
+        in the first training call (its standard deviation; its magnitude rounded up to
+        a power of ten if that call has one row) is outside ``[1e-6, 1e6]``: then that scale (so that inputs around
         1e8 or 1e-8 work with the default ``init_D``). The scales used are
         :attr:`norm_in_`.
     norm_u : float or array_like, shape (d_u,), optional
