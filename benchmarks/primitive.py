@@ -30,6 +30,8 @@ candidate canonical constants and RF widths over the suite (seeds 0-2, forehand3
 ``--sweep-rf`` that of the smoothing bandwidth, RF width and density floor over both
 suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timings`` only
 the timings (to repeat them when the machine is quiet).
+``--regressor JSON`` passes LWPPR parameters to every ``Primitive.fit`` (e.g.
+``--regressor '{"fit_metric_passes": 10}'``).
 """
 
 from __future__ import annotations
@@ -81,6 +83,12 @@ def best_of_both(fn, repeat: int) -> tuple[float, float]:
     return wall, cpu
 
 
+#: LWPPR parameters given with ``--regressor JSON`` (None: the primitive's defaults).
+REGRESSOR = (
+    json.loads(sys.argv[sys.argv.index("--regressor") + 1]) if "--regressor" in sys.argv else None
+)
+
+
 def reproduction_table(seed: int) -> float:
     print(f"Reproduction on the synthetic suite (seed {seed}), RMS error / range of motion")
     print(
@@ -88,7 +96,7 @@ def reproduction_table(seed: int) -> float:
     )
     worst = 0.0
     for name, (t, Y, names) in synthetic.suite(seed=seed).items():
-        prim = Primitive.fit(t, Y, names)
+        prim = Primitive.fit(t, Y, names, regressor=REGRESSOR)
         tr = prim.rollout(dt=prim.tau / 4000)
         err = repro_error(tr.y, tr.t, t, Y)
         worst = max(worst, float(err.max()))

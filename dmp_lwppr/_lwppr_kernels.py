@@ -29,8 +29,10 @@ import numba as nb
 import numpy as np
 
 # rows of V (per regression input m)
-V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE = range(10)
-NV = 10
+V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE, V_BLO = range(11)
+NV = 11
+#: Rows of V in schema-1 files (before V_BLO, the slopes of r - 1 projections).
+NV_SCHEMA1 = 10
 # columns of S (per RF)
 (
     S_W,
@@ -45,8 +47,17 @@ NV = 10
     S_NDATA,
     S_NSEEN,
     S_E2,
-) = range(12)
-NS = 12
+    S_WM,
+    S_EM,
+    S_E2M,
+    S_NPROJ,
+    S_EPR,
+    S_EPRM1,
+    S_NADD,
+) = range(19)
+NS = 19
+#: Columns of S in schema-1 files (before the metric traces S_WM, S_EM, S_E2M).
+NS_SCHEMA1 = 12
 # planes of MM
 MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
 # entries of P
@@ -72,8 +83,15 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_INIT_S2,
     P_N_METRIC,
     P_ARD,
-) = range(21)
-NP = 21
+    P_PREQ,
+    P_MAX_RFS,
+    P_METRIC_LAMBDA,
+    P_NPROJ,
+    P_ADD,
+) = range(26)
+NP = 26
+#: Largest number of PLS projections (``n_projections``).
+MAX_PROJ = 8
 
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
@@ -180,6 +198,7 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
     S[k, S_PSIY] = P[P_INIT_PSI_Y]
     S[k, S_LAM] = P[P_INIT_LAMBDA]
     S[k, S_B0] = y if P[P_INTERCEPT] > 0.5 else 0.0
+    S[k, S_NPROJ] = P[P_NPROJ]
 
 
 @_jit
@@ -210,12 +229,16 @@ def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
 
 
 @_jit
-def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
+def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     """One gradient step on M_k (eqs. D3-D6 of the regressor docstring), with IDBD meta.
 
     ``e`` is the sample's residual, ``h`` its hat value, ``ut`` its centred regression
     input; the traces W, E, E3, R, SS already include the sample. ``trans`` in [0, 1]
-    scales the step down while the RF is in transient (LWPR's ``transMul``).
+    scales the step down while the RF is in transient (LWPR's ``transMul``). With
+    ``metric_error="prequential"`` (``P_PREQ``) the LOO error of the cost is the RF's
+    prediction error *before* it saw the sample, ``epre`` (eq. D7: ``dJ1/dw = (epre^2 -
+    E_m / W_m) / W_m`` with the metric traces ``W_m = sum w``, ``E_m = sum w epre^2``
+    discounted by ``metric_lambda``, as LWPR's ``e_cv``).
     """
     dx = x.shape[0]
     diag = P[P_DIAG_ONLY] > 0.5
@@ -223,10 +246,20 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P):
     E = S[k, S_E]
     gam = P[P_PENALTY] / dx
     M = MM[k, MM_M]
-    dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
+    preq = P[P_PREQ] > 0.5
+    if preq:
+        # the metric's own traces (forgetting factor metric_lambda)
+        W = S[k, S_WM]
+        E = S[k, S_EM]
+        dJdw = (epre * epre - E / W) / W
+    else:
+        dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
     meta = P[P_META] > 0.5
     d2Jdw2 = 0.0
-    if meta:
+    if meta and preq:
+        # own-sample second derivative of D7 (the W-dependence of its two terms)
+        d2Jdw2 = (2.0 * E / (W * W) - 2.0 * epre * epre / W) / W
+    elif meta:
         # own-sample second derivative of J1 (derivative of the first two terms of D3)
         wh = w * h
         q = 1.0 / (1.0 - wh)
@@ -331,6 +364,13 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     Wn = lam * Wold + w
     ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
     d0 = ws[1]
+    # prequential error: the RF's prediction error before it sees the sample (eq. D7)
+    epre = y - (S[k, S_B0] if intercept else 0.0)
+    elo = epre
+    for m in range(du):
+        um = u[m] - (V[k, V_UMEAN, m] if intercept else 0.0)
+        epre -= V[k, V_BETA, m] * um
+        elo -= V[k, V_BLO, m] * um
     if intercept:
         # centred moments: C <- lam C + w (lam W / W') d0 d0^T with d0 = u - old mean
         f = w * lam * Wold / Wn
@@ -357,8 +397,11 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     S[k, S_W] = Wn
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
-    _e_sums(k, V, S, CC, P, du, ws[2])
-    _m_step(k, V, S, P, du)
+    if P[P_NPROJ] > 0.5:
+        _pls_beta(k, V, S, CC, P, du, ws[3:])
+    else:
+        _e_sums(k, V, S, CC, P, du, ws[2])
+        _m_step(k, V, S, P, du)
     S[k, S_NDATA] = lam * S[k, S_NDATA] + 1.0
     S[k, S_NSEEN] += 1.0
     # residual of the updated model, hat value, LOO memory traces
@@ -380,18 +423,45 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
         e2 = e * e
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
+        preq = P[P_PREQ] > 0.5
         S[k, S_E3] = lam * S[k, S_E3] + w * w * e2 * q * q * q
+        if preq:
+            lm = P[P_METRIC_LAMBDA]
+            S[k, S_WM] = lm * S[k, S_WM] + w
+            S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
+            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
+        if P[P_NPROJ] > 0.5:
+            # LWPR's rule: one more projection when the last one at least divided the
+            # (prequential) error by 1 / add_threshold, with enough data since the last
+            # (traces with the metric's short memory, metric_lambda, so that they compare
+            # the two models as they are now; 2 / (1 - metric_lambda) samples in between)
+            lmp = P[P_METRIC_LAMBDA]
+            S[k, S_EPR] = lmp * S[k, S_EPR] + w * epre * epre
+            S[k, S_EPRM1] = lmp * S[k, S_EPRM1] + w * elo * elo
+            r = S[k, S_NPROJ]
+            if (
+                r < du
+                and r < MAX_PROJ
+                and (S[k, S_NSEEN] - S[k, S_NADD]) * (1.0 - lmp) > 2.0
+                and S[k, S_EPR] < P[P_ADD] * S[k, S_EPRM1]
+            ):
+                S[k, S_NPROJ] = r + 1.0
+                S[k, S_NADD] = S[k, S_NSEEN]
+                S[k, S_EPRM1] = S[k, S_EPR]
         for m in range(du):
             V[k, V_R, m] = lam * V[k, V_R, m] + w * w * e2 * q * q * q * ut[m] * ut[m]
         if do_metric and P[P_UPDATE_D] > 0.5 and S[k, S_NDATA] > P[P_N_METRIC]:
             # transient factor (LWPR): (training MSE / LOO MSE)^4, small while the LOO
             # error is far above the fit error
-            trans = S[k, S_E2] / (S[k, S_E] + 1e-300)
+            if preq:
+                trans = S[k, S_E2M] / (S[k, S_EM] + 1e-300)
+            else:
+                trans = S[k, S_E2] / (S[k, S_E] + 1e-300)
             trans = trans * trans
             trans = trans * trans
             if trans > 1.0:
                 trans = 1.0
-            _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P)
+            _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre)
     # anneal the forgetting factor
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
@@ -428,6 +498,124 @@ def _c_beta(k, CC, V, du, Cb):
             s0 += CC[k, m, j] * V[k, V_BETA, j]
         Cb[m] = s0
         m += 1
+
+
+@_jit
+def _pls_beta(k, V, S, CC, P, du, ws):
+    """Slopes of RF ``k`` by partial least squares with ``r = n_projections`` directions.
+
+    From the RF's moments ``C = CC[k]`` (with the ridge ``init_S2``) and ``b = V_B``: PLS
+    with r components is least squares restricted to the Krylov space ``span{b, C b, ...,
+    C^(r-1) b}`` (Helland 1988), so with an orthonormal basis ``Q`` (r, d_u) of it,
+    ``beta = Q^T (Q C Q^T)^-1 Q b`` (eq. PLS1). O(r d_u^2); ``r >= d_u`` is least squares.
+    ``ws`` (>= 2 MAX_PROJ, d_u) is workspace. r is the RF's ``S_NPROJ``; the slopes of
+    r - 1 directions go to ``V_BLO`` (the comparison of LWPR's projection-adding rule).
+    Also sets ``V_SUU = V_SSE = diag C`` (the hat values' sums).
+    """
+    r = int(S[k, S_NPROJ])
+    if r > du:
+        r = du
+    if r > MAX_PROJ:
+        r = MAX_PROJ
+    Q = ws[:MAX_PROJ]
+    CQ = ws[MAX_PROJ : 2 * MAX_PROJ]
+    bn = 0.0
+    for m in range(du):
+        bn += V[k, V_B, m] * V[k, V_B, m]
+    nq = 0
+    if bn > 0.0:
+        for j in range(r):
+            for m in range(du):
+                Q[j, m] = V[k, V_B, m] if j == 0 else CQ[j - 1, m]
+            for _ in range(2):  # Gram-Schmidt, twice for stability
+                for i in range(j):
+                    d = 0.0
+                    for m in range(du):
+                        d += Q[i, m] * Q[j, m]
+                    for m in range(du):
+                        Q[j, m] -= d * Q[i, m]
+            nv = 0.0
+            for m in range(du):
+                nv += Q[j, m] * Q[j, m]
+            nv = math.sqrt(nv)
+            ref = math.sqrt(bn) if j == 0 else 0.0
+            if j > 0:
+                for m in range(du):
+                    ref += CQ[j - 1, m] * CQ[j - 1, m]
+                ref = math.sqrt(ref)
+            if not nv > 1e-10 * ref:
+                break
+            for m in range(du):
+                Q[j, m] /= nv
+            for a in range(du):
+                sa = 0.0
+                for c in range(du):
+                    sa += CC[k, a, c] * Q[j, c]
+                CQ[j, a] = sa
+            nq = j + 1
+    # reduced system A a = g, A = Q C Q^T (nq, nq) symmetric positive definite
+    A = np.zeros((MAX_PROJ, MAX_PROJ))
+    g = np.zeros(MAX_PROJ)
+    for i in range(nq):
+        for j in range(nq):
+            sa = 0.0
+            for m in range(du):
+                sa += Q[i, m] * CQ[j, m]
+            A[i, j] = sa
+        sg = 0.0
+        for m in range(du):
+            sg += Q[i, m] * V[k, V_B, m]
+        g[i] = sg
+    # Cholesky solve
+    for i in range(nq):
+        for j in range(i + 1):
+            sa = A[i, j]
+            for t in range(j):
+                sa -= A[i, t] * A[j, t]
+            if i == j:
+                A[i, i] = math.sqrt(sa) if sa > 0.0 else 1e-300
+            else:
+                A[i, j] = sa / A[j, j]
+    for i in range(nq):
+        sa = g[i]
+        for t in range(i):
+            sa -= A[i, t] * g[t]
+        g[i] = sa / A[i, i]
+    z = g.copy()
+    for i in range(nq - 1, -1, -1):
+        sa = g[i]
+        for t in range(i + 1, nq):
+            sa -= A[t, i] * g[t]
+        g[i] = sa / A[i, i]
+    nlo = nq - 1 if r > 1 else 0
+    for i in range(nlo - 1, -1, -1):
+        sa = z[i]
+        for t in range(i + 1, nlo):
+            sa -= A[t, i] * z[t]
+        z[i] = sa / A[i, i]
+    for m in range(du):
+        bm = 0.0
+        bl = 0.0
+        for i in range(nq):
+            bm += g[i] * Q[i, m]
+        for i in range(nlo):
+            bl += z[i] * Q[i, m]
+        V[k, V_BETA, m] = bm
+        V[k, V_BLO, m] = bl
+        V[k, V_SUU, m] = CC[k, m, m]
+        V[k, V_SSE, m] = CC[k, m, m]
+
+
+@_jit
+def _rss(k, V, S, CC, du, row):
+    """Weighted residual sum ``syy - 2 beta^T b + beta^T C beta`` of slopes ``V[k, row]``."""
+    t = S[k, S_SYY]
+    for a in range(du):
+        ba = V[k, row, a]
+        t -= 2.0 * ba * V[k, V_B, a]
+        for c in range(du):
+            t += ba * CC[k, a, c] * V[k, row, c]
+    return t
 
 
 @_jit
@@ -549,15 +737,17 @@ def _quad_diag_all(X, i, C, K, qv):
 
 
 @_jit
-def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
+def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
     Returns ``(next_row, K)``; stops early (``next_row < n``) when the arrays are full
     and an allocation might be needed, so the caller can grow them and call again.
+    ``blocked[0]`` (shape (1,)) counts the samples that would have created an RF beyond
+    ``max_rfs``.
     """
     n = X.shape[0]
     cap = C.shape[0]
-    ws = np.empty((3, U.shape[1]))
+    ws = np.empty((3 + 2 * MAX_PROJ, U.shape[1]))
     qv = np.empty(cap)
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
@@ -613,6 +803,8 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0):
             K -= 1
             if kill != K:
                 _copy_rf(kill, K, C, MM, V, S, CC)
+        elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
+            blocked[0] += 1.0
         elif wmax <= P[P_W_GEN]:
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax)
             update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws)
@@ -899,7 +1091,7 @@ def predict_direct(X, U, norm_in, norm_u, o, norm_out, K, C, MM, V, S, P, out, s
 
 
 @_jit
-def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
+def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0, blocked):
     """Allocation pass of batch ``fit`` (paper 2.4 rule, no updates): returns the new K.
 
     Every RF gets the metric ``M0``. Caller guarantees capacity for one RF per row.
@@ -919,7 +1111,9 @@ def allocate_batch(X, U, Y, K, C, MM, V, S, CC, P, M0):
                     covered = True
                     last = k
                     break
-        if not covered:
+        if not covered and K >= P[P_MAX_RFS]:
+            blocked[0] += 1.0
+        elif not covered:
             _init_rf(K, X[i], U[i], Y[i], C, MM, V, S, CC, P, M0, -1)
             last = K
             K += 1
@@ -991,6 +1185,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
     """
     du = Cuu.shape[1]
     Cb = np.empty(du)
+    wsp = np.empty((2 * MAX_PROJ, du))
     intercept = P[P_INTERCEPT] > 0.5
     it_max = 0
     for k in range(K):
@@ -1012,6 +1207,23 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
         S[k, S_B0] = yb
         syy = Cyy[k] - W * yb * yb
         S[k, S_SYY] = syy if syy > 0.0 else 0.0
+        if P[P_NPROJ] > 0.5:
+            # r from n_projections, one more while the last one divided the weighted
+            # residual sum by at least 1 / add_threshold (the batch form of LWPR's rule)
+            S[k, S_NPROJ] = P[P_NPROJ]
+            while True:
+                _pls_beta(k, V, S, CC, P, du, wsp)
+                r = S[k, S_NPROJ]
+                if r >= du or r >= MAX_PROJ:
+                    break
+                # (for r = 1, V_BLO = 0: the intercept-only model)
+                rss = _rss(k, V, S, CC, du, V_BETA)
+                rlo = _rss(k, V, S, CC, du, V_BLO)
+                if rss < P[P_ADD] * rlo:
+                    S[k, S_NPROJ] = r + 1.0
+                else:
+                    break
+            continue
         it = 0
         while True:
             _e_sums(k, V, S, CC, P, du, Cb)
