@@ -26,8 +26,9 @@
   ctrlrange is a peak human joint torque.
 
   Collisions: body geoms never collide (contype = conaffinity = 0). The ball (contype 2,
-  conaffinity 1) collides with the court and the racket (contype 1, conaffinity 2) only.
-  The court and the string bed have priority 1, so their solref / solimp / friction set
+  conaffinity 1) collides with the court, the net spans and the racket strings (contype
+  1, conaffinity 2) only; lines, posts and the ball machine are drawn only.
+  The court, the net and the string bed have priority 1, so their solref / solimp / friction set
   the ball contact: solref < 0 means (-stiffness, -damping) of a spring-damper in
   acceleration units. Court: stiffness 1.5e5, damping ratio 0.093 (e = 0.75 for an ideal
   spring-damper); measured by a drop from 2.54 m (tests/test_sim.py): e = 0.753, bounce
@@ -48,9 +49,12 @@
   </visual>
 
   <asset>
-    <texture name="court" type="2d" builtin="checker" rgb1="0.20 0.42 0.28" rgb2="0.22 0.45 0.30"
-             width="512" height="512" mark="edge" markrgb="0.9 0.9 0.9"/>
-    <material name="court" texture="court" texrepeat="6 6" reflectance="0.05"/>
+    <material name="court" rgba="0.22 0.45 0.30 1" reflectance="0.02"/>
+    <material name="court_surface" rgba="0.17 0.33 0.58 1"/>
+    <material name="court_line" rgba="0.96 0.96 0.96 1"/>
+    <material name="net" rgba="0.08 0.08 0.08 0.55"/>
+    <material name="net_band" rgba="0.97 0.97 0.97 1"/>
+    <material name="machine" rgba="0.75 0.15 0.12 1"/>
     <texture name="sky" type="skybox" builtin="gradient" rgb1="0.55 0.7 0.9" rgb2="0.95 0.95 1.0"
              width="256" height="256"/>
     <material name="skin" rgba="0.85 0.68 0.56 1"/>
@@ -87,6 +91,20 @@
     <default class="ankle">
       <joint armature="0.02" damping="1.0"/>
     </default>
+    <!-- court furniture: drawn only (lines, surface, posts, machine), except the net -->
+    <default class="court_line">
+      <geom type="box" material="court_line"/>
+    </default>
+    <default class="net">
+      <geom type="box" rgba="0 0 0 0" group="3" contype="1" conaffinity="2" priority="1"
+            friction="0.3 0.005 0.0001" solref="-200000 -900" solimp="0.99 0.99 0.001"/>
+    </default>
+    <default class="net_mesh">
+      <geom type="box" material="net"/>
+    </default>
+    <default class="net_band">
+      <geom type="box" material="net_band"/>
+    </default>
     <default class="racket_frame">
       <geom type="capsule" size="0.009" mass="0.009" material="racket_frame"/>
     </default>
@@ -95,9 +113,64 @@
   <worldbody>
     <light name="sun" pos="2 -2 5" dir="-0.4 0.4 -1" directional="true" castshadow="true"
            diffuse="0.7 0.7 0.7"/>
-    <geom name="court" type="plane" size="12 8 0.1" material="court"
+    <!-- ITF court (lines measured to their outer edges): the player's baseline at x = 1,
+         the net at x = 12.885, the far baseline at x = 24.77; singles sidelines at
+         y = +-4.115, doubles at +-5.485; service lines 6.40 m from the net. -->
+    <geom name="court" type="plane" pos="12.885 0 0" size="20 12 0.1" material="court"
           contype="1" conaffinity="2" priority="1" friction="0.6 0.005 0.0001"
           solref="-150000 -72" solimp="0.99 0.99 0.001"/>
+    <geom name="court_surface" type="box" pos="12.885 0 0.0005" size="11.885 5.485 0.0005"
+          material="court_surface"/>
+    <geom name="line_baseline_near" class="court_line" pos="1.0500 0.0000 0.002" size="0.0500 5.4850 0.001"/>
+    <geom name="line_baseline_far" class="court_line" pos="24.7200 0.0000 0.002" size="0.0500 5.4850 0.001"/>
+    <geom name="line_doubles_left" class="court_line" pos="12.8850 5.4600 0.002" size="11.8850 0.0250 0.001"/>
+    <geom name="line_singles_left" class="court_line" pos="12.8850 4.0900 0.002" size="11.8850 0.0250 0.001"/>
+    <geom name="line_doubles_right" class="court_line" pos="12.8850 -5.4600 0.002" size="11.8850 0.0250 0.001"/>
+    <geom name="line_singles_right" class="court_line" pos="12.8850 -4.0900 0.002" size="11.8850 0.0250 0.001"/>
+    <geom name="line_service_near" class="court_line" pos="6.5100 0.0000 0.002" size="0.0250 4.1150 0.001"/>
+    <geom name="line_service_far" class="court_line" pos="19.2600 0.0000 0.002" size="0.0250 4.1150 0.001"/>
+    <geom name="line_centre_service" class="court_line" pos="12.8850 0.0000 0.002" size="6.4000 0.0250 0.001"/>
+    <geom name="line_centre_mark_near" class="court_line" pos="1.1500 0.0000 0.002" size="0.0500 0.0250 0.001"/>
+    <geom name="line_centre_mark_far" class="court_line" pos="24.6200 0.0000 0.002" size="0.0500 0.0250 0.001"/>
+    <!-- the net: 0.914 m at the centre, 1.07 m at the posts (0.914 m outside the doubles
+         sidelines), cord height h(y) = 1.07 - 0.156 (1 - (y / 6.399)^2), built of 8 spans
+         of the mean height of the cord over them. Each span is drawn thin (net_mesh_i,
+         net_band_i) and collides as an invisible 0.2 m thick, critically damped box
+         (net_i), thick enough that a 35 m/s ball stops before its mid-plane. -->
+    <geom name="net_0" class="net" pos="12.885 -5.5991 0.5171" size="0.1 0.7999 0.5171"/>
+    <geom name="net_mesh_0" class="net_mesh" pos="12.885 -5.5991 0.5171" size="0.004 0.7999 0.5171"/>
+    <geom name="net_band_0" class="net_band" pos="12.885 -5.5991 1.0093" size="0.006 0.7999 0.025"/>
+    <geom name="net_1" class="net" pos="12.885 -3.9994 0.4879" size="0.1 0.7999 0.4879"/>
+    <geom name="net_mesh_1" class="net_mesh" pos="12.885 -3.9994 0.4879" size="0.004 0.7999 0.4879"/>
+    <geom name="net_band_1" class="net_band" pos="12.885 -3.9994 0.9508" size="0.006 0.7999 0.025"/>
+    <geom name="net_2" class="net" pos="12.885 -2.3996 0.4684" size="0.1 0.7999 0.4684"/>
+    <geom name="net_mesh_2" class="net_mesh" pos="12.885 -2.3996 0.4684" size="0.004 0.7999 0.4684"/>
+    <geom name="net_band_2" class="net_band" pos="12.885 -2.3996 0.9118" size="0.006 0.7999 0.025"/>
+    <geom name="net_3" class="net" pos="12.885 -0.7999 0.4586" size="0.1 0.7999 0.4586"/>
+    <geom name="net_mesh_3" class="net_mesh" pos="12.885 -0.7999 0.4586" size="0.004 0.7999 0.4586"/>
+    <geom name="net_band_3" class="net_band" pos="12.885 -0.7999 0.8923" size="0.006 0.7999 0.025"/>
+    <geom name="net_4" class="net" pos="12.885 0.7999 0.4586" size="0.1 0.7999 0.4586"/>
+    <geom name="net_mesh_4" class="net_mesh" pos="12.885 0.7999 0.4586" size="0.004 0.7999 0.4586"/>
+    <geom name="net_band_4" class="net_band" pos="12.885 0.7999 0.8923" size="0.006 0.7999 0.025"/>
+    <geom name="net_5" class="net" pos="12.885 2.3996 0.4684" size="0.1 0.7999 0.4684"/>
+    <geom name="net_mesh_5" class="net_mesh" pos="12.885 2.3996 0.4684" size="0.004 0.7999 0.4684"/>
+    <geom name="net_band_5" class="net_band" pos="12.885 2.3996 0.9118" size="0.006 0.7999 0.025"/>
+    <geom name="net_6" class="net" pos="12.885 3.9994 0.4879" size="0.1 0.7999 0.4879"/>
+    <geom name="net_mesh_6" class="net_mesh" pos="12.885 3.9994 0.4879" size="0.004 0.7999 0.4879"/>
+    <geom name="net_band_6" class="net_band" pos="12.885 3.9994 0.9508" size="0.006 0.7999 0.025"/>
+    <geom name="net_7" class="net" pos="12.885 5.5991 0.5171" size="0.1 0.7999 0.5171"/>
+    <geom name="net_mesh_7" class="net_mesh" pos="12.885 5.5991 0.5171" size="0.004 0.7999 0.5171"/>
+    <geom name="net_band_7" class="net_band" pos="12.885 5.5991 1.0093" size="0.006 0.7999 0.025"/>
+    <geom name="net_post_left" type="cylinder" pos="12.885 6.399 0.535" size="0.04 0.535"
+          material="net_band"/>
+    <geom name="net_post_right" type="cylinder" pos="12.885 -6.399 0.535" size="0.04 0.535"
+          material="net_band"/>
+    <!-- ball machine behind the far baseline (drawn only): the balls leave the mouth of
+         its barrel, 1.0 m above the court at (25.3, 0) (dmp_lwppr.machine) -->
+    <geom name="machine_body" type="box" pos="25.6 0 0.35" size="0.3 0.25 0.35"
+          material="machine"/>
+    <geom name="machine_barrel" type="cylinder" fromto="25.6 0 0.8 25.3 0 1.0" size="0.07"
+          material="machine"/>
     <camera name="front_right" mode="targetbody" target="torso" pos="2.0 -2.0 1.5"/>
     <camera name="side" mode="targetbody" target="torso" pos="0.3 -2.8 1.3"/>
     <camera name="behind" mode="targetbody" target="torso" pos="-3.0 -0.8 1.8"/>
@@ -172,11 +245,14 @@
                 <geom class="racket_frame" fromto="0.0792 0 0.2710 0.1144 0 0.3284"/>
                 <geom class="racket_frame" fromto="0.1144 0 0.3284 0.1270 0 0.4000"/>
                 <!-- string bed: racket_strings is the only racket geom the ball collides with.
-                     Its collision box is 40 mm thick (+-20 mm about the string plane) so
-                     that a ball closing at up to ~30 m/s cannot pass through it within
-                     one 1 ms step (spring stiffness 5e5 /s^2: 4.4 ms dwell, 33 mm
-                     penetration at 23 m/s); it is drawn as the thin racket_stringbed. -->
-                <geom name="racket_strings" type="box" size="0.118 0.020 0.155" pos="0 0 0.40"
+                     Its hitting face is the string plane (+y, the site's normal axis) and
+                     the collision box is 100 mm deep behind it, so that a ball closing at
+                     40 m/s (a 20 m/s swing against a 15 m/s ball, plus up to 40 mm of
+                     penetration before the first 1 ms step sees it) cannot reach the box's
+                     mid-plane, where the contact normal would flip (spring stiffness 5e5
+                     /s^2: 57 mm more penetration at 40 m/s). Drawn as the thin
+                     racket_stringbed; the forehand never meets a ball with the back. -->
+                <geom name="racket_strings" type="box" size="0.118 0.050 0.155" pos="0 -0.048 0.40"
                       mass="0.0" rgba="0 0 0 0" group="3" contype="1" conaffinity="2"
                       priority="1" friction="0.4 0.005 0.0001" solref="-500000 -100"
                       solimp="0.99 0.99 0.001"/>

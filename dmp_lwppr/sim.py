@@ -23,9 +23,8 @@ from __future__ import annotations
 import copy
 import importlib.resources
 import os
-import struct
+import tempfile
 import time
-import zlib
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ import mujoco
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
+from . import ball as ball_flight
 from ._validation import as_float_array
 from .trajectory import Trajectory
 
@@ -313,6 +313,12 @@ class BallLaunch:
     arrival_time: float
     timestep: float | None = None
     gravity: np.ndarray = field(default_factory=lambda: GRAVITY.copy())
+    #: A ballistic launch flies without air drag in :func:`run_trajectory`.
+    drag: bool = False
+
+    def initial_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Position, simulator velocity and angular velocity (0) at simulation time 0."""
+        return self.position(0.0), self.sim_velocity(0.0), np.zeros(3)
 
     def position(self, t: float | np.ndarray) -> np.ndarray:
         """Ballistic position at time(s) ``t``, shape (3,) or (M, 3)."""
@@ -487,7 +493,12 @@ class SimResult:
         Fraction of (step, actuator) pairs at a torque limit.
     wall_time : float
         Wall-clock time of the simulation loop (s); ``realtime_factor`` = sim / wall.
-    ball : BallLaunch or None
+    ball : BallLaunch or IncomingBall or None
+    flight : dmp_lwppr.ball.BallFlight or None
+        The ball's flight after the humanoid's end (``follow_ball``), ball-only model.
+    outcome : dmp_lwppr.ball.FlightOutcome or None
+        Net clearance and landing of the ball after the first racket contact (from the
+        simulated path, ``flight`` included), if there was a contact.
     """
 
     t: np.ndarray
@@ -504,7 +515,9 @@ class SimResult:
     ctrl: np.ndarray
     saturated: float
     wall_time: float
-    ball: BallLaunch | None = None
+    ball: Any = None
+    flight: Any = None
+    outcome: Any = None
 
     @property
     def realtime_factor(self) -> float:
@@ -557,13 +570,14 @@ def desired_on_grid(
 def run_trajectory(
     traj: Trajectory,
     *,
-    ball: BallLaunch | None = None,
+    ball: Any = None,
     model: mujoco.MjModel | None = None,
     hold: Mapping[str, float] | None = None,
     extra_time: float = 0.2,
     omega: float = 60.0,
     zeta: float = 1.0,
     feedforward: bool = True,
+    follow_ball: float = 0.0,
 ) -> SimResult:
     """Simulate the humanoid tracking a joint trajectory, optionally with a ball.
 
@@ -578,9 +592,11 @@ def run_trajectory(
     traj : Trajectory
         Desired joint trajectory; its joints must be joints of the model; time from
         ``traj.t[0]`` maps to simulation time 0.
-    ball : BallLaunch, optional
-        The ball's flight; the simulation starts it in its ballistic state at time 0.
-        Without it the ball is parked far away.
+    ball : BallLaunch or dmp_lwppr.ball.IncomingBall, optional
+        The ball: the simulation starts it in its state at time 0 (``initial_state()``)
+        and, when ``ball.drag`` is true (an incoming ball of the scene), applies the air
+        drag of :mod:`dmp_lwppr.ball` to it every step (``xfrc_applied``). Without it the
+        ball is parked far away.
     model : mujoco.MjModel, optional
         Default :func:`load_humanoid`.
     hold : dict name -> rad, optional
@@ -593,6 +609,10 @@ def run_trajectory(
         for 30 / 40 / 60 / 80 rad/s, with torque saturation rising beyond 60 (measured).
     feedforward : bool
         Use the inverse-dynamics feedforward (off: PD only, for comparison).
+    follow_ball : float
+        Seconds of ball flight simulated after the humanoid's end on the ball-only model
+        (:func:`dmp_lwppr.ball.simulate_flight`: court, net, drag), to see where a hit
+        ball lands; the result's ``flight`` and ``outcome``. 0: none.
 
     Returns
     -------
@@ -643,15 +663,18 @@ def run_trajectory(
     d = mujoco.MjData(model)
     d.qpos[:] = q_des[0]
     d.qvel[:] = qd_des[0]
+    drag = ball_flight.DRAG_K if ball is not None and getattr(ball, "drag", False) else 0.0
+    ball_body = model.body(BALL_BODY).id
     if ball is not None:
         if ball.timestep is not None and not np.isclose(ball.timestep, h, rtol=1e-9, atol=0):
             raise ValueError(
                 f"ball: launched for timestep {ball.timestep!r} s, the model steps {h!r} s"
             )
-        d.qpos[bq : bq + 3] = ball.position(0.0)
+        p0, v0, w0 = ball.initial_state()
+        d.qpos[bq : bq + 3] = p0
         d.qpos[bq + 3 : bq + 7] = (1.0, 0.0, 0.0, 0.0)
-        d.qvel[bd : bd + 3] = ball.sim_velocity(0.0)
-        d.qvel[bd + 3 : bd + 6] = 0.0
+        d.qvel[bd : bd + 3] = v0
+        d.qvel[bd + 3 : bd + 6] = w0
     else:
         d.qpos[bq : bq + 3] = (0.0, 50.0, 1.0)
         d.qvel[bd : bd + 6] = 0.0
@@ -681,6 +704,8 @@ def run_trajectory(
         qh = d.qpos[hum_q]
         vh = d.qvel[hum_d]
         ball_vel[k] = d.qvel[bd : bd + 3]
+        if drag:
+            d.xfrc_applied[ball_body, :3] = ball_flight.drag_force(ball_vel[k], k=drag)
         tau = tau_ff[k] + kp * (q_hum_des[k] - qh) + kd * (qd_hum_des[k] - vh)
         u = np.clip(tau[act_order] / gear, lo, hi)
         d.ctrl[:] = u
@@ -710,6 +735,19 @@ def run_trajectory(
     wall = time.perf_counter() - wall0
     if contact is None and pending is not None:
         contact = Contact(ball_velocity_after=d.qvel[bd : bd + 3].copy(), **pending)
+    flight = outcome = None
+    if ball is not None and follow_ball > 0:
+        flight = ball_flight.simulate_flight(
+            d.qpos[bq : bq + 3].copy(), d.qvel[bd : bd + 3].copy(), follow_ball,
+            angvel=d.qvel[bd + 3 : bd + 6].copy(), t0=float(t_grid[-1] + h), drag=bool(drag),
+        )  # fmt: skip
+    if ball is not None and contact is not None:
+        after = t_grid >= contact.time
+        t_after, p_after = t_grid[after], qpos_log[after, bq : bq + 3]
+        if flight is not None:
+            t_after = np.concatenate([t_after, flight.t])
+            p_after = np.concatenate([p_after, flight.pos])
+        outcome = ball_flight.flight_outcome(t_after, p_after)
 
     q = qpos_log[:, qidx]
     err = q_des_j - q
@@ -720,7 +758,7 @@ def run_trajectory(
         t=t_grid, qpos=qpos_log, joint_names=names, q_des=q_des_j, q=q, tracking_error=err,
         tracking_rms=rms, racket_pos=racket, ball_pos=qpos_log[:, bq : bq + 3].copy(),
         ball_vel=ball_vel, contact=contact, ctrl=ctrl_log,
-        saturated=sat, wall_time=wall, ball=ball,
+        saturated=sat, wall_time=wall, ball=ball, flight=flight, outcome=outcome,
     )  # fmt: skip
 
 
@@ -730,30 +768,29 @@ def run_trajectory(
 
 
 def write_png(path: str | os.PathLike[str], image: np.ndarray) -> Path:
-    """Write an RGB image as an 8-bit PNG (zlib + struct, no imaging library).
+    """Write an RGB image as an 8-bit PNG with Pillow (temporary file, then rename).
 
     Parameters
     ----------
     image : ndarray, shape (H, W, 3), dtype uint8
     """
+    from PIL import Image
+
+    from ._files import default_file_mode
+
     img = np.ascontiguousarray(image, dtype=np.uint8)
     if img.ndim != 3 or img.shape[2] != 3:
         raise ValueError(f"image: expected shape (H, W, 3), got {img.shape}")
-    h, w, _ = img.shape
-    raw = np.concatenate([np.zeros((h, 1), np.uint8), img.reshape(h, w * 3)], axis=1).tobytes()
-
-    def chunk(tag: bytes, body: bytes) -> bytes:
-        return (
-            struct.pack(">I", len(body))
-            + tag
-            + body
-            + struct.pack(">I", zlib.crc32(tag + body) & 0xFFFFFFFF)
-        )
-
-    png = b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-    png += chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b"")
     path = Path(path)
-    path.write_bytes(png)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            Image.fromarray(img, mode="RGB").save(fh, format="PNG")
+        os.chmod(tmp, default_file_mode())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
     return path
 
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import struct
-import zlib
 
 import mujoco
 import numpy as np
@@ -92,7 +91,7 @@ def test_model_joints_actuators_and_ranges(model):
     assert model.geom("ball").size[0] == pytest.approx(0.033)
 
 
-def test_only_ball_court_and_ball_strings_can_collide(model):
+def test_only_ball_court_ball_net_and_ball_strings_can_collide(model):
     ct, ca = model.geom_contype, model.geom_conaffinity
     pairs = {
         tuple(sorted((model.geom(i).name, model.geom(j).name)))
@@ -100,7 +99,8 @@ def test_only_ball_court_and_ball_strings_can_collide(model):
         for j in range(i + 1, model.ngeom)
         if (ct[i] & ca[j]) or (ct[j] & ca[i])
     }
-    assert pairs == {("ball", "court"), ("ball", sim.STRINGS_GEOM)}
+    nets = {("ball", f"net_{i}") for i in range(8)}
+    assert pairs == {("ball", "court"), ("ball", sim.STRINGS_GEOM)} | nets
     assert model.npair == 0 and model.nexclude == 0
 
 
@@ -345,15 +345,16 @@ def _png_size(path) -> tuple[int, int]:
 
 
 def test_write_png_round_trip(tmp_path):
+    from PIL import Image
+
     img = (np.arange(5 * 7 * 3) % 251).astype(np.uint8).reshape(5, 7, 3)
     p = sim.write_png(tmp_path / "a.png", img)
-    data = p.read_bytes()
     assert _png_size(p) == (7, 5)
-    n = struct.unpack(">I", data[33:37])[0]
-    raw = zlib.decompress(data[41 : 41 + n])
-    rows = np.frombuffer(raw, np.uint8).reshape(5, 1 + 21)
-    assert np.all(rows[:, 0] == 0)
-    np.testing.assert_array_equal(rows[:, 1:].reshape(5, 7, 3), img)
+    np.testing.assert_array_equal(np.asarray(Image.open(p).convert("RGB")), img)
+    assert [f.name for f in tmp_path.iterdir()] == ["a.png"]  # no temporary left behind
+    with pytest.raises(ValueError, match="shape"):
+        sim.write_png(tmp_path / "b.png", img[..., 0])
+    assert not (tmp_path / "b.png").exists()
 
 
 def test_render_frames_and_filmstrip(tmp_path, model, demo):
