@@ -23,7 +23,10 @@
   Inertias are computed from the geoms (each geom carries its segment's mass).
 
   Actuators: one torque motor per joint, gear 1, so ctrl is the joint torque in N m;
-  ctrlrange is a peak human joint torque.
+  ctrlrange is a peak human joint torque. The trunk (flexion 250, bend 250, rotation 180)
+  and the racket arm's shoulder (flexion 150, abduction 140) and wrist flexion (35) are an
+  athlete's: a 21 m/s forehand needs them (the trunk stands in for the pelvis rotation of a
+  player, the pelvis being welded); the left arm keeps 110 / 100 / 25.
 
   Collisions: body geoms never collide (contype = conaffinity = 0). The ball (contype 2,
   conaffinity 1) collides with the court, the net spans and the racket strings (contype
@@ -333,18 +336,18 @@
   </worldbody>
 
   <actuator>
-    <motor name="torso_flex" joint="torso_flex" ctrlrange="-200 200"/>
-    <motor name="torso_bend" joint="torso_bend" ctrlrange="-150 150"/>
-    <motor name="torso_rot" joint="torso_rot" ctrlrange="-120 120"/>
+    <motor name="torso_flex" joint="torso_flex" ctrlrange="-250 250"/>
+    <motor name="torso_bend" joint="torso_bend" ctrlrange="-250 250"/>
+    <motor name="torso_rot" joint="torso_rot" ctrlrange="-180 180"/>
     <motor name="neck_flex" joint="neck_flex" ctrlrange="-30 30"/>
     <motor name="neck_bend" joint="neck_bend" ctrlrange="-30 30"/>
     <motor name="neck_rot" joint="neck_rot" ctrlrange="-20 20"/>
-    <motor name="r_shoulder_flex" joint="r_shoulder_flex" ctrlrange="-110 110"/>
-    <motor name="r_shoulder_abd" joint="r_shoulder_abd" ctrlrange="-100 100"/>
+    <motor name="r_shoulder_flex" joint="r_shoulder_flex" ctrlrange="-150 150"/>
+    <motor name="r_shoulder_abd" joint="r_shoulder_abd" ctrlrange="-140 140"/>
     <motor name="r_shoulder_rot" joint="r_shoulder_rot" ctrlrange="-70 70"/>
     <motor name="r_elbow" joint="r_elbow" ctrlrange="-80 80"/>
     <motor name="r_forearm_rot" joint="r_forearm_rot" ctrlrange="-15 15"/>
-    <motor name="r_wrist_flex" joint="r_wrist_flex" ctrlrange="-25 25"/>
+    <motor name="r_wrist_flex" joint="r_wrist_flex" ctrlrange="-35 35"/>
     <motor name="r_wrist_dev" joint="r_wrist_dev" ctrlrange="-20 20"/>
     <motor name="l_shoulder_flex" joint="l_shoulder_flex" ctrlrange="-110 110"/>
     <motor name="l_shoulder_abd" joint="l_shoulder_abd" ctrlrange="-100 100"/>

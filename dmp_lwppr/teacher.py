@@ -1,26 +1,44 @@
-"""A synthetic teacher: a tennis forehand of the humanoid, made by inverse kinematics.
+"""A synthetic teacher: a fast tennis forehand of the humanoid, made by inverse kinematics.
 
 How the demonstration is made (:func:`forehand_demonstration`):
 
 1. Racket key poses (world frame, the player faces +x): *ready* (t = 0), *backswing*
-   (0.44 s), *contact* (0.80 s) and *finish* (1.24 s, the end of the follow-through over
-   the left shoulder), each a racket-centre position (and at contact the string-bed
-   normal, facing the net +x), perturbed by small seeded human-like variability (normal
-   deviates: 1.5 cm per coordinate of each key position, 2 % of each interval between
-   keys, i.e. about 8 ms, and 2 deg per scripted angle), then rounded to the sample grid.
-2. Each key pose is solved by damped-least-squares inverse kinematics
+   (0.44 s), *contact* (0.62 s) and *finish* (0.92 s), perturbed by small seeded
+   human-like variability (normal deviates: 1.5 cm per coordinate of each key position,
+   2 % of each interval between keys, and 2 deg per scripted angle), then rounded to the
+   sample grid. The contact pose is a racket-centre position and a string-bed normal
+   facing the net (+x).
+2. The ready and contact poses are solved by damped-least-squares inverse kinematics
    (:func:`solve_ik`, with ``mujoco.mj_jacSite``) over the torso (3) and right-arm (7)
-   joints, with a null-space pull towards a human-looking posture for that key
-   (:data:`POSTURE_DEG`), 5 deg clear of the joint limits, trunk joints 8x costlier.
-3. The other joints follow scripted key angles: the left arm points at the ball during
+   joints, with a null-space pull towards a human-looking posture (:data:`POSTURE_DEG`),
+   5 deg clear of the joint limits, trunk joints 8x costlier.
+3. The racket velocity at contact is prescribed: :data:`CONTACT_SPEED` = 24 m/s, rising
+   :data:`CONTACT_ELEVATION_DEG` = 10 deg (low to high). The joint velocities at contact
+   ``qd_c`` (:func:`contact_joint_velocity`) solve the bounded least-squares problem
+
+       min || 100 (J qd - v_c) ||^2 + sum_j w_j (qd_j - qd_pref_j)^2
+       s.t. q_c - qd T1 / 2 and q_c + qd T2 / 2.5 inside the joint ranges (6 deg clear),
+
+   with ``J`` the racket-centre Jacobian at the contact pose, ``qd_pref`` a preferred
+   human pattern (:data:`CONTACT_VELOCITY_PREF`: trunk rotation, shoulder flexion and
+   internal rotation, pronation, wrist flexion) and ``T1``, ``T2`` the forward-swing and
+   follow-through durations (0.18 s, 0.30 s). The backswing and finish angles of these
+   joints are ``q_c - qd_c T1 / 2`` and ``q_c + qd_c T2 / 2.5``: each joint accelerates
+   from rest to ``qd_c`` and decelerates back to rest without reversing (the quintic
+   below is monotone for those ratios).
+4. The other joints follow scripted key angles: the left arm points at the ball during
    the backswing and tucks in on the follow-through, knees and hips load and extend, the
    head turns to watch the contact point; the remaining joints stay still (so several
-   joints end where they start: goal == start).
-4. Timing: a minimum-jerk trajectory through the key angles, per joint: the quintic
-   spline with C4 continuity through the via points and zero velocity and acceleration
-   at both ends, which is the minimum-jerk solution through via points at fixed times
-   (Flash & Hogan 1985). The racket therefore passes the contact pose at speed.
-5. Sampled at ``rate_hz`` with exact spline velocities, all 32 model joints.
+   joints end where they start: goal == start). Their velocity at contact is the
+   backswing-to-finish mean.
+5. Timing: per joint, the piecewise quintic through the keys with the key velocities
+   (rest at ready, backswing and finish; ``qd_c`` at contact) and zero key accelerations
+   (``scipy.interpolate.BPoly.from_derivatives``), which is the minimum-jerk movement
+   between consecutive key states (Flash & Hogan 1985). Simulated with the tracking
+   controller of :func:`dmp_lwppr.sim.run_trajectory`, the racket centre meets the
+   contact point at about 21 m/s within the actuator limits (peak torque at most 0.9 of
+   a limit; see docs/decisions.md).
+6. Sampled at ``rate_hz`` with exact spline velocities, all 32 model joints.
 """
 
 from __future__ import annotations
@@ -30,7 +48,8 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from scipy.interpolate import make_interp_spline
+from scipy.interpolate import BPoly
+from scipy.optimize import lsq_linear
 
 from . import sim
 from .recording import Demonstration
@@ -90,13 +109,119 @@ def _posture(name: str) -> dict[str, float]:
 
 
 #: The forehand's key poses (open stance, the net is at +x): time (s), racket centre (m),
-#: string-bed normal at contact (facing the net).
+#: string-bed normal at contact (facing the net). The backswing and finish racket
+#: positions only seed the inverse kinematics: the angles of the IK joints there follow
+#: from the contact velocity (module docstring, step 3).
 FOREHAND_KEYS: tuple[KeyPose, ...] = (
     KeyPose("ready", 0.0, (0.50, -0.30, 1.05), None, _posture("ready")),
     KeyPose("backswing", 0.44, (-0.30, -0.85, 1.30), None, _posture("backswing")),
-    KeyPose("contact", 0.80, (0.40, -0.75, 1.00), (1.0, 0.0, 0.0), _posture("contact")),
-    KeyPose("finish", 1.24, (0.00, 0.35, 1.50), None, _posture("finish")),
+    KeyPose("contact", 0.62, (0.20, -0.90, 1.00), (1.0, 0.0, 0.0), _posture("contact")),
+    KeyPose("finish", 0.92, (0.00, 0.35, 1.50), None, _posture("finish")),
 )
+
+#: Racket-centre speed (m/s) and elevation (deg, low to high) asked for at contact.
+CONTACT_SPEED = 24.0
+CONTACT_ELEVATION_DEG = 10.0
+#: Preferred joint velocities at contact (rad/s) and the cost of leaving them, in
+#: :data:`IK_JOINTS` order (trunk flexion, bend, rotation; shoulder flexion, abduction,
+#: rotation; elbow; pronation; wrist flexion, deviation).
+CONTACT_VELOCITY_PREF = (0.0, 0.0, 8.0, 6.0, -3.0, 6.0, -2.0, 3.0, 5.0, 0.0)
+CONTACT_VELOCITY_WEIGHT = (8.0, 8.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 3.0, 3.0)
+#: Follow-through displacement is ``qd_c T2 / FOLLOW_THROUGH_RATIO`` (a quintic from
+#: ``(qd_c, 0)`` to rest is monotone for ratios up to 2.5).
+FOLLOW_THROUGH_RATIO = 2.5
+#: Clearance of the backswing and finish angles from the joint limits (deg).
+SWING_RANGE_MARGIN_DEG = 6.0
+
+
+def contact_joint_velocity(
+    model: mujoco.MjModel,
+    qpos: np.ndarray,
+    forward_time: float,
+    follow_time: float,
+    *,
+    speed: float = CONTACT_SPEED,
+    elevation_deg: float = CONTACT_ELEVATION_DEG,
+) -> np.ndarray:
+    """Joint velocities of the IK joints at contact (step 3 of the module docstring).
+
+    Parameters
+    ----------
+    qpos : ndarray, shape (nq,)
+        Contact configuration.
+    forward_time, follow_time : float
+        ``T1`` (backswing to contact) and ``T2`` (contact to finish), s.
+    speed : float
+        Racket-centre speed asked for (m/s), along ``(cos e, 0, sin e)``.
+
+    Returns
+    -------
+    ndarray, shape (len(IK_JOINTS),)
+        rad/s; the racket velocity ``J qd`` falls short of the request where the range
+        bounds bind.
+    """
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    mujoco.mj_kinematics(model, d)
+    mujoco.mj_comPos(model, d)
+    jacp = np.zeros((3, model.nv))
+    mujoco.mj_jacSite(model, d, jacp, None, model.site(sim.RACKET_SITE).id)
+    jac = jacp[:, sim.joint_dof_indices(model, IK_JOINTS)]
+    e = np.radians(elevation_deg)
+    v_c = speed * np.array([np.cos(e), 0.0, np.sin(e)])
+    q = sim.qpos_to_named(model, qpos, IK_JOINTS)
+    rng = sim.joint_ranges(model, IK_JOINTS)
+    m = np.radians(SWING_RANGE_MARGIN_DEG)
+    lo, hi = rng[:, 0] + m, rng[:, 1] - m
+    r = FOLLOW_THROUGH_RATIO
+    lb = np.maximum((q - hi) * 2.0 / forward_time, (lo - q) * r / follow_time)
+    ub = np.minimum((q - lo) * 2.0 / forward_time, (hi - q) * r / follow_time)
+    lb, ub = np.minimum(lb, -1e-6), np.maximum(ub, 1e-6)  # a joint at a margin: ~still
+    w = np.sqrt(np.asarray(CONTACT_VELOCITY_WEIGHT))
+    a = np.vstack([100.0 * jac, np.diag(w)])
+    b = np.concatenate([100.0 * v_c, w * np.asarray(CONTACT_VELOCITY_PREF)])
+    return lsq_linear(a, b, bounds=(lb, ub)).x
+
+
+def _swing_knots(
+    model: mujoco.MjModel, times: np.ndarray, key_q: np.ndarray, names: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Key angles and velocities (K, J) of the four keys (steps 3 and 4)."""
+    ib, ic, iff = 1, 2, 3
+    t1, t2 = times[ic] - times[ib], times[iff] - times[ic]
+    y = key_q.copy()
+    v = np.zeros_like(y)
+    v[ic] = (key_q[iff] - key_q[ib]) / (times[iff] - times[ib])
+    cols = [list(names).index(n) for n in IK_JOINTS]
+    qd = contact_joint_velocity(model, sim.named_to_qpos(model, key_q[ic], names), t1, t2)
+    v[ic, cols] = qd
+    y[ib, cols] = key_q[ic, cols] - qd * t1 / 2.0
+    y[iff, cols] = key_q[ic, cols] + qd * t2 / FOLLOW_THROUGH_RATIO
+    return y, v
+
+
+def piecewise_quintic(
+    times: np.ndarray, y: np.ndarray, v: np.ndarray, t: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per column, the quintic pieces through ``(y, v, 0)`` at ``times``, sampled at ``t``.
+
+    Parameters
+    ----------
+    times : ndarray, shape (K,)
+    y, v : ndarray, shape (K, J)
+        Key positions and velocities (key accelerations are 0).
+    t : ndarray, shape (M,)
+
+    Returns
+    -------
+    position, velocity, acceleration : ndarray, shape (M, J)
+    """
+    out = [np.empty((len(t), y.shape[1])) for _ in range(3)]
+    for j in range(y.shape[1]):
+        poly = BPoly.from_derivatives(times, [[y[k, j], v[k, j], 0.0] for k in range(len(times))])
+        for order in range(3):
+            out[order][:, j] = poly(t, order)
+    return out[0], out[1], out[2]
 
 
 def solve_ik(
@@ -272,22 +397,17 @@ def forehand_demonstration(
     times = np.round(times / dt) * dt  # keys on the sample grid: the contact is a sample
     names = sim.joint_names(model)
     qidx = sim.joint_qpos_indices(model, names)
-    key_q = configs[:, qidx]
-    zero = [(1, np.zeros(len(names))), (2, np.zeros(len(names)))]
-    spline = make_interp_spline(times, key_q, k=5, bc_type=(zero, zero), axis=0)
+    key_y, key_v = _swing_knots(model, times, configs[:, qidx], names)
     n = int(round(times[-1] / dt)) + 1
     t = np.arange(n) * dt
-    y = spline(t)
-    yd = spline(t, 1)
-    rngs = sim.joint_ranges(model, names)
-    del rngs
+    y, yd, _ = piecewise_quintic(times, key_y, key_v, t)
 
     ic = [k.name for k in FOREHAND_KEYS].index("contact")
     t_c = float(times[ic])
-    q_c = sim.named_to_qpos(model, spline(t_c), names)
+    q_c = sim.named_to_qpos(model, key_y[ic], names)
     d = mujoco.MjData(model)
     d.qpos[:] = q_c
-    d.qvel[sim.joint_dof_indices(model, names)] = spline(t_c, 1)
+    d.qvel[sim.joint_dof_indices(model, names)] = key_v[ic]
     mujoco.mj_forward(model, d)
     sid = model.site(sim.RACKET_SITE).id
     p_c = d.site_xpos[sid].copy()
