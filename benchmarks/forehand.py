@@ -1,22 +1,26 @@
-"""Forehand benchmark: fit a primitive to the teacher's demo, return N incoming balls.
+"""Forehand benchmark: fit the teacher's forehand, return N balls from the ball machine.
 
-    OMP_NUM_THREADS=1 python benchmarks/forehand.py --balls 50 --seed 0
+    OMP_NUM_THREADS=1 python benchmarks/forehand.py --balls 50 --seed 0 [--target X,Y]
 
-Per ball: a contact point drawn uniformly within +-5 cm forward, +-30 cm sideways and
-+-20 cm in height around the demonstrated one; :func:`dmp_lwppr.tennis.plan_forehand`
-chooses the goal, the primitive rolls out at it, the humanoid tracks the rollout in MuJoCo
-(:func:`dmp_lwppr.sim.run_trajectory`, headless, no rendering) with the ball launched to
-pass the contact point at the planned time, and the first racket-ball contact is detected.
+Per ball: the ball machine on the far baseline (:mod:`dmp_lwppr.machine`) serves a ball
+that bounces 4.5-7.5 m in front of the player and passes a contact point drawn uniformly
+within +-0.2 m in depth, +-0.5 m sideways and +-0.3 m in height of the demonstrated one;
+:func:`dmp_lwppr.aim.plan_return` chooses the goals, starts, timing and speed of the
+swing to send it to the target (court coordinates: metres beyond the net, metres to the
+player's left; default :data:`dmp_lwppr.court.DEFAULT_TARGET`); the humanoid tracks the
+rollout in MuJoCo (:func:`dmp_lwppr.sim.run_trajectory`, headless, drag on the ball) and
+the ball is followed to its landing (ball-only model: court, net, drag).
 
 Printed: one row per ball, then a summary; the last line is one JSON object with
-``hit_rate`` (fraction of balls touched by the string bed), ``mean_miss_m`` (distance
-between the simulated racket centre and the ball's planned ballistic position at the
-planned contact time), ``plan_miss_m`` (the same, kinematic, from the plan),
-``tracking_rms_rad`` (RMS over balls of the per-swing joint tracking RMS, over the
-rollout's duration, impact included), ``tracking_rms_max_rad``,
-``tracking_rms_before_contact_rad`` (the same up to the first contact), ``realtime_factor``
-(simulated time / wall time of the simulation loops), ``returned_rate`` (ball leaves the
-racket towards the net), ``unreachable`` (balls the planner refused) and timings.
+``hit_rate`` (fraction of balls the strings touch), ``in_court_rate`` (over the net and
+first bounce in the opponent's singles court), ``net_clear_rate``, ``landing_error_m``
+(mean distance of the landing point from the target, over the balls that landed beyond
+the net), ``racket_speed_mps`` (mean racket-centre speed at first contact),
+``ball_exit_speed_mps`` (mean ball speed after the contact), ``realtime_factor``
+(simulated time / wall time of the humanoid's simulation loops), ``contact_spread_m``
+(per axis, half the range of the simulated contact points), tracking figures and
+timings. ``--calibrate`` also fits the restitution model of :mod:`dmp_lwppr.aim` to the
+run's impacts (``--delays`` ms) and prints it.
 """
 
 from __future__ import annotations
@@ -28,9 +32,27 @@ import time
 
 import numpy as np
 
-from dmp_lwppr import sim, tennis
+from dmp_lwppr import aim, court, machine, sim
 from dmp_lwppr.primitive import Primitive
 from dmp_lwppr.recording import Demonstration
+
+
+def _target(text: str | None) -> np.ndarray:
+    if text is None:
+        return np.asarray(court.DEFAULT_TARGET, dtype=float)
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        raise SystemExit(f"--target: expected X,Y in metres, got {text!r}") from None
+    try:
+        return court.check_target(values)
+    except ValueError as exc:
+        raise SystemExit(f"--target: {exc}") from None
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else float("nan")
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -38,13 +60,15 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--balls", type=int, default=50)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--demo", default=None, help="demonstration file (default: shipped)")
-    p.add_argument("--speed", type=float, default=1.0)
-    p.add_argument("--joints", default=",".join(tennis.GOAL_JOINTS),
-                   help="comma-separated joints whose goals are planned")  # fmt: skip
-    p.add_argument("--frames", default=None,
-                   help="folder: PNG frames and filmstrip of the first ball (not timed)")  # fmt: skip
+    p.add_argument("--target", default=None, metavar="X,Y",
+                   help="landing target, m beyond the net, m to the left (default 8,0)")  # fmt: skip
+    p.add_argument("--calibrate", action="store_true",
+                   help="fit the restitution model to this run's impacts")  # fmt: skip
+    p.add_argument("--delays", default="0,1,2,3,4", help="impact delays to try (ms)")
     p.add_argument("--quiet", action="store_true", help="no per-ball table")
     args = p.parse_args(argv)
+    target_court = _target(args.target)
+    target = court.to_world(target_court)
 
     path = args.demo or str(importlib.resources.files("dmp_lwppr.data") / "forehand_demo.h5")
     demo = Demonstration.load(path)
@@ -55,71 +79,82 @@ def main(argv: list[str] | None = None) -> dict:
     t_c = float(demo.metadata["contact_time"])
     p_c = np.array([demo.metadata[k] for k in ("contact_x", "contact_y", "contact_z")])
 
-    joints = tuple(j.strip() for j in args.joints.split(",") if j.strip())
-    rng = np.random.default_rng(args.seed)
-    lo, hi = np.array([-0.05, -0.30, -0.20]), np.array([0.05, 0.30, 0.20])
-    rows = []
-    hits = returned = unreachable = 0
-    misses, plan_misses, rms, rms_pre = [], [], [], []
+    t0 = time.perf_counter()
+    feeds = machine.sample_feeds(p_c, args.balls, args.seed)
+    feed_s = time.perf_counter() - t0
+    swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
+    hits = in_court = net_clear = 0
+    errors, racket, exit_speed, rms, points, runs = [], [], [], [], [], []
     sim_time = wall = plan_s = 0.0
     if not args.quiet:
-        print(f"{'ball':>4} {'dx':>6} {'dy':>6} {'dz':>6} {'plan_mm':>8} {'miss_mm':>8} "
-              f"{'rms_mrad':>8} {'hit':>4} {'t_hit':>6} {'vx_out':>6}")  # fmt: skip
-    for i in range(args.balls):
-        off = rng.uniform(lo, hi)
-        target = p_c + off
+        print(f"{'ball':>4} {'dx':>6} {'dy':>6} {'dz':>6} {'v_in':>5} {'plan_mm':>7} {'hit':>4} "
+              f"{'v_rkt':>5} {'v_out':>5} {'net':>4} {'land_X':>6} {'land_Y':>6} {'err_m':>5}")  # fmt: skip
+    for i, feed in enumerate(feeds):
         t1 = time.perf_counter()
-        try:
-            plan = tennis.plan_forehand(prim, target, contact_time=t_c, speed=args.speed,
-                                        model=model, joints=joints)  # fmt: skip
-        except ValueError as exc:
-            unreachable += 1
-            print(f"{i:4d} unreachable: {exc}")
-            continue
+        plan = aim.plan_return(prim, feed, target, contact_time=t_c, model=model, swing=swing)
         plan_s += time.perf_counter() - t1
-        res = sim.run_trajectory(plan.trajectory, ball=plan.launch, model=model)
+        res = sim.run_trajectory(plan.trajectory, ball=plan.incoming, model=model, follow_ball=2.5)
+        runs.append((plan, res))
         sim_time += res.t[-1] + model.opt.timestep
         wall += res.wall_time
-        miss = res.ball_distance_at(plan.contact_time)
-        hit = res.contact is not None
-        hits += hit
-        vx = res.contact.ball_velocity_after[0] if hit else float("nan")
-        returned += hit and vx > 0
-        misses.append(miss)
-        plan_misses.append(plan.miss)
         rms.append(res.tracking_rms)
-        before = res.t < (res.contact.time if hit else plan.contact_time)
-        rms_pre.append(float(np.sqrt(np.mean(res.tracking_error[before] ** 2))))
-        rows.append((i, *off, plan.miss, miss, res.tracking_rms, hit))
-        if args.frames and len(rows) == 1:
-            sim.render_frames(res, args.frames, camera="side", model=model)
+        c, out = res.contact, res.outcome
+        hit = c is not None
+        hits += hit
+        err = float("nan")
+        if hit:
+            racket.append(float(np.linalg.norm(c.racket_velocity)))
+            exit_speed.append(float(np.linalg.norm(c.ball_velocity_after)))
+            points.append(c.point - p_c)
+            in_court += out.in_court
+            net_clear += out.net_clear
+            if out.landing is not None:
+                err = float(np.linalg.norm(out.landing - target))
+                errors.append(err)
         if not args.quiet:
-            th = f"{res.contact.time:6.3f}" if hit else "     -"
-            print(f"{i:4d} {off[0]:6.3f} {off[1]:6.3f} {off[2]:6.3f} {1e3 * plan.miss:8.2f} "
-                  f"{1e3 * miss:8.2f} {1e3 * res.tracking_rms:8.2f} {'yes' if hit else 'no':>4} "
-                  f"{th} {vx:6.2f}")  # fmt: skip
+            off = feed.contact_point - p_c
+            v_in = np.linalg.norm(feed.flight.state_at(feed.contact_time)[1])
+            land = court.to_court(out.landing) if hit and out.landing is not None else (np.nan,) * 2
+            print(f"{i:4d} {off[0]:6.2f} {off[1]:6.2f} {off[2]:6.2f} {v_in:5.1f} "
+                  f"{1e3 * plan.face_miss:7.1f} {'yes' if hit else 'no':>4} "
+                  f"{racket[-1] if hit else np.nan:5.1f} {exit_speed[-1] if hit else np.nan:5.1f} "
+                  f"{'yes' if hit and out.net_clear else 'no':>4} {land[0]:6.2f} {land[1]:6.2f} "
+                  f"{err:5.2f}")  # fmt: skip
     n = args.balls
+    spread = np.ptp(np.array(points), axis=0) / 2 if points else np.full(3, np.nan)
     out = {
         "balls": n,
         "seed": args.seed,
+        "target": [float(v) for v in target_court],
         "hit_rate": hits / n,
-        "returned_rate": returned / n,
-        "unreachable": unreachable,
-        "mean_miss_m": float(np.mean(misses)) if misses else float("nan"),
-        "max_miss_m": float(np.max(misses)) if misses else float("nan"),
-        "plan_miss_m": float(np.mean(plan_misses)) if plan_misses else float("nan"),
-        "tracking_rms_rad": float(np.sqrt(np.mean(np.square(rms)))) if rms else float("nan"),
-        "tracking_rms_max_rad": float(np.max(rms)) if rms else float("nan"),
-        "tracking_rms_before_contact_rad": (
-            float(np.sqrt(np.mean(np.square(rms_pre)))) if rms_pre else float("nan")
-        ),
+        "in_court_rate": in_court / n,
+        "net_clear_rate": net_clear / n,
+        "landing_error_m": _mean(errors),
+        "landed": len(errors),
+        "racket_speed_mps": _mean(racket),
+        "ball_exit_speed_mps": _mean(exit_speed),
         "realtime_factor": sim_time / wall if wall else float("nan"),
+        "contact_spread_m": [round(float(v), 3) for v in spread],
+        "tracking_rms_rad": float(np.sqrt(np.mean(np.square(rms)))) if rms else float("nan"),
         "fit_s": fit_s,
-        "plan_ms_mean": 1e3 * plan_s / max(n - unreachable, 1),
+        "feed_ms_mean": 1e3 * feed_s / max(n, 1),
+        "plan_ms_mean": 1e3 * plan_s / max(n, 1),
     }
-    print(f"hit rate {out['hit_rate']:.2f}, returned {out['returned_rate']:.2f}, "
-          f"mean miss {1e3 * out['mean_miss_m']:.1f} mm, tracking RMS "
-          f"{out['tracking_rms_rad']:.4f} rad, real-time factor {out['realtime_factor']:.1f}")  # fmt: skip
+    if args.calibrate:
+        best = None
+        for delay_ms in (float(v) for v in args.delays.split(",")):
+            samples = [s for pl, r in runs if (s := aim.impact_sample(pl, r, delay_ms / 1e3))]
+            model_fit, rms_v = aim.calibrate_restitution(samples, delay=delay_ms / 1e3)
+            print(f"calibration: delay {delay_ms:.1f} ms -> e {model_fit.e:.3f}, "
+                  f"alpha {model_fit.alpha:.3f}, velocity RMS {rms_v:.3f} m/s ({len(samples)})")
+            if best is None or rms_v < best[1]:
+                best = (model_fit, rms_v)
+        out["restitution_fit"] = {"e": best[0].e, "alpha": best[0].alpha,
+                                  "delay_s": best[0].delay, "rms_mps": best[1]}  # fmt: skip
+    print(f"hit {out['hit_rate']:.2f}, in court {out['in_court_rate']:.2f}, over the net "
+          f"{out['net_clear_rate']:.2f}, landing error {out['landing_error_m']:.2f} m, racket "
+          f"{out['racket_speed_mps']:.1f} m/s, ball out {out['ball_exit_speed_mps']:.1f} m/s, "
+          f"real-time factor {out['realtime_factor']:.1f}")  # fmt: skip
     print(json.dumps(out))
     return out
 

@@ -76,10 +76,12 @@ class BallFlight:
     angvel: np.ndarray | None = None
 
     def state_at(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity at time ``t`` (linear interpolation of the samples)."""
-        p = np.array([np.interp(t, self.t, self.pos[:, i]) for i in range(3)])
-        v = np.array([np.interp(t, self.t, self.vel[:, i]) for i in range(3)])
-        return p, v
+        """Position and velocity at time ``t`` (linear interpolation of the evenly spaced
+        samples; clamped outside them)."""
+        h = self.t[1] - self.t[0]
+        i = int(np.clip((t - self.t[0]) // h, 0, len(self.t) - 2))
+        w = (t - self.t[i]) / h
+        return (1 - w) * self.pos[i] + w * self.pos[i + 1], (1 - w) * self.vel[i] + w * self.vel[i + 1]
 
 
 def simulate_flight(

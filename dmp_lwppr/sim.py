@@ -456,6 +456,10 @@ class Contact:
         Velocity of the racket centre at the first contact (m/s).
     geom : str
         The racket geom touched.
+    ball_velocity_before : ndarray, shape (3,)
+        Ball velocity (m/s) at the first contact, before any contact force.
+    racket_normal : ndarray, shape (3,)
+        String-bed normal (the site's y axis) at the first contact.
     """
 
     time: float
@@ -463,6 +467,8 @@ class Contact:
     ball_velocity_after: np.ndarray
     racket_velocity: np.ndarray
     geom: str
+    ball_velocity_before: np.ndarray | None = None
+    racket_normal: np.ndarray | None = None
 
 
 @dataclass
@@ -724,6 +730,8 @@ def run_trajectory(
                             "point": con.pos.copy(),
                             "racket_velocity": _site_velocity(model, d, site),
                             "geom": mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, other),
+                            "ball_velocity_before": d.qvel[bd : bd + 3].copy(),
+                            "racket_normal": d.site_xmat[site].reshape(3, 3)[:, 1].copy(),
                         }
         if in_contact and not touching and pending is not None and contact is None:
             contact = Contact(ball_velocity_after=d.qvel[bd : bd + 3].copy(), **pending)

@@ -1,0 +1,445 @@
+"""The aiming planner: a forehand that sends an incoming ball over the net to a target.
+
+Given a fitted primitive, an incoming ball (its MuJoCo flight, :mod:`dmp_lwppr.machine`)
+and a landing target in the opponent's singles court, :func:`plan_return` chooses
+
+- the goal ``g`` and the start ``y0`` of the aimed joints (default the ten trunk and
+  right-arm joints, :data:`AIM_JOINTS`; the player prepares in a shifted posture),
+- the phase of the swing at contact ``t_p = t_c + delta`` (speed-1 clock),
+- the speed factor ``kappa`` and the ball's time at contact ``tau``,
+
+so that the ball touches the string bed at its centre at ``t_p`` with the racket's
+velocity and face orientation that send it to the target.
+
+**Affine swing.** The primitive's rollout is affine in its goal and start, joint by
+joint (FORMULATION.md section 3; exact to rounding for :class:`~dmp_lwppr.primitive.
+Primitive`), and time-scales exactly with the speed factor, so three rollouts at speed 1
+give every candidate's joint angles and velocities:
+
+    q_j(t) = a_j(t) + B_j(t) dg_j + C_j(t) dy0_j,      qd at speed kappa = kappa dq/dt,
+
+with ``a`` the rollout at the default goal and start, ``B``, ``C`` from rollouts with all
+goals / all starts shifted by ``delta`` (:class:`AffineSwing`).
+
+**Outgoing ball.** A restitution model of the string-bed impact (:class:`Restitution`):
+with the string-bed normal ``n``, the racket-centre velocity ``v_r`` and the ball velocity
+``v_b`` before the impact, ``u = v_b - v_r``, ``u_n = (u . n) n``, ``u_t = u - u_n``,
+
+    v_out = v_r - e u_n + alpha u_t,
+
+``e`` the apparent coefficient of restitution along the normal (racket recoil included)
+and ``alpha`` the tangential retention, calibrated by linear least squares on MuJoCo's
+contacts (:func:`calibrate_restitution`; command in docs/decisions.md).
+The landing point follows from the drag flight (:func:`dmp_lwppr.ball.predict_flight`).
+
+**Solve.** ``scipy.optimize.least_squares`` (trust region reflective, finite
+differences, bounds) on the residuals
+
+    (b(tau) - (p_r + r n)) / 5 mm                  ball on the face centre at t_p
+    (landing - target) / 0.3 m                     aim
+    max(0, 0.25 m - net margin) / 0.05 m           over the net with room
+    max_t max(0, q_j(t) - (hi_j - 3 deg)) / 0.01 rad   (and the lower bound), per joint:
+                                                   the whole swing inside the ranges
+    max(0, 0.4 - rho_j, rho_j - 1.5) / 0.02        amplitude ratio rho_j = (g - y0) /
+                                                   (g_d - y0_d) of proportional joints
+    max(0, 20.5 m/s - |v_r|) / 0.2 m/s             a club player's racket speed
+    regularisers: dg, dy0 (per 0.5 rad), delta (per 20 ms), kappa - 1 (per 0.2),
+                  tau - tau_0 (per 50 ms)
+
+with a restart from two spread starting points when the first solve ends with the ball
+off the face or the landing off target.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import mujoco
+import numpy as np
+from scipy.optimize import least_squares
+
+from . import ball, sim
+
+#: Smallest racket-centre speed at contact the planner accepts (m/s): a club forehand.
+MIN_RACKET_SPEED = 20.5
+#: Allowed ``(g - y0) / (g_d - y0_d)`` of the aimed proportional joints: the rollout is
+#: affine while the amplitude keeps its sign, and torques grow with it.
+AMPLITUDE_RATIO = (0.4, 1.5)
+#: Joints whose goal and start the planner adjusts: trunk then right arm.
+AIM_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
+
+
+@dataclass(frozen=True)
+class Restitution:
+    """Impact model ``v_out = v_r - e u_n + alpha u_t`` (module docstring).
+
+    Attributes
+    ----------
+    e : float
+        Apparent normal coefficient of restitution.
+    alpha : float
+        Fraction of the tangential relative velocity kept.
+    delay : float
+        The racket's normal and velocity are taken this long (s) after the ball first
+        touches the face (the impact lasts a few ms while the racket turns).
+    """
+
+    e: float
+    alpha: float
+    delay: float = 0.0
+
+    def outgoing(self, v_ball: np.ndarray, v_racket: np.ndarray, normal: np.ndarray) -> np.ndarray:
+        """Ball velocity after the impact (m/s), shape (3,)."""
+        n = normal / np.linalg.norm(normal)
+        u = v_ball - v_racket
+        un = np.dot(u, n) * n
+        return v_racket - self.e * un + self.alpha * (u - un)
+
+
+#: Calibrated on MuJoCo contacts of planned returns (see docs/decisions.md).
+RESTITUTION = Restitution(e=0.454, alpha=0.776, delay=0.0)
+
+
+def calibrate_restitution(
+    samples: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
+    delay: float = 0.0,
+) -> tuple[Restitution, float]:
+    """Least-squares ``e`` and ``alpha`` from simulated impacts.
+
+    Parameters
+    ----------
+    samples : sequence of (v_ball, v_racket, normal, v_out), each shape (3,)
+        Ball velocity before the impact, racket-centre velocity and string-bed normal
+        (``delay`` after the first touch), and the simulated ball velocity after it.
+    delay : float
+        Recorded in the result.
+
+    Returns
+    -------
+    Restitution, float
+        The model minimising ``sum || v_out - v_r + e u_n - alpha u_t ||^2`` (linear in
+        e, alpha), and the RMS of its velocity error (m/s).
+    """
+    rows, rhs = [], []
+    for v_b, v_r, normal, v_out in samples:
+        n = normal / np.linalg.norm(normal)
+        u = v_b - v_r
+        un = np.dot(u, n) * n
+        rows.append(np.column_stack([-un, u - un]))
+        rhs.append(v_out - v_r)
+    if len(rows) < 2:
+        raise ValueError("samples: need at least two impacts to calibrate")
+    a, b = np.concatenate(rows), np.concatenate(rhs)
+    coef, *_ = np.linalg.lstsq(a, b, rcond=None)
+    rms = float(np.sqrt(np.mean((a @ coef - b) ** 2)))
+    return Restitution(e=float(coef[0]), alpha=float(coef[1]), delay=float(delay)), rms
+
+
+class AffineSwing:
+    """Joint angles and velocities of a primitive's rollout as an affine function of the
+    goal and start offsets of ``joints`` (module docstring), on the speed-1 clock.
+
+    Parameters
+    ----------
+    primitive : Primitive
+    joints : sequence of str
+        The aimed joints.
+    delta : float
+        Offset (rad) of the two extra rollouts.
+    """
+
+    def __init__(self, primitive: Any, joints: Sequence[str], delta: float = 0.05) -> None:
+        names = list(primitive.joint_names)
+        self.sel = np.array([names.index(j) for j in joints])
+        self.goal = np.asarray(primitive.goal, dtype=float).copy()
+        self.start = np.asarray(primitive.y0, dtype=float).copy()
+        # goal - start of the aimed joints that scale with it (the others shift): the
+        # rollout stays affine while it keeps its sign (else "opposite_goal" applies)
+        policies = getattr(primitive, "policies", ("proportional",) * len(names))
+        amp = (self.goal - self.start)[self.sel]
+        prop = np.array([policies[i] == "proportional" for i in self.sel])
+        self.amplitude = np.where(prop, amp, np.nan)
+        r0 = primitive.rollout()
+        g1 = self.goal.copy()
+        g1[self.sel] += delta
+        s1 = self.start.copy()
+        s1[self.sel] += delta
+        rg = primitive.rollout(goal=g1)
+        rs = primitive.rollout(start=s1)
+        self.t = r0.t - r0.t[0]
+        self.dt = float(self.t[1] - self.t[0])
+        if not np.allclose(np.diff(self.t), self.dt, rtol=1e-9, atol=1e-12):
+            raise ValueError("primitive: rollout time stamps must be evenly spaced")
+        self.base = r0
+        self.y = r0.y
+        self.B = (rg.y[:, self.sel] - r0.y[:, self.sel]) / delta
+        self.C = (rs.y[:, self.sel] - r0.y[:, self.sel]) / delta
+        # value/rate pairs for piecewise-cubic Hermite interpolation between samples:
+        # positions with velocities, velocities with accelerations, B and C with rates
+        self._pairs = (
+            (r0.y, r0.yd), (r0.yd, r0.ydd), (self.B, (rg.yd[:, self.sel] - r0.yd[:, self.sel]) / delta),
+            (self.C, (rs.yd[:, self.sel] - r0.yd[:, self.sel]) / delta),
+        )  # fmt: skip
+
+    def _hermite(self, t: float) -> tuple[np.ndarray, ...]:
+        """a, da/dt (from the accelerations), B, dB/dt, C, dC/dt at phase ``t``."""
+        i = int(np.clip(t // self.dt, 0, len(self.t) - 2))
+        s = (t - self.t[i]) / self.dt
+        h = self.dt
+        w = (2 * s**3 - 3 * s**2 + 1, h * (s**3 - 2 * s**2 + s), -2 * s**3 + 3 * s**2, h * (s**3 - s**2))
+        dw = (6 * s**2 - 6 * s, h * (3 * s**2 - 4 * s + 1), -6 * s**2 + 6 * s, h * (3 * s**2 - 2 * s))
+        out = []
+        for k, (v, r) in enumerate(self._pairs):
+            val = w[0] * v[i] + w[1] * r[i] + w[2] * v[i + 1] + w[3] * r[i + 1]
+            out.append(val)
+            if k >= 2:
+                der = dw[0] * v[i] + dw[1] * r[i] + dw[2] * v[i + 1] + dw[3] * r[i + 1]
+                out.append(der / h)
+        return tuple(out)
+
+    def state(
+        self, t: float, dg: np.ndarray, ds: np.ndarray, speed: float = 1.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """All joints' angles (J,) and velocities (J,) at phase ``t`` (s, speed-1 clock)."""
+        a, ad, b, bd, c, cd = self._hermite(t)
+        q, qd = a.copy(), ad.copy()
+        q[self.sel] += b * dg + c * ds
+        qd[self.sel] += bd * dg + cd * ds
+        return q, speed * qd
+
+    def path(self, dg: np.ndarray, ds: np.ndarray, step: int = 2) -> np.ndarray:
+        """Aimed joints' angles at every ``step``-th sample, shape (M, len(joints))."""
+        return self.y[::step, self.sel] + self.B[::step] * dg + self.C[::step] * ds
+
+
+@dataclass
+class AimPlan:
+    """A planned return (see :func:`plan_return`).
+
+    Attributes
+    ----------
+    goal, start : ndarray, shape (J,)
+        Goal and start of every primitive joint (rad).
+    speed : float
+        Speed factor.
+    phase : float
+        Phase of the swing at contact (s, speed-1 clock).
+    trajectory : Trajectory
+        The rollout at ``goal``, ``start``, ``speed``.
+    incoming : dmp_lwppr.ball.IncomingBall
+        The ball, with the simulation's time 0 at the swing's start.
+    contact_time : float
+        Planned contact time (s, simulation clock).
+    contact_point : ndarray, shape (3,)
+        Ball centre at contact (m).
+    racket_velocity, normal, exit_velocity : ndarray, shape (3,)
+        Planned racket-centre velocity, string-bed normal, predicted ball exit velocity.
+    landing, target : ndarray, shape (2,)
+        Predicted landing point and the target (world x, y; m).
+    net_margin : float
+        Predicted height of the ball's bottom over the net cord (m).
+    face_miss : float
+        Planned distance of the ball centre from ``p_r + r n`` (m).
+    solution : ndarray
+        The solver's ``[dg, dy0, delta, kappa, dtau]``.
+    problem : object
+        The residuals' owner (``racket(phase, dg, ds, kappa)`` gives the planned racket
+        state at any phase, for calibration).
+    """
+
+    goal: np.ndarray
+    start: np.ndarray
+    speed: float
+    phase: float
+    trajectory: Any
+    incoming: ball.IncomingBall
+    contact_time: float
+    contact_point: np.ndarray
+    racket_velocity: np.ndarray
+    normal: np.ndarray
+    exit_velocity: np.ndarray
+    landing: np.ndarray
+    target: np.ndarray
+    net_margin: float
+    face_miss: float
+    solution: np.ndarray | None = None
+    problem: Any = None
+
+
+def _landing(pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, float]:
+    """Predicted landing (x, y) and net margin of a ball leaving ``pos`` at ``vel``."""
+    f = ball.predict_flight(pos, vel)
+    out = ball.flight_outcome(f.t, f.pos)
+    if out.landing is None:  # never reached the net: land where it comes down
+        return f.pos[-1, :2].copy(), -1.0
+    return out.landing, out.net_margin if np.isfinite(out.net_margin) else -1.0
+
+
+class _Problem:
+    """Residuals of :func:`plan_return` (module docstring) over
+    ``x = [dg (n), ds (n), delta, kappa, dtau]``."""
+
+    def __init__(self, swing, model, flight, tau0, contact_phase, target, restitution, n):
+        self.swing, self.model, self.flight = swing, model, flight
+        self.tau0, self.tc, self.target, self.rest, self.n = tau0, contact_phase, target, restitution, n
+        self.data = mujoco.MjData(model)
+        self.qidx = sim.joint_qpos_indices(model, swing.base.joint_names)
+        self.didx = sim.joint_dof_indices(model, swing.base.joint_names)
+        self.site = model.site(sim.RACKET_SITE).id
+        self.jac = np.zeros((3, model.nv))
+        rng = sim.joint_ranges(model, [swing.base.joint_names[i] for i in swing.sel])
+        margin = np.radians(3.0)
+        self.lo, self.hi = rng[:, 0] + margin, rng[:, 1] - margin
+
+    def racket(
+        self, phase: float, dg: np.ndarray, ds: np.ndarray, kappa: float
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Racket centre (m), string-bed normal and centre velocity (m/s) at ``phase``."""
+        q, qd = self.swing.state(phase, dg, ds, kappa)
+        d = self.data
+        d.qpos[:] = self.model.qpos0
+        d.qpos[self.qidx] = q
+        mujoco.mj_kinematics(self.model, d)
+        mujoco.mj_comPos(self.model, d)
+        mujoco.mj_jacSite(self.model, d, self.jac, None, self.site)
+        p_r = d.site_xpos[self.site].copy()
+        normal = d.site_xmat[self.site].reshape(3, 3)[:, 1].copy()
+        return p_r, normal, self.jac[:, self.didx] @ qd
+
+    def contact(self, x: np.ndarray) -> dict[str, Any]:
+        n = self.n
+        dg, ds, delta, kappa, dtau = x[:n], x[n : 2 * n], x[2 * n], x[2 * n + 1], x[2 * n + 2]
+        p_r, normal, v_r = self.racket(self.tc + delta, dg, ds, kappa)
+        if self.rest.delay:
+            _, normal, v_r = self.racket(self.tc + delta + self.rest.delay * kappa, dg, ds, kappa)
+        tau = self.tau0 + dtau
+        b, v_b = self.flight.state_at(tau)
+        v_out = self.rest.outgoing(v_b, v_r, normal)
+        landing, margin = _landing(b, v_out)
+        speed = float(np.linalg.norm(v_r))
+        face = b - (p_r + ball.BALL_RADIUS * normal)
+        return dict(p_r=p_r, normal=normal, v_r=v_r, b=b, v_b=v_b, v_out=v_out, landing=landing,
+                    margin=margin, face=face, tau=tau, dg=dg, ds=ds, delta=delta, kappa=kappa,
+                    speed=speed)  # fmt: skip
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        c = self.contact(x)
+        path = self.swing.path(c["dg"], c["ds"])
+        over = np.concatenate([np.maximum(path - self.hi, 0.0).max(axis=0),
+                               np.maximum(self.lo - path, 0.0).max(axis=0)])  # fmt: skip
+        ratio = 1.0 + (c["dg"] - c["ds"]) / self.swing.amplitude  # nan: not proportional
+        ratio = ratio[np.isfinite(ratio)]
+        return np.concatenate([
+            c["face"] / 0.005,
+            np.maximum(AMPLITUDE_RATIO[0] - ratio, 0.0) / 0.02,
+            np.maximum(ratio - AMPLITUDE_RATIO[1], 0.0) / 0.02,
+            (c["landing"] - self.target) / 0.3,
+            [max(0.0, 0.25 - c["margin"]) / 0.05],
+            [max(0.0, MIN_RACKET_SPEED - c["speed"]) / 0.2],
+            over / 0.01,
+            np.concatenate([c["dg"], c["ds"]]) / 0.5,
+            [c["delta"] / 0.02, (c["kappa"] - 1.0) / 0.2, (c["tau"] - self.tau0) / 0.05],
+        ])  # fmt: skip
+
+
+def plan_return(
+    primitive: Any,
+    feed: Any,
+    target: Sequence[float] | np.ndarray,
+    *,
+    contact_time: float,
+    model: mujoco.MjModel | None = None,
+    joints: Sequence[str] = AIM_JOINTS,
+    restitution: Restitution = RESTITUTION,
+    speed_bounds: tuple[float, float] = (0.92, 1.06),
+    swing: AffineSwing | None = None,
+) -> AimPlan:
+    """Plan the forehand that returns ``feed``'s ball to ``target`` (module docstring).
+
+    Parameters
+    ----------
+    primitive : Primitive
+        Fitted to the forehand; its joints are humanoid joints.
+    feed : dmp_lwppr.machine.Feed
+        The incoming ball (``flight``, ``contact_time``: when it crosses the contact
+        plane, ball clock).
+    target : array_like, shape (2,)
+        Landing target, world ``(x, y)`` (m); see :func:`dmp_lwppr.court.to_world`.
+    contact_time : float
+        Demonstrated contact time (s, speed 1).
+    joints : sequence of str
+        Aimed joints (their goals and starts change).
+    speed_bounds : (float, float)
+        Allowed speed factors (torques grow with its square).
+    swing : AffineSwing, optional
+        Reuse the affine model of ``primitive`` across balls.
+
+    Returns
+    -------
+    AimPlan
+    """
+    model = sim.load_humanoid() if model is None else model
+    swing = AffineSwing(primitive, joints) if swing is None else swing
+    target = np.asarray(target, dtype=float)
+    n = len(swing.sel)
+    prob = _Problem(swing, model, feed.flight, float(feed.contact_time), float(contact_time),
+                    target, restitution, n)  # fmt: skip
+    lo = np.concatenate([np.full(2 * n, -0.6), [-0.03, speed_bounds[0], -0.1]])
+    hi = np.concatenate([np.full(2 * n, 0.6), [0.03, speed_bounds[1], 0.1]])
+    x0 = np.concatenate([np.zeros(2 * n), [0.0, 1.0, 0.0]])
+
+    def solve(start: np.ndarray) -> Any:
+        return least_squares(prob.residual, start, bounds=(lo, hi), method="trf",
+                             diff_step=1e-4, max_nfev=25)  # fmt: skip
+
+    def bad(x: np.ndarray) -> bool:
+        c = prob.contact(x)
+        return np.linalg.norm(c["face"]) > 0.01 or np.linalg.norm(c["landing"] - target) > 0.3
+
+    sol = solve(x0)
+    if bad(sol.x):
+        rng = np.random.default_rng(0)
+        for _ in range(2):
+            cand = solve(np.clip(x0 + rng.normal(0.0, 0.15, len(x0)) * (hi - lo) / 2, lo, hi))
+            if cand.cost < sol.cost:
+                sol = cand
+    return _finish(primitive, swing, prob, sol.x, feed, model)
+
+
+def _finish(primitive, swing, prob, x, feed, model) -> AimPlan:
+    """Roll the primitive out at the solution and place the ball on the simulation clock."""
+    c = prob.contact(x)
+    goal = swing.goal.copy()
+    start = swing.start.copy()
+    goal[swing.sel] += c["dg"]
+    start[swing.sel] += c["ds"]
+    kappa = float(c["kappa"])
+    traj = primitive.rollout(goal=goal, start=start, speed=kappa)
+    phase = prob.tc + float(c["delta"])
+    h = float(model.opt.timestep)
+    t0 = c["tau"] - phase / kappa  # swing start on the ball's clock
+    k0 = int(round((t0 - feed.flight.t[0]) / h))
+    incoming = ball.IncomingBall(feed.flight, start_index=k0, timestep=h)
+    return AimPlan(
+        goal=goal, start=start, speed=kappa, phase=phase, trajectory=traj, incoming=incoming,
+        contact_time=float(c["tau"] - incoming.start_time), contact_point=c["b"],
+        racket_velocity=c["v_r"], normal=c["normal"], exit_velocity=c["v_out"],
+        landing=np.asarray(c["landing"]), target=prob.target, net_margin=float(c["margin"]),
+        face_miss=float(np.linalg.norm(c["face"])), solution=np.asarray(x).copy(), problem=prob,
+    )  # fmt: skip
+
+
+def impact_sample(plan: AimPlan, result: Any, delay: float) -> tuple[np.ndarray, ...] | None:
+    """One calibration sample of a simulated return (None without a contact): the ball
+    velocity before the impact and after it (simulated), and the planned racket velocity
+    and normal ``delay`` after the simulated first touch (the plan's kinematics)."""
+    c = result.contact
+    if c is None or c.ball_velocity_before is None:
+        return None
+    x, n = plan.solution, len(plan.problem.swing.sel)
+    kappa = float(x[2 * n + 1])
+    phase = plan.phase + (c.time - plan.contact_time + delay) * kappa
+    _, normal, v_r = plan.problem.racket(phase, x[:n], x[n : 2 * n], kappa)
+    return c.ball_velocity_before, v_r, normal, c.ball_velocity_after
