@@ -5,8 +5,9 @@
 Per ball: the ball machine on the far baseline (:mod:`dmp_lwppr.machine`) serves a ball
 that bounces 4.5-7.5 m in front of the player and passes a contact point drawn uniformly
 within +-0.2 m in depth, +-0.5 m sideways and +-0.3 m in height of the demonstrated one;
-:func:`dmp_lwppr.aim.plan_return` chooses the goals, starts, timing and speed of the
-swing to send it to the target (court coordinates: metres beyond the net, metres to the
+:func:`dmp_lwppr.aim.plan_and_rehearse` chooses the goals, starts, timing and speed of
+the swing to send it to the target, and corrects the aim ``--rehearsals`` times (default
+1; 0 = the restitution model alone) by simulating the planned swing (court coordinates: metres beyond the net, metres to the
 player's left; default :data:`dmp_lwppr.court.DEFAULT_TARGET`); the humanoid tracks the
 rollout in MuJoCo (:func:`dmp_lwppr.sim.run_trajectory`, headless, drag on the ball) and
 the ball is followed to its landing (ball-only model: court, net, drag).
@@ -17,7 +18,8 @@ first bounce in the opponent's singles court), ``net_clear_rate``, ``landing_err
 (mean distance of the landing point from the target, over the balls that landed beyond
 the net), ``racket_speed_mps`` (mean racket-centre speed at first contact),
 ``ball_exit_speed_mps`` (mean ball speed after the contact), ``realtime_factor``
-(simulated time / wall time of the humanoid's simulation loops), ``contact_spread_m``
+(simulated time / wall time of the reported swings' simulation loops),
+``contact_spread_m``
 (per axis, half the range of the simulated contact points), tracking figures and
 timings. ``--calibrate`` also fits the restitution model of :mod:`dmp_lwppr.aim` to the
 run's impacts (``--delays`` ms) and prints it.
@@ -65,6 +67,8 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--calibrate", action="store_true",
                    help="fit the restitution model to this run's impacts")  # fmt: skip
     p.add_argument("--delays", default="0,1,2,3,4", help="impact delays to try (ms)")
+    p.add_argument("--rehearsals", type=int, default=1,
+                   help="aim corrections from simulating the swing (0: restitution model only)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no per-ball table")
     args = p.parse_args(argv)
     target_court = _target(args.target)
@@ -91,9 +95,9 @@ def main(argv: list[str] | None = None) -> dict:
               f"{'v_rkt':>5} {'v_out':>5} {'net':>4} {'land_X':>6} {'land_Y':>6} {'err_m':>5}")  # fmt: skip
     for i, feed in enumerate(feeds):
         t1 = time.perf_counter()
-        plan = aim.plan_return(prim, feed, target, contact_time=t_c, model=model, swing=swing)
+        plan, res, n_sim = aim.plan_and_rehearse(prim, feed, target, contact_time=t_c, model=model,
+                                                 swing=swing, rehearsals=args.rehearsals)  # fmt: skip
         plan_s += time.perf_counter() - t1
-        res = sim.run_trajectory(plan.trajectory, ball=plan.incoming, model=model, follow_ball=2.5)
         runs.append((plan, res))
         sim_time += res.t[-1] + model.opt.timestep
         wall += res.wall_time
@@ -114,7 +118,9 @@ def main(argv: list[str] | None = None) -> dict:
         if not args.quiet:
             off = feed.contact_point - p_c
             v_in = np.linalg.norm(feed.flight.state_at(feed.contact_time)[1])
-            land = court.to_court(out.landing) if hit and out.landing is not None else (np.nan,) * 2
+            land = (
+                court.to_court(out.landing) if hit and out.landing is not None else (np.nan,) * 2
+            )
             print(f"{i:4d} {off[0]:6.2f} {off[1]:6.2f} {off[2]:6.2f} {v_in:5.1f} "
                   f"{1e3 * plan.face_miss:7.1f} {'yes' if hit else 'no':>4} "
                   f"{racket[-1] if hit else np.nan:5.1f} {exit_speed[-1] if hit else np.nan:5.1f} "
@@ -138,15 +144,18 @@ def main(argv: list[str] | None = None) -> dict:
         "tracking_rms_rad": float(np.sqrt(np.mean(np.square(rms)))) if rms else float("nan"),
         "fit_s": fit_s,
         "feed_ms_mean": 1e3 * feed_s / max(n, 1),
-        "plan_ms_mean": 1e3 * plan_s / max(n, 1),
+        "plan_and_rehearse_ms_mean": 1e3 * plan_s / max(n, 1),
+        "rehearsals": args.rehearsals,
     }
     if args.calibrate:
         best = None
         for delay_ms in (float(v) for v in args.delays.split(",")):
             samples = [s for pl, r in runs if (s := aim.impact_sample(pl, r, delay_ms / 1e3))]
             model_fit, rms_v = aim.calibrate_restitution(samples, delay=delay_ms / 1e3)
-            print(f"calibration: delay {delay_ms:.1f} ms -> e {model_fit.e:.3f}, "
-                  f"alpha {model_fit.alpha:.3f}, velocity RMS {rms_v:.3f} m/s ({len(samples)})")
+            print(
+                f"calibration: delay {delay_ms:.1f} ms -> e {model_fit.e:.3f}, "
+                f"alpha {model_fit.alpha:.3f}, velocity RMS {rms_v:.3f} m/s ({len(samples)})"
+            )
             if best is None or rms_v < best[1]:
                 best = (model_fit, rms_v)
         out["restitution_fit"] = {"e": best[0].e, "alpha": best[0].alpha,

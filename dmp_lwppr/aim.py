@@ -7,8 +7,9 @@ and a landing target in the opponent's singles court, :func:`plan_return` choose
   right-arm joints, :data:`AIM_JOINTS`; the player prepares in a shifted posture),
 - the phase of the swing at contact ``t_p = t_c + delta`` (speed-1 clock),
 - the speed factor ``kappa`` and the ball's time at contact ``tau``,
+- the spot on the face where the ball is met (within 3 cm of the centre, both ways),
 
-so that the ball touches the string bed at its centre at ``t_p`` with the racket's
+so that the ball touches the string bed at that spot at ``t_p`` with the racket's
 velocity and face orientation that send it to the target.
 
 **Affine swing.** The primitive's rollout is affine in its goal and start, joint by
@@ -35,16 +36,17 @@ The landing point follows from the drag flight (:func:`dmp_lwppr.ball.predict_fl
 **Solve.** ``scipy.optimize.least_squares`` (trust region reflective, finite
 differences, bounds) on the residuals
 
-    (b(tau) - (p_r + r n)) / 5 mm                  ball on the face centre at t_p
+    (b(tau) - (p_r + A s + r n)) / 5 mm            ball on the face at spot s at t_p
+                                                   (A: the face's in-plane axes)
     (landing - target) / 0.3 m                     aim
     max(0, 0.25 m - net margin) / 0.05 m           over the net with room
     max_t max(0, q_j(t) - (hi_j - 3 deg)) / 0.01 rad   (and the lower bound), per joint:
                                                    the whole swing inside the ranges
     max(0, 0.4 - rho_j, rho_j - 1.5) / 0.02        amplitude ratio rho_j = (g - y0) /
                                                    (g_d - y0_d) of proportional joints
-    max(0, 20.5 m/s - |v_r|) / 0.2 m/s             a club player's racket speed
+    max(0, 21 m/s - |v_r|) / 0.2 m/s               a club player's racket speed
     regularisers: dg, dy0 (per 0.5 rad), delta (per 20 ms), kappa - 1 (per 0.2),
-                  tau - tau_0 (per 50 ms)
+                  tau - tau_0 (per 50 ms), s (per 2 cm)
 
 with a restart from two spread starting points when the first solve ends with the ball
 off the face or the landing off target.
@@ -63,7 +65,7 @@ from scipy.optimize import least_squares
 from . import ball, sim
 
 #: Smallest racket-centre speed at contact the planner accepts (m/s): a club forehand.
-MIN_RACKET_SPEED = 20.5
+MIN_RACKET_SPEED = 21.0
 #: Allowed ``(g - y0) / (g_d - y0_d)`` of the aimed proportional joints: the rollout is
 #: affine while the amplitude keeps its sign, and torques grow with it.
 AMPLITUDE_RATIO = (0.4, 1.5)
@@ -98,8 +100,10 @@ class Restitution:
         return v_racket - self.e * un + self.alpha * (u - un)
 
 
-#: Calibrated on MuJoCo contacts of planned returns (see docs/decisions.md).
-RESTITUTION = Restitution(e=0.454, alpha=0.776, delay=0.0)
+#: Calibrated on the MuJoCo impacts of 20 planned returns (seed 1, held out from the
+#: benchmark's seed 0): ``python benchmarks/forehand.py --balls 20 --seed 1 --calibrate
+#: --rehearsals 0`` -> e 0.468, alpha 0.791, delay 0 (velocity RMS 0.91 m/s).
+RESTITUTION = Restitution(e=0.468, alpha=0.791, delay=0.0)
 
 
 def calibrate_restitution(
@@ -188,8 +192,18 @@ class AffineSwing:
         i = int(np.clip(t // self.dt, 0, len(self.t) - 2))
         s = (t - self.t[i]) / self.dt
         h = self.dt
-        w = (2 * s**3 - 3 * s**2 + 1, h * (s**3 - 2 * s**2 + s), -2 * s**3 + 3 * s**2, h * (s**3 - s**2))
-        dw = (6 * s**2 - 6 * s, h * (3 * s**2 - 4 * s + 1), -6 * s**2 + 6 * s, h * (3 * s**2 - 2 * s))
+        w = (
+            2 * s**3 - 3 * s**2 + 1,
+            h * (s**3 - 2 * s**2 + s),
+            -2 * s**3 + 3 * s**2,
+            h * (s**3 - s**2),
+        )
+        dw = (
+            6 * s**2 - 6 * s,
+            h * (3 * s**2 - 4 * s + 1),
+            -6 * s**2 + 6 * s,
+            h * (3 * s**2 - 2 * s),
+        )
         out = []
         for k, (v, r) in enumerate(self._pairs):
             val = w[0] * v[i] + w[1] * r[i] + w[2] * v[i + 1] + w[3] * r[i + 1]
@@ -241,7 +255,7 @@ class AimPlan:
     net_margin : float
         Predicted height of the ball's bottom over the net cord (m).
     face_miss : float
-        Planned distance of the ball centre from ``p_r + r n`` (m).
+        Planned distance of the ball centre from its spot on the face (m).
     solution : ndarray
         The solver's ``[dg, dy0, delta, kappa, dtau]``.
     problem : object
@@ -279,11 +293,17 @@ def _landing(pos: np.ndarray, vel: np.ndarray) -> tuple[np.ndarray, float]:
 
 class _Problem:
     """Residuals of :func:`plan_return` (module docstring) over
-    ``x = [dg (n), ds (n), delta, kappa, dtau]``."""
+    ``x = [dg (n), ds (n), delta, kappa, dtau, spot (2)]``."""
 
     def __init__(self, swing, model, flight, tau0, contact_phase, target, restitution, n):
         self.swing, self.model, self.flight = swing, model, flight
-        self.tau0, self.tc, self.target, self.rest, self.n = tau0, contact_phase, target, restitution, n
+        self.tau0, self.tc, self.target, self.rest, self.n = (
+            tau0,
+            contact_phase,
+            target,
+            restitution,
+            n,
+        )
         self.data = mujoco.MjData(model)
         self.qidx = sim.joint_qpos_indices(model, swing.base.joint_names)
         self.didx = sim.joint_dof_indices(model, swing.base.joint_names)
@@ -296,7 +316,8 @@ class _Problem:
     def racket(
         self, phase: float, dg: np.ndarray, ds: np.ndarray, kappa: float
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Racket centre (m), string-bed normal and centre velocity (m/s) at ``phase``."""
+        """Racket centre (m), string-bed normal and centre velocity (m/s) at ``phase``;
+        ``self.axes`` keeps the face's in-plane axes (across, along the handle)."""
         q, qd = self.swing.state(phase, dg, ds, kappa)
         d = self.data
         d.qpos[:] = self.model.qpos0
@@ -305,13 +326,16 @@ class _Problem:
         mujoco.mj_comPos(self.model, d)
         mujoco.mj_jacSite(self.model, d, self.jac, None, self.site)
         p_r = d.site_xpos[self.site].copy()
-        normal = d.site_xmat[self.site].reshape(3, 3)[:, 1].copy()
-        return p_r, normal, self.jac[:, self.didx] @ qd
+        frame = d.site_xmat[self.site].reshape(3, 3)
+        self.axes = frame[:, [0, 2]].copy()
+        return p_r, frame[:, 1].copy(), self.jac[:, self.didx] @ qd
 
     def contact(self, x: np.ndarray) -> dict[str, Any]:
         n = self.n
         dg, ds, delta, kappa, dtau = x[:n], x[n : 2 * n], x[2 * n], x[2 * n + 1], x[2 * n + 2]
+        spot = x[2 * n + 3 : 2 * n + 5]
         p_r, normal, v_r = self.racket(self.tc + delta, dg, ds, kappa)
+        p_r = p_r + self.axes @ spot  # where on the face the ball is met
         if self.rest.delay:
             _, normal, v_r = self.racket(self.tc + delta + self.rest.delay * kappa, dg, ds, kappa)
         tau = self.tau0 + dtau
@@ -322,7 +346,7 @@ class _Problem:
         face = b - (p_r + ball.BALL_RADIUS * normal)
         return dict(p_r=p_r, normal=normal, v_r=v_r, b=b, v_b=v_b, v_out=v_out, landing=landing,
                     margin=margin, face=face, tau=tau, dg=dg, ds=ds, delta=delta, kappa=kappa,
-                    speed=speed)  # fmt: skip
+                    speed=speed, spot=spot)  # fmt: skip
 
     def residual(self, x: np.ndarray) -> np.ndarray:
         c = self.contact(x)
@@ -341,6 +365,7 @@ class _Problem:
             over / 0.01,
             np.concatenate([c["dg"], c["ds"]]) / 0.5,
             [c["delta"] / 0.02, (c["kappa"] - 1.0) / 0.2, (c["tau"] - self.tau0) / 0.05],
+            c["spot"] / 0.02,
         ])  # fmt: skip
 
 
@@ -386,9 +411,9 @@ def plan_return(
     n = len(swing.sel)
     prob = _Problem(swing, model, feed.flight, float(feed.contact_time), float(contact_time),
                     target, restitution, n)  # fmt: skip
-    lo = np.concatenate([np.full(2 * n, -0.6), [-0.03, speed_bounds[0], -0.1]])
-    hi = np.concatenate([np.full(2 * n, 0.6), [0.03, speed_bounds[1], 0.1]])
-    x0 = np.concatenate([np.zeros(2 * n), [0.0, 1.0, 0.0]])
+    lo = np.concatenate([np.full(2 * n, -0.6), [-0.03, speed_bounds[0], -0.1, -0.03, -0.03]])
+    hi = np.concatenate([np.full(2 * n, 0.6), [0.03, speed_bounds[1], 0.1, 0.03, 0.03]])
+    x0 = np.concatenate([np.zeros(2 * n), [0.0, 1.0, 0.0, 0.0, 0.0]])
 
     def solve(start: np.ndarray) -> Any:
         return least_squares(prob.residual, start, bounds=(lo, hi), method="trf",
@@ -443,3 +468,62 @@ def impact_sample(plan: AimPlan, result: Any, delay: float) -> tuple[np.ndarray,
     phase = plan.phase + (c.time - plan.contact_time + delay) * kappa
     _, normal, v_r = plan.problem.racket(phase, x[:n], x[n : 2 * n], kappa)
     return c.ball_velocity_before, v_r, normal, c.ball_velocity_after
+
+
+def plan_and_rehearse(
+    primitive: Any,
+    feed: Any,
+    target: Sequence[float] | np.ndarray,
+    *,
+    contact_time: float,
+    model: mujoco.MjModel | None = None,
+    rehearsals: int = 1,
+    follow_ball: float = 2.5,
+    **kwargs: Any,
+) -> tuple[AimPlan, Any, int]:
+    """Plan with :func:`plan_return`, then correct the aim by simulating the swing.
+
+    MuJoCo itself predicts the outcome: the planned swing is simulated with its ball
+    (:func:`dmp_lwppr.sim.run_trajectory`, the ball followed to its landing); while it
+    landed beyond the net and ``rehearsals`` remain, the aim point moves by the landing
+    error, ``aim <- aim - (landing - target)``, the swing is planned again and
+    simulated, and the closer of the two is kept. ``rehearsals=0``: the restitution
+    model alone.
+
+    Returns
+    -------
+    plan : AimPlan
+        The kept plan (``plan.target`` is its aim point).
+    result : dmp_lwppr.sim.SimResult
+        Its simulation (the one to report: the simulation is deterministic).
+    simulations : int
+        Swings simulated.
+    """
+    model = sim.load_humanoid() if model is None else model
+    target = np.asarray(target, dtype=float)
+
+    def run(aim_at: np.ndarray) -> tuple[AimPlan, Any, float]:
+        plan = plan_return(primitive, feed, aim_at, contact_time=contact_time, model=model,
+                           **kwargs)  # fmt: skip
+        res = sim.run_trajectory(plan.trajectory, ball=plan.incoming, model=model,
+                                 follow_ball=follow_ball)  # fmt: skip
+        out = res.outcome
+        err = (
+            np.inf
+            if out is None or out.landing is None
+            else float(np.linalg.norm(out.landing - target))
+        )
+        return plan, res, err
+
+    best = run(target)
+    aim_at, count = target, 1
+    for _ in range(int(rehearsals)):
+        out = best[1].outcome
+        if out is None or out.landing is None:
+            break
+        aim_at = aim_at - (out.landing - target)
+        cand = run(aim_at)
+        count += 1
+        if cand[2] < best[2]:
+            best = cand
+    return best[0], best[1], count

@@ -81,7 +81,9 @@ class BallFlight:
         h = self.t[1] - self.t[0]
         i = int(np.clip((t - self.t[0]) // h, 0, len(self.t) - 2))
         w = (t - self.t[i]) / h
-        return (1 - w) * self.pos[i] + w * self.pos[i + 1], (1 - w) * self.vel[i] + w * self.vel[i + 1]
+        return (1 - w) * self.pos[i] + w * self.pos[i + 1], (1 - w) * self.vel[i] + w * self.vel[
+            i + 1
+        ]
 
 
 def simulate_flight(

@@ -141,9 +141,7 @@ def fly_from_machine(
     )  # fmt: skip
 
 
-def _bisect_speed(
-    p: np.ndarray, x_b: float, az: float, model: mujoco.MjModel | None
-) -> float:
+def _bisect_speed(p: np.ndarray, x_b: float, az: float, model: mujoco.MjModel | None) -> float:
     """Launch speed whose crossing height is ``p[2]`` (bracket on a 12..32 m/s grid)."""
     speeds = np.arange(12.0, 33.0, 2.0)
     h = []

@@ -6,12 +6,18 @@ From the shipped forehand demonstration (``data/forehand_demo.h5``) it
 2. replays it on its own goal and measures the reproduction error per joint;
 3. replays it at half and double speed and measures the temporal invariance
    ``y_{tau'}(t) = y_tau(t tau / tau')``;
-4. simulates the humanoid tracking the reproduction in MuJoCo, then plans new goals for a
-   set of incoming balls spread around the demonstrated contact point
-   (:func:`dmp_lwppr.tennis.plan_forehand`) and simulates each swing with its ball;
+4. simulates the humanoid tracking the reproduction in MuJoCo, then returns balls from
+   the ball machine on the far baseline (:mod:`dmp_lwppr.machine`: contact points spread
+   over +-0.2 m in depth, +-0.5 m sideways, +-0.3 m in height around the demonstrated
+   one): for each, :func:`dmp_lwppr.aim.plan_and_rehearse` chooses the goals, starts,
+   timing and speed that send it over the net to the target (court coordinates, default
+   8 m beyond the net on the centre line), the swing is simulated with its ball and the
+   ball followed to its landing;
 5. writes into the output folder: ``forehand.rrd`` (rerun recording: joints, canonical
-   states, receptive fields and the 3-D scene), ``filmstrip.png`` (the original swing above
-   a generalised one), ``reproduction.h5`` (rollout file), ``primitive.h5`` and
+   states, receptive fields and the 3-D scene: the court, one return from the machine's
+   launch to its landing, every ball's flight, landing spots and the target),
+   ``filmstrip.png`` (the demonstrated swing, a return around its contact, the court with
+   every flight), ``reproduction.h5`` (rollout file), ``primitive.h5`` and
    ``summary.json``.
 
 All figures in ``summary.json`` are measured in this run; nothing is copied.
@@ -30,9 +36,9 @@ from typing import Any
 
 import numpy as np
 
-#: Region of the new contact points around the demonstrated one (m): sideways (y),
-#: forward (x) and height (z) half-widths. The issue asks for at least +-0.30 m sideways
-#: and +-0.20 m in height.
+#: Region of contact points around the demonstrated one (m) for :func:`ball_targets`
+#: (``demos/02_new_targets.py``, position-only planning): forward (x), sideways (y) and
+#: height (z) half-widths. The main job's balls come from :mod:`dmp_lwppr.machine`.
 BALL_REGION = {"x": 0.10, "y": 0.30, "z": 0.20}
 
 
@@ -88,6 +94,8 @@ def run(
     n_balls: int = 8,
     seed: int = 0,
     demo_file: str | os.PathLike[str] | None = None,
+    target: tuple[float, float] | None = None,
+    rehearsals: int = 1,
     progress: Callable[[str], None] | None = _stderr_progress,
 ) -> dict[str, Any]:
     """Run the main job and write its outputs into ``out_dir``.
@@ -97,11 +105,16 @@ def run(
     out_dir : path, default ``"out"``
         Output folder (created if needed).
     n_balls : int, default 8
-        Number of new balls to hit.
+        Number of balls from the machine.
     seed : int, default 0
-        Seed of the ball positions.
+        Seed of the balls.
     demo_file : path, optional
         Demonstration to learn from; default the shipped forehand.
+    target : (float, float), optional
+        Landing target in court coordinates (m beyond the net, m to the player's left);
+        default :data:`dmp_lwppr.court.DEFAULT_TARGET`.
+    rehearsals : int, default 1
+        Aim corrections by simulating the planned swing (0: restitution model only).
     progress : callable, optional
         Receives one line per stage; None for silence.
 
@@ -110,12 +123,14 @@ def run(
     dict
         The summary also written to ``summary.json``.
     """
-    from . import sim, tennis
+    from . import aim, court, machine, rally, sim
     from .primitive import Primitive, reproduction_errors
     from .recording import Demonstration
 
     if n_balls < 1:
         raise ValueError(f"n_balls: {n_balls!r} must be >= 1")
+    target_court = court.check_target(court.DEFAULT_TARGET if target is None else target)
+    target_world = court.to_world(target_court)
     say = progress or (lambda _m: None)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -152,81 +167,39 @@ def run(
     timings["simulate_original_s"] = time.perf_counter() - t0
     say(f"simulated the reproduction: tracking RMS {original.tracking_rms:.4f} rad")
 
-    targets = ball_targets(contact, n_balls, seed)
-    balls: list[dict[str, Any]] = []
-    sims: list[Any] = []
-    plans: list[Any] = []
-    sim_time = original.t[-1]
-    wall = original.wall_time
     t0 = time.perf_counter()
-    for i, target in enumerate(targets):
-        plan = tennis.plan_forehand(
-            prim, target, contact_time=contact_time, model=model, on_unreachable="warn"
-        )
-        result = sim.run_trajectory(plan.trajectory, ball=plan.launch, model=model)
-        hit = result.contact is not None
-        miss = result.ball_distance_at(plan.contact_time)
-        balls.append(
-            {
-                "target_m": [round(float(v), 4) for v in target],
-                "hit": bool(hit),
-                "planned_miss_m": float(plan.miss),
-                "miss_m": float(miss),
-                "tracking_rms_rad": float(result.tracking_rms),
-                "ball_speed_after_mps": (
-                    float(np.linalg.norm(result.contact.ball_velocity_after)) if hit else None
-                ),
-            }
-        )
-        sims.append(result)
+    feeds = machine.sample_feeds(contact, n_balls, seed)
+    timings["ball_machine_s"] = time.perf_counter() - t0
+    say(f"ball machine: {n_balls} balls in {timings['ball_machine_s']:.1f} s")
+    swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
+    balls, plans, stories = [], [], []
+    sim_time, wall = original.t[-1], original.wall_time
+    t0 = time.perf_counter()
+    for i, feed in enumerate(feeds):
+        plan, result, _ = aim.plan_and_rehearse(
+            prim, feed, target_world, contact_time=contact_time, model=model, swing=swing,
+            rehearsals=rehearsals,
+        )  # fmt: skip
+        balls.append(_ball_record(feed, result, contact, target_world))
         plans.append(plan)
+        stories.append(rally.story(feed, plan, result, model))
         sim_time += result.t[-1]
         wall += result.wall_time
+        b = balls[-1]
         say(
-            f"ball {i + 1}/{n_balls}: {'hit' if hit else 'MISS'} (racket-ball {miss * 100:.1f} cm)"
+            f"ball {i + 1}/{n_balls}: "
+            + ("MISS" if not b["hit"] else ("in" if b["in_court"] else "out"))
+            + (f", {b['landing_error_m']:.2f} m from the target" if b["landing_m"] else "")
         )
     timings["balls_s"] = time.perf_counter() - t0
-    hit_rate = float(np.mean([b["hit"] for b in balls]))
-
-    # A generalised swing to show: the hit ball farthest from the demonstrated contact.
-    order = np.argsort(-np.linalg.norm(targets - contact, axis=1))
-    shown = next((int(i) for i in order if balls[int(i)]["hit"]), int(order[0]))
-
-    t0 = time.perf_counter()
-    prim.save(out / "primitive.h5")
-    repro.save(out / "reproduction.h5")
-    _write_filmstrip(out / "filmstrip.png", [original, sims[shown]], model)
-    timings["filmstrip_s"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    from .viz import SceneReplay, write_recording
-
-    write_recording(
-        out / "forehand.rrd",
-        demonstration=demo,
-        primitive=prim,
-        rollouts={
-            "reproduction": repro,
-            "speed x0.5": half,
-            "speed x2": double,
-            f"ball {shown + 1}": plans[shown].trajectory,
-        },
-        scene=[
-            SceneReplay.from_sim(original, model, label="demonstrated"),
-            SceneReplay.from_sim(
-                sims[shown], model, label=f"ball_{shown + 1}", offset=[0.0, 3.0, 0.0]
-            ),
-        ],
-    )
-    timings["rerun_s"] = time.perf_counter() - t0
-    timings["total_s"] = time.perf_counter() - t_start
-
+    shown = _shown_ball(balls)
     summary: dict[str, Any] = {
         "demonstration": {
             "file": str(path),
             "joints": demo.n_joints,
             "samples": demo.n_samples,
             "duration_s": demo.duration,
+            "racket_speed_mps": float(demo.metadata.get("contact_speed", float("nan"))),
         },
         "reproduction": {
             "worst_joint": demo.joint_names[worst],
@@ -238,28 +211,122 @@ def run(
         },
         "time_scaling_error_over_range": speed_err,
         "tracking_rms_rad": float(original.tracking_rms),
+        "target_m": [float(v) for v in target_court],
+        "rehearsals": int(rehearsals),
         "balls": balls,
-        "hit_rate": hit_rate,
-        "mean_miss_m": float(np.mean([b["miss_m"] for b in balls])),
+        "shown_ball": shown + 1,
+        **_rates(balls),
         "realtime_factor": float(sim_time / max(wall, 1e-9)),
-        "timings_s": {k: round(v, 3) for k, v in timings.items()},
-        "outputs": sorted(
-            p.name for p in out.iterdir() if p.suffix in {".rrd", ".png", ".h5", ".json"}
-        ),
     }
-    summary["outputs"] = sorted({*summary["outputs"], "summary.json"})
-    tmp = out / ".summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, out / "summary.json")
+    _write_outputs(out, summary, timings, t_start, prim=prim, demo=demo, repro=repro,
+                   half=half, double=double, original=original, plans=plans, stories=stories,
+                   shown=shown, target=target_world, model=model)  # fmt: skip
     return summary
 
 
-def _write_filmstrip(path: Path, results: list[Any], model: Any) -> None:
-    """One PNG: each simulated swing of ``results`` as a row of poses."""
-    from . import sim
+def _ball_record(
+    feed: Any, result: Any, contact: np.ndarray, target: np.ndarray
+) -> dict[str, Any]:
+    """The summary's entry for one ball."""
+    from . import court
 
-    rows = [sim.pose_strip(r, model=model, n_poses=6, width=320, height=240) for r in results]
-    sim.write_png(path, np.concatenate(rows, axis=0))
+    c, out = result.contact, result.outcome
+    landed = c is not None and out.landing is not None
+    return {
+        "contact_offset_m": [round(float(v), 4) for v in feed.contact_point - contact],
+        "incoming_speed_mps": float(np.linalg.norm(feed.flight.state_at(feed.contact_time)[1])),
+        "hit": c is not None,
+        "racket_speed_mps": float(np.linalg.norm(c.racket_velocity)) if c else None,
+        "ball_exit_speed_mps": float(np.linalg.norm(c.ball_velocity_after)) if c else None,
+        "net_clear": bool(c is not None and out.net_clear),
+        "in_court": bool(c is not None and out.in_court),
+        "landing_m": [round(float(v), 3) for v in court.to_court(out.landing)] if landed else None,
+        "landing_error_m": float(np.linalg.norm(out.landing - target)) if landed else None,
+        "tracking_rms_rad": float(result.tracking_rms),
+    }
+
+
+def _rates(balls: list[dict[str, Any]]) -> dict[str, float | None]:
+    """Rates and means over the balls (landing error: over those that landed beyond the
+    net; None when no ball did)."""
+
+    def mean(key: str) -> float | None:
+        values = [b[key] for b in balls if b[key] is not None]
+        return float(np.mean(values)) if values else None
+
+    return {
+        "hit_rate": float(np.mean([b["hit"] for b in balls])),
+        "net_clear_rate": float(np.mean([b["net_clear"] for b in balls])),
+        "in_court_rate": float(np.mean([b["in_court"] for b in balls])),
+        "landing_error_m": mean("landing_error_m"),
+        "racket_speed_mps": mean("racket_speed_mps"),
+        "ball_exit_speed_mps": mean("ball_exit_speed_mps"),
+    }
+
+
+def _shown_ball(balls: list[dict[str, Any]]) -> int:
+    """The return to show: the in-court ball whose contact is farthest from the
+    demonstrated one (else the farthest hit, else the first)."""
+    far = np.argsort([-np.linalg.norm(b["contact_offset_m"]) for b in balls])
+    for key in ("in_court", "hit"):
+        for i in far:
+            if balls[int(i)][key]:
+                return int(i)
+    return 0
+
+
+def _scene(run: dict[str, Any]) -> Any:
+    """The 3-D scene: the shown return (swing start at time 0), every ball's flight after
+    the hit, the landing spots and the aimed target."""
+    from .viz import SceneReplay
+
+    shown, st = run["shown"], run["stories"][run["shown"]]
+    flights = {f"ball_{i + 1}": s.ball[s.t >= s.contact_time]
+               for i, s in enumerate(run["stories"]) if s.contact_time is not None}  # fmt: skip
+    landings = [np.append(s.landing, 0.02) for s in run["stories"] if s.landing is not None]
+    points = {"aimed_target": np.append(run["target"], 0.02)[None]}
+    if landings:
+        points["landing"] = np.array(landings)
+    return SceneReplay(
+        model=run["model"], t=st.t - st.swing_start, qpos=st.qpos,
+        site_paths={"racket": "racket_center"}, body_paths={"ball": "ball"},
+        contact_point=st.contact_point,
+        contact_time=None if st.contact_time is None else st.contact_time - st.swing_start,
+        label=f"return_{shown + 1}", static_paths={k: v for k, v in flights.items() if len(v) > 1},
+        static_points=points,
+    )  # fmt: skip
+
+
+def _write_outputs(out: Path, summary: dict[str, Any], timings: dict[str, float],
+                   t_start: float, **run: Any) -> None:  # fmt: skip
+    """Write primitive.h5, reproduction.h5, filmstrip.png, forehand.rrd and summary.json."""
+    from .filmstrip import write_filmstrip
+    from .viz import write_recording
+
+    shown = run["shown"]
+    t0 = time.perf_counter()
+    run["prim"].save(out / "primitive.h5")
+    run["repro"].save(out / "reproduction.h5")
+    write_filmstrip(out / "filmstrip.png", run["original"], run["stories"], shown,
+                    run["target"], model=run["model"])  # fmt: skip
+    timings["filmstrip_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    rollouts = {"reproduction": run["repro"], "speed x0.5": run["half"],
+                "speed x2": run["double"], f"ball {shown + 1}": run["plans"][shown].trajectory}  # fmt: skip
+    write_recording(out / "forehand.rrd", demonstration=run["demo"], primitive=run["prim"],
+                    rollouts=rollouts, scene=[_scene(run)])  # fmt: skip
+    timings["rerun_s"] = time.perf_counter() - t0
+    timings["total_s"] = time.perf_counter() - t_start
+    summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
+    names = {p.name for p in out.iterdir() if p.suffix in {".rrd", ".png", ".h5", ".json"}}
+    summary["outputs"] = sorted(names | {"summary.json"})
+    tmp = out / ".summary.json.tmp"
+    tmp.write_text(json.dumps(summary, indent=2) + "\n")
+    os.replace(tmp, out / "summary.json")
+
+
+def _num(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
 
 
 def format_summary(summary: dict[str, Any]) -> str:
@@ -284,8 +351,12 @@ def format_summary(summary: dict[str, Any]) -> str:
         f"speed x0.5 vs time-stretched original    {summary['time_scaling_error_over_range']['x0.5']:.1e} of range",
         f"speed x2 vs time-compressed original     {summary['time_scaling_error_over_range']['x2']:.1e} of range",
         f"tracking RMS in MuJoCo (reproduction)    {summary['tracking_rms_rad']:.4f} rad",
-        f"new balls hit                            {sum(b['hit'] for b in summary['balls'])}/{len(summary['balls'])} ({summary['hit_rate']:.0%})",
-        f"mean racket-ball distance at contact     {summary['mean_miss_m'] * 100:.1f} cm",
+        f"balls from the machine hit               {sum(b['hit'] for b in summary['balls'])}/{len(summary['balls'])} ({summary['hit_rate']:.0%})",
+        f"over the net                             {summary['net_clear_rate']:.0%}",
+        f"in the opponent's singles court          {summary['in_court_rate']:.0%}",
+        f"mean landing error, target {summary['target_m'][0]:g},{summary['target_m'][1]:g} m     {_num(summary['landing_error_m'], '.2f')} m",
+        f"racket speed at contact                  {_num(summary['racket_speed_mps'], '.1f')} m/s",
+        f"ball speed off the racket                {_num(summary['ball_exit_speed_mps'], '.1f')} m/s",
         f"simulation real-time factor              {summary['realtime_factor']:.1f}",
         f"fit time                                 {t['fit_s'] * 1e3:.0f} ms",
         f"total time                               {t['total_s']:.1f} s",

@@ -14,7 +14,9 @@ entity has static ``ViewCoordinates`` (z up) and, with an ``offset``, a ``Transf
   ``Cylinders3D``, ``Mesh3D``; a plane is a thin box, a height field a mesh);
 - ``paths/<name>``: static ``LineStrips3D`` of the whole path of a traced site, body or
   point series, and ``paths/<name>/now`` a ``Points3D`` per frame at its current position;
-- ``contact``: ``Points3D`` at the contact point (from ``contact_time`` on, if given).
+- ``contact``: ``Points3D`` at the contact point (from ``contact_time`` on, if given);
+- ``markers/<name>``: static ``LineStrips3D`` (``static_paths``, e.g. every ball's
+  flight) and ``Points3D`` (``static_points``, e.g. landing spots and the aimed target).
 
 Units: metres, seconds; quaternions are converted from MuJoCo's ``(w, x, y, z)`` to
 rerun's ``(x, y, z, w)``.
@@ -83,6 +85,11 @@ class SceneReplay:
     offset : ndarray, shape (3,), optional
         Shift of the whole replay in the world, metres (``Transform3D`` of
         ``/world/<label>``), to show several replays side by side; default none.
+    static_paths : dict of str to ndarray, shape (N, 3)
+        Paths drawn for the whole recording (``markers/<name>``), metres.
+    static_points : dict of str to ndarray, shape (K, 3)
+        Points drawn for the whole recording (``markers/<name>``), metres, labelled with
+        the name.
     """
 
     model: mujoco.MjModel
@@ -95,6 +102,8 @@ class SceneReplay:
     contact_time: float | None = None
     label: str = "replay"
     offset: np.ndarray | None = None
+    static_paths: dict[str, np.ndarray] = field(default_factory=dict)
+    static_points: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.model, mujoco.MjModel):
@@ -143,6 +152,16 @@ class SceneReplay:
             self.offset = as_float_array("offset", self.offset, ndim=1)
             if self.offset.shape != (3,):
                 raise ValueError(f"offset: expected shape (3,), got {self.offset.shape}")
+        for attr in ("static_paths", "static_points"):
+            checked = {}
+            for name, arr in getattr(self, attr).items():
+                arr = as_float_array(f"{attr}[{name!r}]", arr, ndim=2)
+                if arr.shape[1] != 3:
+                    raise ValueError(f"{attr}[{name!r}]: expected shape (N, 3), got {arr.shape}")
+                checked[str(name)] = arr
+            setattr(self, attr, checked)
+        if set(self.static_paths) & set(self.static_points):
+            raise ValueError("static_paths/static_points: names must be distinct")
 
     @classmethod
     def from_sim(
@@ -527,7 +546,8 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
             shape,
             static=True,
         )
-    radius = 0.004 * max(float(model.stat.extent), 0.25)
+    # line width from the model size, capped: a court-sized scene keeps 8 mm lines
+    radius = 0.004 * min(max(float(model.stat.extent), 0.25), 2.0)
     for i, (name, xyz) in enumerate(traced_paths(scene, kin).items()):
         color = _PATH_COLORS[i % len(_PATH_COLORS)]
         path = f"{root}/paths/{rr.escape_entity_path_part(name)}"
@@ -541,6 +561,20 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
         )
         rec.send_columns(
             f"{path}/now", indexes=[time_col], columns=rr.Points3D.columns(positions=xyz)
+        )
+    for i, (name, xyz) in enumerate(scene.static_paths.items()):
+        rec.log(
+            f"{root}/markers/{rr.escape_entity_path_part(name)}",
+            rr.LineStrips3D([xyz], radii=[radius], colors=[_PATH_COLORS[(i + 1) % 5]]),
+            static=True,
+        )
+    for name, xyz in scene.static_points.items():
+        rec.log(
+            f"{root}/markers/{rr.escape_entity_path_part(name)}",
+            rr.Points3D(
+                xyz, radii=[6 * radius], colors=[(250, 220, 30)], labels=[name] * len(xyz)
+            ),
+            static=True,
         )
     if scene.contact_point is not None:
         style = {"radii": [5 * radius], "colors": [(255, 30, 30)], "labels": ["contact"]}
