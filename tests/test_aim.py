@@ -153,9 +153,9 @@ def test_rehearsal_does_not_land_farther_from_the_target(demo, prim, model, feed
 
 
 def test_showcase_run_writes_the_court_the_flights_and_the_rates(tmp_path):
-    from dmp_lwppr import showcase
-
     from test_viz import read_rrd
+
+    from dmp_lwppr import showcase
 
     try:
         summary = showcase.run(tmp_path, n_balls=1, seed=0, rehearsals=0, progress=None)
