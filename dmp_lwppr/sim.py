@@ -4,14 +4,18 @@ The model is ``data/humanoid.xml`` (shipped as ``dmp_lwppr.data``): a 70 kg, 1.7
 humanoid with a welded pelvis and 32 hinge joints (ctrl = joint torque in N m), a racket
 in the right hand (site ``racket_center`` at the string-bed centre, geom
 ``racket_strings`` colliding with the ball), a free tennis ball ``ball`` (57 g, r = 33 mm)
-and a court. World frame: z up, the player faces +x, its right is -y.
+and an ITF court with a net (:mod:`dmp_lwppr.court`). World frame: z up, the player faces
++x, its right is -y. Incoming balls (:class:`dmp_lwppr.ball.IncomingBall`) fly with the
+air drag of :mod:`dmp_lwppr.ball`, applied every step as ``xfrc_applied``; a hit ball can
+be followed to its landing on the ball-only model (``follow_ball``).
 
 Layout of this module:
 
 - pure functions on a model: :func:`joint_names`, :func:`joint_qpos_indices`,
   :func:`joint_ranges`, :func:`named_to_qpos`, :func:`qpos_to_named`,
   :func:`site_position`, :func:`inverse_dynamics`, :func:`pd_gains`,
-  :func:`ballistic_state`, :func:`launch_ball`, :func:`write_png`;
+  :func:`ballistic_state`, :func:`launch_ball` (a drag-free ballistic ball, for tests
+  and the position-only planner), :func:`write_png` (Pillow);
 - :func:`run_trajectory`: the only stateful simulation loop (computed-torque tracking of a
   :class:`~dmp_lwppr.trajectory.Trajectory`, optional ball, contact detection), returning
   a :class:`SimResult`;

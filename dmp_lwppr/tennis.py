@@ -1,5 +1,10 @@
 """Goal from the task: choose a primitive's goal so the racket meets an incoming ball.
 
+Position only, goals only, a drag-free ball: the racket centre reaches a point at the
+demonstrated contact time. :mod:`dmp_lwppr.aim` is the aiming planner (goals and starts,
+timing, speed, face orientation and velocity, so that a ball from the machine lands on a
+target); this module stays for the simple case and ``demos/02_new_targets.py``.
+
 The movement system of FORMULATION.md is linear in ``g`` per joint lane (section 3: the
 rollout of a ``proportional`` joint is ``y0 + (g - y0) / (g_d - y0) (y_d(t) - y0)``; a
 ``fixed`` joint's transformation system is linear in ``g`` too, its canonical part does not
