@@ -7,7 +7,7 @@ that bounces 4.5-7.5 m in front of the player and passes a contact point drawn u
 within +-0.2 m in depth, +-0.5 m sideways and +-0.3 m in height of the demonstrated one;
 :func:`dmp_lwppr.aim.plan_and_rehearse` chooses the goals, starts, timing and speed of
 the swing to send it to the target, and corrects the aim ``--rehearsals`` times (default
-1; 0 = the restitution model alone) by simulating the planned swing (court coordinates: metres beyond the net, metres to the
+2; 0 = the restitution model alone) by simulating the planned swing (court coordinates: metres beyond the net, metres to the
 player's left; default :data:`dmp_lwppr.court.DEFAULT_TARGET`); the humanoid tracks the
 rollout in MuJoCo (:func:`dmp_lwppr.sim.run_trajectory`, headless, drag on the ball) and
 the ball is followed to its landing (ball-only model: court, net, drag).
@@ -67,7 +67,7 @@ def main(argv: list[str] | None = None) -> dict:
     p.add_argument("--calibrate", action="store_true",
                    help="fit the restitution model to this run's impacts")  # fmt: skip
     p.add_argument("--delays", default="0,1,2,3,4", help="impact delays to try (ms)")
-    p.add_argument("--rehearsals", type=int, default=1,
+    p.add_argument("--rehearsals", type=int, default=2,
                    help="aim corrections from simulating the swing (0: restitution model only)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no per-ball table")
     args = p.parse_args(argv)

@@ -477,7 +477,7 @@ def plan_and_rehearse(
     *,
     contact_time: float,
     model: mujoco.MjModel | None = None,
-    rehearsals: int = 1,
+    rehearsals: int = 2,
     follow_ball: float = 2.5,
     **kwargs: Any,
 ) -> tuple[AimPlan, Any, int]:
@@ -485,10 +485,10 @@ def plan_and_rehearse(
 
     MuJoCo itself predicts the outcome: the planned swing is simulated with its ball
     (:func:`dmp_lwppr.sim.run_trajectory`, the ball followed to its landing); while it
-    landed beyond the net and ``rehearsals`` remain, the aim point moves by the landing
-    error, ``aim <- aim - (landing - target)``, the swing is planned again and
-    simulated, and the closer of the two is kept. ``rehearsals=0``: the restitution
-    model alone.
+    landed beyond the net and ``rehearsals`` remain, the aim point of the best swing so
+    far moves by its landing error, ``aim <- aim - (landing - target)``, the swing is
+    planned again and simulated, and kept if it lands closer (else the search stops).
+    ``rehearsals=0``: the restitution model alone.
 
     Returns
     -------
@@ -516,14 +516,14 @@ def plan_and_rehearse(
         return plan, res, err
 
     best = run(target)
-    aim_at, count = target, 1
+    count = 1
     for _ in range(int(rehearsals)):
         out = best[1].outcome
         if out is None or out.landing is None:
             break
-        aim_at = aim_at - (out.landing - target)
-        cand = run(aim_at)
+        cand = run(best[0].target - (out.landing - target))
         count += 1
-        if cand[2] < best[2]:
-            best = cand
+        if cand[2] >= best[2]:
+            break
+        best = cand
     return best[0], best[1], count

@@ -95,7 +95,7 @@ def run(
     seed: int = 0,
     demo_file: str | os.PathLike[str] | None = None,
     target: tuple[float, float] | None = None,
-    rehearsals: int = 1,
+    rehearsals: int = 2,
     progress: Callable[[str], None] | None = _stderr_progress,
 ) -> dict[str, Any]:
     """Run the main job and write its outputs into ``out_dir``.
@@ -113,7 +113,7 @@ def run(
     target : (float, float), optional
         Landing target in court coordinates (m beyond the net, m to the player's left);
         default :data:`dmp_lwppr.court.DEFAULT_TARGET`.
-    rehearsals : int, default 1
+    rehearsals : int, default 2
         Aim corrections by simulating the planned swing (0: restitution model only).
     progress : callable, optional
         Receives one line per stage; None for silence.
