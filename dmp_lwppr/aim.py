@@ -20,7 +20,7 @@ give every candidate's joint angles and velocities:
     q_j(t) = a_j(t) + B_j(t) dg_j + C_j(t) dy0_j,      qd at speed kappa = kappa dq/dt,
 
 with ``a`` the rollout at the default goal and start, ``B``, ``C`` from rollouts with all
-goals / all starts shifted by ``delta`` (:class:`AffineSwing`).
+goals / all starts shifted by ``delta`` (:class:`~dmp_lwppr.affine.AffineSwing`).
 
 **Outgoing ball.** A restitution model of the string-bed impact (:class:`Restitution`):
 with the string-bed normal ``n``, the racket-centre velocity ``v_r`` and the ball velocity
@@ -30,8 +30,8 @@ with the string-bed normal ``n``, the racket-centre velocity ``v_r`` and the bal
 
 ``e`` the apparent coefficient of restitution along the normal (racket recoil included)
 and ``alpha`` the tangential retention, calibrated by linear least squares on MuJoCo's
-contacts (:func:`calibrate_restitution`; command in docs/decisions.md).
-The landing point follows from the drag flight (:func:`dmp_lwppr.ball.predict_flight`).
+contacts (:mod:`dmp_lwppr.restitution`; command in docs/decisions.md). The landing
+point follows from the drag flight (:func:`dmp_lwppr.ball.predict_flight`).
 
 **Solve.** ``scipy.optimize.least_squares`` (trust region reflective, finite
 differences, bounds) on the residuals
@@ -50,6 +50,10 @@ differences, bounds) on the residuals
 
 with a restart from two spread starting points when the first solve ends with the ball
 off the face or the landing off target.
+
+**Rehearsal.** :func:`plan_and_rehearse` then lets MuJoCo predict the outcome: it
+simulates the planned swing, moves the aim point by the landing error and plans again,
+keeping the swing that lands closer (default two corrections).
 """
 
 from __future__ import annotations
@@ -63,6 +67,13 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from . import ball, sim
+from .affine import AffineSwing
+from .restitution import RESTITUTION, Restitution, calibrate_restitution, impact_sample
+
+__all__ = [
+    "AIM_JOINTS", "AffineSwing", "AimPlan", "RESTITUTION", "Restitution",
+    "calibrate_restitution", "impact_sample", "plan_and_rehearse", "plan_return",
+]  # fmt: skip
 
 #: Smallest racket-centre speed at contact the planner accepts (m/s): a club forehand.
 MIN_RACKET_SPEED = 21.0
@@ -71,161 +82,6 @@ MIN_RACKET_SPEED = 21.0
 AMPLITUDE_RATIO = (0.4, 1.5)
 #: Joints whose goal and start the planner adjusts: trunk then right arm.
 AIM_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
-
-
-@dataclass(frozen=True)
-class Restitution:
-    """Impact model ``v_out = v_r - e u_n + alpha u_t`` (module docstring).
-
-    Attributes
-    ----------
-    e : float
-        Apparent normal coefficient of restitution.
-    alpha : float
-        Fraction of the tangential relative velocity kept.
-    delay : float
-        The racket's normal and velocity are taken this long (s) after the ball first
-        touches the face (the impact lasts a few ms while the racket turns).
-    """
-
-    e: float
-    alpha: float
-    delay: float = 0.0
-
-    def outgoing(self, v_ball: np.ndarray, v_racket: np.ndarray, normal: np.ndarray) -> np.ndarray:
-        """Ball velocity after the impact (m/s), shape (3,)."""
-        n = normal / np.linalg.norm(normal)
-        u = v_ball - v_racket
-        un = np.dot(u, n) * n
-        return v_racket - self.e * un + self.alpha * (u - un)
-
-
-#: Calibrated on the MuJoCo impacts of 20 planned returns (seed 1, held out from the
-#: benchmark's seed 0): ``python benchmarks/forehand.py --balls 20 --seed 1 --calibrate
-#: --rehearsals 0`` -> e 0.468, alpha 0.791, delay 0 (velocity RMS 0.91 m/s).
-RESTITUTION = Restitution(e=0.468, alpha=0.791, delay=0.0)
-
-
-def calibrate_restitution(
-    samples: Sequence[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]],
-    delay: float = 0.0,
-) -> tuple[Restitution, float]:
-    """Least-squares ``e`` and ``alpha`` from simulated impacts.
-
-    Parameters
-    ----------
-    samples : sequence of (v_ball, v_racket, normal, v_out), each shape (3,)
-        Ball velocity before the impact, racket-centre velocity and string-bed normal
-        (``delay`` after the first touch), and the simulated ball velocity after it.
-    delay : float
-        Recorded in the result.
-
-    Returns
-    -------
-    Restitution, float
-        The model minimising ``sum || v_out - v_r + e u_n - alpha u_t ||^2`` (linear in
-        e, alpha), and the RMS of its velocity error (m/s).
-    """
-    rows, rhs = [], []
-    for v_b, v_r, normal, v_out in samples:
-        n = normal / np.linalg.norm(normal)
-        u = v_b - v_r
-        un = np.dot(u, n) * n
-        rows.append(np.column_stack([-un, u - un]))
-        rhs.append(v_out - v_r)
-    if len(rows) < 2:
-        raise ValueError("samples: need at least two impacts to calibrate")
-    a, b = np.concatenate(rows), np.concatenate(rhs)
-    coef, *_ = np.linalg.lstsq(a, b, rcond=None)
-    rms = float(np.sqrt(np.mean((a @ coef - b) ** 2)))
-    return Restitution(e=float(coef[0]), alpha=float(coef[1]), delay=float(delay)), rms
-
-
-class AffineSwing:
-    """Joint angles and velocities of a primitive's rollout as an affine function of the
-    goal and start offsets of ``joints`` (module docstring), on the speed-1 clock.
-
-    Parameters
-    ----------
-    primitive : Primitive
-    joints : sequence of str
-        The aimed joints.
-    delta : float
-        Offset (rad) of the two extra rollouts.
-    """
-
-    def __init__(self, primitive: Any, joints: Sequence[str], delta: float = 0.05) -> None:
-        names = list(primitive.joint_names)
-        self.sel = np.array([names.index(j) for j in joints])
-        self.goal = np.asarray(primitive.goal, dtype=float).copy()
-        self.start = np.asarray(primitive.y0, dtype=float).copy()
-        # goal - start of the aimed joints that scale with it (the others shift): the
-        # rollout stays affine while it keeps its sign (else "opposite_goal" applies)
-        policies = getattr(primitive, "policies", ("proportional",) * len(names))
-        amp = (self.goal - self.start)[self.sel]
-        prop = np.array([policies[i] == "proportional" for i in self.sel])
-        self.amplitude = np.where(prop, amp, np.nan)
-        r0 = primitive.rollout()
-        g1 = self.goal.copy()
-        g1[self.sel] += delta
-        s1 = self.start.copy()
-        s1[self.sel] += delta
-        rg = primitive.rollout(goal=g1)
-        rs = primitive.rollout(start=s1)
-        self.t = r0.t - r0.t[0]
-        self.dt = float(self.t[1] - self.t[0])
-        if not np.allclose(np.diff(self.t), self.dt, rtol=1e-9, atol=1e-12):
-            raise ValueError("primitive: rollout time stamps must be evenly spaced")
-        self.base = r0
-        self.y = r0.y
-        self.B = (rg.y[:, self.sel] - r0.y[:, self.sel]) / delta
-        self.C = (rs.y[:, self.sel] - r0.y[:, self.sel]) / delta
-        # value/rate pairs for piecewise-cubic Hermite interpolation between samples:
-        # positions with velocities, velocities with accelerations, B and C with rates
-        self._pairs = (
-            (r0.y, r0.yd), (r0.yd, r0.ydd), (self.B, (rg.yd[:, self.sel] - r0.yd[:, self.sel]) / delta),
-            (self.C, (rs.yd[:, self.sel] - r0.yd[:, self.sel]) / delta),
-        )  # fmt: skip
-
-    def _hermite(self, t: float) -> tuple[np.ndarray, ...]:
-        """a, da/dt (from the accelerations), B, dB/dt, C, dC/dt at phase ``t``."""
-        i = int(np.clip(t // self.dt, 0, len(self.t) - 2))
-        s = (t - self.t[i]) / self.dt
-        h = self.dt
-        w = (
-            2 * s**3 - 3 * s**2 + 1,
-            h * (s**3 - 2 * s**2 + s),
-            -2 * s**3 + 3 * s**2,
-            h * (s**3 - s**2),
-        )
-        dw = (
-            6 * s**2 - 6 * s,
-            h * (3 * s**2 - 4 * s + 1),
-            -6 * s**2 + 6 * s,
-            h * (3 * s**2 - 2 * s),
-        )
-        out = []
-        for k, (v, r) in enumerate(self._pairs):
-            val = w[0] * v[i] + w[1] * r[i] + w[2] * v[i + 1] + w[3] * r[i + 1]
-            out.append(val)
-            if k >= 2:
-                der = dw[0] * v[i] + dw[1] * r[i] + dw[2] * v[i + 1] + dw[3] * r[i + 1]
-                out.append(der / h)
-        return tuple(out)
-
-    def state(
-        self, t: float, dg: np.ndarray, ds: np.ndarray, speed: float = 1.0
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """All joints' angles (J,) and velocities (J,) at phase ``t`` (s, speed-1 clock)."""
-        a, ad, b, bd, c, cd = self._hermite(t)
-        q, qd = a.copy(), ad.copy()
-        q[self.sel] += b * dg + c * ds
-        qd[self.sel] += bd * dg + cd * ds
-        return q, speed * qd
-
-    def path(self, dg: np.ndarray, ds: np.ndarray, step: int = 2) -> np.ndarray:
-        """Aimed joints' angles at every ``step``-th sample, shape (M, len(joints))."""
-        return self.y[::step, self.sel] + self.B[::step] * dg + self.C[::step] * ds
 
 
 @dataclass
@@ -454,20 +310,6 @@ def _finish(primitive, swing, prob, x, feed, model) -> AimPlan:
         landing=np.asarray(c["landing"]), target=prob.target, net_margin=float(c["margin"]),
         face_miss=float(np.linalg.norm(c["face"])), solution=np.asarray(x).copy(), problem=prob,
     )  # fmt: skip
-
-
-def impact_sample(plan: AimPlan, result: Any, delay: float) -> tuple[np.ndarray, ...] | None:
-    """One calibration sample of a simulated return (None without a contact): the ball
-    velocity before the impact and after it (simulated), and the planned racket velocity
-    and normal ``delay`` after the simulated first touch (the plan's kinematics)."""
-    c = result.contact
-    if c is None or c.ball_velocity_before is None:
-        return None
-    x, n = plan.solution, len(plan.problem.swing.sel)
-    kappa = float(x[2 * n + 1])
-    phase = plan.phase + (c.time - plan.contact_time + delay) * kappa
-    _, normal, v_r = plan.problem.racket(phase, x[:n], x[n : 2 * n], kappa)
-    return c.ball_velocity_before, v_r, normal, c.ball_velocity_after
 
 
 def plan_and_rehearse(
