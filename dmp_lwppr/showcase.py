@@ -123,7 +123,7 @@ def run(
     dict
         The summary also written to ``summary.json``.
     """
-    from . import aim, court, machine, rally, sim
+    from . import court, machine, sim
     from .primitive import Primitive, reproduction_errors
     from .recording import Demonstration
 
@@ -171,26 +171,11 @@ def run(
     feeds = machine.sample_feeds(contact, n_balls, seed)
     timings["ball_machine_s"] = time.perf_counter() - t0
     say(f"ball machine: {n_balls} balls in {timings['ball_machine_s']:.1f} s")
-    swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
-    balls, plans, stories = [], [], []
-    sim_time, wall = original.t[-1], original.wall_time
     t0 = time.perf_counter()
-    for i, feed in enumerate(feeds):
-        plan, result, _ = aim.plan_and_rehearse(
-            prim, feed, target_world, contact_time=contact_time, model=model, swing=swing,
-            rehearsals=rehearsals,
-        )  # fmt: skip
-        balls.append(_ball_record(feed, result, contact, target_world))
-        plans.append(plan)
-        stories.append(rally.story(feed, plan, result, model))
-        sim_time += result.t[-1]
-        wall += result.wall_time
-        b = balls[-1]
-        say(
-            f"ball {i + 1}/{n_balls}: "
-            + ("MISS" if not b["hit"] else ("in" if b["in_court"] else "out"))
-            + (f", {b['landing_error_m']:.2f} m from the target" if b["landing_m"] else "")
-        )
+    balls, plans, stories, sim_time, wall = _return_balls(
+        prim, feeds, target_world, contact, contact_time, model, rehearsals, say
+    )
+    sim_time, wall = sim_time + original.t[-1], wall + original.wall_time
     timings["balls_s"] = time.perf_counter() - t0
     shown = _shown_ball(balls)
     summary: dict[str, Any] = {
@@ -222,6 +207,34 @@ def run(
                    half=half, double=double, original=original, plans=plans, stories=stories,
                    shown=shown, target=target_world, model=model)  # fmt: skip
     return summary
+
+
+def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.ndarray,
+                  contact_time: float, model: Any, rehearsals: int,
+                  say: Callable[[str], None]) -> tuple[list, list, list, float, float]:  # fmt: skip
+    """Plan, rehearse and simulate every ball: (records, plans, stories, sim s, wall s)."""
+    from . import aim, rally
+
+    swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
+    balls, plans, stories = [], [], []
+    sim_time = wall = 0.0
+    for i, feed in enumerate(feeds):
+        plan, result, _ = aim.plan_and_rehearse(
+            prim, feed, target, contact_time=contact_time, model=model, swing=swing,
+            rehearsals=rehearsals,
+        )  # fmt: skip
+        balls.append(_ball_record(feed, result, contact, target))
+        plans.append(plan)
+        stories.append(rally.story(feed, plan, result, model))
+        sim_time += result.t[-1]
+        wall += result.wall_time
+        b = balls[-1]
+        say(
+            f"ball {i + 1}/{len(feeds)}: "
+            + ("MISS" if not b["hit"] else ("in" if b["in_court"] else "out"))
+            + (f", {b['landing_error_m']:.2f} m from the target" if b["landing_m"] else "")
+        )
+    return balls, plans, stories, sim_time, wall
 
 
 def _ball_record(
