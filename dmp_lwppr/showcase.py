@@ -338,6 +338,10 @@ def _write_outputs(out: Path, summary: dict[str, Any], timings: dict[str, float]
     os.replace(tmp, out / "summary.json")
 
 
+def _target_text(target: list[float]) -> str:
+    return f"{target[0]:g},{target[1]:g} m"
+
+
 def _num(value: float | None, spec: str) -> str:
     return "-" if value is None else format(value, spec)
 
@@ -367,7 +371,7 @@ def format_summary(summary: dict[str, Any]) -> str:
         f"balls from the machine hit               {sum(b['hit'] for b in summary['balls'])}/{len(summary['balls'])} ({summary['hit_rate']:.0%})",
         f"over the net                             {summary['net_clear_rate']:.0%}",
         f"in the opponent's singles court          {summary['in_court_rate']:.0%}",
-        f"mean landing error, target {summary['target_m'][0]:g},{summary['target_m'][1]:g} m     {_num(summary['landing_error_m'], '.2f')} m",
+        f"{'mean landing error, target ' + _target_text(summary['target_m']):<41}{_num(summary['landing_error_m'], '.2f')} m",
         f"racket speed at contact                  {_num(summary['racket_speed_mps'], '.1f')} m/s",
         f"ball speed off the racket                {_num(summary['ball_exit_speed_mps'], '.1f')} m/s",
         f"simulation real-time factor              {summary['realtime_factor']:.1f}",
