@@ -133,3 +133,18 @@ def test_run_trajectory_flies_an_incoming_ball_with_drag_like_the_ball_model(mod
     n = len(res.t)
     np.testing.assert_allclose(res.ball_pos, flight.pos[200 : 200 + n], atol=1e-9)
     np.testing.assert_allclose(incoming.position(res.t), flight.pos[200 : 200 + n], atol=1e-12)
+
+
+def test_scene_markers_are_validated(model):
+    from dmp_lwppr.viz import SceneReplay
+
+    t = np.array([0.0, 0.1])
+    qpos = np.repeat(model.qpos0[None], 2, axis=0)
+    sc = SceneReplay(model=model, t=t, qpos=qpos, static_paths={"flight": np.zeros((5, 3))},
+                     static_points={"target": [[20.0, 0.0, 0.02]]})  # fmt: skip
+    assert sc.static_points["target"].shape == (1, 3)
+    with pytest.raises(ValueError, match=r"static_paths\['flight'\]: expected shape \(N, 3\)"):
+        SceneReplay(model=model, t=t, qpos=qpos, static_paths={"flight": np.zeros((5, 2))})
+    with pytest.raises(ValueError, match="distinct"):
+        SceneReplay(model=model, t=t, qpos=qpos, static_paths={"a": np.zeros((2, 3))},
+                    static_points={"a": np.zeros((1, 3))})  # fmt: skip
