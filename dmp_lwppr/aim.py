@@ -39,7 +39,9 @@ differences, bounds) on the residuals
     (b(tau) - (p_r + A s + r n)) / 5 mm            ball on the face at spot s at t_p
                                                    (A: the face's in-plane axes)
     (landing - target) / 0.3 m                     aim
-    max(0, 0.25 m - net margin) / 0.05 m           over the net with room
+    max(0, 0.25 m - net margin) / 0.01 m           over the net with room (stiff: a ball
+                                                   that grazes the cord in the plan can
+                                                   clip the net box in MuJoCo)
     max_t max(0, q_j(t) - (hi_j - 3 deg)) / 0.01 rad   (and the lower bound), per joint:
                                                    the whole swing inside the ranges
     max(0, 0.4 - rho_j, rho_j - 1.5) / 0.02        amplitude ratio rho_j = (g - y0) /
@@ -216,7 +218,7 @@ class _Problem:
             np.maximum(AMPLITUDE_RATIO[0] - ratio, 0.0) / 0.02,
             np.maximum(ratio - AMPLITUDE_RATIO[1], 0.0) / 0.02,
             (c["landing"] - self.target) / 0.3,
-            [max(0.0, 0.25 - c["margin"]) / 0.05],
+            [max(0.0, 0.25 - c["margin"]) / 0.01],
             [max(0.0, MIN_RACKET_SPEED - c["speed"]) / 0.2],
             over / 0.01,
             np.concatenate([c["dg"], c["ds"]]) / 0.5,
