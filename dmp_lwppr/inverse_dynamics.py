@@ -1,4 +1,4 @@
-"""On-line inverse dynamics learning while tracking a figure-8 (paper section 3.1, Figure 2).
+"""On-line inverse dynamics learning on the humanoid (paper section 3.1, Figure 2).
 
 The paper's experiment, in MuJoCo: a robot's hand tracks a figure-8 drawn in a plane in
 front of the body, under a computed-torque controller
@@ -12,10 +12,18 @@ with low PD gains, so that tracking quality is decided by the feedforward model
 - the true rigid-body model, ``mujoco.mj_inverse`` on the simulated model itself
   (``exact_model``, the paper's ``x_sim``);
 - ``mj_inverse`` on a copy of the model whose masses and inertias are all 20 % too large
-  (``rigid_body_wrong``, the paper's ``x_param``: an estimated rigid-body model);
+  (``rigid_body_wrong``: a rigid-body model with wrong parameters);
+- the rigid-body model whose parameters were identified by least squares from the
+  measured training data (``identified_rigid_body``, the paper's ``x_param``, the
+  estimated rigid-body model [25]; :mod:`dmp_lwppr.rigid_body_id`);
 - an LWPPR model learned on line (``lwppr``, the paper's ``x_lwpr``), with inputs
   ``(q, qd, qdd)`` of every actuated joint and outputs their torques, trained at every
-  control step while the hand follows a pseudo-randomly drifting figure-8.
+  control step while the robot performs a pseudo-randomly drifting version of the task.
+
+Two tasks: the paper's figure-8 of the right hand (:func:`humanoid_experiment`, scored by
+the hand's Cartesian RMS) and a whole-body squat with a torso twist
+(:func:`whole_body_experiment`, :class:`WholeBodyTask`, scored by the joint-space RMS)
+in which the leg and trunk torques matter.
 
 The module is generic over an ``mujoco.MjModel`` whose actuators are joint ``motor``
 actuators on hinge or slide joints; the end effector is a site.
@@ -33,9 +41,10 @@ Decisions (the humanoid experiment, :func:`humanoid_experiment`):
   wrong-model runs). All runs start on the desired trajectory.
 - Low gains: ``kp = M_jj (2 pi 4 Hz)^2``, critically damped (:func:`pd_gains`); the PD
   controller alone then misses the 0.1 m x 0.2 m figure by 5 cm RMS.
-- Learner (:data:`HUMANOID_LEARNER`): inputs ``q, qd, qdd`` of all 32 joints (96), outputs
-  the torques of the 10 joints between the hand and the welded pelvis (torso, right
-  arm); :data:`CHAIN_LEARNER` is the 30-input alternative. The regressor's settings for
+- Learner (:data:`HUMANOID_LEARNER`, :data:`WHOLE_BODY_LEARNER`): inputs ``q, qd, qdd``
+  of all 32 joints (96), outputs the torques of all 32 joints;
+  :data:`CHAIN_LEARNER` is the reduced alternative (the 10 joints between the hand and
+  the welded pelvis in and out). The regressor's settings for
   these high-dimensional inputs and the reasons are in
   :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS` and :data:`HUMANOID_LEARNER`.
 
@@ -43,15 +52,19 @@ Layout (pure functions apart from stateful classes):
 
 - :class:`Figure8Task`: the Cartesian figure-8, closed form position / velocity /
   acceleration, with optional pseudo-random drift of its centre and speed;
+  :class:`WholeBodyTask`: the joint-space squat with twist, closed form, with drift;
 - :func:`solve_ik`, :class:`DesiredTrajectory`: damped least-squares inverse kinematics
   over a time grid, then ``q_des, qd_des, qdd_des`` from a cubic spline through the IK
-  solutions;
+  solutions (:meth:`DesiredTrajectory.from_joint_task`: directly from a joint task);
 - :class:`PDGains`, :func:`pd_gains`; feedforward models :class:`NoFeedforward`,
   :class:`MjInverseFeedforward` (with :func:`scaled_inertia_model` for the wrong one) and
   :class:`LearnedFeedforward`;
 - :class:`OnlineInverseDynamics`: the learner (an :class:`~dmp_lwppr.regressor.LWPPR`);
 - :func:`run_tracking`: the closed loop, optionally training the learner at every step;
-- :func:`learning_curve`: the Figure 2b protocol (train, freeze, test, repeat).
+- :func:`learning_curve`: the Figure 2b protocol (train, freeze, test, repeat);
+- :class:`Experiment`, :func:`humanoid_experiment`, :func:`whole_body_experiment`: the two
+  set-ups, with the baselines (:meth:`Experiment.baselines`, including the identified
+  rigid-body model :meth:`Experiment.identified_model`).
 """
 
 from __future__ import annotations
@@ -73,6 +86,7 @@ _TRN_JOINT = int(mujoco.mjtTrn.mjTRN_JOINT)
 
 __all__ = [
     "Figure8Task",
+    "WholeBodyTask",
     "ActuatedJoints",
     "actuated_joints",
     "chain_dofs",
@@ -90,6 +104,10 @@ __all__ = [
     "run_tracking",
     "LearningCurve",
     "learning_curve",
+    "Experiment",
+    "humanoid_experiment",
+    "whole_body_experiment",
+    "whole_body_task",
 ]
 
 
@@ -244,6 +262,111 @@ class Figure8Task:
     def position(self, t: Any) -> np.ndarray:
         """Desired hand position, shape (N, 3), metres."""
         return self.evaluate(t)[0]
+
+
+@dataclass(frozen=True)
+class WholeBodyTask:
+    """A periodic whole-body joint movement, optionally drifting pseudo-randomly.
+
+    Every joint ``j`` moves as
+
+        q_j(t) = q_home_j + o_j(t) + g(t) (A_j s(phi(t)) + B_j sin(phi(t))),
+        s(phi) = (1 - cos phi) / 2,
+
+    in rad: ``s`` goes from 0 to 1 and back once per traversal (a squat: hips, knees,
+    ankles, trunk flexion), ``sin phi`` swings to one side on the way down and to the other
+    on the way up (a torso twist). ``A`` (``squat``) and ``B`` (``twist``) are per-joint
+    amplitudes (rad) in actuated-joint order.
+
+    Drift (training pattern; the test pattern has none): each offset ``o_j(t)`` is a sum of
+    three sinusoids of random frequency in ``drift_band`` (Hz) with amplitude at most
+    ``drift`` rad; the gain ``g(t) = 1 + amp_drift sin(2 pi f_g t + p_g)`` scales the
+    movement; the speed varies as in :class:`Figure8Task` (``speed_drift``). Random numbers
+    from ``numpy.random.default_rng(seed)``.
+
+    Parameters
+    ----------
+    q_home : array_like, shape (n,)
+        Posture at ``phi = 0`` (rad), actuated-joint order.
+    squat, twist : array_like, shape (n,)
+        ``A``, ``B`` (rad).
+    frequency : float
+        Traversals per second (Hz).
+    drift, amp_drift, speed_drift : float, default 0
+        Offset bound (rad), relative amplitude and speed variations (< 1).
+    drift_band : tuple of float, default (0.03, 0.15)
+    seed : int, default 0
+    """
+
+    q_home: tuple[float, ...]
+    squat: tuple[float, ...]
+    twist: tuple[float, ...]
+    frequency: float = 1.0
+    drift: float = 0.0
+    amp_drift: float = 0.0
+    speed_drift: float = 0.0
+    drift_band: tuple[float, float] = (0.03, 0.15)
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        n = len(self.q_home)
+        for name in ("squat", "twist"):
+            if len(getattr(self, name)) != n:
+                raise ValueError(f"{name}: expected {n} values, got {len(getattr(self, name))}")
+        if not (np.isfinite(self.frequency) and self.frequency > 0):
+            raise ValueError(f"frequency: must be a positive number, got {self.frequency!r}")
+        if not (np.isfinite(self.drift) and self.drift >= 0):
+            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
+        for name in ("amp_drift", "speed_drift"):
+            v = getattr(self, name)
+            if not (np.isfinite(v) and 0 <= v < 1):
+                raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
+
+    @property
+    def period(self) -> float:
+        """Duration of one traversal without speed drift (s)."""
+        return 1.0 / self.frequency
+
+    def without_drift(self) -> WholeBodyTask:
+        """The same movement without drift (the test pattern)."""
+        return replace(self, drift=0.0, amp_drift=0.0, speed_drift=0.0)
+
+    def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint positions (rad), velocities (rad/s), accelerations (rad/s^2), each (N, n)."""
+        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
+        n = len(self.q_home)
+        rng = np.random.default_rng(self.seed)
+        lo, hi = self.drift_band
+        amp = rng.uniform(0.5, 1.0, size=(n, 3))
+        amp *= self.drift / amp.sum(axis=1, keepdims=True)
+        om = 2 * np.pi * rng.uniform(lo, hi, size=(n, 3))
+        ph = rng.uniform(0, 2 * np.pi, size=(n, 3))
+        wg, pg = 2 * np.pi * rng.uniform(lo, hi), rng.uniform(0, 2 * np.pi)
+        ws, ps = 2 * np.pi * rng.uniform(lo, hi), rng.uniform(0, 2 * np.pi)
+        arg = om[None] * t[:, None, None] + ph[None]
+        o = (amp * np.sin(arg)).sum(axis=2)
+        od = (amp * om * np.cos(arg)).sum(axis=2)
+        odd = -(amp * om**2 * np.sin(arg)).sum(axis=2)
+        eg = self.amp_drift
+        g = 1 + eg * np.sin(wg * t + pg)
+        gd = eg * wg * np.cos(wg * t + pg)
+        gdd = -eg * wg**2 * np.sin(wg * t + pg)
+        w0, es = 2 * np.pi * self.frequency, self.speed_drift
+        phi = w0 * (t - es / ws * (np.cos(ws * t + ps) - np.cos(ps)))
+        dphi = w0 * (1 + es * np.sin(ws * t + ps))
+        ddphi = w0 * es * ws * np.cos(ws * t + ps)
+        A, B = np.asarray(self.squat, float), np.asarray(self.twist, float)
+        sp, cp = np.sin(phi)[:, None], np.cos(phi)[:, None]
+        m = A * (1 - cp) / 2 + B * sp  # movement shape m(phi)
+        m1 = A * sp / 2 + B * cp  # dm / dphi
+        m2 = A * cp / 2 - B * sp  # d2m / dphi2
+        md = m1 * dphi[:, None]
+        mdd = m2 * dphi[:, None] ** 2 + m1 * ddphi[:, None]
+        G, Gd, Gdd = g[:, None], gd[:, None], gdd[:, None]
+        q = np.asarray(self.q_home, float) + o + G * m
+        qd = od + Gd * m + G * md
+        qdd = odd + Gdd * m + 2 * Gd * md + G * mdd
+        return q, qd, qdd
 
 
 # --------------------------------------------------------------------------------------
@@ -583,6 +706,74 @@ class DesiredTrajectory:
             xdd=xdd,
             q_full0=Q[0].copy(),
             ik_error=err_ik,
+            site=sid,
+        )
+
+    @classmethod
+    def from_joint_task(
+        cls,
+        model: mujoco.MjModel,
+        task: WholeBodyTask,
+        *,
+        site: str | int,
+        duration: float,
+        q_full: Any | None = None,
+        dt: float | None = None,
+    ) -> DesiredTrajectory:
+        """The desired trajectory of a joint-space task (closed form, no IK).
+
+        ``q, qd, qdd`` are :meth:`WholeBodyTask.evaluate` on the grid ``t_k = k dt``;
+        ``x`` is the position of ``site`` at ``q`` (forward kinematics), ``xd, xdd`` its
+        finite-difference derivatives (``numpy.gradient``, second order).
+
+        Parameters
+        ----------
+        model : mujoco.MjModel
+        task : WholeBodyTask
+            In the order of :func:`actuated_joints`.
+        site : str or int
+            The point whose Cartesian error is reported.
+        duration : float
+            Seconds.
+        q_full : array_like, shape (nq,), optional
+            Values of the coordinates that are not actuated; default ``model.qpos0``.
+        dt : float, optional
+            Grid step; default the model's time step.
+        """
+        if not (np.isfinite(duration) and duration > 0):
+            raise ValueError(f"duration: must be positive, got {duration!r}")
+        dt = float(model.opt.timestep if dt is None else dt)
+        if not dt > 0:
+            raise ValueError(f"dt: must be positive, got {dt!r}")
+        act = actuated_joints(model)
+        if len(task.q_home) != act.n:
+            raise ValueError(
+                f"task: has {len(task.q_home)} joints, the model {act.n} actuated ones"
+            )
+        sid = _site_id(model, site)
+        full = model.qpos0.copy() if q_full is None else as_float_array("q_full", q_full, ndim=1)
+        t = np.arange(int(round(duration / dt)) + 1) * dt
+        q, qd, qdd = task.evaluate(t)
+        data = mujoco.MjData(model)
+        data.qpos[:] = full
+        x = np.empty((len(t), 3))
+        for k in range(len(t)):
+            data.qpos[act.qpos_ids] = q[k]
+            mujoco.mj_kinematics(model, data)
+            x[k] = data.site_xpos[sid]
+        xd = np.gradient(x, dt, axis=0)
+        q0 = full.copy()
+        q0[act.qpos_ids] = q[0]
+        return cls(
+            t=t,
+            q=q,
+            qd=qd,
+            qdd=qdd,
+            x=x,
+            xd=xd,
+            xdd=np.gradient(xd, dt, axis=0),
+            q_full0=q0,
+            ik_error=np.zeros(0),
             site=sid,
         )
 
@@ -938,6 +1129,20 @@ class TrackingResult:
         err = self.x[sel] - self.x_des[sel]
         return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
 
+    def joint_rms(self, t_from: float | None = None) -> float:
+        """Joint-space RMS ``sqrt(mean_k |q_k - q_des_k|^2)`` (rad, norm over all joints)."""
+        sel = slice(None) if t_from is None else self.t >= self.t[0] + t_from
+        err = self.q[sel] - self.q_des[sel]
+        return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
+
+    def score(self, metric: str = "cartesian", t_from: float | None = None) -> float:
+        """:meth:`rms` (``metric="cartesian"``, m) or :meth:`joint_rms` (``"joint"``, rad)."""
+        if metric == "cartesian":
+            return self.rms(t_from)
+        if metric == "joint":
+            return self.joint_rms(t_from)
+        raise ValueError(f"metric: expected 'cartesian' or 'joint', got {metric!r}")
+
 
 def _initial_data(
     model: mujoco.MjModel, traj: DesiredTrajectory, act: ActuatedJoints, k: int
@@ -1082,7 +1287,8 @@ class LearningCurve:
     checkpoints : tuple of float
         Seconds of on-line training after which learning was frozen and tested.
     rms : dict of float to float
-        Cartesian RMS (m) on the test figure-8 at every checkpoint.
+        Test score at every checkpoint: Cartesian RMS (m) or joint RMS (rad), see
+        :func:`learning_curve`.
     tests : dict of float to TrackingResult
         The test runs.
     training : list of TrackingResult
@@ -1131,6 +1337,7 @@ def learning_curve(
     checkpoints: tuple[float, ...] = (10.0, 20.0, 30.0, 60.0),
     rms_from: float = 0.5,
     progress: Any | None = None,
+    metric: str = "cartesian",
 ) -> LearningCurve:
     """Train on line on ``train``, freezing at each checkpoint to track ``test``.
 
@@ -1152,6 +1359,9 @@ def learning_curve(
         Start of the RMS window of each test run (s), skipping the first transient.
     progress : callable, optional
         Called as ``progress(seconds, rms)`` after each test.
+    metric : {"cartesian", "joint"}, default "cartesian"
+        What ``rms`` holds: the end effector's Cartesian RMS (m) or the joint-space RMS
+        (rad) of each test (:meth:`TrackingResult.score`).
 
     Returns
     -------
@@ -1191,7 +1401,7 @@ def learning_curve(
         done = c
         res = run_tracking(model, test, controller=frozen, gains=gains)
         tests[c] = res
-        rms[c] = res.rms(rms_from)
+        rms[c] = res.score(metric, rms_from)
         if progress is not None:
             progress(c, rms[c])
     return LearningCurve(
@@ -1226,8 +1436,8 @@ class Experiment:
     Attributes
     ----------
     model : mujoco.MjModel
-    train_task, test_task : Figure8Task
-        The drifting training pattern and the fixed test pattern (same figure, no drift).
+    train_task, test_task : Figure8Task or WholeBodyTask
+        The drifting training pattern and the fixed test pattern (same movement, no drift).
     train, test : DesiredTrajectory
     gains : PDGains
     input_scale : ndarray, shape (3 n,)
@@ -1236,17 +1446,28 @@ class Experiment:
         Expected range of every torque (Nm): twice the standard deviation of the torques
         applied during the PD-only probe run, at least 1 Nm.
     q_home : ndarray, shape (nq,)
+    metric : {"cartesian", "joint"}
+        The test score (:meth:`TrackingResult.score`): the hand's Cartesian RMS (m) for
+        the figure-8, the joint-space RMS over all joints (rad) for the whole-body task.
+    rms_from : float
+        Start of the RMS window of every test (s).
     """
 
     model: mujoco.MjModel
-    train_task: Figure8Task
-    test_task: Figure8Task
+    train_task: Figure8Task | WholeBodyTask
+    test_task: Figure8Task | WholeBodyTask
     train: DesiredTrajectory
     test: DesiredTrajectory
     gains: PDGains
     input_scale: np.ndarray
     output_scale: np.ndarray
     q_home: np.ndarray
+    metric: str = "cartesian"
+    rms_from: float = 0.5
+
+    def score(self, result: TrackingResult) -> float:
+        """The experiment's test score of ``result`` (:attr:`metric` over ``t >= rms_from``)."""
+        return result.score(self.metric, self.rms_from)
 
     @property
     def joints(self) -> ActuatedJoints:
@@ -1262,9 +1483,15 @@ class Experiment:
         chain = set(chain_dofs(self.model, self.model.site_bodyid[self.train.site]).tolist())
         return np.array([i for i, d in enumerate(self.joints.dof_ids) if d in chain])
 
-    def baselines(self, wrong_factor: float = 1.2) -> dict[str, Feedforward]:
-        """``pd_only``, ``exact_model`` and ``rigid_body_wrong`` feedforward models."""
-        return {
+    def baselines(
+        self, wrong_factor: float = 1.2, training: list[TrackingResult] | None = None
+    ) -> dict[str, Feedforward]:
+        """``pd_only``, ``exact_model`` and ``rigid_body_wrong`` feedforward models.
+
+        With ``training`` (measured runs, e.g. :attr:`LearningCurve.training`), also
+        ``identified_rigid_body`` (:meth:`identified_model`).
+        """
+        out: dict[str, Feedforward] = {
             "pd_only": NoFeedforward(self.joints.n),
             "exact_model": MjInverseFeedforward(self.model, self.q_home),
             "rigid_body_wrong": MjInverseFeedforward(
@@ -1273,6 +1500,33 @@ class Experiment:
                 name="rigid_body_wrong",
             ),
         }
+        if training is not None:
+            out["identified_rigid_body"] = self.identified_model(training)
+        return out
+
+    def identified_model(
+        self, training: list[TrackingResult], *, stride: int = 5, **identify_kw: Any
+    ) -> Any:
+        """The rigid-body model identified by least squares from measured runs.
+
+        :func:`dmp_lwppr.rigid_body_id.identify` on every ``stride``-th sample (default 5:
+        100 Hz at 500 Hz control; the torques of a 2 Hz figure-8 have no content near 50
+        Hz) of the concatenated ``training`` runs: measured ``q, qd, qdd`` and applied
+        torque, the same data the learner is trained on. Returns an
+        :class:`~dmp_lwppr.rigid_body_id.IdentifiedFeedforward` with the
+        :class:`~dmp_lwppr.rigid_body_id.Identification` as attribute ``identification``.
+        """
+        from .rigid_body_id import IdentifiedFeedforward, RigidBodyRegressor, identify
+
+        if not training or int(stride) < 1:
+            raise ValueError(f"training, stride: need runs and stride >= 1, got {stride!r}")
+        reg = RigidBodyRegressor(self.model, self.q_home)
+        cat = {k: np.concatenate([getattr(r, k)[:: int(stride)] for r in training])
+               for k in ("q", "qd", "qdd", "tau")}  # fmt: skip
+        ident = identify(reg, cat["q"], cat["qd"], cat["qdd"], cat["tau"], **identify_kw)
+        ff = IdentifiedFeedforward(reg, ident.phi)
+        ff.identification = ident  # type: ignore[attr-defined]
+        return ff
 
     def learning_curve(
         self,
@@ -1289,6 +1543,8 @@ class Experiment:
             learner=learner,
             checkpoints=checkpoints,
             progress=progress,
+            metric=self.metric,
+            rms_from=self.rms_from,
         )
 
     def make_learner(
@@ -1392,6 +1648,23 @@ def make_experiment(
     test = DesiredTrajectory.from_task(
         model, test_task, duration=test_seconds, dt=control_dt, **kw
     )
+    return _assemble(
+        model, train_task, test_task, train, test, q_home, gain_hz, scale_probe_seconds
+    )
+
+
+def _assemble(
+    model: mujoco.MjModel,
+    train_task: Any,
+    test_task: Any,
+    train: DesiredTrajectory,
+    test: DesiredTrajectory,
+    q_home: np.ndarray,
+    gain_hz: float,
+    scale_probe_seconds: float,
+    metric: str = "cartesian",
+) -> Experiment:
+    """Gains at the test's start, input / output scales from a PD-only probe run."""
     gains = pd_gains(model, test.q_full0, frequency_hz=gain_hz)
     probe = run_tracking(
         model,
@@ -1410,6 +1683,7 @@ def make_experiment(
         input_scale=expected_input_scale(train, probe),
         output_scale=np.maximum(2.0 * probe.tau.std(axis=0), 1.0),
         q_home=q_home,
+        metric=metric,
     )
 
 
@@ -1424,30 +1698,41 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
     return q
 
 
-#: Learner settings of the humanoid experiment (keywords of :meth:`Experiment.make_learner`):
+#: Learner settings of the figure-8 experiment (keywords of :meth:`Experiment.make_learner`):
 #:
 #: - inputs: ``q, qd, qdd`` of all 32 joints (96 inputs, as in the paper);
-#: - outputs: the torques of the 10 joints between the hand and the welded pelvis (torso 3,
-#:   right arm 7), the joints that move the hand. The other 22 (neck, left arm, legs) stay
-#:   under the PD controller alone in the learned controller; their torques do not move
-#:   the hand;
+#: - outputs: the torques of all 32 joints (as in the paper); the PD controller is only
+#:   the feedback part everywhere;
 #: - kernel: ``init_D`` 4 (see :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`) on
-#:   the 30 inputs of those 10 joints and 1e-4 (RFs that do not localise) on the 66
-#:   others: along the task these only vary by tracking errors and the reactions of the
-#:   arm, and localising on them splits the data into ever more RFs;
+#:   the 30 inputs of the 10 joints between the hand and the welded pelvis and 1e-4 (RFs
+#:   that do not localise) on the 66 others: along the figure-8 these only vary by
+#:   tracking errors and the reactions of the arm, and localising on them splits the data
+#:   into ever more RFs (a per-input metric set by hand: see docs/decisions.md, section
+#:   "Inverse dynamics and inverse kinematics", for the isotropic alternative);
 #: - ``ard``: the local slopes of inputs that do not explain the torque are shrunk to 0
 #:   (the regressor's relevance determination), the role LWPR's few PLS projections play.
 #:
-#: Measured (60 s of learning, test RMS; exact model 0.55 mm, wrong model 10.4 mm): this
-#: 0.66 / 1.03 / 3.23 mm for training-drift seeds 0 / 1 / 2. Without ARD 32 mm;
-#: isotropic init_D 0.3 on all 96 inputs 27.6 mm, 4 (any w_gen) predicts nothing (no RF
-#: reaches ``min_data``). The 30-input :data:`CHAIN_LEARNER` (the chain joints only,
-#: init_D 4, no ARD) is more robust, 0.58 / 0.68 / 0.66 mm, with 3 - 4 times faster
-#: lookups and updates.
+#: Measured with 10 outputs (the hand chain; 60 s of learning, test RMS; exact model
+#: 0.55 mm, wrong model 10.4 mm): 0.66 / 1.03 / 3.23 mm for training-drift seeds 0 / 1 / 2.
+#: Without ARD 32 mm; isotropic init_D 0.3 on all 96 inputs 27.6 mm, 4 (any w_gen)
+#: predicts nothing (no RF reaches ``min_data``). The 30-input :data:`CHAIN_LEARNER`
+#: (the chain joints only, init_D 4, no ARD) is more robust, 0.58 / 0.68 / 0.66 mm, with
+#: 3 - 4 times faster lookups and updates. The 32-output figures are in
+#: ``docs/decisions.md``.
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "all",
-    "outputs": "chain",
+    "outputs": "all",
     "init_D": {"chain": 4.0, "other": 1e-4},
+    "ard": True,
+}
+
+#: Learner settings of the whole-body experiment: all 96 inputs, all 32 outputs, one
+#: isotropic ``init_D`` (every joint moves, so every input is scaled to its range by
+#: :func:`expected_input_scale` and none is singled out), relevance determination on.
+WHOLE_BODY_LEARNER: dict[str, Any] = {
+    "inputs": "all",
+    "outputs": "all",
+    "init_D": 1.0,
     "ard": True,
 }
 
@@ -1496,4 +1781,81 @@ def humanoid_experiment(
         train_seconds=train_seconds,
         test_seconds=test_seconds,
         **kw,
+    )
+
+
+#: The whole-body movement (deg, per joint: offset from :data:`HUMANOID_HOME_DEG`, squat
+#: amplitude ``A``, twist amplitude ``B`` of :class:`WholeBodyTask`): a squat of the
+#: hanging legs (the pelvis is welded: hips 5 -> 60 deg, knees 5 -> 90 deg, ankles), the
+#: trunk bending forward into it and twisting +-30 deg, the head turning against the
+#: twist, both arms swinging forward.
+WHOLE_BODY_MOTION_DEG: dict[str, tuple[float, float, float]] = {
+    "torso_flex": (5.0, 20.0, 0.0),
+    "torso_rot": (0.0, 0.0, 30.0),
+    "neck_flex": (0.0, -15.0, 0.0),
+    "neck_rot": (0.0, 0.0, -20.0),
+    "r_shoulder_flex": (-20.0, 40.0, 0.0),
+    "l_shoulder_flex": (10.0, 40.0, 0.0),
+    "r_hip_flex": (5.0, 55.0, 0.0),
+    "l_hip_flex": (5.0, 55.0, 0.0),
+    "r_knee": (5.0, 85.0, 0.0),
+    "l_knee": (5.0, 85.0, 0.0),
+    "r_ankle_flex": (0.0, 15.0, 0.0),
+    "l_ankle_flex": (0.0, 15.0, 0.0),
+}
+
+
+def whole_body_task(model: mujoco.MjModel, frequency: float = 1.0) -> WholeBodyTask:
+    """The test pattern of the whole-body experiment (:data:`WHOLE_BODY_MOTION_DEG`)."""
+    act = actuated_joints(model)
+    home = humanoid_home(model)[act.qpos_ids]
+    off, A, B = (np.zeros(act.n) for _ in range(3))
+    for name, (o, a, b) in WHOLE_BODY_MOTION_DEG.items():
+        if name not in act.names:
+            raise ValueError(f"model: no actuated joint named {name!r} (not the humanoid?)")
+        i = act.names.index(name)
+        off[i], A[i], B[i] = np.deg2rad([o, a, b])
+    return WholeBodyTask(
+        q_home=tuple(home + off), squat=tuple(A), twist=tuple(B), frequency=frequency
+    )
+
+
+def whole_body_experiment(
+    *,
+    frequency: float = 1.0,
+    train_seconds: float = 60.0,
+    test_seconds: float = 3.5,
+    seed: int = 0,
+    drift: float = 0.1,
+    amp_drift: float = 0.2,
+    speed_drift: float = 0.25,
+    control_dt: float = 0.002,
+    gain_hz: float = 4.0,
+    scale_probe_seconds: float = 5.0,
+) -> Experiment:
+    """The second task of 3.1: a whole-body squat with a torso twist on the humanoid.
+
+    The test pattern is :func:`whole_body_task` at ``frequency`` (default one squat per
+    second), ``test_seconds`` long (score: joint-space RMS over all 32 joints, rad, over
+    ``t >= 0.5 s``); the training pattern drifts (offsets up to ``drift`` rad per joint,
+    amplitude +-``amp_drift``, speed +-``speed_drift``, seeded by ``seed``). The
+    Cartesian RMS of the right hand (site ``r_grip``) is recorded as well. Gains, scales
+    and control rate as in :func:`humanoid_experiment`.
+    """
+    from .sim import load_humanoid
+
+    model = load_humanoid()
+    q_home = humanoid_home(model)
+    test_task = whole_body_task(model, frequency)
+    train_task = replace(
+        test_task, drift=drift, amp_drift=amp_drift, speed_drift=speed_drift, seed=seed
+    )
+    kw = dict(site="r_grip", q_full=q_home, dt=control_dt)
+    train = DesiredTrajectory.from_joint_task(model, train_task, duration=train_seconds, **kw)
+    test = DesiredTrajectory.from_joint_task(model, test_task, duration=test_seconds, **kw)
+    lo, hi = model.jnt_range[actuated_joints(model).joint_ids].T
+    if np.any(train.q < lo) or np.any(train.q > hi):
+        raise ValueError("whole-body training pattern leaves the joint ranges (drift too large)")
+    return _assemble(
+        model, train_task, test_task, train, test, q_home, gain_hz, scale_probe_seconds, "joint"
     )

@@ -321,7 +321,7 @@ def test_learning_curve_rejects_bad_checkpoints(arm, arm_experiment):
         idn.learning_curve(arm, checkpoints=(10.0,), **kw)  # beyond the 4 s of training
 
 
-def test_humanoid_experiment_learns_the_hand_chain():
+def test_humanoid_experiment_learns_all_torques():
     sim = pytest.importorskip("dmp_lwppr.sim")
     ex = idn.humanoid_experiment(train_seconds=1.0, test_seconds=1.0, scale_probe_seconds=0.5)
     names = [ex.joints.names[i] for i in ex.hand_chain()]
@@ -329,7 +329,8 @@ def test_humanoid_experiment_learns_the_hand_chain():
     chain = ex.make_learner(**idn.CHAIN_LEARNER)
     assert chain.n_inputs == 30 and chain.outputs.size == 10
     full = ex.make_learner(**idn.HUMANOID_LEARNER)
-    assert full.n_inputs == 96 and full.outputs.size == 10  # the paper's full input
+    # the paper's full input and output: 96 inputs, the torques of all 32 joints
+    assert full.n_inputs == 96 and full.outputs.size == 32
     D = full.regressor_params["init_D"].reshape(3, 32)
     on_chain = np.isin(np.arange(32), ex.hand_chain())
     assert np.all(D[:, on_chain] == 4.0) and np.all(D[:, ~on_chain] == 1e-4)
@@ -341,3 +342,143 @@ def test_humanoid_experiment_learns_the_hand_chain():
         ex.model, ex.test, controller=ex.baselines()["exact_model"], gains=ex.gains, seconds=0.2
     )
     assert np.linalg.norm(run.x[0] - run.x_des[0]) < 1e-4
+
+
+# ------------------------------------------------------------------ rigid-body identification
+
+
+def _random_states(m, n, seed):
+    """Random in-range joint states (rad, rad/s, rad/s^2) of the actuated joints."""
+    act = idn.actuated_joints(m)
+    rng = np.random.default_rng(seed)
+    lo, hi = m.jnt_range[act.joint_ids].T
+    Q = rng.uniform(lo + 0.05, hi - 0.05, (n, act.n))
+    return Q, rng.normal(0, 2.0, (n, act.n)), rng.normal(0, 10.0, (n, act.n))
+
+
+def _mj_inverse(m, q_full, q, qd, qdd):
+    act = idn.actuated_joints(m)
+    d = mujoco.MjData(m)
+    d.qpos[:] = q_full
+    d.qpos[act.qpos_ids], d.qvel[act.dof_ids], d.qacc[act.dof_ids] = q, qd, qdd
+    mujoco.mj_inverse(m, d)
+    return d.qfrc_inverse[act.dof_ids].copy()
+
+
+@pytest.mark.parametrize("which", ["arm", "humanoid"])
+def test_rigid_body_regressor_reproduces_mj_inverse(arm, which):
+    """Y(q, qd, qdd) phi_true is MuJoCo's inverse dynamics (independent computation)."""
+    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    if which == "arm":
+        m = arm
+    else:
+        m = pytest.importorskip("dmp_lwppr.sim").load_humanoid()
+    reg = rb.RigidBodyRegressor(m)
+    phi = rb.true_parameters(reg)
+    assert reg.n_params == 10 * reg.n_links + 2 * reg.n_joints
+    if which == "humanoid":  # the racket is welded to the hand: one link
+        assert "racket" not in reg.link_names and "r_hand" in reg.link_names
+        k = reg.link_names.index("r_hand")
+        assert phi[10 * k] == pytest.approx(m.body_mass[m.body("r_hand").id] + 0.296, abs=1e-9)
+    for q, qd, qdd in zip(*_random_states(m, 3, 1), strict=True):
+        ref = _mj_inverse(m, m.qpos0, q, qd, qdd)
+        np.testing.assert_allclose(
+            reg.matrix(q, qd, qdd) @ phi, ref, atol=1e-9 * (1 + abs(ref).max())
+        )
+        np.testing.assert_allclose(
+            reg.torque(phi, q, qd, qdd), ref, atol=1e-9 * (1 + abs(ref).max())
+        )
+    # the parameters of a perturbed copy: masses and first moments scale by the factor
+    wrong = rb.true_parameters(reg, idn.scaled_inertia_model(m, 1.2)).reshape(-1)
+    L = 10 * reg.n_links
+    np.testing.assert_allclose(wrong[:L], 1.2 * phi[:L], rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(wrong[L:], phi[L:])
+
+
+def test_identification_recovers_the_torques_of_unseen_states(arm):
+    """Noise-free data of the true model: the identified model predicts new states exactly."""
+    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    reg = rb.RigidBodyRegressor(arm)
+    Q, QD, QDD = _random_states(arm, 200, 2)
+    TAU = np.array([_mj_inverse(arm, arm.qpos0, *s) for s in zip(Q, QD, QDD, strict=True)])
+    ident = rb.identify(reg, Q, QD, QDD, TAU)
+    # the base parameters are fewer than the parameters (a tree has hidden combinations)
+    assert 0 < ident.rank < reg.n_params
+    assert ident.residual_rms < 1e-5
+    for q, qd, qdd in zip(*_random_states(arm, 5, 3), strict=True):
+        ref = _mj_inverse(arm, arm.qpos0, q, qd, qdd)
+        np.testing.assert_allclose(reg.torque(ident.phi, q, qd, qdd), ref, atol=1e-4)
+    # with too few samples for the base parameters it does not generalise
+    few = rb.identify(reg, Q[:2], QD[:2], QDD[:2], TAU[:2])
+    q, qd, qdd = (a[0] for a in _random_states(arm, 1, 4))
+    ref = _mj_inverse(arm, arm.qpos0, q, qd, qdd)
+    assert np.abs(reg.torque(few.phi, q, qd, qdd) - ref).max() > 1e-2
+    with pytest.raises(ValueError, match="TAU"):
+        rb.identify(reg, Q, QD, QDD, TAU[:, :2])
+
+
+def test_identified_model_from_the_training_run_tracks_like_the_exact_one(arm, arm_experiment):
+    ex = arm_experiment
+    train = idn.run_tracking(arm, ex.train, controller=idn.NoFeedforward(4), gains=ex.gains)
+    ff = ex.baselines(training=[train])["identified_rigid_body"]
+    assert ff.identification.n_samples == len(train.t[::5])
+    rms = {
+        name: idn.run_tracking(arm, ex.test, controller=c, gains=ex.gains).rms(0.5)
+        for name, c in ex.baselines(training=[train]).items()
+    }
+    assert rms["identified_rigid_body"] < 1.2 * rms["exact_model"]
+    assert rms["identified_rigid_body"] < 0.3 * rms["rigid_body_wrong"]
+
+
+# ------------------------------------------------------------------ the whole-body task
+
+
+def _wb_task(**kw):
+    base = dict(q_home=(0.1, 0.5, -0.2), squat=(0.3, 0.6, 0.0), twist=(0.0, 0.0, 0.4))
+    return idn.WholeBodyTask(**{**base, "frequency": 1.0, **kw})
+
+
+def test_whole_body_task_derivatives_and_drift():
+    task = _wb_task(drift=0.05, amp_drift=0.2, speed_drift=0.25, seed=3)
+    t = np.linspace(0.0, 12.0, 6001)
+    q, qd, qdd = task.evaluate(t)
+    np.testing.assert_allclose(np.gradient(q, t, axis=0)[1:-1], qd[1:-1], atol=2e-4)
+    np.testing.assert_allclose(np.gradient(qd, t, axis=0)[1:-1], qdd[1:-1], atol=3e-3)
+    # the test pattern: squat s = (1 - cos phi) / 2 and twist sin phi, exactly periodic
+    test = task.without_drift()
+    q0, _, _ = test.evaluate(np.array([0.0, 0.25, 0.5, 1.0]))
+    np.testing.assert_allclose(q0[0], (0.1, 0.5, -0.2))
+    np.testing.assert_allclose(q0[1], (0.25, 0.8, 0.2))  # half squat, full twist
+    np.testing.assert_allclose(q0[2], (0.4, 1.1, -0.2), atol=1e-12)  # bottom
+    np.testing.assert_allclose(q0[3], q0[0], atol=1e-12)
+    # drift moves the training pattern away from the test one, reproducibly
+    assert np.abs(q - test.evaluate(t)[0]).max() > 0.03
+    np.testing.assert_array_equal(task.evaluate(t)[0], q)
+    with pytest.raises(ValueError, match="twist"):
+        idn.WholeBodyTask(q_home=(0.0,), squat=(0.1,), twist=())
+    with pytest.raises(ValueError, match="amp_drift"):
+        _wb_task(amp_drift=1.5)
+
+
+def test_whole_body_experiment_moves_legs_and_trunk():
+    pytest.importorskip("dmp_lwppr.sim")
+    ex = idn.whole_body_experiment(train_seconds=1.0, test_seconds=1.5, scale_probe_seconds=0.5)
+    assert ex.metric == "joint"
+    names = ex.joints.names
+    span = np.ptp(ex.test.q, axis=0)
+    for name in ("r_knee", "l_hip_flex", "torso_rot", "torso_flex"):
+        assert span[names.index(name)] > 0.3
+    runs = {
+        k: idn.run_tracking(ex.model, ex.test, controller=ff, gains=ex.gains)
+        for k, ff in ex.baselines().items()
+    }
+    score = {k: ex.score(r) for k, r in runs.items()}
+    assert score["exact_model"] < 0.05 * score["pd_only"]
+    assert score["exact_model"] < score["rigid_body_wrong"] < score["pd_only"]
+    # the leg torques matter: the exact feedforward's hip torques are tens of Nm
+    hip = names.index("r_hip_flex")
+    assert np.abs(runs["exact_model"].tau_ff[:, hip]).max() > 20.0
+    r = runs["exact_model"]
+    assert score["exact_model"] == pytest.approx(
+        np.sqrt(np.mean(np.sum((r.q - r.q_des)[r.t >= 0.5] ** 2, axis=1)))
+    )
