@@ -16,9 +16,15 @@ preferred-posture criterion (``theta_p`` = the start posture, null-space mode), 
 resolves the redundancy by the data alone. Also: the true-Jacobian reference ("perfect
 model") and the posture experiment (preferred posture 0.3 rad away in the null space).
 
+Each error is also split into its part in the figure's plane and its part along the
+plane's normal (``*_in_plane_m``, ``*_out_of_plane_m``). Case (c) is repeated for the
+seeds ``--scratch-seeds`` (default 0-4: learner and exploration), test after every minute
+(``rms_from_scratch_by_seed_m``).
+
 Prints a table, then one JSON object on the last line with ``rms_after_random_m``,
 ``rms_after_figure8_m``, ``rms_from_scratch_by_minute_m`` (list), ``rfs`` and more.
-Targets: (b) <= 0.01 m; (c) after 3 minutes <= 0.02 m. Run with ``OMP_NUM_THREADS=1``.
+Targets: (b) <= 0.01 m and its in-plane error below (a)'s; (c) after 3 minutes <= 0.02 m on
+every seed. Run with ``OMP_NUM_THREADS=1``.
 
 Usage: ``python benchmarks/inverse_kinematics.py [--quick] [--seed N]``
 """
@@ -32,9 +38,12 @@ import time
 import numpy as np
 
 from dmp_lwppr.inverse_kinematics import (
+    Exploration,
     JacobianPseudoInverse,
+    LearnedInverseKinematics,
     figure3_experiment,
     humanoid_right_arm,
+    learn_from_scratch,
     posture_experiment,
     track,
 )
@@ -43,7 +52,11 @@ from dmp_lwppr.inverse_kinematics import (
 def _rows(label: str, s: dict) -> list[tuple[str, float]]:
     rows = [
         (f"{label} (a) after random training", s["rms_after_random_m"]),
+        (f"{label}     in the figure's plane", s["rms_after_random_in_plane_m"]),
+        (f"{label}     out of the plane", s["rms_after_random_out_of_plane_m"]),
         (f"{label} (b) + on-line on the figure-8", s["rms_after_figure8_m"]),
+        (f"{label}     in the figure's plane", s["rms_after_figure8_in_plane_m"]),
+        (f"{label}     out of the plane", s["rms_after_figure8_out_of_plane_m"]),
     ]
     for i, (v, w) in enumerate(
         zip(
@@ -63,7 +76,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="shorter phases (smoke run)")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument(
+        "--scratch-seeds", default="0,1,2,3,4", help="seeds of the from-scratch case (c)"
+    )
     args = ap.parse_args()
+    scratch_seeds = [int(x) for x in args.scratch_seeds.split(",") if x.strip()]
     scale = 0.2 if args.quick else 1.0
     phases = {
         "random_minutes": 10.0 * scale,
@@ -92,6 +109,23 @@ def main() -> None:
         learner_params={"posture_mode": "learned"},
     )
     sb, su = biased.summary(), unbiased.summary()
+    # (c) on several seeds (learner, exploration), the posture-biased learner
+    scratch_by_seed: dict[str, list[float]] = {}
+    for sd in scratch_seeds:
+        if sd == args.seed:
+            scratch_by_seed[str(sd)] = sb["rms_from_scratch_by_minute_m"]
+            continue
+        _, tests, times = learn_from_scratch(
+            kin,
+            LearnedInverseKinematics(kin.n_joints, posture=theta0),
+            path,
+            theta0=theta0,
+            minutes=phases["scratch_minutes"],
+            test_every=60.0,
+            test_seconds=2 * path.period,
+            exploration=Exploration(speed=0.3, seed=sd + 1),
+        )
+        scratch_by_seed[str(sd)] = [r.rms() for r in tests]
     total = time.perf_counter() - t_start
 
     print(
@@ -124,7 +158,15 @@ def main() -> None:
         + ", ".join(f"{k} {v:.1f}" for k, v in biased.timings.items())
         + f" (posture-biased); total {total:.1f}"
     )
+    print(
+        "(c) from scratch, test RMS [mm] after each minute, by seed: "
+        + "; ".join(
+            f"seed {k}: " + ", ".join(f"{1000 * v:.1f}" for v in vals)
+            for k, vals in scratch_by_seed.items()
+        )
+    )
     third = sb["rms_from_scratch_by_minute_m"]
+    last_by_seed = [vals[-1] for vals in scratch_by_seed.values()]
     out = {
         **sb,
         "learner": "posture-biased (theta_p = start posture, null-space mode)",
@@ -141,8 +183,16 @@ def main() -> None:
         },
         "settings": biased.settings,
         "timings_s": {**biased.timings, "total": total},
+        "rms_from_scratch_by_seed_m": scratch_by_seed,
+        "rms_from_scratch_final_max_m": max(last_by_seed),
+        "figure8_lowers_in_plane_error": bool(
+            sb["rms_after_figure8_in_plane_m"] < sb["rms_after_random_in_plane_m"]
+        ),
         "targets_met": bool(
-            sb["rms_after_figure8_m"] <= 0.01 and len(third) >= 3 and third[2] <= 0.02
+            sb["rms_after_figure8_m"] <= 0.01
+            and len(third) >= 3
+            and max(last_by_seed) <= 0.02
+            and sb["rms_after_figure8_in_plane_m"] < sb["rms_after_random_in_plane_m"]
         ),
     }
     print(json.dumps(out, default=float))

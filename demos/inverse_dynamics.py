@@ -1,23 +1,26 @@
-"""On-line inverse dynamics learning (paper section 3.1, Figure 2), humanoid right hand.
+"""On-line inverse dynamics learning (paper section 3.1, Figure 2) on the whole humanoid.
 
-The 32-joint humanoid draws an upright 0.1 m x 0.2 m figure-8 at 2 Hz with its right
-hand under a computed-torque controller with low PD gains. LWPPR learns the inverse
-dynamics on line (inputs q, qd, qdd of all 32 joints, outputs the torques of the 10 joints
-that move the hand, one update per 2 ms control step; ``HUMANOID_LEARNER``) while the
-hand follows a pseudo-randomly drifting figure-8; at 10, 20,
-30 and 60 s learning is frozen and the fixed test figure-8 is drawn. Compared with the
-PD controller alone, the exact model (``mj_inverse``) and a rigid-body model whose masses
-and inertias are 20 % off.
+The 32-joint humanoid is under a computed-torque controller with low PD gains; LWPPR
+learns the feedforward on line (inputs q, qd, qdd of all 32 joints, outputs the torques of
+all 32 joints, one update per 2 ms control step) while a pseudo-randomly drifting
+version of the task is performed; every 10 s learning is frozen and the fixed test
+pattern is performed. Two tasks (``--task``): ``figure8`` (default; the right hand draws
+an upright 0.1 m x 0.2 m figure-8 at 2 Hz, ``HUMANOID_LEARNER``) and ``whole_body`` (a
+squat with a torso twist, one per second, ``WHOLE_BODY_LEARNER``). Compared with the PD
+controller alone, the exact model (``mj_inverse``), a rigid-body model whose masses and
+inertias are 20 % off, and the rigid-body model identified by least squares from the
+same training data.
 
-Writes a rerun recording: the desired figure-8 and the hand trace of every controller as
+Writes a rerun recording: the desired hand path and the hand trace of every controller as
 3-D line strips under ``/world/figure8/<controller>`` (Figure 2a/b), the moving hand
 under ``/world/hand/<controller>`` (timeline ``time``, s), the test RMS over learning time
-under ``/rms/<controller>`` (timeline ``learning_time``, s) and the tracking error during
-on-line learning (RMS over each figure-8 period) under ``/errors/training`` (timeline
-``learning_time``). Prints the
+(the learning curve, one point per 10 s) under ``/rms/<controller>`` (timeline
+``learning_time``, s) and the tracking error during on-line learning (RMS over each
+period of the task) under ``/errors/training`` (timeline ``learning_time``). Prints the
 figures. Open it with ``rerun id_figure2.rrd``.
 
-    python demos/inverse_dynamics.py [--out id_figure2.rrd | --rerun id_figure2.rrd] [--quick]
+    python demos/inverse_dynamics.py [--out id_figure2.rrd | --rerun id_figure2.rrd]
+                                     [--task figure8 | whole_body] [--quick]
 """
 
 from __future__ import annotations
@@ -39,8 +42,16 @@ COLORS = {
     "pd_only": (220, 60, 60),
     "exact_model": (40, 170, 80),
     "rigid_body_wrong": (230, 150, 30),
+    "identified_rigid_body": (170, 80, 200),
 }
-LWPPR_COLORS = [(160, 200, 255), (110, 160, 245), (70, 120, 235), (30, 70, 200), (10, 30, 150)]
+LWPPR_COLORS = [
+    (180, 215, 255),
+    (140, 185, 250),
+    (100, 150, 240),
+    (70, 120, 230),
+    (40, 80, 210),
+    (10, 40, 170),
+]
 
 
 def _trace(rec: rr.RecordingStream, label: str, run: idn.TrackingResult, color, t_from: float):
@@ -84,9 +95,13 @@ def write_id_recording(
                     ),
                 ),
                 rrb.Vertical(
-                    rrb.TimeSeriesView(name="test RMS (m) over learning time", origin="/rms"),
                     rrb.TimeSeriesView(
-                        name="hand RMS (m) per figure-8 while learning", origin="/errors"
+                        name=f"test RMS ({'m' if ex.metric == 'cartesian' else 'rad'}) "
+                        "over learning time",
+                        origin="/rms",
+                    ),
+                    rrb.TimeSeriesView(
+                        name="RMS per task period while learning", origin="/errors"
                     ),
                     rrb.TextDocumentView(name="summary", origin="/summary"),
                 ),
@@ -96,16 +111,16 @@ def write_id_recording(
             collapse_panels=True,
         )
     )
-    t = np.linspace(0.0, ex.test_task.period, 400)
+    one_period = ex.test.t <= ex.test_task.period + 1e-9  # the desired hand path
     rec.log(
         "world/figure8/desired",
-        rr.LineStrips3D([ex.test_task.position(t)], colors=[COLORS["desired"]], radii=0.0015),
+        rr.LineStrips3D([ex.test.x[one_period]], colors=[COLORS["desired"]], radii=0.0015),
         static=True,
     )
     for name, run in baselines.items():
         _trace(rec, name, run, COLORS[name], t_from)
     for i, c in enumerate(curve.checkpoints):
-        _trace(rec, f"lwppr_{int(c)}s", curve.tests[c], LWPPR_COLORS[i % 5], t_from)
+        _trace(rec, f"lwppr_{int(c)}s", curve.tests[c], LWPPR_COLORS[i % 6], t_from)
     times = np.asarray(curve.checkpoints)
     rec.send_columns(
         "rms/lwppr",
@@ -116,11 +131,14 @@ def write_id_recording(
         rec.send_columns(
             f"rms/{name}",
             indexes=[rr.TimeColumn(LEARNING, duration=np.r_[0.0, times[-1]])],
-            columns=rr.Scalars.columns(scalars=np.full(2, run.rms(t_from))),
+            columns=rr.Scalars.columns(scalars=np.full(2, run.score(ex.metric, t_from))),
         )
-    # hand error while learning: RMS over consecutive windows of one figure-8 period
+    # error while learning (the experiment's metric): RMS over windows of one task period
     seg_t = np.concatenate([s.t for s in curve.training])
-    seg_e2 = np.concatenate([np.sum((s.x - s.x_des) ** 2, axis=1) for s in curve.training])
+    a, b = ("x", "x_des") if ex.metric == "cartesian" else ("q", "q_des")
+    seg_e2 = np.concatenate(
+        [np.sum((getattr(s, a) - getattr(s, b)) ** 2, axis=1) for s in curve.training]
+    )
     per = max(1, int(round(ex.train_task.period / ex.train.dt)))
     n_win = len(seg_t) // per
     win_rms = np.sqrt(seg_e2[: n_win * per].reshape(n_win, per).mean(axis=1))
@@ -139,37 +157,49 @@ def main() -> None:
     ap.add_argument(
         "--out", "--rerun", dest="out", default="id_figure2.rrd", help="rerun recording to write"
     )
+    ap.add_argument("--task", choices=("figure8", "whole_body"), default="figure8")
     ap.add_argument("--quick", action="store_true", help="20 s of learning instead of 60 s")
     args = ap.parse_args()
     t0 = time.perf_counter()
     train_seconds = 20.0 if args.quick else 60.0
-    ex = idn.humanoid_experiment(train_seconds=train_seconds)
+    if args.task == "figure8":
+        ex, settings = idn.humanoid_experiment(train_seconds=train_seconds), idn.HUMANOID_LEARNER
+    else:
+        ex = idn.whole_body_experiment(train_seconds=train_seconds)
+        settings = idn.WHOLE_BODY_LEARNER
+    learner = ex.make_learner(**settings)
+    checkpoints = tuple(float(c) for c in np.arange(10.0, train_seconds + 1e-9, 10.0))
+    curve = ex.learning_curve(learner, checkpoints)
     baselines = {
         name: idn.run_tracking(ex.model, ex.test, controller=ff, gains=ex.gains)
-        for name, ff in ex.baselines().items()
+        for name, ff in ex.baselines(training=curve.training).items()
     }
-    learner = ex.make_learner(**idn.HUMANOID_LEARNER)
-    checkpoints = tuple(c for c in (10.0, 20.0, 30.0, 60.0) if c <= train_seconds)
-    curve = ex.learning_curve(learner, checkpoints)
-    task = ex.test_task
+    scale, unit = (1000.0, "mm") if ex.metric == "cartesian" else (1000.0, "mrad")
+    if args.task == "figure8":
+        task = ex.test_task
+        head = (
+            f"figure-8 {task.width:.2f} m x {task.height:.2f} m at {task.frequency:g} Hz, "
+            "right hand"
+        )
+    else:
+        head = f"whole body: squat with torso twist at {ex.test_task.frequency:g} Hz"
     lines = [
-        f"figure-8 {task.width:.2f} m x {task.height:.2f} m at {task.frequency:g} Hz, "
-        f"right hand; control {1 / ex.train.dt:.0f} Hz, PD gains 4 Hz; test RMS over "
-        f"t >= 0.5 s of {ex.test.t[-1]:.1f} s",
+        f"{head}; control {1 / ex.train.dt:.0f} Hz, PD gains 4 Hz; test {ex.metric} RMS "
+        f"over t >= {ex.rms_from} s of {ex.test.t[-1]:.1f} s",
     ]
     for name, run in baselines.items():
-        lines.append(f"{name:18s} RMS {1000 * run.rms(0.5):7.2f} mm")
+        lines.append(f"{name:22s} RMS {scale * ex.score(run):8.3f} {unit}")
     for c in checkpoints:
-        lines.append(f"lwppr after {c:4.0f} s  RMS {1000 * curve.rms[c]:7.2f} mm")
+        lines.append(f"lwppr after {c:4.0f} s     RMS {scale * curve.rms[c]:8.3f} {unit}")
     lines.append(
         f"learner: {learner.n_inputs} inputs, {learner.outputs.size} torques, "
-        f"{learner.n_receptive_fields} RFs; lookup "
+        f"{learner.n_receptive_fields} RFs; in the control loop lookup "
         f"{curve.n_updates / curve.lookup_seconds:.0f} Hz, update "
         f"{curve.n_updates / curve.update_seconds:.0f} Hz"
     )
     text = "\n".join(lines)
     print(text)
-    out = write_id_recording(args.out, ex, baselines, curve, text)
+    out = write_id_recording(args.out, ex, baselines, curve, text, t_from=ex.rms_from)
     print(f"wrote {out} in {time.perf_counter() - t0:.1f} s (open with: rerun {out})")
 
 

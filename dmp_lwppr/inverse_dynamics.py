@@ -1465,6 +1465,19 @@ class Experiment:
     metric: str = "cartesian"
     rms_from: float = 0.5
 
+    def task_excitation(self, n_std: float = 2.0, floor: float = 1e-4) -> np.ndarray:
+        """How much the task itself moves each input, relative to its scale, shape (3 n,).
+
+        ``r_i = min(1, (n_std std_i(desired training trajectory) / input_scale_i)^2)``,
+        at least ``floor``: 1 for an input the task moves over its whole expected range,
+        near 0 for one that only varies by tracking errors and reactions (its scale is
+        set by the PD probe run or the floor of :func:`expected_input_scale`). Used as a
+        data-derived diagonal of the initial metric (``init_D={"task": a}``).
+        """
+        X = np.hstack([self.train.q, self.train.qd, self.train.qdd])
+        r = (n_std * X.std(axis=0) / self.input_scale) ** 2
+        return np.clip(r, floor, 1.0)
+
     def score(self, result: TrackingResult) -> float:
         """The experiment's test score of ``result`` (:attr:`metric` over ``t >= rms_from``)."""
         return result.score(self.metric, self.rms_from)
@@ -1556,7 +1569,8 @@ class Experiment:
         (:meth:`hand_chain`); further keywords are LWPPR parameters, on top of
         :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`. ``init_D`` may also be a
         dict ``{"chain": a, "other": b}``: a diagonal initial metric with ``a`` on the
-        inputs (q, qd, qdd) of the hand-chain joints and ``b`` on all others.
+        inputs (q, qd, qdd) of the hand-chain joints and ``b`` on all others; or
+        ``{"task": a}``: ``a`` times :meth:`task_excitation` per input (no input named).
         """
 
         def pick(name: str, v: Any) -> Any:
@@ -1570,9 +1584,18 @@ class Experiment:
 
         ins = pick("inputs", inputs)
         init_D = regressor_params.get("init_D")
-        if isinstance(init_D, dict):
+        if isinstance(init_D, dict) and set(init_D) == {"task"}:
+            cols = np.arange(3 * self.joints.n)
+            if ins is not None:
+                j = np.unique(np.asarray(ins, dtype=int))
+                cols = np.concatenate([j, j + self.joints.n, j + 2 * self.joints.n])
+            per_input = float(init_D["task"]) * self.task_excitation()[cols]
+            regressor_params = dict(regressor_params, init_D=per_input)
+        elif isinstance(init_D, dict):
             if set(init_D) != {"chain", "other"}:
-                raise ValueError(f"init_D: a dict needs keys 'chain' and 'other', got {init_D!r}")
+                raise ValueError(
+                    f"init_D: a dict needs keys 'chain' and 'other' (or only 'task'), got {init_D!r}"
+                )
             on_chain = np.zeros(self.joints.n, dtype=bool)
             on_chain[self.hand_chain()] = True
             sel = on_chain if ins is None else on_chain[np.unique(np.asarray(ins, dtype=int))]
@@ -1786,7 +1809,7 @@ def humanoid_experiment(
 
 #: The whole-body movement (deg, per joint: offset from :data:`HUMANOID_HOME_DEG`, squat
 #: amplitude ``A``, twist amplitude ``B`` of :class:`WholeBodyTask`): a squat of the
-#: hanging legs (the pelvis is welded: hips 5 -> 60 deg, knees 5 -> 90 deg, ankles), the
+#: hanging legs (the pelvis is welded: hips 5 -> 60 deg, knees 8 -> 93 deg, ankles), the
 #: trunk bending forward into it and twisting +-30 deg, the head turning against the
 #: twist, both arms swinging forward.
 WHOLE_BODY_MOTION_DEG: dict[str, tuple[float, float, float]] = {
@@ -1798,10 +1821,10 @@ WHOLE_BODY_MOTION_DEG: dict[str, tuple[float, float, float]] = {
     "l_shoulder_flex": (10.0, 40.0, 0.0),
     "r_hip_flex": (5.0, 55.0, 0.0),
     "l_hip_flex": (5.0, 55.0, 0.0),
-    "r_knee": (5.0, 85.0, 0.0),
-    "l_knee": (5.0, 85.0, 0.0),
-    "r_ankle_flex": (0.0, 15.0, 0.0),
-    "l_ankle_flex": (0.0, 15.0, 0.0),
+    "r_knee": (8.0, 85.0, 0.0),
+    "l_knee": (8.0, 85.0, 0.0),
+    "r_ankle_flex": (0.0, 10.0, 0.0),
+    "l_ankle_flex": (0.0, 10.0, 0.0),
 }
 
 

@@ -104,6 +104,7 @@ __all__ = [
     "posture_experiment",
     "humanoid_right_arm",
     "joint_box",
+    "learn_from_scratch",
     "rmrc_command",
     "sinusoidal_joint_motion",
     "train_on_motion",
@@ -608,6 +609,14 @@ class LearnedInverseKinematics:
         The posture shift grows linearly from 0 to ``alpha`` over the learner's first
         ``posture_warmup`` samples, while the learned Jacobian (hence ``N``) is still
         poor and the shift would not yet be a null-space motion.
+    shared_fields : bool, default False
+        Learn the inverse within the receptive fields of the forward model, as the paper
+        does: both models get the forward model's kernel parameters (``init_D``,
+        ``w_gen``, ``w_prune``, ``w_cutoff``), fixed metrics (``update_D=False``) and the
+        same ``min_data`` (the forward model's default ``2 (J + 1)``), so that the
+        same stream of postures allocates the same fields in both and an inverse local
+        model is used exactly where the forward one is trusted. (False: each model
+        allocates and adapts its own fields; measured in ``docs/decisions.md``.)
     """
 
     def __init__(
@@ -623,6 +632,7 @@ class LearnedInverseKinematics:
         jacobian_damping: float = 1e-2,
         jacobian_refresh: int = 25,
         posture_warmup: int = 2000,
+        shared_fields: bool = False,
     ) -> None:
         from .regressor import LWPPR
 
@@ -647,6 +657,16 @@ class LearnedInverseKinematics:
         self.jacobian_damping = float(jacobian_damping)
         self.inverse_params = {**DEFAULT_INVERSE_PARAMS, **(inverse_params or {})}
         self.forward_params = {**DEFAULT_FORWARD_PARAMS, **(forward_params or {})}
+        self.shared_fields = bool(shared_fields)
+        if self.shared_fields:
+            if not learn_forward:
+                raise ValueError("shared_fields: needs the forward model (learn_forward=True)")
+            fields = {"update_D": False, "min_data": 2.0 * (self.n_joints + 1)}
+            self.forward_params.update(fields)
+            for key in ("init_D", "w_gen", "w_prune", "w_cutoff"):
+                if key in self.forward_params:
+                    fields[key] = self.forward_params[key]
+            self.inverse_params.update(fields)
         self.inverse = LWPPR(intercept=self._learned_bias, **self.inverse_params)
         self.forward = LWPPR(**self.forward_params) if learn_forward else None
         self.posture_warmup = max(1, int(posture_warmup))
@@ -863,6 +883,22 @@ class TrackingRun:
             raise ValueError(f"t_from, t_to: no samples in [{t_from}, {t_to})")
         return float(np.sqrt(np.mean(self.error[m] ** 2)))
 
+    def plane_rms(self, normal: Any, t_from: float = -np.inf) -> tuple[float, float]:
+        """In-plane and out-of-plane RMS errors (m) for a plane of unit normal ``normal``.
+
+        With ``e = x - x_des`` and ``n`` the normal: ``e_out = n^T e`` and ``e_in = e - n
+        e_out``; returns ``(sqrt(mean |e_in|^2), sqrt(mean e_out^2))`` over ``t >= t_from``
+        (their squares add up to :meth:`rms` squared).
+        """
+        n = as_float_array("normal", normal, ndim=1)
+        if n.shape != (3,) or not np.isclose(np.linalg.norm(n), 1.0):
+            raise ValueError(f"normal: expected a unit 3-vector, got {n.tolist()}")
+        m = self.t >= t_from
+        e = (self.x - self.x_des)[m]
+        out = e @ n
+        inp = e - out[:, None] * n
+        return float(np.sqrt(np.mean(np.sum(inp**2, axis=1)))), float(np.sqrt(np.mean(out**2)))
+
     def rms_by_window(self, window: float) -> list[float]:
         """RMS error (m) of each consecutive window of ``window`` s (last one if complete)."""
         n = int(np.floor((self.t[-1] - self.t[0] + 1e-9) / window))
@@ -1037,6 +1073,8 @@ class Figure3Result:
     timings : dict
         Wall-clock seconds of each phase.
     settings : dict
+    plane_normal : ndarray, shape (3,)
+        Unit normal of the figure-8's plane (for :meth:`TrackingRun.plane_rms`).
     """
 
     after_random: TrackingRun
@@ -1048,10 +1086,28 @@ class Figure3Result:
     rfs: dict[str, int]
     timings: dict[str, float]
     settings: dict[str, Any]
+    plane_normal: np.ndarray | None = None
 
     def summary(self) -> dict[str, Any]:
-        """Scalar figures (m) of the experiment."""
+        """Scalar figures (m) of the experiment.
+
+        ``*_in_plane_m`` / ``*_out_of_plane_m``: the same errors split into the
+        components in the figure-8's plane and along its normal.
+        """
+        planes: dict[str, Any] = {}
+        if self.plane_normal is not None:
+            for key, run in (("after_random", self.after_random),
+                             ("after_figure8", self.after_figure8)):  # fmt: skip
+                i, o = run.plane_rms(self.plane_normal)
+                planes[f"rms_{key}_in_plane_m"] = i
+                planes[f"rms_{key}_out_of_plane_m"] = o
+            planes["rms_from_scratch_by_minute_in_plane_m"] = [
+                r.plane_rms(self.plane_normal)[0]
+                for r, t in zip(self.scratch_tests, self.scratch_test_times, strict=True)
+                if abs(t / 60.0 - round(t / 60.0)) < 1e-6
+            ]
         return {
+            **planes,
             "rms_after_random_m": self.after_random.rms(),
             "rms_after_figure8_m": self.after_figure8.rms(),
             "rms_from_scratch_by_minute_m": [
@@ -1182,33 +1238,18 @@ def figure3_experiment(
 
     scratch = LearnedInverseKinematics(J, **lp)
     expl = exploration if exploration is not None else Exploration(speed=0.3, seed=seed + 1)
-    # (c) in segments of `test_every` s of learning, each followed by a figure-8 test
-    # (learning and exploration off) from where the learning left the arm: the time course
-    # of learning. Learning then resumes from the end of its own segment.
-    segments: list[TrackingRun] = []
-    scratch_tests: list[TrackingRun] = []
-    test_times: list[float] = []
-    theta_k, t_k = th0, 0.0
-    total = 60.0 * scratch_minutes
-    while t_k < total - 1e-9:
-        seg = track(
-            kinematics,
-            scratch,
-            path,
-            theta0=theta_k,
-            t0=t_k,
-            duration=min(test_every, total - t_k),
-            learn=True,
-            update_every=update_every,
-            exploration=expl,
-            **common,
-        )
-        segments.append(seg)
-        theta_k, t_k = seg.theta[-1], float(seg.t[-1])
-        test_times.append(t_k)
-        scratch_tests.append(
-            track(kinematics, scratch, path, theta0=theta_k, t0=t_k, duration=test_T, **common)
-        )
+    segments, scratch_tests, test_times = learn_from_scratch(
+        kinematics,
+        scratch,
+        path,
+        theta0=th0,
+        minutes=scratch_minutes,
+        test_every=test_every,
+        test_seconds=test_T,
+        update_every=update_every,
+        exploration=expl,
+        **common,
+    )
     from_scratch = _concatenate(segments)
     timings["from_scratch"] = from_scratch.seconds
     rfs["from_scratch"] = scratch.n_receptive_fields
@@ -1235,7 +1276,74 @@ def figure3_experiment(
         rfs=rfs,
         timings=timings,
         settings=settings,
+        plane_normal=_plane_normal(path),
     )
+
+
+def _plane_normal(path: Any) -> np.ndarray | None:
+    """Unit normal of a :class:`Figure8Task`'s plane (None for other paths)."""
+    if not isinstance(path, Figure8Task):
+        return None
+    n = np.cross(np.asarray(path.horizontal, float), np.asarray(path.vertical, float))
+    return n / np.linalg.norm(n)
+
+
+def learn_from_scratch(
+    kinematics: ArmKinematics,
+    learner: InverseModel,
+    path: Figure8Task,
+    *,
+    theta0: Any,
+    minutes: float,
+    test_every: float = 60.0,
+    test_seconds: float,
+    update_every: int = 4,
+    exploration: Exploration | None = None,
+    dt: float = 0.01,
+    gain: float = 10.0,
+) -> tuple[list[TrackingRun], list[TrackingRun], list[float]]:
+    """Case (c) of Figure 3: learn on line while tracking ``path``, with periodic tests.
+
+    Learning runs in segments of ``test_every`` s (with ``exploration``), each followed by
+    a ``test_seconds`` test (learning and exploration off) from where the learning left
+    the arm; learning then resumes from the end of its own segment.
+
+    Returns
+    -------
+    segments : list of TrackingRun
+        The learning segments, in order.
+    tests : list of TrackingRun
+    test_times : list of float
+        Learning time (s) before each test.
+    """
+    segments: list[TrackingRun] = []
+    tests: list[TrackingRun] = []
+    test_times: list[float] = []
+    theta_k, t_k = as_float_array("theta0", theta0, ndim=1), 0.0
+    total = 60.0 * minutes
+    common = {"dt": dt, "gain": gain}
+    while t_k < total - 1e-9:
+        seg = track(
+            kinematics,
+            learner,
+            path,
+            theta0=theta_k,
+            t0=t_k,
+            duration=min(test_every, total - t_k),
+            learn=True,
+            update_every=update_every,
+            exploration=exploration,
+            **common,
+        )
+        segments.append(seg)
+        theta_k, t_k = seg.theta[-1], float(seg.t[-1])
+        test_times.append(t_k)
+        tests.append(
+            track(
+                kinematics, learner, path, theta0=theta_k, t0=t_k, duration=test_seconds, **common
+            )  # fmt: skip
+        )
+    return segments, tests, test_times
 
 
 def posture_experiment(

@@ -385,8 +385,48 @@ def test_figure3_protocol_on_the_small_arm(arm):
     assert np.all(np.diff(res.from_scratch.t) > 0)
     for key in ("rms_after_random_m", "rms_after_figure8_m"):
         assert 0 < s[key] < 0.01
+        # the in-plane and out-of-plane parts add up (Pythagoras) to the error
+        i, o = s[key.replace("_m", "_in_plane_m")], s[key.replace("_m", "_out_of_plane_m")]
+        assert i**2 + o**2 == pytest.approx(s[key] ** 2, rel=1e-9)
+    # the split along the figure's normal, computed by hand
+    n = np.cross(path.horizontal, path.vertical)
+    e = res.after_random.x - res.after_random.x_des
+    assert s["rms_after_random_out_of_plane_m"] == pytest.approx(np.sqrt(np.mean((e @ n) ** 2)))
+    with pytest.raises(ValueError, match="normal"):
+        res.after_random.plane_rms([1.0, 1.0, 0.0])
     assert s["rms_from_scratch_by_minute_m"][0] < 0.01
     assert s["rfs"] > 0 and s["rfs_from_scratch"] > 0
     with pytest.raises(ValueError, match="test_every"):
         figure3_experiment(arm, path, theta0=THETA0, random_minutes=0.1, extra_seconds=1.0,
                            scratch_minutes=0.1, test_every=25.0)  # fmt: skip
+
+
+def test_shared_fields_learn_the_inverse_in_the_forward_models_fields(arm):
+    """With shared_fields, the inverse's RFs are the forward model's (same centres, metric)."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0.0, 40.0, 0.02)
+    amp = joint_box(THETA0, 0.3, arm.lower, arm.upper)
+    theta, _ = sinusoidal_joint_motion(t, center=THETA0, amplitude=amp, rng=rng)
+    shared = LearnedInverseKinematics(arm.n_joints, shared_fields=True)
+    train_on_motion(arm, shared, theta, dt=0.02)
+    fwd, inv = shared.forward.local_models(0), shared.inverse.local_models(arm.n_joints - 1)
+    assert fwd.centers.shape[0] > 3
+    np.testing.assert_array_equal(inv.centers, fwd.centers)
+    np.testing.assert_array_equal(inv.D, fwd.D)
+    np.testing.assert_array_equal(inv.n_data, fwd.n_data)
+    # separate fields (the default) adapt their own metrics: the fields differ
+    own = LearnedInverseKinematics(arm.n_joints)
+    train_on_motion(arm, own, theta, dt=0.02)
+    a, b = own.forward.local_models(0), own.inverse.local_models(0)
+    assert a.centers.shape != b.centers.shape or not np.array_equal(a.D, b.D)
+    # the shared model is a local inverse as good as the one with its own fields
+    # (0.28 vs 0.26 here: 0.3 rad of motion is far from linear within an RF)
+    J = arm.jacobian(THETA0)
+
+    def inverse_error(m):
+        G = np.column_stack([m.joint_velocity(THETA0, e) for e in np.eye(3)])
+        return np.abs(J @ G - np.eye(3)).max()
+
+    assert inverse_error(shared) < min(0.35, inverse_error(own) + 0.05)
+    with pytest.raises(ValueError, match="shared_fields"):
+        LearnedInverseKinematics(3, shared_fields=True, learn_forward=False)
