@@ -1726,12 +1726,14 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
 #: - inputs: ``q, qd, qdd`` of all 32 joints (96 inputs, as in the paper);
 #: - outputs: the torques of all 32 joints (as in the paper); the PD controller is only
 #:   the feedback part everywhere;
-#: - kernel: ``init_D`` 4 (see :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`) on
-#:   the 30 inputs of the 10 joints between the hand and the welded pelvis and 1e-4 (RFs
-#:   that do not localise) on the 66 others: along the figure-8 these only vary by
-#:   tracking errors and the reactions of the arm, and localising on them splits the data
-#:   into ever more RFs (a per-input metric set by hand: see docs/decisions.md, section
-#:   "Inverse dynamics and inverse kinematics", for the isotropic alternative);
+#: - kernel: ``init_D = 4 r_i`` with ``r_i`` :meth:`Experiment.task_excitation`, the
+#:   share of input i's expected range that the task itself moves (1 for the arm joints
+#:   the IK moves, about 1e-4 for the 26 joints that only vary by tracking errors and the
+#:   arm's reactions: localising on those splits the data into ever more RFs). No input is
+#:   named by hand; ``init_D`` 4 is about one standard deviation of a moving input (see
+#:   :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`). The former hand-set kernel
+#:   (4 on the 30 inputs of the hand's chain, 1e-4 elsewhere) and an isotropic ``init_D``
+#:   are measured in docs/decisions.md ("Inverse dynamics and inverse kinematics");
 #: - ``ard``: the local slopes of inputs that do not explain the torque are shrunk to 0
 #:   (the regressor's relevance determination), the role LWPR's few PLS projections play.
 #:
@@ -1745,7 +1747,7 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
-    "init_D": {"chain": 4.0, "other": 1e-4},
+    "init_D": {"task": 4.0},
     "ard": True,
 }
 

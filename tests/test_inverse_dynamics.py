@@ -331,11 +331,23 @@ def test_humanoid_experiment_learns_all_torques():
     full = ex.make_learner(**idn.HUMANOID_LEARNER)
     # the paper's full input and output: 96 inputs, the torques of all 32 joints
     assert full.n_inputs == 96 and full.outputs.size == 32
-    D = full.regressor_params["init_D"].reshape(3, 32)
+    D = ex.make_learner(init_D={"chain": 4.0, "other": 1e-4}).regressor_params["init_D"]
+    D = D.reshape(3, 32)
     on_chain = np.isin(np.arange(32), ex.hand_chain())
     assert np.all(D[:, on_chain] == 4.0) and np.all(D[:, ~on_chain] == 1e-4)
     with pytest.raises(ValueError, match="init_D"):
         ex.make_learner(init_D={"chain": 1.0})
+    # the default kernel comes from the task: the joints the IK moves get a = 4, the
+    # joints that only follow (torso, neck, left arm, legs) nearly nothing
+    r = ex.task_excitation()
+    Dt = full.regressor_params["init_D"]
+    np.testing.assert_allclose(Dt, 4.0 * r)
+    moved = np.isin(np.arange(32), [ex.joints.names.index(n) for n in sim.ARM_JOINTS])
+    assert np.all(r.reshape(3, 32)[:, ~moved] < 1e-3)
+    for name in ("r_shoulder_flex", "r_shoulder_abd", "r_elbow"):
+        assert np.all(r.reshape(3, 32)[:, ex.joints.names.index(name)] > 0.5)
+    X = np.hstack([ex.train.q, ex.train.qd, ex.train.qdd])
+    np.testing.assert_allclose(r, np.clip((2 * X.std(axis=0) / ex.input_scale) ** 2, 1e-4, 1))
     # the IK reaches the test figure-8 and the hand starts on it
     assert ex.test.ik_error.max() < 1e-8
     run = idn.run_tracking(
