@@ -278,7 +278,8 @@ class WholeBodyTask:
     on the way up (a torso twist). ``A`` (``squat``) and ``B`` (``twist``) are per-joint
     amplitudes (rad) in actuated-joint order.
 
-    Drift (training pattern; the test pattern has none): each offset ``o_j(t)`` is a sum of
+    Drift (training pattern; the test pattern has none): the offset ``o_j(t)`` of each
+    moving joint (``A_j`` or ``B_j`` not 0; the others stay at ``q_home``) is a sum of
     three sinusoids of random frequency in ``drift_band`` (Hz) with amplitude at most
     ``drift`` rad; the gain ``g(t) = 1 + amp_drift sin(2 pi f_g t + p_g)`` scales the
     movement; the speed varies as in :class:`Figure8Task` (``speed_drift``). Random numbers
@@ -339,6 +340,8 @@ class WholeBodyTask:
         lo, hi = self.drift_band
         amp = rng.uniform(0.5, 1.0, size=(n, 3))
         amp *= self.drift / amp.sum(axis=1, keepdims=True)
+        moving = (np.asarray(self.squat) != 0) | (np.asarray(self.twist) != 0)
+        amp[~moving] = 0.0  # joints the movement holds stay held
         om = 2 * np.pi * rng.uniform(lo, hi, size=(n, 3))
         ph = rng.uniform(0, 2 * np.pi, size=(n, 3))
         wg, pg = 2 * np.pi * rng.uniform(lo, hi), rng.uniform(0, 2 * np.pi)

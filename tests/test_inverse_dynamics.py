@@ -446,7 +446,9 @@ def test_identified_model_from_the_training_run_tracks_like_the_exact_one(arm, a
 
 
 def _wb_task(**kw):
-    base = dict(q_home=(0.1, 0.5, -0.2), squat=(0.3, 0.6, 0.0), twist=(0.0, 0.0, 0.4))
+    base = dict(
+        q_home=(0.1, 0.5, -0.2, 0.0), squat=(0.3, 0.6, 0.0, 0.0), twist=(0.0, 0.0, 0.4, 0.0)
+    )
     return idn.WholeBodyTask(**{**base, "frequency": 1.0, **kw})
 
 
@@ -459,12 +461,14 @@ def test_whole_body_task_derivatives_and_drift():
     # the test pattern: squat s = (1 - cos phi) / 2 and twist sin phi, exactly periodic
     test = task.without_drift()
     q0, _, _ = test.evaluate(np.array([0.0, 0.25, 0.5, 1.0]))
-    np.testing.assert_allclose(q0[0], (0.1, 0.5, -0.2))
-    np.testing.assert_allclose(q0[1], (0.25, 0.8, 0.2))  # half squat, full twist
-    np.testing.assert_allclose(q0[2], (0.4, 1.1, -0.2), atol=1e-12)  # bottom
+    np.testing.assert_allclose(q0[0], (0.1, 0.5, -0.2, 0.0))
+    np.testing.assert_allclose(q0[1], (0.25, 0.8, 0.2, 0.0))  # half squat, full twist
+    np.testing.assert_allclose(q0[2], (0.4, 1.1, -0.2, 0.0), atol=1e-12)  # bottom
     np.testing.assert_allclose(q0[3], q0[0], atol=1e-12)
-    # drift moves the training pattern away from the test one, reproducibly
-    assert np.abs(q - test.evaluate(t)[0]).max() > 0.03
+    # drift moves the training pattern away from the test one, reproducibly, but a joint
+    # the movement holds stays held
+    assert np.abs(q[:, :3] - test.evaluate(t)[0][:, :3]).max() > 0.03
+    np.testing.assert_array_equal(q[:, 3], 0.0)
     np.testing.assert_array_equal(task.evaluate(t)[0], q)
     with pytest.raises(ValueError, match="twist"):
         idn.WholeBodyTask(q_home=(0.0,), squat=(0.1,), twist=())
