@@ -1754,13 +1754,14 @@ HUMANOID_LEARNER: dict[str, Any] = {
     "ard": True,
 }
 
-#: Learner settings of the whole-body experiment: all 96 inputs, all 32 outputs, one
-#: isotropic ``init_D`` (every joint moves, so every input is scaled to its range by
-#: :func:`expected_input_scale` and none is singled out), relevance determination on.
+#: Learner settings of the whole-body experiment: all 96 inputs, all 32 outputs, the
+#: kernel from the task as for the figure-8 (``init_D = 1.5 r_i``): twelve joints move
+#: here, 36 inputs instead of 18, so each gets a wider RF for about the same squared
+#: radius in the moving inputs (``4 x 18 ~ 1.5 x 36``); relevance determination on.
 WHOLE_BODY_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
-    "init_D": 1.0,
+    "init_D": {"task": 1.5},
     "ard": True,
 }
 

@@ -557,9 +557,9 @@ def _blend_local_models(lm: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]
 
 #: LWPPR parameters of the inverse model (split mode; kernel on theta in rad, regression
 #: on xdot in m/s, output rad/s).
-DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 25.0, "w_gen": 0.2}
+DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2}
 #: LWPPR parameters of the forward model (standard mode, x = f(theta), m).
-DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 25.0, "w_gen": 0.2}
+DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2}
 
 
 class LearnedInverseKinematics:

@@ -223,7 +223,9 @@ def _linear_map_learner(sigma: np.ndarray, seed: int = 0):
     n = 6000
     theta = rng.uniform(-0.2, 0.2, (n, 5))
     thetad = rng.normal(size=(n, 5)) * sigma
-    learner = LearnedInverseKinematics(5, learn_forward=False)
+    # fields as wide as the data (the property is per field; with the humanoid's narrower
+    # default fields each would see too few of the 6000 samples)
+    learner = LearnedInverseKinematics(5, learn_forward=False, inverse_params={"init_D": 25.0})
     for i in range(0, n, 500):
         s = slice(i, i + 500)
         learner.update(theta[s], thetad[s], thetad[s] @ A.T, theta[s] @ A.T)
