@@ -42,11 +42,20 @@ Decisions (the humanoid experiment, :func:`humanoid_experiment`):
 - Low gains: ``kp = M_jj (2 pi 4 Hz)^2``, critically damped (:func:`pd_gains`); the PD
   controller alone then misses the 0.1 m x 0.2 m figure by 5 cm RMS.
 - Learner (:data:`HUMANOID_LEARNER`, :data:`WHOLE_BODY_LEARNER`): inputs ``q, qd, qdd``
-  of all 32 joints (96), outputs the torques of all 32 joints;
+  of all 32 joints (96), outputs the torques of all 32 joints; the initial metric is
+  derived from the task, ``init_D = a r_i`` with ``r_i``
+  (:meth:`Experiment.task_excitation`) the share of input i's expected range that the
+  desired training trajectory moves, so no input is named by hand.
   :data:`CHAIN_LEARNER` is the reduced alternative (the 10 joints between the hand and
-  the welded pelvis in and out). The regressor's settings for
-  these high-dimensional inputs and the reasons are in
-  :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS` and :data:`HUMANOID_LEARNER`.
+  the welded pelvis in and out). The regressor's settings for these high-dimensional
+  inputs and the reasons are in :attr:`OnlineInverseDynamics.DEFAULT_REGRESSOR_PARAMS`,
+  :data:`HUMANOID_LEARNER`, :data:`WHOLE_BODY_LEARNER` and ``docs/decisions.md``.
+- Identified baseline (:meth:`Experiment.identified_model`): the rigid-body parameters
+  fitted by least squares to every 5th sample of the training run the learner saw.
+- Whole-body task (:func:`whole_body_experiment`): one squat with a +-30 deg torso twist
+  per second (:data:`WHOLE_BODY_MOTION_DEG`), test 3.5 s, joint-space RMS over
+  ``t >= 0.5 s``; training drift of the moving joints' offsets (0.1 rad), amplitude
+  (20 %) and speed (25 %).
 
 Layout (pure functions apart from stateful classes):
 
