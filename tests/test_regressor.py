@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import h5py
 import numpy as np
 import pytest
@@ -91,7 +93,9 @@ def test_predictive_std_coverage_of_held_out_noisy_targets():
         ms.partial_fit(X, y)
     mu, sd = ms.predict(Xq, return_std=True)
     cover = np.mean(np.abs(yq - mu) <= 2.0 * sd)
-    assert 0.85 <= cover <= 0.99
+    # the learned (wider) RFs of the prequential metric rule make the std a little
+    # conservative (median 0.129 for noise 0.1: coverage 0.9905, 0.981 with the old rule)
+    assert 0.85 <= cover <= 0.995
 
 
 def test_no_rf_active_gives_zero_and_infinite_std():
@@ -184,7 +188,9 @@ def test_local_models_raw_units_with_normalisation():
     rng = np.random.default_rng(5)
     X = rng.uniform(-1, 1, (600, 2)) * np.array([10.0, 0.1])
     y = 100.0 * np.sin(0.3 * X[:, 0]) + 500.0 * X[:, 1]
-    m = LWPPR(init_D=20.0, w_gen=0.3, norm_in=[10.0, 0.1], norm_out=100.0)
+    # update_D=False: the metric stays init_D (in normalised units), so its raw value is
+    # known exactly (with metric learning on, D adapts and the ratio below is not fixed)
+    m = LWPPR(init_D=20.0, w_gen=0.3, norm_in=[10.0, 0.1], norm_out=100.0, update_D=False)
     for _ in range(3):
         m.partial_fit(X, y)
     lm = m.local_models()
@@ -192,7 +198,8 @@ def test_local_models_raw_units_with_normalisation():
     Xq = rng.uniform(-0.9, 0.9, (100, 2)) * np.array([10.0, 0.1])
     np.testing.assert_allclose(lm.predict(Xq), m.predict(Xq), rtol=1e-10, atol=1e-8)
     # D in raw units: D_raw = diag(1/n) D_norm diag(1/n) (init_D=20 in normalised units)
-    assert np.all(lm.D[:, 1, 1] > 100 * lm.D[:, 0, 0])
+    np.testing.assert_allclose(lm.D[:, 0, 0], 20.0 / 10.0**2, rtol=1e-12)
+    np.testing.assert_allclose(lm.D[:, 1, 1], 20.0 / 0.1**2, rtol=1e-12)
 
 
 # ---------------------------------------------------------------------- prediction paths
@@ -528,3 +535,185 @@ def test_random_bad_shapes_raise_value_error_naming_argument(n, dx, extra):
         y, name = rng.standard_normal((n, 1, 2)), "y"
     with pytest.raises(ValueError, match=f"^{name}: "):
         m.partial_fit(X, y, U=U)
+
+
+def test_schema_1_file_written_before_metric_learning_rework_still_loads():
+    """``tests/data/lwppr_schema1.h5`` was written by the schema-1 code (commit dd7ebf2,
+    before issue 12); it must load and predict what it predicted then."""
+    data = Path(__file__).parent / "data"
+    ref = np.loadtxt(data / "lwppr_schema1_predictions.txt")
+    m = LWPPR.load(data / "lwppr_schema1.h5")
+    assert m.n_receptive_fields_ == 12
+    np.testing.assert_allclose(m.predict(ref[:, :2]), ref[:, 2], rtol=0, atol=1e-12)
+    # and it keeps training
+    m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))
+
+
+# ---------------------------------------------------------------------- issue 12 / 15.13
+@pytest.mark.parametrize("scale", [1e8, 1e-8])
+def test_defaults_survive_any_input_scale(scale, tmp_path):
+    """Issue 15 item 13: with default settings, inputs around 1e8 made one RF per sample
+    and inputs around 1e-8 one RF for all; the default normalisation now follows the
+    data's scale, so the model is the same as on unit-scale inputs."""
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1.0, 1.0, (600, 2))
+    y = np.sin(3.0 * X[:, 0]) + X[:, 1] ** 2
+    Xt = rng.uniform(-0.9, 0.9, (200, 2))
+    yt = np.sin(3.0 * Xt[:, 0]) + Xt[:, 1] ** 2
+    unit = LWPPR()
+    scaled = LWPPR()
+    for _ in range(3):
+        unit.partial_fit(X, y)
+        scaled.partial_fit(X * scale, y)
+    assert scaled.n_receptive_fields_ < 60
+    nmse = np.mean((scaled.predict(Xt * scale) - yt) ** 2) / np.var(yt)
+    nmse_unit = np.mean((unit.predict(Xt) - yt) ** 2) / np.var(yt)
+    assert nmse < 0.05 and nmse < 2.0 * nmse_unit + 0.01
+    assert 0.5 < scaled.norm_in_[0] / scale < 2.0
+    # row by row (the first call sees one row: its magnitude, rounded up to a power of 10)
+    rows = LWPPR()
+    for _ in range(2):
+        for i in range(600):
+            rows.partial_fit(X[i : i + 1] * scale, y[i : i + 1])
+    assert rows.n_receptive_fields_ < 60
+    assert np.mean((rows.predict(Xt * scale) - yt) ** 2) / np.var(yt) < 0.05
+    # natural units keep norm_in = 1 (init_D keeps its meaning)
+    np.testing.assert_array_equal(unit.norm_in_, np.ones(2))
+    # the estimated scales are saved with the model
+    path = tmp_path / "scaled.h5"
+    scaled.save(path)
+    np.testing.assert_array_equal(LWPPR.load(path).predict(Xt * scale), scaled.predict(Xt * scale))
+
+
+def test_rf_growth_is_bounded_with_a_warning():
+    rng = np.random.default_rng(4)
+    X = rng.uniform(-1.0, 1.0, (400, 2))
+    y = X[:, 0]
+    m = LWPPR(init_D=1e5, max_rfs=30)
+    with pytest.warns(RuntimeWarning, match="max_rfs=30"):
+        m.partial_fit(X, y)
+    assert m.n_receptive_fields_ == 30
+    with pytest.warns(RuntimeWarning, match="max_rfs=30"):
+        mb = LWPPR(init_D=1e5, max_rfs=30).fit(X, y)
+    assert mb.n_receptive_fields_ == 30
+    with pytest.raises(ValueError, match="max_rfs"):
+        LWPPR(max_rfs=0).fit(X, y)
+    with pytest.raises(ValueError, match="metric_error"):
+        LWPPR(metric_error="exact").fit(X, y)
+
+
+def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
+    """A bump of width 0.15 seen by RFs of width 0.45 (init_D = 5): the metric learning
+    must narrow the RF at the bump below the bump's width and then fit its peak."""
+    rng = np.random.default_rng(0)
+    sig = 0.15
+    X = rng.uniform(-1.0, 1.0, (400, 1))
+    y = np.exp(-0.5 * (X[:, 0] / sig) ** 2) + 0.02 * rng.standard_normal(400)
+    xx = np.linspace(-0.3, 0.3, 61)[:, None]
+    truth = np.exp(-0.5 * (xx[:, 0] / sig) ** 2)
+    models = {ud: LWPPR(init_D=5.0, update_D=ud) for ud in (True, False)}
+    for _ in range(30):
+        p = rng.permutation(400)
+        for m in models.values():
+            m.partial_fit(X[p], y[p])
+    lm = models[True].local_models()
+    near = np.abs(lm.centers[:, 0]) < 0.2
+    assert near.any() and lm.D[near, 0, 0].max() > 1.0 / sig**2
+    assert np.max(np.abs(models[True].predict(xx) - truth)) < 0.2
+    # without metric learning the wide RFs cannot resolve the peak
+    assert np.max(np.abs(models[False].predict(xx) - truth)) > 0.3
+
+
+def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant():
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1.0, 1.0, (500, 2))
+    y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
+    m = LWPPR(init_D=10.0)
+    for _ in range(10):
+        p = rng.permutation(500)
+        m.partial_fit(X[p], y[p])
+    D = m.local_models().D
+    assert np.median(D[:, 0, 0]) > 10.0  # shrank along x1
+    assert np.median(D[:, 1, 1]) < 0.1 * np.median(D[:, 0, 0])
+
+
+def test_batch_fit_learns_the_metric_from_too_small_rfs():
+    """fit_metric_passes: the batch cost (D1) is lowered RF by RF; from RFs far too small
+    (init_D 500 on the 2-D cross) they grow and the fit improves."""
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1.0, 1.0, (500, 2))
+    f = lambda Z: np.maximum(np.exp(-10 * Z[:, 0] ** 2), np.exp(-50 * Z[:, 1] ** 2))  # noqa: E731
+    y = f(X) + 0.1 * rng.standard_normal(500)
+    Xt = rng.uniform(-1.0, 1.0, (400, 2))
+    plain = LWPPR(init_D=500.0).fit(X, y)
+    learned = LWPPR(init_D=500.0, fit_metric_passes=10).fit(X, y)
+    assert np.median(learned.local_models().D[:, 0, 0]) < 0.5 * 500.0
+    nm = [np.mean((m.predict(Xt) - f(Xt)) ** 2) for m in (plain, learned)]
+    assert nm[1] < 0.7 * nm[0]
+    # update_D=False keeps init_D whatever the passes
+    fixed = LWPPR(init_D=500.0, fit_metric_passes=10, update_D=False).fit(X, y)
+    np.testing.assert_array_equal(fixed.local_models().D, plain.local_models().D)
+    with pytest.raises(ValueError, match="fit_metric_passes"):
+        LWPPR(fit_metric_passes=-1).fit(X, y)
+    with pytest.raises(ValueError, match="metric_lambda"):
+        LWPPR(metric_lambda=0.0).fit(X, y)
+
+
+def test_pls_projections_full_rank_is_least_squares_and_few_resist_noise_inputs():
+    """n_projections: PLS on the RF's moments. With r >= d_u it is weighted least squares
+    (batch and streaming, the Krylov space is the whole input space); with r = 1 on 2
+    relevant + 18 noise inputs it generalises better than the full regression."""
+    rng = np.random.default_rng(1)
+    n, d = 300, 3
+    X = rng.standard_normal((n, d))
+    X[:, 1] += 0.6 * X[:, 0]
+    y = X @ np.array([1.5, -2.0, 0.7]) + 0.3 + 0.1 * rng.standard_normal(n)
+    kw = dict(init_D=1e-8, w_gen=0.5, init_S2=0.0, update_D=False)
+    streaming = LWPPR(n_projections=5, init_lambda=1.0, final_lambda=1.0, **kw)
+    for m in (LWPPR(n_projections=3, **kw).fit(X, y), streaming.partial_fit(X, y)):
+        lm = m.local_models()
+        w = np.exp(-0.5 * 1e-8 * np.sum((X - lm.centers[0]) ** 2, axis=1))
+        um = w @ X / w.sum()
+        Aw = np.c_[X - um, np.ones(n)] * np.sqrt(w)[:, None]
+        solw = np.linalg.lstsq(Aw, y * np.sqrt(w), rcond=None)[0]
+        np.testing.assert_allclose(lm.beta[0], solw[:d], rtol=0, atol=1e-8)
+    # PLS1 with one direction is the regression on b = sum w ut yt
+    m1 = LWPPR(n_projections=1, add_threshold=0.0, **kw).fit(X, y)
+    b1 = m1.local_models().beta[0]
+    Xc = X - X.mean(axis=0)
+    bvec = Xc.T @ (y - y.mean())
+    t = Xc @ bvec
+    np.testing.assert_allclose(b1, bvec * (t @ (y - y.mean())) / (t @ t), rtol=1e-6)
+    # noise inputs: 2 relevant + 18 irrelevant, 60 samples, three data sets
+    mse = np.zeros(2)
+    for seed in (10, 11, 12):
+        rng = np.random.default_rng(seed)
+        n = 60
+        X = np.c_[rng.uniform(-0.1, 0.1, (n, 2)), rng.normal(0, 0.05, (n, 18))]
+        y = 2 * X[:, 0] - X[:, 1] + 0.1 * rng.standard_normal(n)
+        Xq = np.c_[rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.05, (500, 18))]
+        yq = 2 * Xq[:, 0] - Xq[:, 1]
+        for i, r in enumerate((0, 2)):
+            m = LWPPR(n_projections=r, add_threshold=0.0, init_D=1e-6, w_gen=0.1).fit(X, y)
+            mse[i] += np.mean((m.predict(Xq) - yq) ** 2)
+    assert mse[1] < 0.75 * mse[0]  # measured 0.0106 against 0.0178
+    with pytest.raises(ValueError, match="n_projections"):
+        LWPPR(n_projections=99).fit(X, y)
+
+
+def test_projections_are_added_while_they_halve_the_error():
+    """add_threshold (LWPR's rule): starting from one projection on a 4-D linear map of
+    inputs of unequal spread, the RF adds projections until it is least squares (batch and
+    streaming); with add_threshold=0 it keeps one."""
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    rng = np.random.default_rng(6)
+    X = rng.standard_normal((2000, 4)) * [1.0, 0.5, 0.25, 0.125]  # one PLS direction is not LS
+    y = X @ np.array([1.0, -0.8, 0.6, 0.4]) + 0.01 * rng.standard_normal(2000)
+    kw = dict(init_D=1e-8, w_gen=0.5, update_D=False, n_projections=1)
+    for m in (LWPPR(**kw).fit(X, y), LWPPR(**kw).partial_fit(X, y)):
+        assert m._sets[0].S[0, kr.S_NPROJ] == 4
+        np.testing.assert_allclose(m.local_models().beta[0], [1.0, -0.8, 0.6, 0.4], atol=0.02)
+    fixed = LWPPR(add_threshold=0.0, **kw).fit(X, y)
+    b = fixed.local_models().beta[0]
+    assert np.max(np.abs(b - [1.0, -0.8, 0.6, 0.4])) > 0.1
