@@ -1029,6 +1029,9 @@ class OnlineInverseDynamics:
         self._inv_scale = 1.0 / scale[self._cols]
         params = dict(self.DEFAULT_REGRESSOR_PARAMS)
         params.update(regressor_params or {})
+        # the inputs are already divided by their expected ranges: no data-derived scale
+        # (LWPPR would take the magnitude of the first row, 0 or 1e-17 for a held joint)
+        params.setdefault("norm_in", np.ones(self._cols.size))
         if output_scale is not None and "norm_out" not in params:
             out_scale = as_float_array("output_scale", output_scale, ndim=1)
             if out_scale.shape != (n,) or np.any(out_scale <= 0):

@@ -555,11 +555,21 @@ def _blend_local_models(lm: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return slope, active
 
 
+#: The metric learning these settings were measured with (LWPPR before issue 12: the
+#: leave-one-out hat error, fixed rates ``init_alpha`` 50) and unit input scales (the
+#: inputs are in rad and m/s; no data-derived scale from the first, possibly 4-row, call).
+_METRIC_RULE: dict[str, Any] = {
+    "metric_error": "hat",
+    "init_alpha": 50.0,
+    "meta": False,
+    "norm_in": 1.0,
+    "norm_u": 1.0,
+}
 #: LWPPR parameters of the inverse model (split mode; kernel on theta in rad, regression
 #: on xdot in m/s, output rad/s).
-DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2}
+DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2, **_METRIC_RULE}
 #: LWPPR parameters of the forward model (standard mode, x = f(theta), m).
-DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2}
+DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2, **_METRIC_RULE}
 
 
 class LearnedInverseKinematics:
