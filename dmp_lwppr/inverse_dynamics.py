@@ -1750,7 +1750,10 @@ def humanoid_home(model: mujoco.MjModel) -> np.ndarray:
 #:   (4 on the 30 inputs of the hand's chain, 1e-4 elsewhere) and an isotropic ``init_D``
 #:   are measured in docs/decisions.md ("Inverse dynamics and inverse kinematics");
 #: - ``ard``: the local slopes of inputs that do not explain the torque are shrunk to 0
-#:   (the regressor's relevance determination), the role LWPR's few PLS projections play.
+#:   (the regressor's relevance determination), the role LWPR's few PLS projections play;
+#: - ``init_lambda = 0.99995``: the forgetting starts with a memory of 40 s instead of 2 s,
+#:   as for :data:`WHOLE_BODY_LEARNER` (with 0.999 the test error rose and fell with the
+#:   training drift: seed 0 after 10 - 60 s 7.8 / 2.0 / 3.1 / 0.9 / 0.9 / 0.6 mm).
 #:
 #: Measured with 10 outputs (the hand chain; 60 s of learning, test RMS; exact model
 #: 0.55 mm, wrong model 10.4 mm): 0.66 / 1.03 / 3.23 mm for training-drift seeds 0 / 1 / 2.
@@ -1764,6 +1767,7 @@ HUMANOID_LEARNER: dict[str, Any] = {
     "outputs": "all",
     "init_D": {"task": 4.0},
     "ard": True,
+    "init_lambda": 0.99995,
 }
 
 #: Learner settings of the whole-body experiment: all 96 inputs, all 32 outputs, the
