@@ -158,10 +158,10 @@ def main() -> None:
         "--out", "--rerun", dest="out", default="id_figure2.rrd", help="rerun recording to write"
     )
     ap.add_argument("--task", choices=("figure8", "whole_body"), default="figure8")
-    ap.add_argument("--quick", action="store_true", help="20 s of learning instead of 60 s")
+    ap.add_argument("--quick", action="store_true", help="10 s of learning instead of 60 s")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    train_seconds = 20.0 if args.quick else 60.0
+    train_seconds = 10.0 if args.quick else 60.0
     if args.task == "figure8":
         ex, settings = idn.humanoid_experiment(train_seconds=train_seconds), idn.HUMANOID_LEARNER
     else:
