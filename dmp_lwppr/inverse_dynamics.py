@@ -1770,19 +1770,19 @@ HUMANOID_LEARNER: dict[str, Any] = {
     "init_lambda": 0.99995,
 }
 
-#: Learner settings of the whole-body experiment: all 96 inputs, all 32 outputs, the
-#: kernel from the task as for the figure-8 (``init_D = 1.5 r_i``): twelve joints move
-#: here, 36 inputs instead of 18, so each gets a wider RF for a similar squared radius
-#: over the moving inputs (``4 x 18 = 72``, ``1.5 x 36 = 54``); relevance determination
-#: on; forgetting starts at ``init_lambda = 0.99995`` (a memory of 20000
-#: samples, 40 s) instead of LWPPR's 0.999 (2 s): the dynamics do not change, and with the
-#: short early memory the fields forgot the test region while the training drifted away
-#: (seed 0, joint RMS after 10 / 20 / 30 s: 6.4 / 9.1 / 10.1 mrad with 0.999, 7.0 / 7.2 /
-#: 8.0 mrad with 0.99995).
+#: Learner settings of the whole-body experiment: the same rule as the figure-8's
+#: (:data:`HUMANOID_LEARNER`): all 96 inputs, all 32 outputs, ``init_D = 4 r_i`` from the
+#: task (twelve joints move here), relevance determination, forgetting from
+#: ``init_lambda = 0.99995`` (a memory of 40 s instead of LWPPR's 2 s: the dynamics do
+#: not change, and with the short early memory the fields forgot the test region while
+#: the training drifted away; seed 0 with ``{"task": 1.5}``, joint RMS after 10 / 20 /
+#: 30 s: 6.4 / 9.1 / 10.1 mrad with 0.999, 7.0 / 7.2 / 8.0 mrad with 0.99995). Seed 1
+#: after 10 / 20 / 30 s: ``{"task": 4}`` 36.6 / 4.2 / 3.5 mrad (3520 RFs), ``{"task":
+#: 1.5}`` 24.3 / 12.5 / 13.0 mrad (352 RFs, too wide to resolve the squat).
 WHOLE_BODY_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
-    "init_D": {"task": 1.5},
+    "init_D": {"task": 4.0},
     "ard": True,
     "init_lambda": 0.99995,
 }
