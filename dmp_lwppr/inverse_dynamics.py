@@ -1382,6 +1382,8 @@ def learning_curve(
     -------
     LearningCurve
     """
+    if metric not in ("cartesian", "joint"):
+        raise ValueError(f"metric: expected 'cartesian' or 'joint', got {metric!r}")
     checkpoints = tuple(float(c) for c in checkpoints)
     if not checkpoints or np.any(np.diff((0.0, *checkpoints)) <= 0):
         raise ValueError(f"checkpoints: must be positive and increasing, got {checkpoints!r}")

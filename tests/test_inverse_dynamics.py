@@ -498,3 +498,23 @@ def test_whole_body_experiment_moves_legs_and_trunk():
     assert score["exact_model"] == pytest.approx(
         np.sqrt(np.mean(np.sum((r.q - r.q_des)[r.t >= 0.5] ** 2, axis=1)))
     )
+
+
+def test_learning_curve_scores_the_joint_metric(arm, arm_experiment):
+    ex = arm_experiment
+    learner = ex.make_learner(init_D=0.3, w_gen=0.2)
+    curve = idn.learning_curve(
+        arm, train=ex.train, test=ex.test, gains=ex.gains, learner=learner,
+        checkpoints=(1.0,), metric="joint",
+    )  # fmt: skip
+    res = curve.tests[1.0]
+    assert curve.rms[1.0] == res.joint_rms(0.5) != res.rms(0.5)
+    err = (res.q - res.q_des)[res.t >= 0.5]
+    assert curve.rms[1.0] == pytest.approx(np.sqrt(np.mean(np.sum(err**2, axis=1))))
+    with pytest.raises(ValueError, match="metric"):
+        idn.learning_curve(
+            arm, train=ex.train, test=ex.test, gains=ex.gains, learner=learner,
+            checkpoints=(1.0,), metric="hand",
+        )  # fmt: skip
+    with pytest.raises(ValueError, match="metric"):
+        res.score("hand")
