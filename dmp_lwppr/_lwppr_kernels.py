@@ -88,8 +88,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_METRIC_LAMBDA,
     P_NPROJ,
     P_ADD,
-) = range(26)
-NP = 26
+    P_METRIC_FLOOR,
+) = range(27)
+NP = 27
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 
@@ -300,6 +301,12 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
             for j in range(r, dx):
                 ar += M[r, j] * (x[j] - C[k, 0, j])
                 sumM2 += M[r, j] * M[r, j]
+        # metric_floor (eq. D8): the chain-rule factor of row r as if M_rr were at least
+        # metric_floor * max|M|, so that an entry near 0 (an RF infinitely wide along
+        # input r) still receives the gradient dJ/dD_rr, which does not vanish there
+        fl = P[P_METRIC_FLOOR] * maxM
+        if M[r, r] < fl:
+            ar += (fl - M[r, r]) * (x[r] - C[k, 0, r])
         hi = r + 1 if diag else dx
         for col in range(r, hi):
             dxc = x[col] - C[k, 0, col]
@@ -344,6 +351,11 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
                 MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
             else:
                 M[r, col] -= step
+    for r in range(dx):
+        # with the floor, keep M_rr >= 0 (D = M^T M is unchanged by the sign of a row)
+        if M[r, r] < 0.0 and P[P_METRIC_FLOOR] > 0.0:
+            for col in range(r, dx):
+                M[r, col] = -M[r, col]
     for j in range(dx):
         C[k, 1, j] = M[j, j]
 

@@ -144,6 +144,15 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
         d2J1/dw2 = (2 E_m / W_m^2 - 2 epre^2 / W_m) / W_m   (meta),               (D7)
 
     the penalty term uses ``w / W_m`` and the transient factor ``(E2_m / E_m)^4``.
+
+    Metric floor (``metric_floor = f``, D8). With ``D = M^T M``, ``dw/dM_rl = -w a_r
+    dx_l`` vanishes with row r of M, so an entry that reached ``M_rr ~ 0`` (an RF
+    infinitely wide along input r) stays there whatever the error says; ``dw/dD_rr =
+    -w dx_r^2 / 2`` does not vanish. The step therefore uses ``a_r`` computed with
+    ``max(M_rr, f max|M|)`` in place of ``M_rr``, and rows of M are kept with ``M_rr
+    >= 0`` (the sign of a row does not change D)::
+
+        a_r = (M dx)_r + max(0, f max|M| - M_rr) dx_r.                           (D8)
     (With the regression's lambda the traces keep errors of metrics and fits long
     outdated, and the comparison ``epre^2 - E / W`` is biased towards growing the RF.)
 
@@ -203,6 +212,7 @@ _PARAM_NAMES = (
     "fit_metric_passes",
     "n_projections",
     "add_threshold",
+    "metric_floor",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 _BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
@@ -216,6 +226,7 @@ _SCHEMA1_VALUES = {
     "fit_metric_passes": 0,
     "n_projections": 0,
     "add_threshold": 0.0,
+    "metric_floor": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
@@ -460,6 +471,13 @@ class LWPPR:
         its last one brought the (prequential; batch: residual) error below
         ``add_threshold`` times that of one projection fewer, with ``n_data (1 -
         lambda) > 0.5`` since the previous addition. 0 keeps ``n_projections`` fixed.
+    metric_floor : float, default 0.5
+        Streaming metric step (eq. D8): the gradient of a diagonal entry ``M_rr`` is
+        taken as if ``M_rr`` were at least ``metric_floor`` times the RF's largest
+        ``M`` entry. With ``D = M^T M`` the gradient in ``M_rr`` vanishes as ``M_rr ->
+        0`` (an RF that grew infinitely wide along input r cannot shrink back); that of
+        ``D_rr`` does not. 0 is the plain gradient (the rule of files written before
+        this parameter).
 
     Attributes
     ----------
@@ -508,6 +526,7 @@ class LWPPR:
         fit_metric_passes: int = 0,
         n_projections: int = 0,
         add_threshold: float = 0.5,
+        metric_floor: float = 0.5,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -537,6 +556,7 @@ class LWPPR:
         self.fit_metric_passes = fit_metric_passes
         self.n_projections = n_projections
         self.add_threshold = add_threshold
+        self.metric_floor = metric_floor
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -659,6 +679,10 @@ class LWPPR:
         P[kr.P_METRIC_LAMBDA] = ml
         P[kr.P_NPROJ] = float(int(self.n_projections))
         P[kr.P_ADD] = _check_positive("add_threshold", self.add_threshold, allow_zero=True)
+        mf = _check_positive("metric_floor", self.metric_floor, allow_zero=True)
+        if mf > 1.0:
+            raise ValueError(f"metric_floor: must be in [0, 1], got {self.metric_floor!r}")
+        P[kr.P_METRIC_FLOOR] = mf
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

@@ -637,6 +637,26 @@ def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant
     assert np.median(D[:, 1, 1]) < 0.1 * np.median(D[:, 0, 0])
 
 
+def test_metric_floor_lets_a_collapsed_metric_entry_recover():
+    """An RF started infinitely wide along the relevant input x2 (D_22 = 1e-6): the
+    gradient in M_22 vanishes with M_22, so without the floor (eq. D8) the entry stays
+    collapsed; with it the RFs shrink along x2 until they resolve the exp(-20 x2^2)
+    ridge (width 0.16, D ~ 40)."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.0, 1.0, (400, 2))
+    y = np.exp(-20.0 * X[:, 1] ** 2) + 0.05 * rng.standard_normal(400)
+    models = {f: LWPPR(init_D=[25.0, 1e-6], metric_floor=f) for f in (0.0, 0.5)}
+    for _ in range(15):
+        p = rng.permutation(400)
+        for m in models.values():
+            m.partial_fit(X[p], y[p])
+    d22 = {f: np.median(m.local_models().D[:, 1, 1]) for f, m in models.items()}
+    assert d22[0.0] < 1e-3
+    assert d22[0.5] > 10.0
+    with pytest.raises(ValueError, match="metric_floor"):
+        LWPPR(metric_floor=1.5).fit(X, y)
+
+
 def test_batch_fit_learns_the_metric_from_too_small_rfs():
     """fit_metric_passes: the batch cost (D1) is lowered RF by RF; from RFs far too small
     (init_D 500 on the 2-D cross) they grow and the fit improves."""
