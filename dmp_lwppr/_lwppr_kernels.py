@@ -89,8 +89,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_NPROJ,
     P_ADD,
     P_METRIC_FLOOR,
-) = range(27)
-NP = 27
+    P_KEEP_RATE,
+) = range(28)
+NP = 28
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 
@@ -345,10 +346,13 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
                 MM[k, MM_H, r, col] = MM[k, MM_H, r, col] * f - al * trans * g
             step = MM[k, MM_ALPHA, r, col] * trans * g
             # LWPR's safeguard: a step that shrinks M (grows the RF) by more than a tenth
-            # of M's largest entry halves the learning rate instead of being taken
+            # of M's largest entry halves the learning rate instead of being taken; with
+            # meta learning the log-rate is kept (LWPR: alpha = exp(b) at the next step),
+            # so repeated refusals do not freeze the metric
             if step > P[P_MAX_STEP] * maxM:
                 MM[k, MM_ALPHA, r, col] *= 0.5
-                MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
+                if not (meta and P[P_KEEP_RATE] > 0.5):
+                    MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
             else:
                 M[r, col] -= step
     for r in range(dx):

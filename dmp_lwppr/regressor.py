@@ -132,7 +132,9 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
     are scaled by the transient factor ``min(1, (sum w e^2 / E)^4)`` (small while the
     LOO error is far above the fit error), the penalty is ``gamma = penalty / d_x``, and a
     step that would grow the RF (decrease an ``M`` entry) by more than a tenth of the
-    largest ``M`` entry is not taken, the entry's rate being halved instead.
+    largest ``M`` entry is not taken, the entry's rate being halved instead (with
+    ``meta`` only for that update: the log-rate is kept, as in LWPR, where ``alpha =
+    exp(b)`` at the next step; ``refused_step_keeps_rate=False``: for good).
 
     Prequential error (``metric_error="prequential"``, the default; D7). The LOO residual
     of D1 is replaced by the RF's error on the sample *before* updating on it, ``epre = yt
@@ -213,9 +215,10 @@ _PARAM_NAMES = (
     "n_projections",
     "add_threshold",
     "metric_floor",
+    "refused_step_keeps_rate",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
-_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
+_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
 _INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections")
 _STR_PARAMS = ("metric_error",)
 #: The values a schema-1 file (which has no such attribute) was trained with.
@@ -227,6 +230,7 @@ _SCHEMA1_VALUES = {
     "n_projections": 0,
     "add_threshold": 0.0,
     "metric_floor": 0.0,
+    "refused_step_keeps_rate": False,
 }
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
@@ -478,6 +482,12 @@ class LWPPR:
         0`` (an RF that grew infinitely wide along input r cannot shrink back); that of
         ``D_rr`` does not. 0 is the plain gradient (the rule of files written before
         this parameter).
+    refused_step_keeps_rate : bool, default True
+        With ``meta``: a metric step refused by the safeguard (it would grow the RF by
+        more than a tenth of max ``M``) halves its rate for that update only, the
+        log-rate being kept (LWPR 1.2.6). False writes the halving into the log-rate
+        (the rule of files written before this parameter), which can freeze an RF's
+        metric for good (``docs/decisions.md`` 5k).
 
     Attributes
     ----------
@@ -527,6 +537,7 @@ class LWPPR:
         n_projections: int = 0,
         add_threshold: float = 0.5,
         metric_floor: float = 0.5,
+        refused_step_keeps_rate: bool = True,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -557,6 +568,7 @@ class LWPPR:
         self.n_projections = n_projections
         self.add_threshold = add_threshold
         self.metric_floor = metric_floor
+        self.refused_step_keeps_rate = refused_step_keeps_rate
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -683,6 +695,7 @@ class LWPPR:
         if mf > 1.0:
             raise ValueError(f"metric_floor: must be in [0, 1], got {self.metric_floor!r}")
         P[kr.P_METRIC_FLOOR] = mf
+        P[kr.P_KEEP_RATE] = float(bool(self.refused_step_keeps_rate))
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

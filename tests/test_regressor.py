@@ -657,6 +657,33 @@ def test_metric_floor_lets_a_collapsed_metric_entry_recover():
         LWPPR(metric_floor=1.5).fit(X, y)
 
 
+def test_step_safeguard_under_meta_learning_skips_the_step_without_lowering_the_log_rate():
+    """A metric step that would grow the RF by more than a tenth of max M is not taken and
+    halves that step's rate, but with meta learning (as in LWPR 1.2.6, where alpha =
+    exp(b) at the next update) the log-rate b keeps its value: before, the halving was
+    written into b and repeated refusals froze the RF's metric for good."""
+    import math
+
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    X, y = _sin_data(300)
+    for keep in (True, False):
+        m = LWPPR(init_D=1.0, w_gen=0.01, refused_step_keeps_rate=keep).fit(X, y)
+        m.partial_fit(X, y)
+        rs = m._sets[0]
+        rs.MM[0, kr.MM_LOGA, 0, 0] = 10.0
+        rs.MM[0, kr.MM_ALPHA, 0, 0] = math.exp(10.0)
+        rs.MM[0, kr.MM_H, 0, 0] = 0.0
+        M0 = rs.MM[0, kr.MM_M, 0, 0]
+        x = rs.C[0, 0] + 0.5 / M0  # a sample with zero error away from the centre: grow
+        args = (rs.C, rs.MM, rs.V, rs.S, m._P, 0.0)
+        kr._update_metric(0, x, math.exp(-0.125), 0.0, 0.0, np.zeros(1), True, 1.0, *args)
+        assert rs.MM[0, kr.MM_M, 0, 0] == M0  # refused
+        assert rs.MM[0, kr.MM_ALPHA, 0, 0] == pytest.approx(0.5 * math.exp(10.0))
+        expected = 10.0 if keep else 10.0 - math.log(2.0)
+        assert rs.MM[0, kr.MM_LOGA, 0, 0] == pytest.approx(expected)
+
+
 def test_batch_fit_learns_the_metric_from_too_small_rfs():
     """fit_metric_passes: the batch cost (D1) is lowered RF by RF; from RFs far too small
     (init_D 500 on the 2-D cross) they grow and the fit improves."""
