@@ -21,8 +21,10 @@ Settings compared on both problems (issue 12, point 4): ``LWPPR()`` (defaults), 
 recommended settings for its cross example (:data:`LWPR_SETTINGS_2D`; 20D
 :data:`LWPR_SETTINGS_20D`, wide RFs ``init_D=0.25, w_prune=0.7`` as LWPR starts them), a
 sweep of ``init_D`` over [5, 25, 100, 500] (defaults otherwise) and the tuned settings;
-each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0);
-also the defaults with ``n_projections=2`` (PLS local models, ``defaults_pls2``).
+each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0,
+wall clock and process CPU time); also the defaults with ``n_projections=2`` (PLS
+started at two projections, ``defaults_pls2``) and ``n_projections=0`` (the PPLS/EM
+local models, the default before decision 5l, ``defaults_ppls``).
 ``--dscan`` also times ``partial_fit`` for d in {2, 10, 20, 50, 100} inputs (cross plus
 irrelevant N(0, 0.05^2) inputs, defaults, 5 epochs).
 
@@ -30,8 +32,9 @@ Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan]``;
 shows the figures of seed 0 and the mean (std) over seeds; the last line is one JSON object
 with the seed-0 figures of the tuned settings (keys ``cross2d.*``, ``cross20d.*``,
 ``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
-``<problem>.lwpr_settings``, ``<problem>.defaults_pls2`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
-``nmse_mean, nmse_std, rfs, us_update``; with ``--dscan`` also ``dscan``
+``<problem>.lwpr_settings``, ``<problem>.defaults_pls2``, ``<problem>.defaults_ppls`` and
+``<problem>.sweep`` (``{init_D: {...}}``), each with
+``nmse_mean, nmse_std, rfs, us_update, cpu_us_update``; with ``--dscan`` also ``dscan``
 (``{d: us_update}``).
 """
 
@@ -55,7 +58,11 @@ from dmp_lwppr.regressor import LWPPR  # noqa: E402
 #: Tuned with the hat-value LOO rule (``metric_error="hat"``), which these fast-learning
 #: settings keep: with the prequential default they measured 0.0261 (0.0015) / 109 RFs
 #: against 0.0245 (0.0027) / 90 (seeds 0-2), and 20D 0.058 (0.009) against 0.045 (0.003).
+#: Pinned to the rules they were tuned with (PPLS local models, no metric floor, refused
+#: steps lowering the log-rate: decisions 5j-5l changed those defaults).
+_TUNED_RULES = dict(n_projections=0, metric_floor=0.0, refused_step_keeps_rate=False)
 SETTINGS_2D = dict(
+    _TUNED_RULES,
     metric_error="hat",
     init_D=100.0,
     init_alpha=1e4,
@@ -73,6 +80,7 @@ SETTINGS_2D = dict(
 #: epochs (nMSE 0.071 with the default lambda schedule, 0.051 with 0.995); a stronger
 #: ridge prior init_S2 = 0.01 (0.048; 0.049-0.050 for 0.005-0.03).
 SETTINGS_20D = dict(
+    _TUNED_RULES,
     metric_error="hat",
     init_D=50.0,
     init_alpha=2000.0,
@@ -94,7 +102,7 @@ LWPR_SETTINGS_20D = dict(LWPR_SETTINGS_2D, init_D=0.25, w_prune=0.7)
 SWEEP_D = (5.0, 25.0, 100.0, 500.0)
 #: Batch fit keeps the metric at init_D: isotropic RFs of the size the streaming model
 #: ends up with on average.
-SETTINGS_BATCH = dict(init_D=150.0, w_gen=0.4)
+SETTINGS_BATCH = dict(init_D=150.0, w_gen=0.4, n_projections=0)
 
 
 def cross(X: np.ndarray) -> np.ndarray:
@@ -167,6 +175,7 @@ def summarise(runs: list[dict]) -> dict:
         "nmse_std": float(nm.std()),
         "rfs": float(np.mean([r["rfs"] for r in runs])),
         "us_update": float(runs[0]["us_update"]),
+        "cpu_us_update": float(runs[0]["cpu_us_update"]),
     }
 
 
@@ -183,6 +192,7 @@ def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> 
     return {
         "defaults": many({}),
         "defaults_pls2": many({"n_projections": 2}),
+        "defaults_ppls": many({"n_projections": 0}),
         "lwpr_settings": many(lwpr),
         "sweep": {f"{d:g}": many({"init_D": d}) for d in SWEEP_D},
     }
@@ -269,18 +279,21 @@ def main() -> None:
         ("cross20d", 18, 25, LWPR_SETTINGS_20D),
     ):
         comp = compare_settings(ni, ep, args.seeds, lw)
-        rows = [(k, comp[k]) for k in ("defaults", "defaults_pls2", "lwpr_settings")]
+        rows = [
+            (k, comp[k]) for k in ("defaults", "defaults_pls2", "defaults_ppls", "lwpr_settings")
+        ]
         rows += [(f"init_D={d}", v) for d, v in comp["sweep"].items()]
         rows.append(("tuned", summarise(results[prob])))
         print(
             f"\n{prob}: {'settings':16s} {'nMSE mean':>10s} {'std':>8s} {'RFs':>7s} {'us/upd':>8s}"
+            f" {'cpu us':>8s}"
         )
         for label, v in rows:
             print(
                 f"{prob}: {label:16s} {v['nmse_mean']:10.4f} {v['nmse_std']:8.4f} "
-                f"{v['rfs']:7.1f} {v['us_update']:8.2f}"
+                f"{v['rfs']:7.1f} {v['us_update']:8.2f} {v['cpu_us_update']:8.2f}"
             )
-        for key in ("defaults", "defaults_pls2", "lwpr_settings", "sweep"):
+        for key in ("defaults", "defaults_pls2", "defaults_ppls", "lwpr_settings", "sweep"):
             flat[f"{prob}.{key}"] = comp[key]
     if args.dscan:
         scan = run_dscan()

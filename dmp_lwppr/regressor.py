@@ -75,7 +75,7 @@ Batch (:meth:`LWPPR.fit`), eq. (B1)
     ``sqrt(M_rr M_ll)``), kept if J falls (``eta *= 1.5``), else refused (``eta /= 2``);
     rows no RF covers above ``w_gen`` get new RFs between passes.
 
-Projections (option ``n_projections = r``; eq. PLS1)
+Projections (``n_projections = r``, default 1; eq. PLS1)
     Instead of EM, the slopes are partial least squares with r directions on the RF's
     moments: with ``Q`` (r, d_u) an orthonormal basis of ``span{b, C b, ..., C^(r-1) b}``
     (PLS1 is least squares on this Krylov space, Helland 1988),
@@ -462,14 +462,15 @@ class LWPPR:
         Batch ``fit`` only: passes of metric learning on the batch cost (D1) after the
         allocation, each one accepted-or-halved relative step per RF (see
         :meth:`_fit_metrics`); 0 keeps ``init_D`` (the movement primitive's use).
-    n_projections : int, default 0
+    n_projections : int, default 1
         0: the PPLS/EM local model (eq. 5). ``r`` in 1..8: partial least squares with r
-        directions computed from the RF's moments (eq. PLS1, LWPR's projections with a
-        fixed count): the slopes of inputs that do not explain the output are not
-        fitted to noise (20-D benchmark, defaults: nMSE 0.18 -> 0.07 with r = 2). ``r >=
-        d_u`` is (ridge) least squares, exact at every update; ``ard`` is then unused.
-        Not the default: a learner that needs the full regression (the inverse
-        kinematics' pseudo-inverse) loses it.
+        directions computed from the RF's moments (eq. PLS1, LWPR's projections), more
+        added as needed by ``add_threshold``: the slopes of inputs that do not explain
+        the output are not fitted to noise (20-D benchmark, defaults: nMSE 0.177 ->
+        0.053 with r = 1; ``docs/decisions.md`` 5l). ``r >= d_u`` is (ridge) least
+        squares, exact at every update; ``ard`` is then unused. A learner that needs
+        the full-rank regression from the first samples (the inverse kinematics'
+        pseudo-inverse) sets 0.
     add_threshold : float, default 0.5
         With ``n_projections > 0``, LWPR's rule: an RF takes one more projection when
         its last one brought the (prequential; batch: residual) error below
@@ -534,7 +535,7 @@ class LWPPR:
         max_rfs: int = 10_000,
         metric_lambda: float = 0.99,
         fit_metric_passes: int = 0,
-        n_projections: int = 0,
+        n_projections: int = 1,
         add_threshold: float = 0.5,
         metric_floor: float = 0.5,
         refused_step_keeps_rate: bool = True,

@@ -112,7 +112,7 @@ def test_ard_shrinks_irrelevant_slopes_and_generalises_better():
     y = 2 * X[:, 0] - X[:, 1] + 0.1 * rng.standard_normal(n)
     Xq = np.c_[rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.05, (500, 18))]
     yq = 2 * Xq[:, 0] - Xq[:, 1]
-    kw = dict(init_D=1e-6, w_gen=0.1)
+    kw = dict(init_D=1e-6, w_gen=0.1, n_projections=0)  # ARD is a PPLS option
     plain = LWPPR(**kw).fit(X, y)
     ard = LWPPR(ard=True, **kw).fit(X, y)
     mse_plain = np.mean((plain.predict(Xq) - yq) ** 2)
