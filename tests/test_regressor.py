@@ -549,6 +549,26 @@ def test_schema_1_file_written_before_metric_learning_rework_still_loads():
     m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))
 
 
+def test_schema_2_file_without_the_new_metric_rules_loads_with_its_old_rules(tmp_path):
+    """A schema-2 file written before ``metric_floor`` and ``refused_step_keeps_rate``
+    existed (no such attributes) loads with the rules it was trained with (0, False) and
+    continues training exactly like a model given those values."""
+    X, y = _sin_data(200, noise=0.05)
+    kw = dict(n_projections=1, metric_floor=0.0, refused_step_keeps_rate=False)
+    m = LWPPR(**kw)
+    m.partial_fit(X, y)
+    path = tmp_path / "old.h5"
+    m.save(path)
+    with h5py.File(path, "r+") as f:
+        del f["params"].attrs["metric_floor"]
+        del f["params"].attrs["refused_step_keeps_rate"]
+    old = LWPPR.load(path)
+    assert old.metric_floor == 0.0 and old.refused_step_keeps_rate is False
+    m.partial_fit(X[::-1], y[::-1])
+    old.partial_fit(X[::-1], y[::-1])
+    np.testing.assert_array_equal(old.predict(X), m.predict(X))
+
+
 # ---------------------------------------------------------------------- issue 12 / 15.13
 @pytest.mark.parametrize("scale", [1e8, 1e-8])
 def test_defaults_survive_any_input_scale(scale, tmp_path):
