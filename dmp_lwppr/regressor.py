@@ -75,7 +75,7 @@ Batch (:meth:`LWPPR.fit`), eq. (B1)
     ``sqrt(M_rr M_ll)``), kept if J falls (``eta *= 1.5``), else refused (``eta /= 2``);
     rows no RF covers above ``w_gen`` get new RFs between passes.
 
-Projections (option ``n_projections = r``; eq. PLS1)
+Projections (``n_projections = r``, default 1; eq. PLS1)
     Instead of EM, the slopes are partial least squares with r directions on the RF's
     moments: with ``Q`` (r, d_u) an orthonormal basis of ``span{b, C b, ..., C^(r-1) b}``
     (PLS1 is least squares on this Krylov space, Helland 1988),
@@ -132,7 +132,9 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
     are scaled by the transient factor ``min(1, (sum w e^2 / E)^4)`` (small while the
     LOO error is far above the fit error), the penalty is ``gamma = penalty / d_x``, and a
     step that would grow the RF (decrease an ``M`` entry) by more than a tenth of the
-    largest ``M`` entry is not taken, the entry's rate being halved instead.
+    largest ``M`` entry is not taken, the entry's rate being halved instead (with
+    ``meta`` only for that update: the log-rate is kept, as in LWPR, where ``alpha =
+    exp(b)`` at the next step; ``refused_step_keeps_rate=False``: for good).
 
     Prequential error (``metric_error="prequential"``, the default; D7). The LOO residual
     of D1 is replaced by the RF's error on the sample *before* updating on it, ``epre = yt
@@ -144,6 +146,15 @@ Distance metric: cost and gradient (paper 2.2, eq. 7; after RFWR and LWPR)
         d2J1/dw2 = (2 E_m / W_m^2 - 2 epre^2 / W_m) / W_m   (meta),               (D7)
 
     the penalty term uses ``w / W_m`` and the transient factor ``(E2_m / E_m)^4``.
+
+    Metric floor (``metric_floor = f``, D8). With ``D = M^T M``, ``dw/dM_rl = -w a_r
+    dx_l`` vanishes with row r of M, so an entry that reached ``M_rr ~ 0`` (an RF
+    infinitely wide along input r) stays there whatever the error says; ``dw/dD_rr =
+    -w dx_r^2 / 2`` does not vanish. The step therefore uses ``a_r`` computed with
+    ``max(M_rr, f max|M|)`` in place of ``M_rr``, and rows of M are kept with ``M_rr
+    >= 0`` (the sign of a row does not change D)::
+
+        a_r = (M dx)_r + max(0, f max|M| - M_rr) dx_r.                           (D8)
     (With the regression's lambda the traces keep errors of metrics and fits long
     outdated, and the comparison ``epre^2 - E / W`` is biased towards growing the RF.)
 
@@ -203,9 +214,11 @@ _PARAM_NAMES = (
     "fit_metric_passes",
     "n_projections",
     "add_threshold",
+    "metric_floor",
+    "refused_step_keeps_rate",
 )
 _ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
-_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard")
+_BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
 _INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections")
 _STR_PARAMS = ("metric_error",)
 #: The values a schema-1 file (which has no such attribute) was trained with.
@@ -216,6 +229,8 @@ _SCHEMA1_VALUES = {
     "fit_metric_passes": 0,
     "n_projections": 0,
     "add_threshold": 0.0,
+    "metric_floor": 0.0,
+    "refused_step_keeps_rate": False,
 }
 METRIC_ERRORS = ("prequential", "hat")
 #: A scale estimated from data replaces the unit default only outside this range, so that
@@ -447,19 +462,33 @@ class LWPPR:
         Batch ``fit`` only: passes of metric learning on the batch cost (D1) after the
         allocation, each one accepted-or-halved relative step per RF (see
         :meth:`_fit_metrics`); 0 keeps ``init_D`` (the movement primitive's use).
-    n_projections : int, default 0
+    n_projections : int, default 1
         0: the PPLS/EM local model (eq. 5). ``r`` in 1..8: partial least squares with r
-        directions computed from the RF's moments (eq. PLS1, LWPR's projections with a
-        fixed count): the slopes of inputs that do not explain the output are not
-        fitted to noise (20-D benchmark, defaults: nMSE 0.18 -> 0.07 with r = 2). ``r >=
-        d_u`` is (ridge) least squares, exact at every update; ``ard`` is then unused.
-        Not the default: a learner that needs the full regression (the inverse
-        kinematics' pseudo-inverse) loses it.
+        directions computed from the RF's moments (eq. PLS1, LWPR's projections), more
+        added as needed by ``add_threshold``: the slopes of inputs that do not explain
+        the output are not fitted to noise (20-D benchmark, defaults: nMSE 0.177 ->
+        0.053 with r = 1; ``docs/decisions.md`` 5l). ``r >= d_u`` is (ridge) least
+        squares, exact at every update; ``ard`` is then unused. A learner that needs
+        the full-rank regression from the first samples (the inverse kinematics'
+        pseudo-inverse) sets 0.
     add_threshold : float, default 0.5
         With ``n_projections > 0``, LWPR's rule: an RF takes one more projection when
         its last one brought the (prequential; batch: residual) error below
         ``add_threshold`` times that of one projection fewer, with ``n_data (1 -
         lambda) > 0.5`` since the previous addition. 0 keeps ``n_projections`` fixed.
+    metric_floor : float, default 0.5
+        Streaming metric step (eq. D8): the gradient of a diagonal entry ``M_rr`` is
+        taken as if ``M_rr`` were at least ``metric_floor`` times the RF's largest
+        ``M`` entry. With ``D = M^T M`` the gradient in ``M_rr`` vanishes as ``M_rr ->
+        0`` (an RF that grew infinitely wide along input r cannot shrink back); that of
+        ``D_rr`` does not. 0 is the plain gradient (the rule of files written before
+        this parameter).
+    refused_step_keeps_rate : bool, default True
+        With ``meta``: a metric step refused by the safeguard (it would grow the RF by
+        more than a tenth of max ``M``) halves its rate for that update only, the
+        log-rate being kept (LWPR 1.2.6). False writes the halving into the log-rate
+        (the rule of files written before this parameter), which can freeze an RF's
+        metric for good (``docs/decisions.md`` 5k).
 
     Attributes
     ----------
@@ -506,8 +535,10 @@ class LWPPR:
         max_rfs: int = 10_000,
         metric_lambda: float = 0.99,
         fit_metric_passes: int = 0,
-        n_projections: int = 0,
+        n_projections: int = 1,
         add_threshold: float = 0.5,
+        metric_floor: float = 0.5,
+        refused_step_keeps_rate: bool = True,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -537,6 +568,8 @@ class LWPPR:
         self.fit_metric_passes = fit_metric_passes
         self.n_projections = n_projections
         self.add_threshold = add_threshold
+        self.metric_floor = metric_floor
+        self.refused_step_keeps_rate = refused_step_keeps_rate
 
     # ------------------------------------------------------------------ parameters
     def get_params(self, deep: bool = True) -> dict[str, Any]:
@@ -659,6 +692,11 @@ class LWPPR:
         P[kr.P_METRIC_LAMBDA] = ml
         P[kr.P_NPROJ] = float(int(self.n_projections))
         P[kr.P_ADD] = _check_positive("add_threshold", self.add_threshold, allow_zero=True)
+        mf = _check_positive("metric_floor", self.metric_floor, allow_zero=True)
+        if mf > 1.0:
+            raise ValueError(f"metric_floor: must be in [0, 1], got {self.metric_floor!r}")
+        P[kr.P_METRIC_FLOOR] = mf
+        P[kr.P_KEEP_RATE] = float(bool(self.refused_step_keeps_rate))
         # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
         lam0 = float(self.init_lambda)
         P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

@@ -112,7 +112,7 @@ def test_ard_shrinks_irrelevant_slopes_and_generalises_better():
     y = 2 * X[:, 0] - X[:, 1] + 0.1 * rng.standard_normal(n)
     Xq = np.c_[rng.uniform(-0.1, 0.1, (500, 2)), rng.normal(0, 0.05, (500, 18))]
     yq = 2 * Xq[:, 0] - Xq[:, 1]
-    kw = dict(init_D=1e-6, w_gen=0.1)
+    kw = dict(init_D=1e-6, w_gen=0.1, n_projections=0)  # ARD is a PPLS option
     plain = LWPPR(**kw).fit(X, y)
     ard = LWPPR(ard=True, **kw).fit(X, y)
     mse_plain = np.mean((plain.predict(Xq) - yq) ** 2)
@@ -549,6 +549,26 @@ def test_schema_1_file_written_before_metric_learning_rework_still_loads():
     m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))
 
 
+def test_schema_2_file_without_the_new_metric_rules_loads_with_its_old_rules(tmp_path):
+    """A schema-2 file written before ``metric_floor`` and ``refused_step_keeps_rate``
+    existed (no such attributes) loads with the rules it was trained with (0, False) and
+    continues training exactly like a model given those values."""
+    X, y = _sin_data(200, noise=0.05)
+    kw = dict(n_projections=1, metric_floor=0.0, refused_step_keeps_rate=False)
+    m = LWPPR(**kw)
+    m.partial_fit(X, y)
+    path = tmp_path / "old.h5"
+    m.save(path)
+    with h5py.File(path, "r+") as f:
+        del f["params"].attrs["metric_floor"]
+        del f["params"].attrs["refused_step_keeps_rate"]
+    old = LWPPR.load(path)
+    assert old.metric_floor == 0.0 and old.refused_step_keeps_rate is False
+    m.partial_fit(X[::-1], y[::-1])
+    old.partial_fit(X[::-1], y[::-1])
+    np.testing.assert_array_equal(old.predict(X), m.predict(X))
+
+
 # ---------------------------------------------------------------------- issue 12 / 15.13
 @pytest.mark.parametrize("scale", [1e8, 1e-8])
 def test_defaults_survive_any_input_scale(scale, tmp_path):
@@ -635,6 +655,53 @@ def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant
     D = m.local_models().D
     assert np.median(D[:, 0, 0]) > 10.0  # shrank along x1
     assert np.median(D[:, 1, 1]) < 0.1 * np.median(D[:, 0, 0])
+
+
+def test_metric_floor_lets_a_collapsed_metric_entry_recover():
+    """An RF started infinitely wide along the relevant input x2 (D_22 = 1e-6): the
+    gradient in M_22 vanishes with M_22, so without the floor (eq. D8) the entry stays
+    collapsed; with it the RFs shrink along x2 until they resolve the exp(-20 x2^2)
+    ridge (width 0.16, D ~ 40)."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.0, 1.0, (400, 2))
+    y = np.exp(-20.0 * X[:, 1] ** 2) + 0.05 * rng.standard_normal(400)
+    models = {f: LWPPR(init_D=[25.0, 1e-6], metric_floor=f) for f in (0.0, 0.5)}
+    for _ in range(15):
+        p = rng.permutation(400)
+        for m in models.values():
+            m.partial_fit(X[p], y[p])
+    d22 = {f: np.median(m.local_models().D[:, 1, 1]) for f, m in models.items()}
+    assert d22[0.0] < 1e-3
+    assert d22[0.5] > 10.0
+    with pytest.raises(ValueError, match="metric_floor"):
+        LWPPR(metric_floor=1.5).fit(X, y)
+
+
+def test_step_safeguard_under_meta_learning_skips_the_step_without_lowering_the_log_rate():
+    """A metric step that would grow the RF by more than a tenth of max M is not taken and
+    halves that step's rate, but with meta learning (as in LWPR 1.2.6, where alpha =
+    exp(b) at the next update) the log-rate b keeps its value: before, the halving was
+    written into b and repeated refusals froze the RF's metric for good."""
+    import math
+
+    from dmp_lwppr import _lwppr_kernels as kr
+
+    X, y = _sin_data(300)
+    for keep in (True, False):
+        m = LWPPR(init_D=1.0, w_gen=0.01, refused_step_keeps_rate=keep).fit(X, y)
+        m.partial_fit(X, y)
+        rs = m._sets[0]
+        rs.MM[0, kr.MM_LOGA, 0, 0] = 10.0
+        rs.MM[0, kr.MM_ALPHA, 0, 0] = math.exp(10.0)
+        rs.MM[0, kr.MM_H, 0, 0] = 0.0
+        M0 = rs.MM[0, kr.MM_M, 0, 0]
+        x = rs.C[0, 0] + 0.5 / M0  # a sample with zero error away from the centre: grow
+        args = (rs.C, rs.MM, rs.V, rs.S, m._P, 0.0)
+        kr._update_metric(0, x, math.exp(-0.125), 0.0, 0.0, np.zeros(1), True, 1.0, *args)
+        assert rs.MM[0, kr.MM_M, 0, 0] == M0  # refused
+        assert rs.MM[0, kr.MM_ALPHA, 0, 0] == pytest.approx(0.5 * math.exp(10.0))
+        expected = 10.0 if keep else 10.0 - math.log(2.0)
+        assert rs.MM[0, kr.MM_LOGA, 0, 0] == pytest.approx(expected)
 
 
 def test_batch_fit_learns_the_metric_from_too_small_rfs():
