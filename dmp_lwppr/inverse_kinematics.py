@@ -555,13 +555,18 @@ def _blend_local_models(lm: Any, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]
     return slope, active
 
 
-#: The metric learning these settings were measured with (LWPPR before issue 12: the
-#: leave-one-out hat error, fixed rates ``init_alpha`` 50) and unit input scales (the
-#: inputs are in rad and m/s; no data-derived scale from the first, possibly 4-row, call).
+#: The local model and metric learning these settings were measured with (LWPPR before
+#: issue 12: full regression (no PLS projections), the leave-one-out hat error, fixed rates
+#: ``init_alpha`` 50, no metric floor, refused steps halve the rate for good) and unit
+#: input scales (the inputs are in rad and m/s; no data-derived scale from the first,
+#: possibly 4-row, call).
 _METRIC_RULE: dict[str, Any] = {
+    "n_projections": 0,
     "metric_error": "hat",
     "init_alpha": 50.0,
     "meta": False,
+    "metric_floor": 0.0,
+    "refused_step_keeps_rate": False,
     "norm_in": 1.0,
     "norm_u": 1.0,
 }

@@ -1358,9 +1358,10 @@ def _auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
     """Default normalisation of the n columns of ``A`` (rows, n) (or ones if ``A`` is None).
 
     A column's scale is its standard deviation (its largest magnitude rounded up to a
-    power of ten when ``A`` has one row or the column is constant); a scale outside ``_AUTO_NORM_RANGE`` replaces the
-    default 1 (issue 15, item 13: inputs around 1e8 made one RF per sample, inputs around
-    1e-8 one RF in all).
+    power of ten when ``A`` has one row or the column is constant); a scale above
+    ``_AUTO_NORM_RANGE`` replaces the default 1, and so does one below it when every
+    column's scale is below it (inputs around 1e8 made one RF per sample, inputs around
+    1e-8 one RF in all; a held column beside ordinary ones keeps 1).
     """
     out = np.ones(n)
     if A is None:
@@ -1376,7 +1377,11 @@ def _auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
         mag = np.where(mag > 0, 10.0 ** np.ceil(np.log10(np.where(mag > 0, mag, 1.0))), 0.0)
     sc = np.where(sd > 0, sd, mag)
     lo, hi = _AUTO_NORM_RANGE
-    far = (sc > 0) & ((sc < lo) | (sc > hi))
+    # A large scale is evidence of the column's units on its own. A tiny one is not when
+    # other columns are of ordinary size: a joint held still (a velocity of 1e-17 in the
+    # first row) would get a scale of 1e-17 and every later sample a receptive field of
+    # its own. Tiny scales are taken only when the whole input lives at that size.
+    far = (sc > hi) | ((sc > 0) & (sc < lo) & (sc.max() < lo))
     out[far] = sc[far]
     return out
 

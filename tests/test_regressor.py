@@ -784,3 +784,23 @@ def test_projections_are_added_while_they_halve_the_error():
     fixed = LWPPR(add_threshold=0.0, **kw).fit(X, y)
     b = fixed.local_models().beta[0]
     assert np.max(np.abs(b - [1.0, -0.8, 0.6, 0.4])) > 0.1
+
+
+def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
+    """A column that is ~0 in the first call (a joint held still: 1e-17) beside ordinary
+    columns is no evidence of tiny units; taking 1e-17 as its scale made every later
+    sample a receptive field of its own and the model predicted nothing."""
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-1.0, 1.0, (800, 2))
+    y = np.sin(3.0 * X[:, 0]) + X[:, 1] ** 2
+    first = np.array([[0.3, 1e-17]])
+    m = LWPPR()
+    m.partial_fit(first, np.array([np.sin(0.9)]))
+    np.testing.assert_array_equal(m.norm_in_, np.ones(2))
+    for _ in range(2):
+        for i in range(800):
+            m.partial_fit(X[i : i + 1], y[i : i + 1])
+    assert m.n_receptive_fields_ < 60
+    Xt = rng.uniform(-0.9, 0.9, (200, 2))
+    yt = np.sin(3.0 * Xt[:, 0]) + Xt[:, 1] ** 2
+    assert np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt) < 0.1
