@@ -1,24 +1,25 @@
 """Re-use for new targets (paper section 3.3, Figure 4): hit balls at new places.
 
-For balls whose contact points are spread +-30 cm sideways and +-20 cm in height around the
-demonstrated one, the primitive's goal is solved for (the rollout is affine in the goal),
-the swing simulated in MuJoCo with the ball, and the racket-ball contact detected. Also
+For balls from the ball machine whose contact points spread +-0.5 m sideways, +-0.3 m in
+height and +-0.2 m in depth around the demonstrated one, the aiming planner solves for the
+primitive's goals, start, timing and speed (the rollout is affine in goal and start) so
+that the ball is sent over the net to the default target; the swing is simulated in
+MuJoCo with the ball (restitution model only, no rehearsal). Also
 checks the spatial invariance that makes this work: for a proportional joint, a new goal
 scales the movement exactly, ``y_g'(t) - y0 = (g' - y0) / (g - y0) (y_g(t) - y0)``.
 
-    python demos/02_new_targets.py [--balls 10] [--seed 1] [--rerun new_targets.rrd]
+    python demos/02_new_targets.py [--balls 5] [--seed 1] [--rerun new_targets.rrd]
 """
 
 import numpy as np
 from _common import forehand, parser
 
-from dmp_lwppr import sim, tennis
-from dmp_lwppr.showcase import ball_targets
+from dmp_lwppr import aim, court, machine, sim
 
 
 def main() -> None:
     p = parser(__doc__.splitlines()[0])
-    p.add_argument("--balls", type=int, default=10)
+    p.add_argument("--balls", type=int, default=5)
     p.add_argument("--seed", type=int, default=1)
     args = p.parse_args()
     demo, prim = forehand()
@@ -35,21 +36,32 @@ def main() -> None:
           f"original {dev:.1e} (relative)")  # fmt: skip
 
     contact = np.array([float(demo.metadata[f"contact_{a}"]) for a in "xyz"])
+    t_c = float(demo.metadata["contact_time"])
     model = sim.load_humanoid()
-    hits, results, labels = 0, [], []
-    print(f"{'ball':>4s} {'dy (m)':>7s} {'dz (m)':>7s}  result  racket-ball (cm)")
-    for i, target in enumerate(ball_targets(contact, args.balls, args.seed)):
-        plan = tennis.plan_forehand(prim, target, contact_time=float(demo.metadata["contact_time"]),
-                                    model=model, on_unreachable="warn")  # fmt: skip
-        res = sim.run_trajectory(plan.trajectory, ball=plan.launch, model=model)
+    target = court.to_world(court.DEFAULT_TARGET)
+    swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
+    hits = in_court = 0
+    results, labels = [], []
+    print(f"{'ball':>4s} {'dx (m)':>7s} {'dy (m)':>7s} {'dz (m)':>7s}  result  landing error (m)")
+    for i, feed in enumerate(machine.sample_feeds(contact, args.balls, args.seed)):
+        plan, res, _ = aim.plan_and_rehearse(prim, feed, target, contact_time=t_c, model=model,
+                                             swing=swing, rehearsals=0)  # fmt: skip
         hit = res.contact is not None
         hits += hit
-        d = target - contact
-        print(f"{i + 1:4d} {d[1]:+7.3f} {d[2]:+7.3f}  {'hit ' if hit else 'MISS'}    "
-              f"{res.ball_distance_at(plan.contact_time) * 100:.1f}")  # fmt: skip
+        inside = hit and res.outcome.in_court
+        in_court += inside
+        err = (
+            np.linalg.norm(res.outcome.landing - target)
+            if hit and res.outcome.landing is not None
+            else np.nan
+        )
+        d = feed.contact_point - contact
+        result = "MISS" if not hit else ("in  " if inside else "out ")
+        print(f"{i + 1:4d} {d[0]:+7.3f} {d[1]:+7.3f} {d[2]:+7.3f}  {result}    {err:.2f}")
         results.append(res)
         labels.append(f"ball_{i + 1}")
     print(f"hit rate: {hits}/{args.balls} = {hits / args.balls:.0%}")
+    print(f"in court: {in_court}/{args.balls} = {in_court / args.balls:.0%}")
     if args.rerun:
         from dmp_lwppr.viz import SceneReplay, write_recording
 

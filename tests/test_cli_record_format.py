@@ -141,7 +141,7 @@ def test_the_shipped_example_records_by_its_name(tmp_path, capsys, monkeypatch):
     assert code == 0, err
     d = Demonstration.load(tmp_path / "demo.h5")
     assert d.joint_names == ("torso_rot", "r_shoulder_flex", "r_shoulder_abd", "r_elbow")
-    assert d.n_samples == 145 and d.duration == pytest.approx(1.44)
+    assert d.n_samples == 113 and d.duration == pytest.approx(1.12)
 
 
 def test_help_shows_the_positional_input(capsys):

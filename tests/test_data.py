@@ -42,14 +42,14 @@ def test_example_is_what_data_readme_says(tmp_path):
     shipped_header, rows = read_table(EXAMPLE)
     assert header == shipped_header == ["t", "torso_rot", "r_shoulder_flex", "r_shoulder_abd",
                                         "r_elbow"]  # fmt: skip
-    assert made.shape == rows.shape == (145, 5)
+    assert made.shape == rows.shape == (113, 5)
     # the same simulation; 2e-6 rad allows a last-decimal flip on another MuJoCo build
     np.testing.assert_allclose(made, rows, rtol=0, atol=2e-6)
 
 
 def test_example_is_a_usable_recording():
     demo = from_csv(EXAMPLE)
-    assert demo.n_samples == 145 and demo.duration == pytest.approx(1.44)
+    assert demo.n_samples == 113 and demo.duration == pytest.approx(1.12)
     assert demo.rate_hz == pytest.approx(100.0)
     # it starts at rest, as a demonstration must, and it moves
     v0 = np.abs(np.diff(demo.positions[:3], axis=0)).max() / 0.01
