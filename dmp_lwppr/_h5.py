@@ -11,27 +11,53 @@ Files are written atomically: to a temporary file in the destination folder, ren
 the destination only once everything has been written and closed, so an interrupted write
 never leaves a half-written file and never destroys the previous one.
 
-Reading goes through :func:`open_for_reading` and the ``read_*`` helpers, which turn every
-problem (missing file, not HDF5, truncated, wrong kind or schema, missing or mistyped
-dataset, NaN) into a :class:`FileFormatError` naming the file, the field and the value.
+The whole file is built in memory (HDF5's ``core`` driver) and written out with plain
+``os.write`` calls, so a full disk is an ordinary ``OSError`` (the temporary file is
+removed and the message names the destination), never an error inside the HDF5 library.
+
+Reading goes through :func:`open_checked` / :func:`open_for_reading` and the ``read_*``
+helpers, which turn every problem (missing file, not HDF5, truncated, wrong kind or
+schema, missing or mistyped dataset, NaN) into a :class:`FileFormatError` naming the file,
+the field and the value. Files come from strangers, so before anything is read
+:func:`scan` walks the file's links and refuses (a :class:`FileFormatError`):
+
+- any link that is not a hard link (soft links, external links to other files, user
+  links): nothing outside the file is ever opened;
+- virtual datasets and datasets with external raw storage;
+- declared sizes above :func:`dmp_lwppr._files.max_bytes`: each dataset and attribute
+  (shape times item size, whatever its compression: a gzip bomb or a sparse file is
+  refused by what it declares), their total, and the allocation that the LWPPR
+  dimension attributes ``n_features_in``, ``n_regression_inputs``, ``n_outputs`` imply;
+- more than :data:`MAX_OBJECTS` links or :data:`MAX_ATTRIBUTES` attributes on one object.
+
+The input itself must be a regular file no larger than the limit (a FIFO would hang).
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import h5py
 import numpy as np
+from h5py import h5a, h5d, h5l, h5o
 
-from ._files import default_file_mode
+from . import _files
 
 FORMAT_NAME = "dmp_lwppr"
 KINDS = ("demonstration", "primitive", "rollout", "lwppr")
+
+#: Most links (groups and datasets) a file may hold.
+MAX_OBJECTS = 100_000
+
+#: Most attributes one group or dataset may carry (writers refuse more metadata too).
+MAX_ATTRIBUTES = 1000
+
+#: Receptive fields an LWPPR output set reserves when it is built (``_RFSet`` capacity).
+_LWPPR_RESERVE = 8
 
 
 class FileFormatError(ValueError):
@@ -81,44 +107,31 @@ def atomic_write(
             f"{_label(path)}: cannot write, folder {str(folder)!r} does not exist"
         )
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
+        _files.check_output_path(dest)
+    except ValueError as exc:
+        raise FileFormatError(str(exc)) from None
+    # in memory: the HDF5 library never writes to disk, so a full disk cannot corrupt it
+    f = h5py.File(os.fspath(dest), "w", driver="core", backing_store=False)
+    try:
+        from . import __version__
+
+        f.attrs["format"] = FORMAT_NAME
+        f.attrs["kind"] = kind
+        f.attrs["schema_version"] = np.int64(schema_version)
+        f.attrs["created_by"] = f"dmp_lwppr {__version__}"
+        yield f
+        f.flush()
+        image = f.id.get_file_image()
+    finally:
+        with contextlib.suppress(Exception):
+            f.close()
+    try:
+        _files.write_bytes_atomic(dest, image)
     except OSError as exc:
         raise FileFormatError(f"{_label(path)}: cannot write: {exc.strerror}") from None
-    os.close(fd)
-    try:
-        with h5py.File(tmp_name, "w") as f:
-            from . import __version__
-
-            f.attrs["format"] = FORMAT_NAME
-            f.attrs["kind"] = kind
-            f.attrs["schema_version"] = np.int64(schema_version)
-            f.attrs["created_by"] = f"dmp_lwppr {__version__}"
-            yield f
-        os.chmod(tmp_name, default_file_mode())  # mkstemp creates it private (0600)
-        os.replace(tmp_name, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp_name)
-        raise
 
 
-def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
-    """Whether two paths name the same file (existing or not).
-
-    Parameters
-    ----------
-    a, b : str or os.PathLike
-        Paths to compare.
-
-    Returns
-    -------
-    bool
-        True when both resolve to the same location.
-    """
-    pa, pb = Path(a), Path(b)
-    if pa.exists() and pb.exists():
-        return os.path.samefile(pa, pb)
-    return pa.resolve() == pb.resolve()
+same_file = _files.same_file
 
 
 def peek_kind(path: str | os.PathLike[str]) -> tuple[str, int]:
@@ -172,45 +185,82 @@ def open_for_reading(
         For any problem with the file, naming the file and the field.
     """
     label = _label(path)
-    p = Path(path)
-    if not p.exists():
-        raise FileFormatError(f"{label}: no such file")
-    if p.is_dir():
-        raise FileFormatError(f"{label}: is a folder, not a file")
+    with open_checked(path) as f:
+        try:
+            fmt = _attr_str(f, "format", label)
+            if fmt != FORMAT_NAME:
+                raise FileFormatError(
+                    f"{label}: attribute 'format' is {fmt!r}, expected {FORMAT_NAME!r}"
+                )
+            file_kind = _attr_str(f, "kind", label)
+            if kind is not None and file_kind != kind:
+                raise FileFormatError(f"{label}: holds a {file_kind!r}, expected a {kind!r} file")
+            if "schema_version" not in f.attrs:
+                raise FileFormatError(f"{label}: attribute 'schema_version' is missing")
+            try:
+                version = int(f.attrs["schema_version"])
+            except (TypeError, ValueError):
+                raise FileFormatError(
+                    f"{label}: attribute 'schema_version' is {f.attrs['schema_version']!r}, not an integer"
+                ) from None
+            if supported_versions is not None and version not in supported_versions:
+                raise FileFormatError(
+                    f"{label}: schema_version {version} of kind {file_kind!r} is not supported "
+                    f"(this dmp_lwppr reads {', '.join(map(str, supported_versions))})"
+                )
+            yield f
+        except FileFormatError:
+            raise
+        except (OSError, KeyError, RuntimeError, TypeError) as exc:
+            raise FileFormatError(f"{label}: corrupt or incomplete file: {exc}") from None
+
+
+@contextlib.contextmanager
+def open_checked(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
+    """Open any HDF5 file for reading, after the checks a file from a stranger needs.
+
+    The path must be a regular file within :func:`dmp_lwppr._files.max_bytes`; the file
+    must open as HDF5; then :func:`scan` refuses links to elsewhere, virtual or external
+    datasets and declared sizes above the limit. Nothing is read before these checks.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file.
+
+    Yields
+    ------
+    h5py.File
+        The open file (read-only); closed when the block ends. ``OSError``, ``KeyError``,
+        ``RuntimeError`` and ``TypeError`` raised inside become :class:`FileFormatError`.
+
+    Raises
+    ------
+    FileFormatError
+        Naming the file and the problem.
+    """
+    label = _label(path)
     try:
-        is_h5 = h5py.is_hdf5(p)
+        _files.require_regular_file(label)
+    except ValueError as exc:
+        raise FileFormatError(str(exc)) from None
+    try:
+        is_h5 = h5py.is_hdf5(label)
     except OSError as exc:
         raise FileFormatError(f"{label}: cannot read: {exc}") from None
     if not is_h5:
         raise FileFormatError(f"{label}: not an HDF5 file")
     try:
-        f = h5py.File(p, "r")
+        f = h5py.File(label, "r")
     except OSError as exc:
         raise FileFormatError(
             f"{label}: unreadable HDF5 file (truncated or corrupt): {exc}"
         ) from None
     try:
-        fmt = _attr_str(f, "format", label)
-        if fmt != FORMAT_NAME:
-            raise FileFormatError(
-                f"{label}: attribute 'format' is {fmt!r}, expected {FORMAT_NAME!r}"
-            )
-        file_kind = _attr_str(f, "kind", label)
-        if kind is not None and file_kind != kind:
-            raise FileFormatError(f"{label}: holds a {file_kind!r}, expected a {kind!r} file")
-        if "schema_version" not in f.attrs:
-            raise FileFormatError(f"{label}: attribute 'schema_version' is missing")
         try:
-            version = int(f.attrs["schema_version"])
-        except (TypeError, ValueError):
-            raise FileFormatError(
-                f"{label}: attribute 'schema_version' is {f.attrs['schema_version']!r}, not an integer"
-            ) from None
-        if supported_versions is not None and version not in supported_versions:
-            raise FileFormatError(
-                f"{label}: schema_version {version} of kind {file_kind!r} is not supported "
-                f"(this dmp_lwppr reads {', '.join(map(str, supported_versions))})"
-            )
+            scan(f, label)
+        except _files.LimitError as exc:
+            raise FileFormatError(str(exc)) from None
         yield f
     except FileFormatError:
         raise
@@ -219,6 +269,139 @@ def open_for_reading(
     finally:
         with contextlib.suppress(Exception):
             f.close()
+
+
+def _declared_bytes(obj: Any) -> float:
+    """Shape times item size of a low-level dataset or attribute id (a float: no overflow)."""
+    n = 1.0
+    for d in obj.shape or ():
+        n *= float(d)
+    return n * float(obj.dtype.itemsize)
+
+
+def _check_attributes(oid: Any, where: str, label: str) -> float:
+    n = h5o.get_info(oid).num_attrs
+    if n > MAX_ATTRIBUTES:
+        raise FileFormatError(
+            f"{label}: {where!r} has {n} attributes, more than the {MAX_ATTRIBUTES} allowed"
+        )
+    total = 0.0
+    for i in range(n):
+        aid = h5a.open(oid, index=i)
+        size = _declared_bytes(aid)
+        _files.check_bytes(label, f"attribute {where}@{aid.name.decode('utf-8', 'replace')}",
+                           size, what="declares")  # fmt: skip
+        total += size
+    return total
+
+
+def _lwppr_bytes(oid: Any) -> float | None:
+    """Bytes an LWPPR group's dimension attributes make :meth:`LWPPR.read_group` allocate."""
+    dims = []
+    for name in (b"n_features_in", b"n_regression_inputs", b"n_outputs"):
+        if not h5a.exists(oid, name):
+            return None
+        aid = h5a.open(oid, name)
+        if aid.shape not in ((), None) or aid.dtype.kind not in "iuf":
+            return None
+        buf = np.zeros((), dtype=aid.dtype)
+        aid.read(buf)
+        dims.append(abs(float(buf)))
+    dx, du, n_out = dims
+    per_rf = 2 * dx + 4 * dx * dx + 10 * du + 12 + du * du  # C, MM, V, S, CC (regressor.py)
+    return 8.0 * (n_out * _LWPPR_RESERVE * per_rf + dx * dx + 2 * dx + du + n_out)
+
+
+def scan(f: h5py.File, label: str | None = None) -> None:
+    """Refuse a file that links elsewhere or declares more than the limit, before reading.
+
+    Walks every link of ``f`` (``H5Lvisit``, which never follows a soft or external
+    link) and checks each object's header only; see the module notes for the rules.
+
+    Parameters
+    ----------
+    f : h5py.File
+        An open file.
+    label : str, optional
+        The file name for messages (default ``f.filename``).
+
+    Raises
+    ------
+    FileFormatError
+        Naming the file, the HDF5 path and the offending link, layout or size.
+    """
+    label = label or file_label(f)
+    total = _check_attributes(f.id, "/", label)
+    problems: list[Exception] = []
+    count = [0]
+    groups: list[bytes] = []
+
+    def visit(name: bytes, info: Any) -> int | None:
+        where = "/" + name.decode("utf-8", "replace")
+        count[0] += 1
+        try:
+            if count[0] > MAX_OBJECTS:
+                raise FileFormatError(f"{label}: holds more than {MAX_OBJECTS} links")
+            if info.type == h5l.TYPE_SOFT:
+                target = f.id.links.get_val(name).decode("utf-8", "replace")
+                raise FileFormatError(
+                    f"{label}: {where!r} is a soft link (to {target!r}); only plain "
+                    "datasets and groups are read"
+                )
+            if info.type == h5l.TYPE_EXTERNAL:
+                other, obj = (v.decode("utf-8", "replace") for v in f.id.links.get_val(name))
+                raise FileFormatError(
+                    f"{label}: {where!r} is an external link to {obj!r} in file {other!r}; "
+                    "links to other files are refused"
+                )
+            if info.type != h5l.TYPE_HARD:
+                raise FileFormatError(f"{label}: {where!r} is a user-defined link; refused")
+            oid = h5o.open(f.id, name)
+            nonlocal total
+            total += _check_attributes(oid, where, label)
+            otype = h5o.get_info(oid).type
+            if otype == h5o.TYPE_GROUP:
+                groups.append(name)
+            elif otype == h5o.TYPE_DATASET:
+                dcpl = oid.get_create_plist()
+                if dcpl.get_layout() == h5d.VIRTUAL:
+                    raise FileFormatError(
+                        f"{label}: dataset {where!r} is a virtual dataset (data from other "
+                        "files); refused"
+                    )
+                if dcpl.get_external_count() > 0:
+                    other = dcpl.get_external(0)[0].decode("utf-8", "replace")
+                    raise FileFormatError(
+                        f"{label}: dataset {where!r} keeps its data in external file "
+                        f"{other!r}; refused"
+                    )
+                size = _declared_bytes(oid)
+                _files.check_bytes(label, f"dataset {where!r} of shape {oid.shape}", size,
+                                   what="declares")  # fmt: skip
+                total += size
+            _files.check_bytes(label, "the file's datasets and attributes", total,
+                               what="declare")  # fmt: skip
+        except Exception as exc:  # noqa: BLE001 - re-raised after the walk stops
+            problems.append(exc)
+            return 1
+        return None
+
+    f.id.links.visit(visit, info=True)
+    if problems:
+        exc = problems[0]
+        if isinstance(exc, ValueError) and not isinstance(exc, FileFormatError):
+            raise FileFormatError(str(exc)) from None
+        raise exc
+    for name in [b"."] + groups:
+        oid = h5o.open(f.id, name)
+        need = _lwppr_bytes(oid)
+        if need is not None:
+            where = "/" if name == b"." else "/" + name.decode("utf-8", "replace")
+            try:
+                _files.check_bytes(label, f"the LWPPR dimensions of {where!r} (attributes "
+                                   "n_features_in, n_regression_inputs, n_outputs)", need)  # fmt: skip
+            except ValueError as exc:
+                raise FileFormatError(str(exc)) from None
 
 
 def _attr_str(obj: h5py.File | h5py.Group, name: str, label: str) -> str:
@@ -287,8 +470,18 @@ def read_array(
     if not isinstance(ds, h5py.Dataset):
         raise FileFormatError(f"{label}: {where!r} is a group, expected a dataset")
     target = np.dtype(dtype)
-    if ds.dtype.kind not in "biuf" or (target.kind in "iu" and ds.dtype.kind == "f"):
-        raise FileFormatError(f"{label}: dataset {where!r} has type {ds.dtype}, expected {target}")
+    # floats are stored as float32/float64: an integer, boolean or float16 dataset is
+    # most likely something else (ticks, flags, a lossy export) and is refused
+    if (
+        ds.dtype.kind not in "biuf"
+        or (target.kind in "iu" and ds.dtype.kind not in "iu")
+        or (target.kind == "f" and (ds.dtype.kind != "f" or ds.dtype.itemsize < 4))
+    ):
+        raise FileFormatError(
+            f"{label}: dataset {where!r} has type {ds.dtype}, expected {target}"
+            + (" (float32 or float64)" if target.kind == "f" else "")
+        )
+    _files.check_bytes(label, f"dataset {where!r}", _declared_bytes(ds.id), what="declares")
     try:
         arr = np.array(ds[()], dtype=target)
     except (OSError, ValueError, TypeError) as exc:

@@ -32,7 +32,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import _h5
+from . import _files, _h5
 from ._h5 import FileFormatError
 from ._validation import as_float_array
 
@@ -54,6 +54,13 @@ UNITS = ("rad", "m")
 
 #: Header names recognised as the time column of a CSV file (case-insensitive).
 TIME_COLUMNS = ("t", "time", "time_s")
+
+#: A CSV file may be at most this fraction of :func:`dmp_lwppr._files.max_bytes`: parsing
+#: holds every cell as a Python string (about 10 times the file, measured).
+CSV_FRACTION = 16
+
+#: Arrays :func:`from_npz` reads; other members of the archive are never decompressed.
+NPZ_ARRAYS = ("t", "positions", "joint_names", "units", "velocities")
 
 _MetaValue = str | int | float | bool
 
@@ -120,6 +127,10 @@ def _check_metadata(metadata: Mapping[str, Any] | None) -> dict[str, _MetaValue]
         return {}
     if not isinstance(metadata, Mapping):
         raise ValueError(f"metadata: expected a dict of scalars and strings, got {metadata!r}")
+    if len(metadata) > _h5.MAX_ATTRIBUTES:
+        raise ValueError(
+            f"metadata: {len(metadata)} entries, more than the {_h5.MAX_ATTRIBUTES} allowed"
+        )
     out: dict[str, _MetaValue] = {}
     for k, v in metadata.items():
         if not isinstance(k, str) or not k or "/" in k:
@@ -414,7 +425,14 @@ class Demonstration:
             rate = float(rate_hz)
             if not math.isfinite(rate) or rate <= 0:
                 raise ValueError(f"rate_hz: {rate_hz!r} must be a positive number")
-            n = int(math.floor(self.duration * rate + 1e-9 * rate)) + 1
+            n_f = math.floor(self.duration * rate + 1e-9 * rate) + 1.0
+            n_arrays = 2 if self.velocities is None else 3  # the positions' spline, copy
+            _files.check_bytes(
+                "resample",
+                f"rate_hz {rate:g} Hz ({n_f:.4g} samples x {self.n_joints} joint(s))",
+                8.0 * n_f * (1 + n_arrays * self.n_joints),
+            )
+            n = int(n_f)
             grid = self.t[0] + np.arange(n) / rate
             if n < 2:
                 raise ValueError(
@@ -692,13 +710,24 @@ def _attr_value(v: Any, label: str, where: str) -> _MetaValue:
 # ----------------------------------------------------------------------------------------
 
 
-def _require_file(path: str | os.PathLike[str]) -> str:
+def _require_file(path: str | os.PathLike[str], *, size_fraction: int = 1) -> str:
+    """A regular file within ``max_bytes / size_fraction`` (a FIFO or device is refused)."""
     label = os.fspath(path)
-    if not os.path.exists(label):
-        raise FileFormatError(f"{label}: no such file")
-    if os.path.isdir(label):
-        raise FileFormatError(f"{label}: is a folder, not a file")
+    try:
+        _files.require_regular_file(label, limit=False)
+        size = os.stat(label).st_size
+        what = "is" if size_fraction == 1 else f"is (x {size_fraction} to parse)"
+        _files.check_bytes(label, "the file", float(size) * size_fraction, what=what)
+    except ValueError as exc:
+        raise FileFormatError(str(exc)) from None
     return label
+
+
+def _check_float_array(label: str, key: str, arr: np.ndarray) -> None:
+    if arr.dtype.kind != "f" or arr.dtype.itemsize < 4:
+        raise FileFormatError(
+            f"{label}: array {key!r} has type {arr.dtype}, expected float32 or float64"
+        )
 
 
 def _as_demo(label: str, **fields: Any) -> Demonstration:
@@ -751,7 +780,7 @@ def from_csv(
         length, a cell that is not a number (row and column named), NaN, or time stamps
         that do not increase.
     """
-    label = _require_file(path)
+    label = _require_file(path, size_fraction=CSV_FRACTION)
     try:
         with open(label, encoding="utf-8-sig", newline="") as fh:
             text = fh.read()
@@ -859,9 +888,11 @@ def from_npz(
         If the archive is unreadable, lacks an array, or holds invalid values.
     """
     label = _require_file(path)
+    _check_npz_headers(label)
     try:
         with np.load(label, allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files}
+            arrays = {k: npz[k] for k in NPZ_ARRAYS if k in npz.files}
+            members = list(npz.files)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError, RuntimeError) as exc:
         raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
     except Exception as exc:  # zlib.error and other decompression failures
@@ -871,12 +902,9 @@ def from_npz(
     for key in ("t", "positions"):
         if key not in arrays:
             raise FileFormatError(
-                f"{label}: array {key!r} is missing (it holds: {', '.join(sorted(arrays))})"
+                f"{label}: array {key!r} is missing (it holds: {', '.join(sorted(members))})"
             )
-        if arrays[key].dtype.kind not in "biuf":
-            raise FileFormatError(
-                f"{label}: array {key!r} has type {arrays[key].dtype}, expected numbers"
-            )
+        _check_float_array(label, key, arrays[key])
     pos = arrays["positions"]
     n_joints = 1 if pos.ndim == 1 else (pos.shape[1] if pos.ndim == 2 else -1)
     if "joint_names" in arrays:
@@ -894,10 +922,8 @@ def from_npz(
             raise FileFormatError(f"{label}: array 'units' must be strings, got {un.dtype}")
         units = str(un) if un.ndim == 0 else [str(u) for u in un.tolist()]
     vel = arrays.get("velocities")
-    if vel is not None and vel.dtype.kind not in "biuf":
-        raise FileFormatError(
-            f"{label}: array 'velocities' has type {vel.dtype}, expected numbers"
-        )
+    if vel is not None:
+        _check_float_array(label, "velocities", vel)
     return _as_demo(
         label,
         t=arrays["t"],
@@ -909,6 +935,53 @@ def from_npz(
         metadata={"imported_from": "npz"},
         name=name,
     )
+
+
+def _check_npz_headers(label: str) -> None:
+    """Refuse an archive whose arrays declare more than the limit, before decompressing.
+
+    Reads only the zip directory and each ``.npy`` header (shape and type): the array
+    (shape times item size) must fit the limit and the member's declared size.
+    """
+    try:
+        with zipfile.ZipFile(label) as zf:
+            infos = {i.filename: i for i in zf.infolist()}
+            total = 0.0
+            for key in NPZ_ARRAYS:
+                info = infos.get(key + ".npy")
+                if info is None:
+                    continue
+                _files.check_bytes(label, f"array {key!r}", float(info.file_size),
+                                   what="declares (uncompressed)")  # fmt: skip
+                with zf.open(info) as fp:
+                    version = np.lib.format.read_magic(fp)
+                    read_header = (
+                        np.lib.format.read_array_header_1_0
+                        if version == (1, 0)
+                        else np.lib.format.read_array_header_2_0
+                    )
+                    shape, _, dtype = read_header(fp)
+                nbytes = float(np.prod([float(d) for d in shape])) * dtype.itemsize
+                _files.check_bytes(label, f"array {key!r} of shape {shape}", nbytes,
+                                   what="declares")  # fmt: skip
+                if nbytes > info.file_size:
+                    raise FileFormatError(
+                        f"{label}: array {key!r} declares shape {shape} of {dtype} "
+                        f"({nbytes:.4g} bytes) but the archive holds {info.file_size} bytes"
+                    )
+                total += nbytes
+            _files.check_bytes(label, "its arrays", total, what="declare")
+    except FileFormatError:
+        raise
+    except ValueError as exc:  # LimitError, a bad header
+        msg = str(exc)
+        raise FileFormatError(msg if msg.startswith(label) else f"{label}: {msg}") from None
+    except (OSError, EOFError, zipfile.BadZipFile, KeyError, RuntimeError) as exc:
+        raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
+    except Exception as exc:  # zlib.error and other decompression failures
+        if type(exc).__module__ in ("zlib", "zipfile"):
+            raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
+        raise
 
 
 def from_h5(path: str | os.PathLike[str], name: str | None = None) -> Demonstration:
@@ -940,20 +1013,8 @@ def from_h5(path: str | os.PathLike[str], name: str | None = None) -> Demonstrat
         Naming the file and what is wrong with it.
     """
     label = _require_file(path)
-    try:
-        is_h5 = h5py.is_hdf5(label)
-    except OSError as exc:
-        raise FileFormatError(f"{label}: cannot read: {exc}") from None
-    if not is_h5:
-        raise FileFormatError(f"{label}: not an HDF5 file")
-    fmt = None
-    try:
-        with h5py.File(label, "r") as f:
-            fmt = f.attrs.get("format")
-    except OSError as exc:
-        raise FileFormatError(
-            f"{label}: unreadable HDF5 file (truncated or corrupt): {exc}"
-        ) from None
+    with _h5.open_checked(label) as f:
+        fmt = f.attrs.get("format")
     if isinstance(fmt, bytes):
         fmt = fmt.decode("utf-8", "replace")
     if fmt == _h5.FORMAT_NAME:
@@ -982,7 +1043,7 @@ def from_h5(path: str | os.PathLike[str], name: str | None = None) -> Demonstrat
 
 def _from_plain_h5(label: str, group: str | None) -> Demonstration:
     try:
-        with h5py.File(label, "r") as f:
+        with _h5.open_checked(label) as f:
             g = f if group is None else _h5.require_group(f, group)
             t = _h5.read_array(g, "t", ndim=1)
             pos = _h5.read_array(g, "positions", ndim=None)
