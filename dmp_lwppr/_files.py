@@ -13,7 +13,7 @@
   committed together through a journal: a commit interrupted by a kill is rolled forward
   by the next :class:`OutputSet` that claims an output in that folder (or by
   :func:`recover`), staged files are removed on error, on SIGTERM/SIGHUP (the command
-  line turns them into :class:`Terminated`) and at interpreter exit.
+  line turns them into :class:`Terminated`, :func:`signal_handlers`) and at interpreter exit.
 - **Read-modify-write** of one file (``record --append``) holds :func:`folder_lock`.
 """
 
@@ -57,7 +57,7 @@ class OutputError(ValueError):
 
 
 class Terminated(Exception):
-    """SIGTERM or SIGHUP arrived (see :func:`install_signal_handlers`)."""
+    """SIGTERM or SIGHUP arrived (see :func:`signal_handlers`)."""
 
 
 def default_file_mode() -> int:
@@ -308,14 +308,22 @@ def _raise_terminated(signum: int, _frame: object) -> None:
     raise Terminated(f"terminated by {signal.Signals(signum).name}")
 
 
-def install_signal_handlers() -> None:
-    """Turn SIGTERM and SIGHUP into :class:`Terminated`, so ``with`` blocks clean up.
+@contextlib.contextmanager
+def signal_handlers() -> Iterator[None]:
+    """Inside the block, SIGTERM and SIGHUP raise :class:`Terminated`, so ``with`` blocks
+    clean up their staged files; the previous handlers are restored after it.
 
-    Only from the main thread (elsewhere it does nothing).
+    Only in the main thread (elsewhere it changes nothing).
     """
+    old = {}
     with contextlib.suppress(ValueError):  # not the main thread
         for sig in (signal.SIGTERM, signal.SIGHUP):
-            signal.signal(sig, _raise_terminated)
+            old[sig] = signal.signal(sig, _raise_terminated)
+    try:
+        yield
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 @contextlib.contextmanager

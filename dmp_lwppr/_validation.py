@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -55,3 +56,39 @@ def as_float_array(
         bad = tuple(np.argwhere(~np.isfinite(arr))[0].tolist())
         raise ValueError(f"{name}: non-finite value {float(arr[bad])!r} at index {bad}")
     return arr
+
+
+#: Most RK4 substeps one call may integrate (a rollout, a streaming step, the learning
+#: targets of a fit): about 10 s for one joint, so a tiny ``max_step``, a huge ``dt`` or
+#: a huge duration is refused at once instead of hanging.
+MAX_SUBSTEPS = 10_000_000
+
+
+def check_substeps(what: str, n_steps: float, substeps: float, detail: str = "") -> None:
+    """Refuse ``n_steps * substeps`` above :data:`MAX_SUBSTEPS` (floats: no overflow).
+
+    Parameters
+    ----------
+    what : str
+        The call, for the message (``"rollout"``, ``"step"``).
+    n_steps : float
+        Output steps.
+    substeps : float
+        RK4 substeps per step (``dt / (max_step tau)``, before rounding up).
+    detail : str
+        What gave these numbers (``"dt 1e+08 s, max_step 0.002, tau 1.2 s"``).
+
+    Raises
+    ------
+    ValueError
+        Naming the numbers and the limit.
+    """
+    per = max(1.0, math.ceil(substeps)) if math.isfinite(substeps) else substeps
+    total = n_steps * per
+    if not total <= MAX_SUBSTEPS:  # also NaN
+        raise ValueError(
+            f"{what}: {n_steps:.4g} step(s) of {per:.4g} RK4 substep(s) is {total:.4g} "
+            f"substeps, more than the {MAX_SUBSTEPS:.0e} allowed"
+            + (f" ({detail})" if detail else "")
+            + "; use a larger max_step or dt, or a shorter duration"
+        )

@@ -34,7 +34,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from . import _primitive_kernels as _k
-from ._validation import as_float_array
+from ._validation import as_float_array, check_substeps
 
 #: Default constants, per unit of ``tau`` (see :class:`CanonicalSystem` for the measurement
 #: that chose them).
@@ -213,6 +213,9 @@ class CanonicalSystem:
             raise ValueError(f"gc: equals y0 for lane(s) {np.flatnonzero(amp == 0).tolist()}")
         if not (np.isfinite(tau) and tau > 0):
             raise ValueError(f"tau: must be a positive finite number, got {tau!r}")
+        if t.shape[0] > 1:
+            sub = np.maximum(1.0, np.ceil(np.diff(t) / tau / float(self.max_step) - 1e-9))
+            check_substeps("canonical", 1.0, float(np.sum(sub)), f"max_step {self.max_step:g}")
         rec = _k.canonical_on_grid(
             np.ascontiguousarray(t), float(tau), y0, gc, 1.0 / (amp * amp), self.constants(),
             float(self.max_step),

@@ -18,15 +18,13 @@ import contextlib
 import importlib
 import math
 import os
-import shutil
 import sys
-import tempfile
 import textwrap
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from ._files import default_file_mode
+from . import _files
 
 PROG = "dmp-lwppr"
 
@@ -91,6 +89,8 @@ def _parse_assignments(items: Sequence[str] | None, option: str, label: str) -> 
     """``["a=1", "b=2"]`` (or ``"a=1,b=2"`` in one item) -> ``{"a": "1", "b": "2"}``."""
     out: dict[str, str] = {}
     for item in items or ():
+        if not item.replace(",", "").strip():
+            raise UserError(f"{label}: {option} {item!r} names nothing (expected NAME=VALUE)")
         for part in item.split(","):
             part = part.strip()
             if not part:
@@ -159,6 +159,13 @@ def _finite(text: str) -> float:
     return value
 
 
+def _size(text: str) -> int:
+    try:
+        return _files.parse_bytes(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
 def _joint_list(text: str) -> list[str]:
     names = [n.strip() for n in text.split(",") if n.strip()]
     if not names:
@@ -172,85 +179,41 @@ def _joint_list(text: str) -> list[str]:
 
 
 class _Outputs:
-    """Stage a command's outputs so that they appear all together, or not at all.
+    """A command's outputs, staged and committed together (:class:`_files.OutputSet`).
 
-    Each output is written to a hidden staging path in its destination folder (same file
-    system, so the final move is an atomic rename); :meth:`commit` moves them all into
-    place, and leaving the ``with`` block without committing removes every staged file.
+    Problems are :class:`UserError`; a message naming a staging file names its
+    destination instead.
     """
 
     def __init__(self, inputs: Sequence[str | os.PathLike[str]]) -> None:
-        self._inputs = [os.fspath(p) for p in inputs]
-        self._staged: list[tuple[Path, Path]] = []
-        self._claimed: list[str] = []
+        from . import _files
+
+        self._set = _files.OutputSet(inputs)
 
     def claim(self, dest: str | os.PathLike[str], *, folder: bool = False) -> Path:
         """Check ``dest`` and return the staging path to write it to."""
-        from ._h5 import same_file
-
-        label = os.fspath(dest)
-        for src in self._inputs:
-            if same_file(src, label):
-                raise UserError(f"{label}: output would overwrite the input {src}")
-        for other in self._claimed:
-            if same_file(other, label):
-                raise UserError(f"{label}: the same path is given for two outputs")
-        p = Path(label)
-        parent = p.parent if str(p.parent) else Path(".")
-        if not parent.is_dir():
-            raise UserError(f"{label}: cannot write, folder {str(parent)!r} does not exist")
-        if p.exists() and p.is_dir() != folder:
-            kind = "a folder" if p.is_dir() else "a file"
-            raise UserError(f"{label}: is {kind}; expected {'a folder' if folder else 'a file'}")
-        if not os.access(parent, os.W_OK):
-            raise UserError(f"{label}: cannot write, folder {str(parent)!r} is not writable")
-        if folder:
-            stage = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".partial", dir=parent))
-        else:
-            fd, name = tempfile.mkstemp(
-                prefix=f".{p.stem}.", suffix=f".partial{p.suffix}", dir=parent
-            )
-            os.close(fd)
-            os.unlink(name)  # writers create it themselves; the name is reserved for us
-            stage = Path(name)
-        self._staged.append((stage, p))
-        self._claimed.append(label)
-        return stage
+        try:
+            return self._set.claim(dest, folder=folder)
+        except ValueError as exc:
+            raise UserError(_one_line(str(exc))) from None
 
     def commit(self) -> None:
         """Move every staged output into place."""
-        for stage, dest in self._staged:
-            if not stage.exists():
-                raise RuntimeError(f"{dest}: the writer did not produce {stage}")
-        mode = default_file_mode()
-        for stage, dest in self._staged:
-            if stage.is_dir():
-                dest.mkdir(exist_ok=True)
-                for item in sorted(stage.iterdir()):
-                    if item.is_file():
-                        os.chmod(item, mode)
-                    os.replace(item, dest / item.name)
-                stage.rmdir()
-            else:
-                # writers using temporary files leave them 0600; give the usual permissions
-                os.chmod(stage, mode)
-                os.replace(stage, dest)
-        self._staged.clear()
-
-    def discard(self) -> None:
-        for stage, _ in self._staged:
-            with contextlib.suppress(OSError):
-                if stage.is_dir():
-                    shutil.rmtree(stage)
-                else:
-                    stage.unlink()
-        self._staged.clear()
+        self._set.commit()
 
     def __enter__(self) -> _Outputs:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.discard()
+    def __exit__(self, exc_type: Any, exc: BaseException | None, tb: Any) -> None:
+        try:
+            if isinstance(exc, UserError | ValueError):
+                text = self._set.relabel(str(exc))
+                if text != str(exc):
+                    raise UserError(_one_line(text)) from exc
+            if isinstance(exc, OSError) and exc.filename is not None:
+                exc.filename = self._set.relabel(os.fspath(exc.filename))
+        finally:
+            self._set.discard()
 
 
 def _write_csv(path: Path, t: Any, y: Any, joint_names: Sequence[str]) -> None:
@@ -275,7 +238,10 @@ def _cmd_record(args: argparse.Namespace) -> int:
     label = src if src is not None else f"--teacher {args.teacher}"
     if args.time_column and not args.csv:
         raise UserError(f"{label}: --time-column applies to --csv input only")
-    with _Outputs([src] if src else []) as out:
+    if args.name is not None and not args.name.strip():
+        raise UserError(f"{label}: --name {args.name!r} is empty")
+    lock = _files.folder_lock(args.output) if args.append else contextlib.nullcontext()
+    with lock, _Outputs([src] if src else []) as out:
         stage = out.claim(args.output)
         with _about(src):
             if args.csv:
@@ -283,11 +249,13 @@ def _cmd_record(args: argparse.Namespace) -> int:
                     args.csv,
                     time_column=args.time_column,
                     units=args.units or "rad",
-                    name=args.name or "demo",
+                    name=args.name if args.name is not None else "demo",
                 )
             elif args.npz:
                 demo = recording.from_npz(
-                    args.npz, units=args.units or "rad", name=args.name or "demo"
+                    args.npz,
+                    units=args.units or "rad",
+                    name=args.name if args.name is not None else "demo",
                 )
             elif args.h5:
                 demo = recording.from_h5(args.h5, name=args.name)
@@ -295,7 +263,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
                 make = _optional_function("teacher", "forehand_demonstration", label)
                 _progress("simulating the forehand teacher ...")
                 demo = make(seed=args.seed, rate_hz=args.rate)
-                if args.name:
+                if args.name is not None:
                     demo = demo.with_name(args.name)
         with _about(label):
             rename = _parse_assignments(args.rename, "--rename", label)
@@ -888,6 +856,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--demo", dest="demo_file", metavar="DEMO.h5",
                    help="demonstration to learn from (default the shipped forehand)")  # fmt: skip
     p.set_defaults(func=_cmd_demo)
+    for p in sub.choices.values():
+        p.add_argument(
+            "--max-bytes", type=_size, metavar="N",
+            help="largest input or result to allocate, bytes (suffixes K, M, G; default "
+            f"{_files.DEFAULT_MAX_BYTES >> 30}G or ${_files.MAX_BYTES_ENV})",
+        )  # fmt: skip
     return parser
 
 
@@ -913,8 +887,14 @@ def main(argv: list[str] | None = None) -> int:
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
         return 2
+    if getattr(args, "max_bytes", None) is not None:
+        os.environ[_files.MAX_BYTES_ENV] = str(args.max_bytes)
     try:
-        return int(args.func(args))
+        with _files.signal_handlers():
+            return int(args.func(args))
+    except _files.Terminated as exc:
+        print(f"{PROG}: {exc}; nothing was written", file=sys.stderr)
+        return 143
     except UserError as exc:
         print(f"{PROG}: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
@@ -928,6 +908,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print(
+            f"{PROG}: error: {args.command}: out of memory (lower --max-bytes, or use a "
+            "smaller input)",
+            file=sys.stderr,
+        )
+        return 2
+    except ArithmeticError as exc:  # an overflow the checks did not foresee
+        print(f"{PROG}: error: {args.command}: numeric overflow ({exc})", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -74,8 +74,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _h5
+from . import _files, _h5
 from . import _primitive_kernels as _k
+from ._validation import check_substeps
 from .canonical import (
     DEFAULT_A_R,
     DEFAULT_A_S,
@@ -330,7 +331,10 @@ def _policies(spec: Any, names: tuple[str, ...], auto: np.ndarray) -> tuple[str,
 def _stage_times(t: np.ndarray, tau: float, max_h: float) -> tuple[np.ndarray, np.ndarray]:
     """RK4 stage times of the grid ``t`` (same substep rule as the canonical kernel)."""
     dt = np.diff(t)
-    n_sub = np.maximum(1, np.ceil(dt / tau / max_h - 1e-9)).astype(np.int64)
+    sub = dt / tau / max_h - 1e-9
+    check_substeps("fit", 1.0, float(np.sum(np.maximum(1.0, np.ceil(sub)))),
+                   f"the learning targets with max_step {max_h:g}")  # fmt: skip
+    n_sub = np.maximum(1, np.ceil(sub)).astype(np.int64)
     per = 2 * n_sub
     idx = np.repeat(np.arange(dt.shape[0]), per)
     starts = np.cumsum(per) - per
@@ -621,17 +625,28 @@ class Primitive:
             joints run with fixed amplitude because of an opposite goal.
         """
         speed = _positive("speed", speed)
-        tau = self.tau / speed
+        tau = _time_constant(self.tau, speed)
         duration = tau if duration is None else _positive("duration", duration)
         mean_step = self.tau / (self.demo_t.shape[0] - 1)
         dt = mean_step / speed if dt is None else _positive("dt", dt)
-        n_steps = int(math.floor(duration / dt + 1e-9))
+        if not dt > 0:
+            raise ValueError(f"speed: {speed!r} makes the default step {dt!r} s vanish")
+        steps_f = math.floor(duration / dt + 1e-9)
+        sub_f = dt / tau / self.params["max_step"] - 1e-9
+        detail = f"duration {duration:g} s, dt {dt:g} s, tau {tau:g} s, max_step {self.params['max_step']:g}"
+        check_substeps("rollout", max(steps_f, 1.0), sub_f, detail)
+        _files.check_bytes(  # t, y, yd, ydd and six states, float64
+            "rollout", f"{steps_f + 1:.4g} samples x {self.n_joints} joint(s) ({detail})",
+            8.0 * (steps_f + 1) * (1 + 9 * self.n_joints),
+        )  # fmt: skip
+        n_steps = int(steps_f)
         start_v = self._vector("start", start, self.y0)
         goal_v = self._vector("goal", goal, self.goal)
         g, gc, inv_a2, switched = self._lanes(goal_v, start_v)
         st = _initial_state(start_v, self.params["b"])
-        substeps = max(1, math.ceil(dt / tau / self.params["max_step"] - 1e-9))
+        substeps = max(1, math.ceil(sub_f))
         rec = _k.rollout(st, n_steps, substeps, dt, tau, (g, gc, inv_a2), self._c, self._rf)
+        _check_finite("rollout", rec, self.joint_names, dt)
         states = {name: rec[i] for i, name in enumerate(_k.STATE_ROWS) if name != "y"}
         states["f"] = rec[8]
         return Trajectory(
@@ -796,6 +811,25 @@ def reproduction_errors(
     return rms, rel
 
 
+def _time_constant(tau: float, speed: float) -> float:
+    """``tau / speed``, refused when it underflows (a speed like 1e308)."""
+    out = tau / speed
+    if not (out > 0 and math.isfinite(out) and math.isfinite(1.0 / out)):
+        raise ValueError(f"speed: {speed!r} makes tau = {tau:g} s / speed = {out!r} s, unusable")
+    return out
+
+
+def _check_finite(what: str, rec: np.ndarray, names: Sequence[str], dt: float) -> None:
+    """Refuse a rollout record (rows, M, J) holding NaN or infinity, naming where."""
+    bad = ~np.isfinite(rec)
+    if bad.any():
+        _, i, j = (int(v) for v in np.argwhere(bad)[0])
+        raise ValueError(
+            f"{what}: joint {names[j]!r} becomes non-finite at t = {i * dt:.6g} s (a goal, "
+            "start or constant too large for float64)"
+        )
+
+
 def _initial_state(start: np.ndarray, b: float) -> np.ndarray:
     """(6, J) state: ``y = r = x = start``, ``z = v = 0``, ``s = b / (1 + b)``."""
     st = np.empty((6, start.shape[0]))
@@ -831,7 +865,7 @@ class PrimitiveState:
                  speed: float = 1.0) -> None:  # fmt: skip
         self.primitive = primitive
         self.speed = _positive("speed", speed)
-        self.tau = primitive.tau / self.speed
+        self.tau = _time_constant(primitive.tau, self.speed)
         self.start_position = primitive._vector("start", start, primitive.y0)
         goal_v = primitive._vector("goal", goal, primitive.goal)
         self._st = _initial_state(self.start_position, primitive.params["b"])
@@ -884,9 +918,16 @@ class PrimitiveState:
         """Advance all joints by ``dt`` seconds; returns the new positions (J,)."""
         if not (dt > 0 and math.isfinite(dt)):
             raise ValueError(f"dt: must be a positive finite number, got {dt!r}")
-        substeps = max(1, math.ceil(dt / self._max_h - 1e-9))
+        sub_f = dt / self._max_h - 1e-9
+        check_substeps("step", 1.0, sub_f, f"dt {dt:g} s, largest substep {self._max_h:g} s")
+        substeps = max(1, math.ceil(sub_f))
         p = self.primitive
         _k.step(self._st, self._out, substeps, dt, self.tau, self._lanes, p._c, p._rf)
+        if not (np.all(np.isfinite(self._st)) and np.all(np.isfinite(self._out))):
+            raise ValueError(
+                f"step: the state became non-finite at t = {self.t + dt:.6g} s (a goal, "
+                "start or constant too large for float64)"
+            )
         self.t += dt
         return self._st[_k.Y].copy()
 
