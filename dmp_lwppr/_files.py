@@ -353,10 +353,14 @@ def _remove(path: Path) -> None:
             path.unlink()
 
 
-def _discard_all(staged: list[tuple[Path, Path, bool]]) -> None:
+def _discard_all(staged: list[tuple[Path, Path, bool]], made: list[Path]) -> None:
     for stage, _, _ in staged:
         _remove(stage)
     staged.clear()
+    for folder in made:  # deepest first; only the ones still empty
+        with contextlib.suppress(OSError):
+            folder.rmdir()
+    made.clear()
 
 
 def _apply(stage: Path, dest: Path, folder: bool) -> None:
@@ -453,7 +457,32 @@ class OutputSet:
     def __init__(self, inputs: Sequence[str | os.PathLike[str]] = ()) -> None:
         self._inputs = [os.fspath(p) for p in inputs]
         self._staged: list[tuple[Path, Path, bool]] = []
-        self._finalizer = weakref.finalize(self, _discard_all, self._staged)
+        self._made: list[Path] = []
+        self._finalizer = weakref.finalize(self, _discard_all, self._staged, self._made)
+
+    def make_folder(self, folder: str | os.PathLike[str]) -> Path:
+        """Create ``folder`` (and its parents) if needed; removed again, if still empty,
+        when the set is discarded.
+
+        Raises
+        ------
+        OutputError
+            If it exists and is not a folder, or cannot be created.
+        """
+        p = Path(folder)
+        if p.is_dir():
+            return p
+        if os.path.lexists(p):
+            raise OutputError(f"{os.fspath(p)}: is a file; expected a folder")
+        missing = [q for q in [p, *p.parents] if not q.exists()]
+        try:
+            p.mkdir(parents=True)
+        except OSError as exc:
+            raise OutputError(
+                f"{os.fspath(p)}: cannot create the folder: {exc.strerror}"
+            ) from None
+        self._made.extend(missing)  # deepest first
+        return p
 
     @property
     def destinations(self) -> list[Path]:
@@ -527,6 +556,7 @@ class OutputSet:
             if not os.path.lexists(stage):
                 raise RuntimeError(f"{dest}: the writer did not produce {stage}")
         if not self._staged:
+            self._made.clear()
             return
         for stage, dest, folder in self._staged:
             if folder:
@@ -570,10 +600,12 @@ class OutputSet:
             finally:
                 os.close(fd)
         self._staged.clear()
+        self._made.clear()
 
     def discard(self) -> None:
-        """Remove every staged output (nothing is committed)."""
-        _discard_all(self._staged)
+        """Remove every staged output (nothing is committed), and the folders
+        :meth:`make_folder` created if they are empty."""
+        _discard_all(self._staged, self._made)
 
     def __enter__(self) -> OutputSet:
         return self

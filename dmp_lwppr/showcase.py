@@ -30,9 +30,14 @@ from typing import Any
 
 import numpy as np
 
+from ._files import OutputSet
+
 #: Region of the new contact points around the demonstrated one (m): sideways (y),
 #: forward (x) and height (z) half-widths. The issue asks for at least +-0.30 m sideways
 #: and +-0.20 m in height.
+#: Files written into the output folder, all committed together (``_files.OutputSet``).
+OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
+
 BALL_REGION = {"x": 0.10, "y": 0.30, "z": 0.20}
 
 
@@ -118,11 +123,14 @@ def run(
         raise ValueError(f"n_balls: {n_balls!r} must be >= 1")
     say = progress or (lambda _m: None)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    path = Path(demo_file) if demo_file is not None else demo_path()
+    # the outputs, committed together at the end (or removed on error; issue 15)
+    outs = OutputSet([path])
+    outs.make_folder(out)
+    staged = {name: outs.claim(out / name) for name in OUTPUTS}
     timings: dict[str, float] = {}
     t_start = time.perf_counter()
 
-    path = Path(demo_file) if demo_file is not None else demo_path()
     demo = Demonstration.load(path)
     contact_time = float(demo.metadata["contact_time"])
     contact = np.array([float(demo.metadata[f"contact_{a}"]) for a in "xyz"])
@@ -193,16 +201,16 @@ def run(
     shown = next((int(i) for i in order if balls[int(i)]["hit"]), int(order[0]))
 
     t0 = time.perf_counter()
-    prim.save(out / "primitive.h5")
-    repro.save(out / "reproduction.h5")
-    _write_filmstrip(out / "filmstrip.png", [original, sims[shown]], model)
+    prim.save(staged["primitive.h5"])
+    repro.save(staged["reproduction.h5"])
+    _write_filmstrip(staged["filmstrip.png"], [original, sims[shown]], model)
     timings["filmstrip_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     from .viz import SceneReplay, write_recording
 
     write_recording(
-        out / "forehand.rrd",
+        staged["forehand.rrd"],
         demonstration=demo,
         primitive=prim,
         rollouts={
@@ -243,14 +251,10 @@ def run(
         "mean_miss_m": float(np.mean([b["miss_m"] for b in balls])),
         "realtime_factor": float(sim_time / max(wall, 1e-9)),
         "timings_s": {k: round(v, 3) for k, v in timings.items()},
-        "outputs": sorted(
-            p.name for p in out.iterdir() if p.suffix in {".rrd", ".png", ".h5", ".json"}
-        ),
+        "outputs": sorted(OUTPUTS),
     }
-    summary["outputs"] = sorted({*summary["outputs"], "summary.json"})
-    tmp = out / ".summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, out / "summary.json")
+    staged["summary.json"].write_text(json.dumps(summary, indent=2) + "\n")
+    outs.commit()
     return summary
 
 
