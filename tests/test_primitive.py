@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.interpolate import make_interp_spline
@@ -227,6 +227,11 @@ def test_streaming_equals_rollout(via):
     frac=st.floats(0.05, 0.9),
     scale=st.lists(st.floats(0.5, 2.0), min_size=7, max_size=7),
 )
+@example(  # failed the former ratio property (joint 5: 9.93e-9 > 7.49e-9); found by search
+    frac=0.2744241598256377,
+    scale=[1.5712504368025833, 1.9463385036388325, 1.6441490843696562, 1.5641210538807677,
+           1.5848100691515352, 1.7078391602464187, 0.9068204733798844],
+)  # fmt: skip
 def test_goal_change_mid_movement_is_continuous(via, frac, scale):
     dt = via.tau / 500
     states = [via.start(), via.start(), via.start()]
@@ -241,18 +246,23 @@ def test_goal_change_mid_movement_is_continuous(via, frac, scale):
     # the states are untouched: position and velocity are continuous at the switch
     np.testing.assert_array_equal(states[0].y, y_before)
     np.testing.assert_array_equal(states[0].yd, yd_before)
-    # and right after it: the change over a step vanishes with the step (no jump). The
-    # factor 100 in the step must give about 100 in the change; 20 leaves room for the
-    # faster phase transient that a smaller amplitude causes (s moves back towards 1).
+    # and right after it, y is C^1: over a step h, Taylor's theorem with the Lagrange
+    # remainder bounds y(h) - y - h yd by h^2/2 max|ydd| and yd(h) - yd by h max|ydd|.
+    # (A ratio test like "100x smaller step, 20x smaller change" is wrong: the goal change
+    # makes ydd jump, and when h yd and h^2 ydd / 2 have opposite signs the change over
+    # the longer step cancels, e.g. joint 3 at frac 0.49, scale 1.375.) M bounds |ydd|
+    # over the step by twice its larger end value; atol: f, hence yd = a_y (f + z) / tau,
+    # jumps by ~w_cutoff where an RF crosses the cutoff of eq. 8, a change ~h * that jump.
+    ydd_after = states[0].ydd
     states[1].step(dt / 20)
     states[2].step(dt / 2000)
-    dy = [np.abs(st_.y - y_before) for st_ in states[1:]]
-    dyd = [np.abs(st_.yd - yd_before) for st_ in states[1:]]
-    # (atol: f itself jumps by ~w_cutoff where an RF crosses the cutoff of eq. 8)
-    rom = via.range_of_motion
-    peak_yd = np.abs(via.rollout().yd).max(axis=0)
-    assert np.all(dy[1] <= dy[0] / 20 + 1e-9 * rom)
-    assert np.all(dyd[1] <= dyd[0] / 20 + 1e-4 * peak_yd)
+    peak = via.rollout()
+    peak_yd, peak_ydd = np.abs(peak.yd).max(axis=0), np.abs(peak.ydd).max(axis=0)
+    for h, st_ in ((dt / 20, states[1]), (dt / 2000, states[2])):
+        M = 2 * np.maximum(np.abs(ydd_after), np.abs(st_.ydd)) + 1e-3 * peak_ydd
+        jump = 1e-4 * peak_yd
+        assert np.all(np.abs(st_.y - y_before - h * yd_before) <= h * h / 2 * M + h * jump)
+        assert np.all(np.abs(st_.yd - yd_before) <= h * M + jump)
     for _ in range(4 * 500):
         states[0].step(dt)
     scale = np.maximum(via.range_of_motion, np.abs(new_goal - via.y0))
