@@ -92,3 +92,25 @@ def check_substeps(what: str, n_steps: float, substeps: float, detail: str = "")
             + (f" ({detail})" if detail else "")
             + "; use a larger max_step or dt, or a shorter duration"
         )
+
+
+#: Largest time stamp magnitude, s: 2^63 ns (rerun's time line, integer nanoseconds, and
+#: any int64-nanosecond clock), about 292 years.
+MAX_TIME_S = 9.2e9
+
+
+def check_times(name: str, t: np.ndarray) -> None:
+    """Refuse time stamps beyond +-:data:`MAX_TIME_S` (they overflow integer nanoseconds).
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and the first offending value.
+    """
+    bad = np.flatnonzero(~(np.abs(t) <= MAX_TIME_S))
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"{name}: {float(t[i])!r} s at index {i} is beyond +-{MAX_TIME_S:g} s "
+            "(292 years, the range of int64 nanoseconds)"
+        )

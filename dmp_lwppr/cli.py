@@ -330,8 +330,10 @@ def _bandwidth(text: str) -> float | str:
     if text == "gcv":
         return text
     value = _finite(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be >= 0 or 'gcv'")
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} must be 'gcv' or a fraction of the duration, in [0, 1]"
+        )
     return value
 
 
@@ -609,7 +611,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
     with _Outputs([src]) as out:
         rrd = out.claim(args.rrd) if args.rrd else None
         with _about(src):
-            _h5.peek_kind(src)  # a clear error for a missing or foreign file
+            kind, _ = _h5.peek_kind(src)  # a clear error for a missing or foreign file
+            _check_view_times(src, kind)
             view_file = _optional_function("viz", "view_file", src)
             _progress(f"converting {src} for rerun ...")
             extra = {"name": args.name} if args.name else {}
@@ -620,6 +623,22 @@ def _cmd_view(args: argparse.Namespace) -> int:
     elif result is not None and not args.spawn:
         print(f"wrote {result}")
     return 0
+
+
+def _check_view_times(path: str, kind: str) -> None:
+    """rerun's time line is int64 nanoseconds: refuse times it would drop (|t| > 9.2e9 s)."""
+    from . import _h5
+    from ._validation import check_times
+
+    names = {"rollout": ["t"], "primitive": ["demo_t"]}.get(kind, [])
+    with _h5.open_for_reading(path) as f:
+        if kind == "demonstration" and isinstance(f.get("demonstrations"), _h5.h5py.Group):
+            names = [f"demonstrations/{n}/t" for n in f["demonstrations"]]
+        for name in names:
+            if name in f:
+                group, _, leaf = name.rpartition("/")
+                t = _h5.read_array(f[group] if group else f, leaf, ndim=1)
+                check_times(f"dataset '/{name}'", t - (t[0] if kind != "rollout" else 0.0))
 
 
 def _supported_kwargs(fn: Callable[..., Any], kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -889,6 +908,12 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if getattr(args, "max_bytes", None) is not None:
         os.environ[_files.MAX_BYTES_ENV] = str(args.max_bytes)
+    import warnings
+
+    # numpy's overflow warnings would add lines; a non-finite result is refused anyway
+    warnings.filterwarnings(
+        "ignore", "(overflow|invalid value|divide by zero) encountered", RuntimeWarning
+    )
     try:
         with _files.signal_handlers():
             return int(args.func(args))

@@ -76,7 +76,7 @@ import numpy as np
 
 from . import _files, _h5
 from . import _primitive_kernels as _k
-from ._validation import check_substeps
+from ._validation import MAX_TIME_S, check_substeps
 from .canonical import (
     DEFAULT_A_R,
     DEFAULT_A_S,
@@ -631,7 +631,14 @@ class Primitive:
         dt = mean_step / speed if dt is None else _positive("dt", dt)
         if not dt > 0:
             raise ValueError(f"speed: {speed!r} makes the default step {dt!r} s vanish")
-        steps_f = math.floor(duration / dt + 1e-9)
+        if duration > MAX_TIME_S:
+            raise ValueError(f"duration: {duration!r} s is beyond {MAX_TIME_S:g} s (292 years)")
+        ratio = duration / dt
+        if not math.isfinite(ratio):
+            raise ValueError(
+                f"duration: {duration!r} s in steps of {dt!r} s is not a number of steps"
+            )
+        steps_f = math.floor(ratio + 1e-9)
         sub_f = dt / tau / self.params["max_step"] - 1e-9
         detail = f"duration {duration:g} s, dt {dt:g} s, tau {tau:g} s, max_step {self.params['max_step']:g}"
         check_substeps("rollout", max(steps_f, 1.0), sub_f, detail)
@@ -811,11 +818,17 @@ def reproduction_errors(
     return rms, rel
 
 
+#: Shortest time constant ``tau / speed`` (s) a rollout accepts.
+MIN_TAU = 1e-9
+
+
 def _time_constant(tau: float, speed: float) -> float:
     """``tau / speed``, refused when it underflows (a speed like 1e308)."""
     out = tau / speed
-    if not (out > 0 and math.isfinite(out) and math.isfinite(1.0 / out)):
-        raise ValueError(f"speed: {speed!r} makes tau = {tau:g} s / speed = {out!r} s, unusable")
+    if not (math.isfinite(out) and out >= MIN_TAU):
+        raise ValueError(
+            f"speed: {speed!r} makes tau = {tau:g} s / speed = {out!r} s, below {MIN_TAU:g} s"
+        )
     return out
 
 

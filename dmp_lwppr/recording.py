@@ -34,7 +34,7 @@ import numpy as np
 
 from . import _files, _h5
 from ._h5 import FileFormatError
-from ._validation import as_float_array
+from ._validation import as_float_array, check_times
 
 __all__ = [
     "DEMONSTRATION_SCHEMA_VERSION",
@@ -72,6 +72,7 @@ _MetaValue = str | int | float | bool
 
 def _check_time(t: Any) -> np.ndarray:
     arr = as_float_array("t", t, ndim=1, min_rows=2)
+    check_times("t", arr)
     steps = np.diff(arr)
     bad = np.flatnonzero(steps <= 0)
     if bad.size:
