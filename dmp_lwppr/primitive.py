@@ -641,11 +641,11 @@ class Primitive:
         steps_f = math.floor(ratio + 1e-9)
         sub_f = dt / tau / self.params["max_step"] - 1e-9
         detail = f"duration {duration:g} s, dt {dt:g} s, tau {tau:g} s, max_step {self.params['max_step']:g}"
-        check_substeps("rollout", max(steps_f, 1.0), sub_f, detail)
         _files.check_bytes(  # t, y, yd, ydd and six states, float64
             "rollout", f"{steps_f + 1:.4g} samples x {self.n_joints} joint(s) ({detail})",
             8.0 * (steps_f + 1) * (1 + 9 * self.n_joints),
         )  # fmt: skip
+        check_substeps("rollout", max(steps_f, 1.0), sub_f, detail)
         n_steps = int(steps_f)
         start_v = self._vector("start", start, self.y0)
         goal_v = self._vector("goal", goal, self.goal)
