@@ -344,6 +344,13 @@ def test_an_overwritten_output_keeps_its_mode(files, tmp_path, capsys):
     assert stat.S_IMODE(os.stat(dest).st_mode) == 0o600
     Demonstration.load(dest).save(dest)  # the Python API too
     assert stat.S_IMODE(os.stat(dest).st_mode) == 0o600
+    from dmp_lwppr.viz import write_recording
+
+    rrd = tmp_path / "v.rrd"
+    rrd.write_text("x")
+    os.chmod(rrd, 0o600)
+    write_recording(rrd, demonstration=Demonstration.load(dest))
+    assert stat.S_IMODE(os.stat(rrd).st_mode) == 0o600 and rrd.stat().st_size > 1
     fresh = tmp_path / "fresh.h5"
     assert run(["record", "--h5", files["demo"], "-o", fresh], capsys)[0] == 0
     assert stat.S_IMODE(os.stat(fresh).st_mode) == _files.default_file_mode()

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr._files import default_file_mode
+from dmp_lwppr._files import check_output_path, output_mode
 
 from . import series as _series
 from .blueprint import DETAIL_JOINTS, default_blueprint
@@ -188,6 +188,7 @@ def write_recording(
     if canonical_label is None:
         canonical_label = next((k for k, v in rollouts.items() if "s" in v.states), None)
 
+    check_output_path(out)  # a device or FIFO is never replaced
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
@@ -203,7 +204,7 @@ def write_recording(
             scenes=scenes,
             active_tab=active_tab,
         )
-        os.chmod(tmp, default_file_mode())  # mkstemp makes 0600; give the file the usual mode
+        os.chmod(tmp, output_mode(out))  # mkstemp makes 0600: the existing file's, or usual
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
