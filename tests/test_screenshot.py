@@ -1,0 +1,49 @@
+"""The main job's recording loads and renders in the rerun viewer (issue 15, item 16).
+
+``dmp-lwppr demo`` writes ``forehand.rrd``; the headless viewer
+(``rerun.experimental.ViewerClient.spawn(headless=True)``) opens it and saves a
+screenshot, which must show a drawn scene, not a blank or "loading" screen: in the 3-D
+view (the left part of the default layout, between the tab bar and the time panel) many
+distinct colours and a large spread of grey levels. Nothing here depends on what the
+scene holds (humanoid, court, net), only that it is drawn.
+"""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from dmp_lwppr.cli import main
+
+viz_screenshot = pytest.importorskip("dmp_lwppr.viz.screenshot")
+
+
+def test_the_demo_recording_renders_in_the_headless_viewer(tmp_path, capsys):
+    if viz_screenshot._rerun_executable() is None:
+        pytest.skip("the rerun viewer executable is not installed")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    assert main(["demo", "--out", str(tmp_path / "out"), "--balls", "1"]) == 0
+    capsys.readouterr()
+    rrd = tmp_path / "out" / "forehand.rrd"
+    png = tmp_path / "shot.png"
+    try:
+        viz_screenshot.screenshot(rrd, png, port=9879, settle_s=1.0)
+    except RuntimeError as exc:  # no Vulkan adapter (Mesa's lavapipe) on this machine
+        if "adapter" in str(exc).lower():
+            pytest.skip(f"no graphics adapter for the headless viewer: {exc}")
+        raise
+    whole = viz_screenshot.scene_is_drawn(png)
+    assert whole["width"] >= 640 and whole["height"] >= 480
+
+    from PIL import Image
+
+    img = Image.open(png)
+    w, h = img.size
+    view = tmp_path / "view.png"
+    img.crop((0, int(0.1 * h), int(0.55 * w), int(0.9 * h))).save(view)
+    stats = viz_screenshot.scene_is_drawn(view)
+    # measured: the 3-D view of the forehand scene 643 colours, grey std 29.8; a blank
+    # viewer is one or two colours, std ~0
+    assert stats["colors"] >= 100, stats
+    assert stats["std"] >= 10, stats
