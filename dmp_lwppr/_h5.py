@@ -599,7 +599,29 @@ def read_strings(group: h5py.Group, name: str, length: int | None = None) -> lis
 
 
 def write_strings(group: h5py.Group, name: str, values: list[str] | tuple[str, ...]) -> None:
-    """Write a 1-D dataset of UTF-8 strings (variable length)."""
+    """Write a 1-D dataset of UTF-8 strings (variable length).
+
+    A ``joint_names`` dataset must hold names the readers accept (non-empty, without
+    ``,`` ``=`` ``/`` or white space at either end): a file is never written that its own
+    reader would refuse.
+
+    Raises
+    ------
+    ValueError
+        For an invalid joint name, naming it.
+    """
+    if name == "joint_names":
+        for i, n in enumerate(values):
+            if (
+                not isinstance(n, str)
+                or not n.strip()
+                or n != n.strip()
+                or any(c in n for c in ",=/\n\r\t")
+            ):
+                raise ValueError(
+                    f"joint_names: entry {i} is {n!r}; names must be non-empty, without ',', "
+                    "'=', '/', line breaks or white space at either end"
+                )
     group.create_dataset(
         name, data=np.array(list(values), dtype=object), dtype=h5py.string_dtype("utf-8")
     )

@@ -223,30 +223,38 @@ def test_demo_refuses_to_overwrite_its_input(tmp_path, capsys):
 # ---- item 7: a full disk -------------------------------------------------------------
 
 
-@pytest.mark.parametrize("command", ["fit", "record", "replay"])
-def test_a_full_disk_fails_cleanly(files, tmp_path, command):
-    """RLIMIT_FSIZE makes every write past 20 KB fail (EFBIG), as a full disk would."""
+def test_a_full_disk_fails_cleanly(files, tmp_path):
+    """RLIMIT_FSIZE makes every write past 20 KB fail (EFBIG), as a full disk would:
+    ``fit``, ``record`` and ``replay`` exit 2 with one line naming the destination, and
+    leave no staging file."""
     out = tmp_path / "out"
     out.mkdir()
-    argv = {
-        "fit": ["fit", str(files["demo"]), "-o", str(out / "p.h5")],
-        "record": ["record", "--h5", str(files["demo"]), "--resample", "5000",
-                   "-o", str(out / "d.h5")],
-        "replay": ["replay", str(files["prim"]), "--dt", "1e-4", "-o", str(out / "r.h5")],
-    }[command]  # fmt: skip
+    argvs = [
+        ["fit", str(files["demo"]), "-o", str(out / "p.h5")],
+        ["record", "--h5", str(files["demo"]), "--resample", "5000", "-o", str(out / "d.h5")],
+        ["replay", str(files["prim"]), "--dt", "1e-4", "-o", str(out / "r.h5")],
+    ]
     code = textwrap.dedent(f"""
-        import resource, sys
+        import contextlib, io, json, resource
         from dmp_lwppr.cli import main
         resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
-        sys.exit(main({argv!r}))
+        results = []
+        for argv in {argvs!r}:
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err):
+                rc = main(argv)
+            results.append((rc, err.getvalue()))
+        print(json.dumps(results))
     """)
     env = dict(os.environ, MUJOCO_GL="egl", OMP_NUM_THREADS="1")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=120, env=env)  # fmt: skip
-    lines = proc.stderr.strip().splitlines()
-    assert proc.returncode == 2, proc.stderr[-3000:]
-    assert len(lines) == 1 and lines[0].startswith("dmp-lwppr: error: "), proc.stderr[-3000:]
-    assert argv[-1] in lines[0] and ".partial" not in lines[0] and ".tmp" not in lines[0]
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    import json
+
+    for argv, (rc, err) in zip(argvs, json.loads(proc.stdout), strict=True):
+        line = one_line_error(rc, err)
+        assert argv[-1] in line and ".partial" not in line and ".tmp" not in line, line
     assert _listing(out) == []
 
 
@@ -376,3 +384,11 @@ def test_an_empty_name_is_refused(files, tmp_path, capsys):
     code, _, err = run(["record", "--h5", files["demo"], "--name", "", "-o", tmp_path / "d.h5"],
                        capsys)  # fmt: skip
     assert "--name" in one_line_error(code, err)
+
+
+def test_a_joint_name_the_readers_refuse_is_never_written(tmp_path):
+    t = np.linspace(0.0, 1.0, 51)
+    prim = Primitive.fit(t, np.column_stack([t, t**2]), joint_names=["arm/elbow", "b"])
+    with pytest.raises(ValueError, match="arm/elbow"):
+        prim.save(tmp_path / "p.h5")
+    assert _listing(tmp_path) == []
