@@ -376,13 +376,33 @@ def _apply(stage: Path, dest: Path, folder: bool) -> None:
         os.replace(stage, dest)
 
 
+def _is_stage_for(stage: Path, dest: Path, folder: bool) -> bool:
+    """Whether ``stage`` is a staging name :meth:`OutputSet.claim` gives ``dest``, in the
+    same folder and owned by this user (a journal planted by someone else cannot move
+    other files)."""
+    if stage.parent != dest.parent:
+        return False
+    if folder:
+        ok = stage.name.startswith(f".{dest.name}.") and stage.name.endswith(".partial")
+    else:
+        ok = stage.name.startswith(f".{dest.stem}.") and stage.name.endswith(
+            f".partial{dest.suffix}"
+        )
+    try:
+        return ok and os.lstat(stage).st_uid == os.getuid()
+    except OSError:
+        return ok  # already moved: nothing to do for this step
+
+
 def _roll_forward(journal: Path) -> bool:
     """Complete the commit described by ``journal`` unless its writer is still at it."""
     try:
-        fd = os.open(journal, os.O_RDWR)
+        fd = os.open(journal, os.O_RDWR | os.O_NOFOLLOW)
     except OSError:
         return False
     try:
+        if os.fstat(fd).st_uid != os.getuid():
+            return False  # not ours: leave it alone
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -392,11 +412,14 @@ def _roll_forward(journal: Path) -> bool:
         try:
             with open(fd, closefd=False) as fh:
                 steps = json.load(fh)["steps"]
+            steps = [(Path(st["stage"]), Path(st["dest"]), bool(st["folder"])) for st in steps]
         except (OSError, ValueError, KeyError, TypeError):
             return False
+        if not all(_is_stage_for(*step) for step in steps):
+            return False
         for step in steps:
-            _apply(Path(step["stage"]), Path(step["dest"]), bool(step["folder"]))
-        for folder in {str(Path(step["dest"]).parent) for step in steps}:
+            _apply(*step)
+        for folder in {str(dest.parent) for _, dest, _ in steps}:
             fsync_folder(folder)
         os.unlink(journal)
         return True

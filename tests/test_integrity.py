@@ -392,3 +392,18 @@ def test_a_joint_name_the_readers_refuse_is_never_written(tmp_path):
     with pytest.raises(ValueError, match="arm/elbow"):
         prim.save(tmp_path / "p.h5")
     assert _listing(tmp_path) == []
+
+
+def test_a_planted_journal_moves_nothing(tmp_path):
+    """A journal naming files that are not staging files of their destination is ignored."""
+    import json
+
+    (tmp_path / "precious.txt").write_text("keep")
+    journal = tmp_path / ".dmp_lwppr-commit-planted.journal"
+    journal.write_text(json.dumps({"steps": [
+        {"stage": str(tmp_path / "precious.txt"), "dest": str(tmp_path / "x.txt"),
+         "folder": False}]}))  # fmt: skip
+    with _files.OutputSet() as out:
+        out.claim(tmp_path / "y.txt")
+    assert (tmp_path / "precious.txt").read_text() == "keep"
+    assert not (tmp_path / "x.txt").exists() and journal.exists()
