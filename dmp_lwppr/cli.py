@@ -910,6 +910,9 @@ def main(argv: list[str] | None = None) -> int:
         os.environ[_files.MAX_BYTES_ENV] = str(args.max_bytes)
     import warnings
 
+    # rerun's own log lines (e.g. its file writer's errors on a full disk) would add lines
+    # to the one-line error; RUST_LOG set by the user still applies
+    os.environ.setdefault("RUST_LOG", "off")
     # numpy's overflow warnings would add lines; a non-finite result is refused anyway
     warnings.filterwarnings(
         "ignore", "(overflow|invalid value|divide by zero) encountered", RuntimeWarning

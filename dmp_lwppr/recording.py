@@ -56,7 +56,7 @@ UNITS = ("rad", "m")
 TIME_COLUMNS = ("t", "time", "time_s")
 
 #: A CSV file may be at most this fraction of :func:`dmp_lwppr._files.max_bytes`: parsing
-#: holds every cell as a Python string (about 10 times the file, measured).
+#: holds every cell as a Python string (11 times the file, measured on a 47 MB CSV).
 CSV_FRACTION = 16
 
 #: Arrays :func:`from_npz` reads; other members of the archive are never decompressed.

@@ -225,7 +225,7 @@ def test_demo_refuses_to_overwrite_its_input(tmp_path, capsys):
 
 def test_a_full_disk_fails_cleanly(files, tmp_path):
     """RLIMIT_FSIZE makes every write past 20 KB fail (EFBIG), as a full disk would:
-    ``fit``, ``record`` and ``replay`` exit 2 with one line naming the destination, and
+    ``fit``, ``record``, ``replay`` and ``view`` (rerun's writer) exit 2 with one line naming the destination, and
     leave no staging file."""
     out = tmp_path / "out"
     out.mkdir()
@@ -233,6 +233,7 @@ def test_a_full_disk_fails_cleanly(files, tmp_path):
         ["fit", str(files["demo"]), "-o", str(out / "p.h5")],
         ["record", "--h5", str(files["demo"]), "--resample", "5000", "-o", str(out / "d.h5")],
         ["replay", str(files["prim"]), "--dt", "1e-4", "-o", str(out / "r.h5")],
+        ["view", str(files["prim"]), "--rrd", str(out / "v.rrd")],
     ]
     code = textwrap.dedent(f"""
         import contextlib, io, json, resource

@@ -8,6 +8,7 @@ The layout of the entities is described in :mod:`dmp_lwppr.viz.series` (time ser
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 import subprocess
@@ -192,18 +193,23 @@ def write_recording(
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
-        _log_everything(
-            tmp,
-            application_id=application_id,
-            series=series,
-            rollouts=rollouts,
-            colors=colors,
-            canonical_label=canonical_label,
-            demonstration=demonstration,
-            primitive=primitive,
-            scenes=scenes,
-            active_tab=active_tab,
-        )
+        try:
+            _log_everything(
+                tmp,
+                application_id=application_id,
+                series=series,
+                rollouts=rollouts,
+                colors=colors,
+                canonical_label=canonical_label,
+                demonstration=demonstration,
+                primitive=primitive,
+                scenes=scenes,
+                active_tab=active_tab,
+            )
+        except RuntimeError as exc:  # rerun's file writer failed (a full disk, ...)
+            raise OSError(
+                errno.EIO, f"rerun could not write the recording ({exc})", os.fspath(out)
+            ) from None
         os.chmod(tmp, output_mode(out))  # mkstemp makes 0600: the existing file's, or usual
         os.replace(tmp, out)
     except BaseException:
