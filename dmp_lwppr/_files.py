@@ -12,7 +12,8 @@
 - **Sets of outputs** (:class:`OutputSet`) are staged beside their destinations and
   committed together through a journal: a commit interrupted by a kill is rolled forward
   by the next :class:`OutputSet` that claims an output in that folder (or by
-  :func:`recover`), staged files are removed on error, on SIGTERM/SIGHUP (the command
+  :func:`recover`); a folder output replaces the whole folder (no stale file survives)
+  if that folder is empty or an earlier output (:data:`FOLDER_MARKER`); staged files are removed on error, on SIGTERM/SIGHUP (the command
   line turns them into :class:`Terminated`, :func:`signal_handlers`) and at interpreter exit.
 - **Read-modify-write** of one file (``record --append``) holds :func:`folder_lock`.
 """
@@ -42,6 +43,10 @@ MAX_BYTES_ENV = "DMP_LWPPR_MAX_BYTES"
 
 #: Seconds :func:`folder_lock` waits for another writer (``DMP_LWPPR_LOCK_TIMEOUT``).
 DEFAULT_LOCK_TIMEOUT = 60.0
+
+#: Marker file inside a folder output (``--frames``): only a folder holding it (or an
+#: empty one) is replaced by a new output, so a user's own folder is never deleted.
+FOLDER_MARKER = ".dmp_lwppr-output"
 
 _JOURNAL_PREFIX = ".dmp_lwppr-commit-"
 _JOURNAL_SUFFIX = ".journal"
@@ -545,6 +550,11 @@ class OutputSet:
         if not parent.is_dir():
             raise OutputError(f"{label}: cannot write, folder {str(parent)!r} does not exist")
         check_output_path(p, folder=folder)
+        if folder and p.is_dir() and any(p.iterdir()) and not (p / FOLDER_MARKER).exists():
+            raise OutputError(
+                f"{label}: the folder exists and is not empty, and is not an earlier output "
+                f"(no {FOLDER_MARKER} file): choose a new or empty folder"
+            )
         if not os.access(parent, os.W_OK):
             raise OutputError(f"{label}: cannot write, folder {str(parent)!r} is not writable")
         recover(parent)
@@ -583,6 +593,9 @@ class OutputSet:
             return
         for stage, dest, folder in self._staged:
             if folder:
+                (stage / FOLDER_MARKER).write_text(
+                    "written by dmp_lwppr; the next output to this folder replaces it\n"
+                )
                 mode = default_file_mode()
                 for item in stage.rglob("*"):
                     if item.is_file():

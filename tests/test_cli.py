@@ -522,7 +522,7 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
     assert code == 0, err
     assert calls["rrd"] == ["replay"] and calls["frames"] > 10
     assert sorted(os.listdir(out)) == ["frames", "r.h5", "r.rrd"]
-    assert os.listdir(out / "frames") == ["frame_0000.png"]
+    assert sorted(os.listdir(out / "frames")) == [".dmp_lwppr-output", "frame_0000.png"]
 
 
 def test_forehand_replay_recording_holds_the_humanoid_scene(tmp_path, capsys):

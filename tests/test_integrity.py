@@ -319,14 +319,21 @@ def test_sigterm_removes_the_staged_files(tmp_path):
 
 def test_a_reused_folder_output_keeps_no_stale_file(tmp_path):
     frames = tmp_path / "frames"
-    frames.mkdir()
-    (frames / "frame_9999.png").write_text("stale")
-    with _files.OutputSet() as out:
-        stage = out.claim(frames, folder=True)
-        (stage / "frame_0000.png").write_text("new")
-        out.commit()
-    assert _listing(frames) == ["frame_0000.png"]
+    for names in (["frame_0000.png", "frame_9999.png"], ["frame_0000.png"]):
+        with _files.OutputSet() as out:
+            stage = out.claim(frames, folder=True)
+            for name in names:
+                (stage / name).write_text("new")
+            out.commit()
+    assert _listing(frames) == [_files.FOLDER_MARKER, "frame_0000.png"]
     assert _listing(tmp_path) == ["frames"]
+    # a folder of the user's own is never replaced
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep")
+    with _files.OutputSet() as out, pytest.raises(ValueError, match="not an earlier output"):
+        out.claim(mine, folder=True)
+    assert _listing(mine) == ["notes.txt"]
 
 
 def test_an_output_set_is_all_or_nothing(tmp_path):
