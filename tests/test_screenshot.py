@@ -11,12 +11,19 @@ scene holds (humanoid, court, net), only that it is drawn.
 from __future__ import annotations
 
 import os
+import socket
 
 import pytest
 
 from dmp_lwppr.cli import main
 
 viz_screenshot = pytest.importorskip("dmp_lwppr.viz.screenshot")
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
 
 
 def test_the_demo_recording_renders_in_the_headless_viewer(tmp_path, capsys):
@@ -28,7 +35,7 @@ def test_the_demo_recording_renders_in_the_headless_viewer(tmp_path, capsys):
     rrd = tmp_path / "out" / "forehand.rrd"
     png = tmp_path / "shot.png"
     try:
-        viz_screenshot.screenshot(rrd, png, port=9879, settle_s=1.0)
+        viz_screenshot.screenshot(rrd, png, port=_free_port(), settle_s=1.0)
     except RuntimeError as exc:  # no Vulkan adapter (Mesa's lavapipe) on this machine
         if "adapter" in str(exc).lower():
             pytest.skip(f"no graphics adapter for the headless viewer: {exc}")
