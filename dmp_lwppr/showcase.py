@@ -32,12 +32,12 @@ import numpy as np
 
 from ._files import OutputSet
 
-#: Region of the new contact points around the demonstrated one (m): sideways (y),
-#: forward (x) and height (z) half-widths. The issue asks for at least +-0.30 m sideways
-#: and +-0.20 m in height.
 #: Files written into the output folder, all committed together (``_files.OutputSet``).
 OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
 
+#: Region of the new contact points around the demonstrated one (m): sideways (y),
+#: forward (x) and height (z) half-widths. The issue asks for at least +-0.30 m sideways
+#: and +-0.20 m in height.
 BALL_REGION = {"x": 0.10, "y": 0.30, "z": 0.20}
 
 
