@@ -104,7 +104,9 @@ def test_replay_refuses_unbounded_or_overflowing_work(files, tmp_path, capsys, a
     t0 = time.perf_counter()
     code, out, err = run(["replay", prim, "-o", tmp_path / "r.h5", *args], capsys)
     one_line_error(code, err)
-    assert time.perf_counter() - t0 < 5
+    # (unbounded, these ran for hours or took tens of GB; 30 s leaves room for numba's
+    # first compilation of the rollout kernel on a fresh install)
+    assert time.perf_counter() - t0 < 30
     assert not out and not (tmp_path / "r.h5").exists()
 
 
@@ -194,7 +196,7 @@ def test_concurrent_appends_in_processes_keep_every_demonstration(files, tmp_pat
         subprocess.Popen(
             [sys.executable, "-m", "dmp_lwppr.cli", "record", "--csv", str(files["csv"]),
              "--name", f"d{i}", "--append", "-o", str(out)],
-            env=env, stderr=subprocess.PIPE, text=True,
+            env=env, stderr=subprocess.PIPE, text=True, cwd=tmp_path,
         )
         for i in range(4)
     ]  # fmt: skip
@@ -235,9 +237,19 @@ def test_a_full_disk_fails_cleanly(files, tmp_path):
         ["replay", str(files["prim"]), "--dt", "1e-4", "-o", str(out / "r.h5")],
         ["view", str(files["prim"]), "--rrd", str(out / "v.rrd")],
     ]
+    warm = tmp_path / "warm"
+    warm.mkdir()
+    # numba writes its compilation cache and rerun its own files on first use: run each
+    # command once before the limit, so that only the commands' outputs meet the full disk
+    warmup = [["fit", str(files["demo"]), "-o", str(warm / "p.h5")],
+              ["replay", str(files["prim"]), "-o", str(warm / "r.h5")],
+              ["view", str(files["prim"]), "--rrd", str(warm / "v.rrd")]]  # fmt: skip
     code = textwrap.dedent(f"""
         import contextlib, io, json, resource
         from dmp_lwppr.cli import main
+        for argv in {warmup!r}:
+            with contextlib.redirect_stdout(io.StringIO()):
+                assert main(argv) == 0
         resource.setrlimit(resource.RLIMIT_FSIZE, (20_000, 20_000))
         results = []
         for argv in {argvs!r}:
@@ -249,11 +261,11 @@ def test_a_full_disk_fails_cleanly(files, tmp_path):
     """)
     env = dict(os.environ, MUJOCO_GL="egl", OMP_NUM_THREADS="1")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=env)  # fmt: skip
+                          timeout=120, env=env, cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 0, proc.stderr[-3000:]
     import json
 
-    for argv, (rc, err) in zip(argvs, json.loads(proc.stdout), strict=True):
+    for argv, (rc, err) in zip(argvs, json.loads(proc.stdout.splitlines()[-1]), strict=True):
         line = one_line_error(rc, err)
         assert argv[-1] in line and ".partial" not in line and ".tmp" not in line, line
     assert _listing(out) == []
@@ -284,7 +296,7 @@ def test_a_kill_between_renames_is_rolled_forward(files, tmp_path):
     """)
     env = dict(os.environ, MUJOCO_GL="egl", OMP_NUM_THREADS="1")
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          timeout=120, env=env)  # fmt: skip
+                          timeout=120, env=env, cwd=tmp_path)  # fmt: skip
     assert proc.returncode == 9, proc.stderr
     journals = [n for n in _listing(out) if n.endswith(".journal")]
     assert len(journals) == 1
@@ -308,7 +320,7 @@ def test_sigterm_removes_the_staged_files(tmp_path):
     """)
     for sig in (signal.SIGTERM, signal.SIGHUP):
         proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE,
-                                stderr=subprocess.PIPE, text=True)  # fmt: skip
+                                stderr=subprocess.PIPE, text=True, cwd=tmp_path)  # fmt: skip
         assert proc.stdout.readline().strip() == "ready"
         assert any(n.endswith(".partial.h5") for n in _listing(tmp_path))
         proc.send_signal(sig)
