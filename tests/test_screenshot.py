@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import os
 import socket
+import subprocess
+import sys
 
 import pytest
-
-from dmp_lwppr.cli import main
 
 viz_screenshot = pytest.importorskip("dmp_lwppr.viz.screenshot")
 
@@ -26,20 +26,27 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def test_the_demo_recording_renders_in_the_headless_viewer(tmp_path, capsys):
+def test_the_demo_recording_renders_in_the_headless_viewer(tmp_path):
     if viz_screenshot._rerun_executable() is None:
         pytest.skip("the rerun viewer executable is not installed")
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    assert main(["demo", "--out", str(tmp_path / "out"), "--balls", "1"]) == 0
-    capsys.readouterr()
+    # both in their own processes (and outside the source tree): no rerun or MuJoCo state
+    # is left in the test process for the tests after this one
+    env = dict(os.environ, MUJOCO_GL="egl", OMP_NUM_THREADS="1")
+    run = subprocess.run(
+        [sys.executable, "-m", "dmp_lwppr.cli", "demo", "--out", "out", "--balls", "1"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert run.returncode == 0, run.stderr[-2000:]
     rrd = tmp_path / "out" / "forehand.rrd"
     png = tmp_path / "shot.png"
-    try:
-        viz_screenshot.screenshot(rrd, png, port=_free_port(), settle_s=1.0)
-    except RuntimeError as exc:  # no Vulkan adapter (Mesa's lavapipe) on this machine
-        if "adapter" in str(exc).lower():
-            pytest.skip(f"no graphics adapter for the headless viewer: {exc}")
-        raise
+    shot = subprocess.run(
+        [sys.executable, "-m", "dmp_lwppr.viz.screenshot", str(rrd), str(png),
+         "--port", str(_free_port()), "--settle", "1"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=120,
+    )  # fmt: skip
+    if shot.returncode != 0 and "adapter" in shot.stderr.lower():
+        pytest.skip(f"no graphics adapter for the headless viewer: {shot.stderr[-300:]}")
+    assert shot.returncode == 0, shot.stderr[-2000:]
     whole = viz_screenshot.scene_is_drawn(png)
     assert whole["width"] >= 640 and whole["height"] >= 480
 
