@@ -36,6 +36,11 @@ from typing import Any
 
 import numpy as np
 
+from ._files import OutputSet
+
+#: Files written into the output folder, all committed together (``_files.OutputSet``).
+OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
+
 #: Region of contact points around the demonstrated one (m) for :func:`ball_targets`
 #: (``demos/02_new_targets.py``, position-only planning): forward (x), sideways (y) and
 #: height (z) half-widths. The main job's balls come from :mod:`dmp_lwppr.machine`.
@@ -133,11 +138,14 @@ def run(
     target_world = court.to_world(target_court)
     say = progress or (lambda _m: None)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    path = Path(demo_file) if demo_file is not None else demo_path()
+    # the outputs, committed together at the end (or removed on error; issue 15)
+    outs = OutputSet([path])
+    outs.make_folder(out)
+    staged = {name: outs.claim(out / name) for name in OUTPUTS}
     timings: dict[str, float] = {}
     t_start = time.perf_counter()
 
-    path = Path(demo_file) if demo_file is not None else demo_path()
     demo = Demonstration.load(path)
     contact_time = float(demo.metadata["contact_time"])
     contact = np.array([float(demo.metadata[f"contact_{a}"]) for a in "xyz"])
@@ -203,9 +211,10 @@ def run(
         **_rates(balls),
         "realtime_factor": float(sim_time / max(wall, 1e-9)),
     }
-    _write_outputs(out, summary, timings, t_start, prim=prim, demo=demo, repro=repro,
+    _write_outputs(staged, summary, timings, t_start, prim=prim, demo=demo, repro=repro,
                    half=half, double=double, original=original, plans=plans, stories=stories,
                    shown=shown, target=target_world, model=model)  # fmt: skip
+    outs.commit()
     return summary
 
 
@@ -310,32 +319,29 @@ def _scene(run: dict[str, Any]) -> Any:
     )  # fmt: skip
 
 
-def _write_outputs(out: Path, summary: dict[str, Any], timings: dict[str, float],
+def _write_outputs(staged: dict[str, Path], summary: dict[str, Any], timings: dict[str, float],
                    t_start: float, **run: Any) -> None:  # fmt: skip
-    """Write primitive.h5, reproduction.h5, filmstrip.png, forehand.rrd and summary.json."""
+    """Write the :data:`OUTPUTS` to their staging paths (``staged``: name -> path)."""
     from .filmstrip import write_filmstrip
     from .viz import write_recording
 
     shown = run["shown"]
     t0 = time.perf_counter()
-    run["prim"].save(out / "primitive.h5")
-    run["repro"].save(out / "reproduction.h5")
-    write_filmstrip(out / "filmstrip.png", run["original"], run["stories"], shown,
+    run["prim"].save(staged["primitive.h5"])
+    run["repro"].save(staged["reproduction.h5"])
+    write_filmstrip(staged["filmstrip.png"], run["original"], run["stories"], shown,
                     run["target"], model=run["model"])  # fmt: skip
     timings["filmstrip_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     rollouts = {"reproduction": run["repro"], "speed x0.5": run["half"],
                 "speed x2": run["double"], f"ball {shown + 1}": run["plans"][shown].trajectory}  # fmt: skip
-    write_recording(out / "forehand.rrd", demonstration=run["demo"], primitive=run["prim"],
+    write_recording(staged["forehand.rrd"], demonstration=run["demo"], primitive=run["prim"],
                     rollouts=rollouts, scene=[_scene(run)])  # fmt: skip
     timings["rerun_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
-    names = {p.name for p in out.iterdir() if p.suffix in {".rrd", ".png", ".h5", ".json"}}
-    summary["outputs"] = sorted(names | {"summary.json"})
-    tmp = out / ".summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2) + "\n")
-    os.replace(tmp, out / "summary.json")
+    summary["outputs"] = sorted(OUTPUTS)
+    staged["summary.json"].write_text(json.dumps(summary, indent=2) + "\n")
 
 
 def _target_text(target: list[float]) -> str:

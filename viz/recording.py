@@ -8,6 +8,7 @@ The layout of the entities is described in :mod:`dmp_lwppr.viz.series` (time ser
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 import subprocess
@@ -20,7 +21,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr._files import default_file_mode
+from dmp_lwppr._files import check_output_path, output_mode
 
 from . import series as _series
 from .blueprint import DETAIL_JOINTS, default_blueprint
@@ -188,22 +189,28 @@ def write_recording(
     if canonical_label is None:
         canonical_label = next((k for k, v in rollouts.items() if "s" in v.states), None)
 
+    check_output_path(out)  # a device or FIFO is never replaced
     fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=folder)
     os.close(fd)
     try:
-        _log_everything(
-            tmp,
-            application_id=application_id,
-            series=series,
-            rollouts=rollouts,
-            colors=colors,
-            canonical_label=canonical_label,
-            demonstration=demonstration,
-            primitive=primitive,
-            scenes=scenes,
-            active_tab=active_tab,
-        )
-        os.chmod(tmp, default_file_mode())  # mkstemp makes 0600; give the file the usual mode
+        try:
+            _log_everything(
+                tmp,
+                application_id=application_id,
+                series=series,
+                rollouts=rollouts,
+                colors=colors,
+                canonical_label=canonical_label,
+                demonstration=demonstration,
+                primitive=primitive,
+                scenes=scenes,
+                active_tab=active_tab,
+            )
+        except RuntimeError as exc:  # rerun's file writer failed (a full disk, ...)
+            raise OSError(
+                errno.EIO, f"rerun could not write the recording ({exc})", os.fspath(out)
+            ) from None
+        os.chmod(tmp, output_mode(out))  # mkstemp makes 0600: the existing file's, or usual
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
