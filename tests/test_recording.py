@@ -9,7 +9,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
@@ -602,6 +602,7 @@ def _documented_shapes(blocks: str, name: str) -> list[tuple[str, ...]]:
     col=st.integers(min_value=0, max_value=2),
     cell=st.text(alphabet=st.characters(blacklist_categories=("Cs",)), max_size=8),
 )
+@example(row=1, col=0, cell="#")  # the row becomes a comment line
 def test_csv_with_one_cell_replaced(row, col, cell):
     """A replaced cell either parses as the number it spells, or the file is refused."""
     rows = [["time", "a", "b"]] + [[f"{0.1 * i:.1f}", f"{i}", f"{2 * i}"] for i in range(5)]
@@ -615,7 +616,11 @@ def test_csv_with_one_cell_replaced(row, col, cell):
         except FileFormatError as exc:
             assert "cells.csv" in str(exc)
             return
-    if row == 0:  # a renamed header: still a valid recording if it names a column
+    if col == 0 and cell.lstrip().startswith("#"):
+        # the line became a comment ("#" lines are ignored): one row fewer, or the next
+        # line is read as the header
+        assert d.n_samples == 4
+    elif row == 0:  # a renamed header: still a valid recording if it names a column
         assert d.n_samples == 5
     else:
         value = float(cell)

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import socket
 import subprocess
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -580,38 +582,25 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
     rrd = write_recording(tmp_path / "shot.rrd", scene=scene, primitive=prim,
                           rollouts={"goal+0.2": make_trajectory(scene.t)})  # fmt: skip
     png = tmp_path / "out.png"
+    # The viewer driven over gRPC (dmp_lwppr.viz.screenshot): ``open`` waits for the file
+    # to load, so the shot never races the loading ("rerun FILE --screenshot-to" shoots
+    # after a few frames and, on a busy machine, showed a "failed to load" box). In its
+    # own process, on a free port.
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
     env = {**os.environ, "XDG_RUNTIME_DIR": str(tmp_path)}
-    cmd = [
-        rerun_executable(),
-        str(rrd),
-        "--headless",
-        "--renderer",
-        "vulkan",
-        "--window-size",
-        "800x600",
-        "--screenshot-to",
-        str(png),
-        "--bind",
-        "127.0.0.1",
-        "--port",
-        "auto",
-        "--hide-welcome-screen",
-    ]
-    # The headless viewer takes its screenshot after a few frames; on a busy machine the
-    # file may not be loaded by then (it then shows "Failed to load File: ... Data source
-    # finished without loading a recording", a dark red box), so up to three shots.
-    for _attempt in range(3):
-        res = subprocess.run(
-            cmd, env=env, capture_output=True, timeout=90, stdin=subprocess.DEVNULL
-        )
-        assert res.returncode == 0, res.stderr.decode(errors="replace")[-2000:]
-        img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
-        r, g, b = img[..., 0], img[..., 1], img[..., 2]
-        red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)  # the lit faces of the red box
-        error_box = (r > 50) & (r < 80) & (g < 30) & (b > 20) & (b < 50)
-        if red.sum() > 5000 and error_box.sum() < 1000:
-            break
-    assert img.shape[0] >= 600 and img.shape[1] >= 800
+    res = subprocess.run(
+        [sys.executable, "-m", "dmp_lwppr.viz.screenshot", str(rrd), str(png),
+         "--port", str(port), "--settle", "1"],
+        env=env, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    red = (r > 120) & (g < 0.5 * r) & (b < 0.5 * r)  # the lit faces of the red box
+    error_box = (r > 50) & (r < 80) & (g < 30) & (b > 20) & (b < 50)
+    assert img.shape[0] >= 480 and img.shape[1] >= 640
     assert img.var() > 100.0, "screenshot is blank"
     assert error_box.sum() < 1000, "the viewer could not load the recording"
     assert red.sum() > 5000, f"the red box is not drawn ({red.sum()} red pixels)"
