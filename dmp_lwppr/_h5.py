@@ -46,6 +46,7 @@ import numpy as np
 from h5py import h5a, h5d, h5l, h5o
 
 from . import _files
+from ._validation import joint_name_problem
 
 FORMAT_NAME = "dmp_lwppr"
 KINDS = ("demonstration", "primitive", "rollout", "lwppr")
@@ -612,16 +613,9 @@ def write_strings(group: h5py.Group, name: str, values: list[str] | tuple[str, .
     """
     if name == "joint_names":
         for i, n in enumerate(values):
-            if (
-                not isinstance(n, str)
-                or not n.strip()
-                or n != n.strip()
-                or any(c in n for c in ",=/\n\r\t")
-            ):
-                raise ValueError(
-                    f"joint_names: entry {i} is {n!r}; names must be non-empty, without ',', "
-                    "'=', '/', line breaks or white space at either end"
-                )
+            problem = joint_name_problem(n)
+            if problem:
+                raise ValueError(f"joint_names: entry {i} is {n!r}; {problem}")
     group.create_dataset(
         name, data=np.array(list(values), dtype=object), dtype=h5py.string_dtype("utf-8")
     )

@@ -114,3 +114,22 @@ def check_times(name: str, t: np.ndarray) -> None:
             f"{name}: {float(t[i])!r} s at index {i} is beyond +-{MAX_TIME_S:g} s "
             "(292 years, the range of int64 nanoseconds)"
         )
+
+
+#: Characters a joint name may not contain: they separate fields on the command line
+#: (``--goal name=value,...``) and levels of HDF5 and rerun entity paths.
+JOINT_NAME_FORBIDDEN = ",=/\n\r\t"
+
+
+def joint_name_problem(name: Any) -> str | None:
+    """Why ``name`` is not a valid joint name, or None if it is.
+
+    A joint name is a non-empty string without white space at either end and without any
+    of :data:`JOINT_NAME_FORBIDDEN`; every writer and reader of the project applies this
+    one rule, so a file is never written that its own reader would refuse.
+    """
+    if not isinstance(name, str) or not name.strip():
+        return "names must be non-empty strings"
+    if name != name.strip() or any(c in name for c in JOINT_NAME_FORBIDDEN):
+        return "names may not contain ',', '=', '/', line breaks or white space at either end"
+    return None

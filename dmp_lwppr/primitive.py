@@ -102,7 +102,7 @@ import numpy as np
 
 from . import _files, _h5
 from . import _primitive_kernels as _k
-from ._validation import MAX_TIME_S, check_substeps
+from ._validation import MAX_TIME_S, check_substeps, joint_name_problem
 from .canonical import (
     DEFAULT_A_R,
     DEFAULT_A_S,
@@ -535,9 +535,10 @@ def _joint_names(joint_names: Sequence[str] | None, n: int) -> tuple[str, ...]:
     names = tuple(joint_names)
     if len(names) != n:
         raise ValueError(f"joint_names: {len(names)} names for {n} joints (shape mismatch)")
-    for name in names:
-        if not isinstance(name, str) or not name:
-            raise ValueError(f"joint_names: every name must be a non-empty string, got {name!r}")
+    for i, name in enumerate(names):
+        problem = joint_name_problem(name)
+        if problem:
+            raise ValueError(f"joint_names: entry {i} is {name!r}; {problem}")
     dup = sorted({n_ for n_ in names if names.count(n_) > 1})
     if dup:
         raise ValueError(f"joint_names: duplicated name(s) {dup}")

@@ -34,7 +34,7 @@ import numpy as np
 
 from . import _files, _h5
 from ._h5 import FileFormatError
-from ._validation import as_float_array, check_times
+from ._validation import as_float_array, check_times, joint_name_problem
 
 __all__ = [
     "DEMONSTRATION_SCHEMA_VERSION",
@@ -88,13 +88,9 @@ def _check_names(joint_names: Any, n_joints: int | None = None) -> tuple[str, ..
         raise ValueError(f"joint_names: expected a sequence of strings, got {joint_names!r}")
     names = tuple(joint_names)
     for i, n in enumerate(names):
-        if not isinstance(n, str) or not n.strip():
-            raise ValueError(f"joint_names: entry {i} is {n!r}, expected a non-empty string")
-        if n != n.strip() or any(c in n for c in ",=/\n\r\t"):
-            raise ValueError(
-                f"joint_names: entry {i} is {n!r}; names may not contain ',', '=', '/', "
-                "white space at either end or line breaks"
-            )
+        problem = joint_name_problem(n)
+        if problem:
+            raise ValueError(f"joint_names: entry {i} is {n!r}; {problem}")
     if not names:
         raise ValueError("joint_names: must name at least one joint, got an empty sequence")
     seen: set[str] = set()

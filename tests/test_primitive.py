@@ -807,3 +807,13 @@ def test_a_joint_that_does_not_move_stays_where_it_is(n):
     tr = prim.rollout(duration=2 * prim.tau)
     np.testing.assert_allclose(tr.y[:, 0], prim.y0[0], rtol=0, atol=1e-9)
     assert np.all(np.isfinite(tr.y))
+
+
+@pytest.mark.parametrize("bad", ["a/b", "a,b", "a=b", " a", "a\n", ""])
+def test_fit_refuses_joint_names_the_readers_refuse(bad):
+    """Issue 15 item 14: ``Primitive.fit`` accepted names with '/' that every reader of
+    the project refuses (a primitive that could be fitted but not saved or read)."""
+    t = np.linspace(0.0, 1.0, 50)
+    Y = np.column_stack([t**2 * (3 - 2 * t), 0.5 * t**2 * (3 - 2 * t)])
+    with pytest.raises(ValueError, match="joint_names: entry 1"):
+        Primitive.fit(t, Y, joint_names=["ok", bad])
