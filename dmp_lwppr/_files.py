@@ -257,14 +257,19 @@ def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
     return pa.resolve() == pb.resolve()
 
 
-def fsync_folder(folder: str | os.PathLike[str]) -> None:
-    """Flush a folder's entries (renames) to disk; ignored where unsupported."""
+def fsync_path(path: str | os.PathLike[str]) -> None:
+    """Flush a file's data, or a folder's entries (renames), to disk; ignored where unsupported."""
     with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
+        fd = os.open(path, os.O_RDONLY)
         try:
             os.fsync(fd)
         finally:
             os.close(fd)
+
+
+def fsync_folder(folder: str | os.PathLike[str]) -> None:
+    """Flush a folder's entries (renames) to disk; ignored where unsupported."""
+    fsync_path(folder)
 
 
 def write_bytes_atomic(dest: str | os.PathLike[str], data: bytes) -> None:
@@ -603,12 +608,7 @@ class OutputSet:
                 os.chmod(stage, 0o777 & ~_umask())  # mkdtemp makes it 0700
             else:
                 os.chmod(stage, output_mode(dest))
-                with contextlib.suppress(OSError):
-                    fd = os.open(stage, os.O_RDONLY)
-                    try:
-                        os.fsync(fd)
-                    finally:
-                        os.close(fd)
+                fsync_path(stage)
         steps = [{"stage": str(s.absolute()), "dest": str(d), "folder": f}
                  for s, d, f in self._staged]  # fmt: skip
         folder0 = self._staged[0][1].parent

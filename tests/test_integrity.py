@@ -408,7 +408,11 @@ def test_an_empty_name_is_refused(files, tmp_path, capsys):
 
 def test_a_joint_name_the_readers_refuse_is_never_written(tmp_path):
     t = np.linspace(0.0, 1.0, 51)
-    prim = Primitive.fit(t, np.column_stack([t, t**2]), joint_names=["arm/elbow", "b"])
+    with pytest.raises(ValueError, match="arm/elbow"):  # refused at fit
+        Primitive.fit(t, np.column_stack([t, t**2]), joint_names=["arm/elbow", "b"])
+    # and by the writer, for a primitive whose names were changed after fitting
+    prim = Primitive.fit(t, np.column_stack([t, t**2]), joint_names=["a", "b"])
+    prim.joint_names = ("arm/elbow", "b")
     with pytest.raises(ValueError, match="arm/elbow"):
         prim.save(tmp_path / "p.h5")
     assert _listing(tmp_path) == []
