@@ -585,7 +585,8 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
     # The viewer driven over gRPC (dmp_lwppr.viz.screenshot): ``open`` waits for the file
     # to load, so the shot never races the loading ("rerun FILE --screenshot-to" shoots
     # after a few frames and, on a busy machine, showed a "failed to load" box). In its
-    # own process, on a free port.
+    # own process, on a free port, outside the source tree (whose dmp_lwppr/ would shadow
+    # the installed package).
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
@@ -593,7 +594,8 @@ def test_headless_viewer_screenshot_shows_the_scene(tmp_path):
     res = subprocess.run(
         [sys.executable, "-m", "dmp_lwppr.viz.screenshot", str(rrd), str(png),
          "--port", str(port), "--settle", "1"],
-        env=env, capture_output=True, text=True, timeout=120, stdin=subprocess.DEVNULL,
+        env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120,
+        stdin=subprocess.DEVNULL,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr[-2000:]
     img = np.asarray(Image.open(png).convert("RGB"), dtype=float)
