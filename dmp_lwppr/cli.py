@@ -702,6 +702,21 @@ def _headless_rendering() -> None:
         os.environ["MUJOCO_GL"] = "egl"
 
 
+def _demo_target(text: str) -> tuple[float, float]:
+    """``--target X,Y`` as two numbers inside the opponent's singles court."""
+    from .court import check_target
+
+    try:
+        x, y = (float(v) for v in text.split(","))
+        target = check_target((x, y))
+    except ValueError as exc:
+        msg = (
+            str(exc) if str(exc).startswith("target:") else f"expected X,Y in metres, got {text!r}"
+        )
+        raise UserError(f"--target: {msg.removeprefix('target: ')}") from None
+    return float(target[0]), float(target[1])
+
+
 def _cmd_demo(args: argparse.Namespace) -> int:
     import json
 
@@ -714,9 +729,13 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         raise UserError(f"{args.out}: is a file; --out needs a folder")
     if args.balls < 1:
         raise UserError(f"{args.out}: --balls {args.balls} must be at least 1")
-    optional: dict[str, Any] = {"progress": _progress}
+    if args.rehearsals < 0:
+        raise UserError(f"{args.out}: --rehearsals {args.rehearsals} must be at least 0")
+    optional: dict[str, Any] = {"progress": _progress, "rehearsals": args.rehearsals}
     if args.seed is not None:
         optional["seed"] = args.seed
+    if args.target is not None:
+        optional["target"] = _demo_target(args.target)
     if args.demo_file is not None:
         if not Path(args.demo_file).is_file():
             raise UserError(f"{args.demo_file}: no such file")
@@ -919,6 +938,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="seed of the ball positions (default 0)")
     p.add_argument("--demo", dest="demo_file", metavar="DEMO.h5",
                    help="demonstration to learn from (default the shipped forehand)")  # fmt: skip
+    p.add_argument("--target", metavar="X,Y",
+                   help="landing target, m beyond the net and m to the player's left "
+                   "(default 8,0)")  # fmt: skip
+    p.add_argument("--rehearsals", type=int, default=2, metavar="N",
+                   help="aim corrections by simulating the swing (0: restitution model "
+                   "only; default 2)")  # fmt: skip
     p.set_defaults(func=_cmd_demo)
     for p in sub.choices.values():
         p.add_argument(

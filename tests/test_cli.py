@@ -394,6 +394,30 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     assert out.splitlines()[0] == "table of 3 hits"
 
 
+def test_demo_passes_target_and_rehearsals(tmp_path, capsys, monkeypatch):
+    calls = []
+
+    def aimed_run(out_dir="out", *, n_balls=8, target=None, rehearsals=2, progress=None):
+        calls.append((target, rehearsals))
+        return {"hits": n_balls}
+
+    _fake_module(monkeypatch, "showcase", run=aimed_run)
+    out = tmp_path / "show"
+    assert run(["demo", "--out", out, "--balls", "1"], capsys)[0] == 0
+    assert calls[-1] == (None, 2)  # the showcase's own default target
+    code, _, err = run(["demo", "--out", out, "--target", "6,-2", "--rehearsals", "0"], capsys)
+    assert code == 0, err
+    assert calls[-1] == ((6.0, -2.0), 0)
+    for bad, says in [("1,2,3", "expected X,Y"), ("abc", "expected X,Y"),
+                      ("20,0", "outside the opponent's singles court"),
+                      ("8,nan", "finite")]:  # fmt: skip
+        code, _, err = run(["demo", "--out", out, "--target", bad], capsys)
+        assert_user_error(code, err, "--target", says)
+    code, _, err = run(["demo", "--out", out, "--rehearsals", "-1"], capsys)
+    assert_user_error(code, err, "--rehearsals -1 must be at least 0")
+    assert len(calls) == 2
+
+
 # ----------------------------------------------------------------------------------------
 # fit and replay
 # ----------------------------------------------------------------------------------------
