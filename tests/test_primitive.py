@@ -261,6 +261,9 @@ def test_streaming_equals_rollout(via):
     frac=st.floats(0.05, 0.9),
     scale=st.lists(st.floats(0.5, 2.0), min_size=7, max_size=7),
 )
+@example(  # failed the end-point bound on |ydd| (joint 2: the shrunk amplitude is stiff)
+    frac=0.8984375, scale=[1.0, 1.0, 0.5, 1.0, 1.0, 1.0, 1.0]
+)
 @example(  # failed the former ratio property (joint 5: 9.93e-9 > 7.49e-9); found by search
     frac=0.2744241598256377,
     scale=[1.5712504368025833, 1.9463385036388325, 1.6441490843696562, 1.5641210538807677,
@@ -268,7 +271,7 @@ def test_streaming_equals_rollout(via):
 )  # fmt: skip
 def test_goal_change_mid_movement_is_continuous(via, frac, scale):
     dt = via.tau / 500
-    states = [via.start(), via.start(), via.start()]
+    states = [via.start() for _ in range(5)]  # 0: main; 1, 2: one step h; 3, 4: probes
     for _ in range(int(frac * 500)):
         for state in states:
             state.step(dt)
@@ -285,15 +288,21 @@ def test_goal_change_mid_movement_is_continuous(via, frac, scale):
     # (A ratio test like "100x smaller step, 20x smaller change" is wrong: the goal change
     # makes ydd jump, and when h yd and h^2 ydd / 2 have opposite signs the change over
     # the longer step cancels, e.g. joint 3 at frac 0.49, scale 1.375.) M bounds |ydd|
-    # over the step by twice its larger end value; atol: f, hence yd = a_y (f + z) / tau,
-    # jumps by ~w_cutoff where an RF crosses the cutoff of eq. 8, a change ~h * that jump.
-    ydd_after = states[0].ydd
-    states[1].step(dt / 20)
-    states[2].step(dt / 2000)
+    # over the step: its largest value sampled at 50 points of the step by a probe, times
+    # 1.5 (ydd is smooth within the step; its end values alone are not enough: after a
+    # shrinking goal the phase is stiff and ydd peaks inside the step, joint 2 at frac
+    # 0.90, scale 0.5). atol: f, hence yd = a_y (f + z) / tau, jumps by ~w_cutoff where an
+    # RF crosses the cutoff of eq. 8, a change ~h * that jump.
+    ydd_after = np.abs(states[0].ydd)
     peak = via.rollout()
     peak_yd, peak_ydd = np.abs(peak.yd).max(axis=0), np.abs(peak.ydd).max(axis=0)
-    for h, st_ in ((dt / 20, states[1]), (dt / 2000, states[2])):
-        M = 2 * np.maximum(np.abs(ydd_after), np.abs(st_.ydd)) + 1e-3 * peak_ydd
+    for h, st_, probe in ((dt / 20, states[1], states[3]), (dt / 2000, states[2], states[4])):
+        st_.step(h)
+        sup = ydd_after.copy()
+        for _ in range(50):
+            probe.step(h / 50)
+            sup = np.maximum(sup, np.abs(probe.ydd))
+        M = 1.5 * sup + 1e-3 * peak_ydd
         jump = 1e-4 * peak_yd
         assert np.all(np.abs(st_.y - y_before - h * yd_before) <= h * h / 2 * M + h * jump)
         assert np.all(np.abs(st_.yd - yd_before) <= h * M + jump)
