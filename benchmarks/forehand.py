@@ -42,15 +42,10 @@ from dmp_lwppr.recording import Demonstration
 def _target(text: str | None) -> np.ndarray:
     if text is None:
         return np.asarray(court.DEFAULT_TARGET, dtype=float)
-    parts = text.split(",")
     try:
-        values = [float(v) for v in parts]
-    except ValueError:
-        raise SystemExit(f"--target: expected X,Y in metres, got {text!r}") from None
-    try:
-        return court.check_target(values)
+        return court.parse_target(text)
     except ValueError as exc:
-        raise SystemExit(f"--target: {exc}") from None
+        raise SystemExit(f"--{exc}") from None
 
 
 def _mean(values: list[float]) -> float:

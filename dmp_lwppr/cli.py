@@ -704,17 +704,13 @@ def _headless_rendering() -> None:
 
 def _demo_target(text: str) -> tuple[float, float]:
     """``--target X,Y`` as two numbers inside the opponent's singles court."""
-    from .court import check_target
+    from .court import parse_target
 
     try:
-        x, y = (float(v) for v in text.split(","))
-        target = check_target((x, y))
+        x, y = parse_target(text)
     except ValueError as exc:
-        msg = (
-            str(exc) if str(exc).startswith("target:") else f"expected X,Y in metres, got {text!r}"
-        )
-        raise UserError(f"--target: {msg.removeprefix('target: ')}") from None
-    return float(target[0]), float(target[1])
+        raise UserError(f"--{exc}") from None
+    return float(x), float(y)
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:

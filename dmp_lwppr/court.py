@@ -78,6 +78,22 @@ def in_singles_court(xy_world: np.ndarray | tuple[float, float]) -> bool | np.nd
     return bool(inside) if inside.ndim == 0 else inside
 
 
+def parse_target(text: str) -> np.ndarray:
+    """A landing target given as ``"X,Y"`` (m, court coordinates), checked by :func:`check_target`.
+
+    Raises
+    ------
+    ValueError
+        ``target: ...`` naming the text, if it is not two numbers inside the opponent's
+        singles court.
+    """
+    try:
+        x, y = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"target: expected X,Y in metres, got {text!r}") from None
+    return check_target((x, y))
+
+
 def check_target(xy_court: np.ndarray | tuple[float, float]) -> np.ndarray:
     """Validate a landing target in court coordinates; returns it as a float array (2,).
 

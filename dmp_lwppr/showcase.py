@@ -41,11 +41,6 @@ from ._files import OutputSet
 #: Files written into the output folder, all committed together (``_files.OutputSet``).
 OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
 
-#: Region of contact points around the demonstrated one (m) for :func:`ball_targets`
-#: (``demos/02_new_targets.py``, position-only planning): forward (x), sideways (y) and
-#: height (z) half-widths. The main job's balls come from :mod:`dmp_lwppr.machine`.
-BALL_REGION = {"x": 0.10, "y": 0.30, "z": 0.20}
-
 
 def demo_path() -> Path:
     """Path of the shipped forehand demonstration (``dmp_lwppr.data/forehand_demo.h5``)."""
@@ -54,28 +49,6 @@ def demo_path() -> Path:
 
 def _stderr_progress(message: str) -> None:
     print(f"[demo] {message}", file=sys.stderr, flush=True)
-
-
-def ball_targets(contact: np.ndarray, n: int, seed: int) -> np.ndarray:
-    """Contact points for ``n`` new balls, uniform in :data:`BALL_REGION` around ``contact``.
-
-    Parameters
-    ----------
-    contact : ndarray, shape (3,)
-        Demonstrated contact point (m, world frame).
-    n : int
-        Number of balls.
-    seed : int
-        Seed of the generator (the same seed gives the same balls).
-
-    Returns
-    -------
-    ndarray, shape (n, 3)
-        Target points (m).
-    """
-    rng = np.random.default_rng(seed)
-    half = np.array([BALL_REGION["x"], BALL_REGION["y"], BALL_REGION["z"]])
-    return contact + rng.uniform(-1.0, 1.0, size=(n, 3)) * half
 
 
 def _resampled(traj: Any, t: np.ndarray) -> np.ndarray:
