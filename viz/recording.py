@@ -194,8 +194,7 @@ def write_recording(
     os.close(fd)
     try:
         try:
-            _log_everything(
-                tmp,
+            data = _log_everything(
                 application_id=application_id,
                 series=series,
                 rollouts=rollouts,
@@ -206,10 +205,15 @@ def write_recording(
                 scenes=scenes,
                 active_tab=active_tab,
             )
-        except RuntimeError as exc:  # rerun's file writer failed (a full disk, ...)
+        except RuntimeError as exc:  # rerun failed to encode the recording
             raise OSError(
                 errno.EIO, f"rerun could not write the recording ({exc})", os.fspath(out)
             ) from None
+        try:
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+        except OSError as exc:  # a full disk, ...: named by the destination
+            raise OSError(exc.errno, exc.strerror, os.fspath(out)) from None
         os.chmod(tmp, output_mode(out))  # mkstemp makes 0600: the existing file's, or usual
         os.replace(tmp, out)
     except BaseException:
@@ -220,7 +224,6 @@ def write_recording(
 
 
 def _log_everything(
-    tmp: str,
     *,
     application_id: str,
     series: list[_series.JointSeries],
@@ -231,7 +234,8 @@ def _log_everything(
     primitive: Any | None,
     scenes: list[SceneReplay],
     active_tab: str | None,
-) -> None:
+) -> bytes:
+    """Log everything into a memory recording and return its encoded ``.rrd`` bytes."""
     joints = _unique([j for s in series for j in s.joint_names])
     detail = _most_moving(series, DETAIL_JOINTS)
     canonical_joints: list[str] = []
@@ -274,8 +278,11 @@ def _log_everything(
         hidden=[path for sc in scenes for path in hidden_geom_paths(sc)],
     )
     rec = rr.RecordingStream(application_id)
+    # Logged into memory and written by us: rerun's own file writer (``rec.save``) can
+    # hang for good when a write fails (a full disk: 1 run in 12 under RLIMIT_FSIZE).
+    mem = rec.memory_recording()
     try:
-        rec.save(tmp, default_blueprint=blueprint)
+        rec.send_blueprint(blueprint, make_active=False, make_default=True)
         rec.log(
             "/info",
             rr.TextDocument(
@@ -315,8 +322,10 @@ def _log_everything(
         for sc in scenes:
             log_scene(rec, sc, timeline=TIMELINE)
         rec.flush()
+        data = mem.drain_as_bytes()
     finally:
         rec.disconnect()
+    return data
 
 
 def _display_available() -> bool:
