@@ -2,14 +2,14 @@
 
     OMP_NUM_THREADS=1 python benchmarks/forehand.py --balls 50 --seed 0 [--target X,Y]
 
-Per ball: the ball machine on the far baseline (:mod:`dmp_lwppr.machine`) serves a ball
+Per ball: the ball machine on the far baseline (:mod:`dmp_lwppr.tennis.machine`) serves a ball
 that bounces 4.5-7.5 m in front of the player and passes a contact point drawn uniformly
 within +-0.2 m in depth, +-0.5 m sideways and +-0.3 m in height of the demonstrated one;
-:func:`dmp_lwppr.aim.plan_and_rehearse` chooses the goals, starts, timing and speed of
+:func:`dmp_lwppr.tennis.aim.plan_and_rehearse` chooses the goals, starts, timing and speed of
 the swing to send it to the target, and corrects the aim ``--rehearsals`` times (default
 2; 0 = the restitution model alone) by simulating the planned swing (court coordinates: metres beyond the net, metres to the
-player's left; default :data:`dmp_lwppr.court.DEFAULT_TARGET`); the humanoid tracks the
-rollout in MuJoCo (:func:`dmp_lwppr.sim.run_trajectory`, headless, drag on the ball) and
+player's left; default :data:`dmp_lwppr.tennis.court.DEFAULT_TARGET`); the humanoid tracks the
+rollout in MuJoCo (:func:`dmp_lwppr.sim.humanoid.run_trajectory`, headless, drag on the ball) and
 the ball is followed to its landing (ball-only model: court, net, drag).
 
 Printed: one row per ball, then a summary; the last line is one JSON object with
@@ -21,7 +21,7 @@ the net), ``racket_speed_mps`` (mean racket-centre speed at first contact),
 (simulated time / wall time of the reported swings' simulation loops),
 ``contact_spread_m``
 (per axis, half the range of the simulated contact points), tracking figures and
-timings. ``--calibrate`` also fits the restitution model of :mod:`dmp_lwppr.aim` to the
+timings. ``--calibrate`` also fits the restitution model of :mod:`dmp_lwppr.tennis.aim` to the
 run's impacts (``--delays`` ms) and prints it.
 """
 
@@ -34,9 +34,10 @@ import time
 
 import numpy as np
 
-from dmp_lwppr import aim, court, machine, sim
-from dmp_lwppr.primitive import Primitive
-from dmp_lwppr.recording import Demonstration
+from dmp_lwppr.primitive.dmp import Primitive
+from dmp_lwppr.recording.demonstration import Demonstration
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import aim, court, machine
 
 
 def _target(text: str | None) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Benchmark: on-line inverse dynamics learning on the humanoid (paper section 3.1, Fig. 2).
 
-Protocol (``dmp_lwppr.inverse_dynamics``): computed-torque control of the 32-joint
+Protocol (``dmp_lwppr.experiments.inverse_dynamics``): computed-torque control of the 32-joint
 humanoid with low PD gains (4 Hz natural frequency per joint), 500 Hz control, LWPPR
 learning the feedforward on line (one update per control step) from the measured
 ``(q, qd, qdd)`` (96 inputs) and applied torques of **all 32 joints** (``n_outputs``),
@@ -16,7 +16,7 @@ Baselines: ``pd_only``; ``exact_model`` (``mj_inverse`` of the simulated model);
 ``rigid_body_wrong`` (all masses and inertias +20 %); ``identified_rigid_body`` (the
 rigid-body parameters, 10 per link plus rotor inertia and damping per joint, identified
 by least squares from the same 60 s of measured training data the learner saw,
-``dmp_lwppr.rigid_body_id``).
+``dmp_lwppr.sim.identification``).
 
 The learning curve and the identified model are measured for every training seed
 (``--seeds``, default 0-4: the drift of the training pattern); the headline keys
@@ -43,7 +43,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from dmp_lwppr import inverse_dynamics as idn  # noqa: E402
+from dmp_lwppr.experiments import inverse_dynamics as idn  # noqa: E402
 
 
 def call_rates(learner: idn.OnlineInverseDynamics, run: idn.TrackingResult, n: int = 2000):

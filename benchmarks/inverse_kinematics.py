@@ -1,6 +1,6 @@
 """Benchmark: on-line inverse kinematics learning on the humanoid's right arm (Figure 3).
 
-Runs :func:`dmp_lwppr.inverse_kinematics.figure3_experiment` on the 7-DoF right arm
+Runs :func:`dmp_lwppr.experiments.inverse_kinematics.figure3_experiment` on the 7-DoF right arm
 (end effector: site ``r_grip`` in the palm) tracking a 0.2 m x 0.3 m figure-8 in the
 frontal plane in front of the right shoulder, 5 s per cycle; RMRC at 100 Hz with
 feedback gain 10 /s, on-line learning at 25 Hz:
@@ -36,7 +36,7 @@ import time
 
 import numpy as np
 
-from dmp_lwppr.inverse_kinematics import (
+from dmp_lwppr.experiments.inverse_kinematics import (
     Exploration,
     JacobianPseudoInverse,
     LearnedInverseKinematics,

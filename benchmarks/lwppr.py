@@ -49,7 +49,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
-from dmp_lwppr.regressor import LWPPR  # noqa: E402
+from dmp_lwppr.lwppr.regressor import LWPPR  # noqa: E402
 
 #: Started from LWPR's cross example (init_D 50 I, init_alpha 250, w_gen 0.2, meta
 #: learning, meta_rate 250) and tuned on seed 0 of the 2D protocol only (grid over init_D,

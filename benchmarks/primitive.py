@@ -3,13 +3,13 @@
 Run as ``OMP_NUM_THREADS=1 python benchmarks/primitive.py``. Prints
 
 - a reproduction table (RMS error / range of motion per demonstration of
-  :mod:`dmp_lwppr.synthetic`, own goal and duration, against the noisy samples);
-- the sub-movement suite (issue 16: :func:`dmp_lwppr.synthetic.submovement_suite`, 7
+  :mod:`dmp_lwppr.experiments.synthetic`, own goal and duration, against the noisy samples);
+- the sub-movement suite (issue 16: :func:`dmp_lwppr.experiments.synthetic.submovement_suite`, 7
   joints that stop at 1-3 via points, one 0.12-0.2 s segment at 15-25 rad/s per joint,
   120/250/500/1000 Hz, 1 mrad noise), judged against the noise-free movement: worst
   joint's RMS / range and the start error ``|y(0) - clean(0)| / range``, seeds 0-4 (mean
   and spread), beside the same figures with the previous defaults;
-- the smooth 7-joint demonstration (:func:`dmp_lwppr.synthetic.smooth_demo`, minimum
+- the smooth 7-joint demonstration (:func:`dmp_lwppr.experiments.synthetic.smooth_demo`, minimum
   jerk plus bumps, 1000 samples over 1 s) RMSE in mrad, beside ``movement_primitives``
   (50 weights per joint) when installed;
 - the timings, and the same figures for ``movement_primitives`` and ``pydmps`` on the
@@ -26,7 +26,7 @@ below movement_primitives', fit <= 50 ms, rollout <= 20 ms, step <= 30 us (issue
 
 ``python benchmarks/primitive.py --sweep`` instead measures the reproduction error of
 candidate canonical constants and RF widths over the suite (seeds 0-2, forehand30 cut to
-12 joints), the measurement behind the canonical defaults of :mod:`dmp_lwppr.primitive`;
+12 joints), the measurement behind the canonical defaults of :mod:`dmp_lwppr.primitive.dmp`;
 ``--sweep-rf`` that of the smoothing bandwidth, RF width and density floor over both
 suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timings`` only
 the timings (to repeat them when the machine is quiet).
@@ -48,7 +48,7 @@ import numpy as np  # noqa: E402
 from scipy.interpolate import make_interp_spline  # noqa: E402
 
 from dmp_lwppr import synthetic  # noqa: E402
-from dmp_lwppr.primitive import Primitive  # noqa: E402
+from dmp_lwppr.primitive.dmp import Primitive  # noqa: E402
 
 
 def repro_error(y: np.ndarray, t_out: np.ndarray, t: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -272,7 +272,7 @@ def sweep() -> int:
     """Worst RMS/range over the suite for each candidate (seeds 0, 1, 2)."""
     import itertools
 
-    from dmp_lwppr.canonical import CanonicalSystem
+    from dmp_lwppr.primitive.canonical import CanonicalSystem
 
     print("a_s  a_r  b    b_v  init_D  w_gen  s(tau)/s0  1-x(tau)  RFs  worst seed 0/1/2")
     suites = []

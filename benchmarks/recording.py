@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dmp_lwppr.recording import Demonstration, from_csv
+from dmp_lwppr.recording.demonstration import Demonstration, from_csv
 
 
 def _best(fn, repeat: int = 5) -> float:

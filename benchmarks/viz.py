@@ -3,7 +3,7 @@
 Recorded: the rollout (positions, velocities, canonical states ``s, r, v, x, f``) under the
 label ``reproduction`` and the 3-D scene (``data/humanoid.xml`` if it exists, else the
 small all-geom-types model of the tests) replayed along a 500 Hz ``qpos`` series, with
-one traced site and one traced body. When ``dmp_lwppr.primitive`` is available a
+one traced site and one traced body. When ``dmp_lwppr.primitive.dmp`` is available a
 primitive is fitted (untimed) to the same 30-joint movement and its receptive fields and
 activations are recorded too. Target: <= 2 s. Run as
 ``OMP_NUM_THREADS=1 python benchmarks/viz.py``; the last line is one JSON object.
@@ -21,7 +21,7 @@ import mujoco
 import numpy as np
 from dmp_lwppr.viz import SceneReplay, write_recording
 
-from dmp_lwppr.trajectory import Trajectory
+from dmp_lwppr.primitive.trajectory import Trajectory
 
 N_JOINTS, DURATION, RATE = 30, 5.0, 500.0
 REPEATS = 5
@@ -108,7 +108,7 @@ def main() -> None:
     scene = scene_replay(model, t)
     primitive = None
     try:
-        from dmp_lwppr.primitive import Primitive
+        from dmp_lwppr.primitive.dmp import Primitive
     except ImportError:
         Primitive = None
     if Primitive is not None:
@@ -128,7 +128,7 @@ def main() -> None:
     best = min(times)
     print(
         f"scene: {model_name} ({model.nbody} bodies, {model.ngeom} geoms); "
-        f"primitive: {'yes' if primitive is not None else 'no (dmp_lwppr.primitive missing)'}"
+        f"primitive: {'yes' if primitive is not None else 'no (dmp_lwppr.primitive.dmp missing)'}"
     )
     print(f"write times (s): {', '.join(f'{x:.3f}' for x in times)}; file {size / 1e6:.1f} MB")
     print(

@@ -18,7 +18,7 @@ import tempfile
 from importlib import resources
 from pathlib import Path
 
-from dmp_lwppr._files import default_file_mode
+from dmp_lwppr.recording._files import default_file_mode
 
 PROG = "python -m dmp_lwppr.data"
 

@@ -11,7 +11,7 @@ import time
 import numpy as np
 from _common import forehand, moving, parser
 
-from dmp_lwppr.primitive import reproduction_errors
+from dmp_lwppr.primitive.dmp import reproduction_errors
 
 
 def main() -> None:

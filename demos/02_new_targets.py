@@ -14,7 +14,8 @@ scales the movement exactly, ``y_g'(t) - y0 = (g' - y0) / (g - y0) (y_g(t) - y0)
 import numpy as np
 from _common import forehand, parser
 
-from dmp_lwppr import aim, court, machine, sim
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import aim, court, machine
 
 
 def main() -> None:

@@ -9,7 +9,7 @@ the largest deviation (fraction of each joint's range) and the durations.
 
 from _common import forehand, parser
 
-from dmp_lwppr.showcase import time_scaling_error
+from dmp_lwppr.tennis.showcase import time_scaling_error
 
 
 def main() -> None:

@@ -10,7 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np  # noqa: E402
 
 from dmp_lwppr import Demonstration, Primitive  # noqa: E402
-from dmp_lwppr.showcase import demo_path  # noqa: E402
+from dmp_lwppr.tennis.showcase import demo_path  # noqa: E402
 
 
 def parser(description: str) -> argparse.ArgumentParser:

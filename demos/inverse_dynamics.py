@@ -33,7 +33,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from dmp_lwppr import inverse_dynamics as idn
+from dmp_lwppr.experiments import inverse_dynamics as idn
 
 TIMELINE = "time"
 LEARNING = "learning_time"

@@ -24,14 +24,14 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr.inverse_dynamics import Figure8Task
-from dmp_lwppr.inverse_kinematics import (
+from dmp_lwppr.experiments.inverse_kinematics import (
     ArmKinematics,
     Figure3Result,
     TrackingRun,
     figure3_experiment,
     humanoid_right_arm,
 )
+from dmp_lwppr.experiments.tasks import Figure8Task
 
 TIMELINE = "time"
 COLORS = {

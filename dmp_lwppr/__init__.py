@@ -1,15 +1,19 @@
 """dmp_lwppr: one-shot imitation of movement primitives learned with LWPPR.
 
-The public API is re-exported here from private-by-convention modules, one per concept:
+The public API is re-exported here; the sub-packages mirror the paper and the product:
 
-- :mod:`dmp_lwppr.regressor`: :class:`LWPPR`, the locally weighted probabilistic
-  projection regressor (paper section 2);
-- :mod:`dmp_lwppr.canonical`: the canonical system of equation (9) (``s, r, v, x``);
-- :mod:`dmp_lwppr.primitive`: :class:`Primitive`, one copy of equation (9) per joint;
-- :mod:`dmp_lwppr.trajectory`: :class:`Trajectory`, what a primitive produces;
-- :mod:`dmp_lwppr.recording`: :class:`Demonstration` and its files;
-- :mod:`dmp_lwppr.sim`: the MuJoCo humanoid and its tennis scene;
-- :mod:`dmp_lwppr.cli`: the ``dmp-lwppr`` command line.
+- :mod:`dmp_lwppr.lwppr`: :class:`LWPPR`, the locally weighted probabilistic projection
+  regressor (paper section 2);
+- :mod:`dmp_lwppr.primitive`: :class:`Primitive`, one copy of the dynamical system of
+  eq. (9) per joint, its :class:`CanonicalSystem` and the :class:`Trajectory` it produces;
+- :mod:`dmp_lwppr.recording`: :class:`Demonstration` and the HDF5 file plumbing;
+- :mod:`dmp_lwppr.sim`: the MuJoCo humanoid, its kinematics, control and simulation;
+- :mod:`dmp_lwppr.tennis`: the forehand showcase (court, ball, teacher, planner);
+- :mod:`dmp_lwppr.experiments`: the paper's sections 3.1 and 3.2 on the humanoid;
+- :mod:`dmp_lwppr.cli`: the ``dmp-lwppr`` command line; :mod:`dmp_lwppr.viz`: rerun.
+
+The 0.1 module paths (``dmp_lwppr.regressor``, ``dmp_lwppr.trajectory``, ...) still
+import, with a :class:`DeprecationWarning` (see :mod:`dmp_lwppr._compat`).
 
 Names are imported lazily, so ``import dmp_lwppr`` stays fast and does not load MuJoCo
 or rerun until they are used.
@@ -20,31 +24,35 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
+from dmp_lwppr import _compat
+
 __version__ = "0.1.0"
 
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
-    "FileFormatError": "._h5",
-    "Trajectory": ".trajectory",
-    "LWPPR": ".regressor",
-    "LocalModels": ".regressor",
-    "CanonicalSystem": ".canonical",
-    "Primitive": ".primitive",
-    "PrimitiveState": ".primitive",
-    "Demonstration": ".recording",
-    "LearnedInverseKinematics": ".inverse_kinematics",
+    "FileFormatError": ".recording._h5",
+    "Trajectory": ".primitive.trajectory",
+    "LWPPR": ".lwppr.regressor",
+    "LocalModels": ".lwppr.regressor",
+    "CanonicalSystem": ".primitive.canonical",
+    "Primitive": ".primitive.dmp",
+    "PrimitiveState": ".primitive.dmp",
+    "Demonstration": ".recording.demonstration",
+    "LearnedInverseKinematics": ".experiments.inverse_kinematics",
 }
+
+_compat.install()
 
 __all__ = ["__version__", *_EXPORTS]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from ._h5 import FileFormatError
-    from .canonical import CanonicalSystem
-    from .inverse_kinematics import LearnedInverseKinematics
-    from .primitive import Primitive, PrimitiveState
-    from .recording import Demonstration
-    from .regressor import LWPPR, LocalModels
-    from .trajectory import Trajectory
+    from dmp_lwppr.experiments.inverse_kinematics import LearnedInverseKinematics
+    from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels
+    from dmp_lwppr.primitive.canonical import CanonicalSystem
+    from dmp_lwppr.primitive.dmp import Primitive, PrimitiveState
+    from dmp_lwppr.primitive.trajectory import Trajectory
+    from dmp_lwppr.recording._h5 import FileFormatError
+    from dmp_lwppr.recording.demonstration import Demonstration
 
 
 def __getattr__(name: str) -> Any:

@@ -58,6 +58,57 @@ def as_float_array(
     return arr
 
 
+def positive(name: str, value: Any, *, allow_zero: bool = False) -> float:
+    """``value`` as a finite float greater than zero (or at least zero).
+
+    Parameters
+    ----------
+    name : str
+        Argument name, used in the error message.
+    value : float-like
+        The input.
+    allow_zero : bool, default False
+        Accept 0.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        ``"{name}: must be a positive finite number, got {value!r}"``.
+
+    Examples
+    --------
+    >>> positive("dt", 0.01)
+    0.01
+    >>> positive("dt", -1)
+    Traceback (most recent call last):
+    ...
+    ValueError: dt: must be a positive finite number, got -1
+    """
+    what = "non-negative" if allow_zero else "positive"
+    try:
+        val = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: must be a {what} finite number, got {value!r}") from None
+    if not math.isfinite(val) or val < 0 or (val == 0 and not allow_zero):
+        raise ValueError(f"{name}: must be a {what} finite number, got {value!r}")
+    return val
+
+
+def positive_array(
+    name: str, value: Any, *, ndim: int | tuple[int, ...] | None = None
+) -> np.ndarray:
+    """:func:`as_float_array` whose every element is a finite number greater than zero."""
+    arr = as_float_array(name, value, ndim=ndim)
+    if arr.size and not np.all(arr > 0):
+        bad = tuple(np.argwhere(~(arr > 0))[0].tolist())
+        raise ValueError(f"{name}: must be positive, got {float(arr[bad])!r} at index {bad}")
+    return arr
+
+
 #: Most RK4 substeps one call may integrate (a rollout, a streaming step, the learning
 #: targets of a fit): about 10 s for one joint, so a tiny ``max_step``, a huge ``dt`` or
 #: a huge duration is refused at once instead of hanging.

@@ -24,7 +24,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
-from . import _files
+from dmp_lwppr.recording import _files
 
 PROG = "dmp-lwppr"
 
@@ -186,7 +186,7 @@ class _Outputs:
     """
 
     def __init__(self, inputs: Sequence[str | os.PathLike[str]]) -> None:
-        from . import _files
+        from dmp_lwppr.recording import _files
 
         self._set = _files.OutputSet(inputs)
 
@@ -271,7 +271,7 @@ def _record_input(args: argparse.Namespace) -> tuple[str | None, str | None]:
 
 
 def _cmd_record(args: argparse.Namespace) -> int:
-    from . import recording
+    from dmp_lwppr.recording import demonstration as recording
 
     fmt, src = _record_input(args)
     label = src if src is not None else f"--teacher {args.teacher}"
@@ -299,7 +299,7 @@ def _cmd_record(args: argparse.Namespace) -> int:
             elif fmt == "h5":
                 demo = recording.from_h5(src, name=args.name)
             else:
-                make = _optional_function("teacher", "forehand_demonstration", label)
+                make = _optional_function("tennis.teacher", "forehand_demonstration", label)
                 _progress("simulating the forehand teacher ...")
                 demo = make(seed=args.seed, rate_hz=args.rate)
                 if args.name is not None:
@@ -418,8 +418,8 @@ def _error_table(names: Sequence[str], rms: Any, rel: Any, units: Sequence[str],
 
 
 def _cmd_fit(args: argparse.Namespace) -> int:
-    from .primitive import Primitive, reproduction_errors
-    from .recording import Demonstration
+    from dmp_lwppr.primitive.dmp import Primitive, reproduction_errors
+    from dmp_lwppr.recording.demonstration import Demonstration
 
     src = args.demo
     with _Outputs([src]) as out:
@@ -458,19 +458,19 @@ def _cmd_fit(args: argparse.Namespace) -> int:
 def _humanoid_scene(traj: Any) -> Any:
     """The humanoid tracking ``traj`` in MuJoCo, as a rerun scene, if every joint of the
     trajectory is a joint of the shipped humanoid (a forehand replay); else None."""
-    from . import sim
+    from dmp_lwppr.sim import humanoid as sim
 
     model = sim.load_humanoid()
     if not set(traj.joint_names) <= set(sim.joint_names(model)):
         return None
-    from .viz import SceneReplay
+    from dmp_lwppr.viz import SceneReplay
 
     _progress("simulating the humanoid ...")
     return SceneReplay.from_sim(sim.run_trajectory(traj, model=model), model, label="replay")
 
 
 def _cmd_replay(args: argparse.Namespace) -> int:
-    from .primitive import Primitive
+    from dmp_lwppr.primitive.dmp import Primitive
 
     src = args.primitive
     with _Outputs([src]) as out:
@@ -493,7 +493,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
                 _write_csv(csv_stage, traj.t, traj.y, traj.joint_names)
         if frames is not None:
             _headless_rendering()
-            render = _optional_function("sim", "render_frames", args.frames)
+            render = _optional_function("sim.humanoid", "render_frames", args.frames)
             _progress(f"rendering frames into {args.frames} ...")
             with _about(args.frames):
                 render(traj, frames)
@@ -532,7 +532,7 @@ def _fmt(value: Any) -> str:
 
 
 def _info_demonstration(path: str) -> list[str]:
-    from .recording import load_demonstrations
+    from dmp_lwppr.recording.demonstration import load_demonstrations
 
     lines = []
     for d in load_demonstrations(path):
@@ -554,7 +554,7 @@ def _info_demonstration(path: str) -> list[str]:
 def _info_primitive(path: str) -> list[str]:
     import numpy as np
 
-    from .primitive import Primitive
+    from dmp_lwppr.primitive.dmp import Primitive
 
     p = Primitive.load(path)
     demo_t = np.asarray(p.demo_t)
@@ -574,7 +574,7 @@ def _info_primitive(path: str) -> list[str]:
 def _info_rollout(path: str) -> list[str]:
     import numpy as np
 
-    from .trajectory import Trajectory
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     tr = Trajectory.load(path)
     dt = np.diff(tr.t)
@@ -602,7 +602,7 @@ def _rf_count(model: Any) -> str:
 
 
 def _info_lwppr(path: str) -> list[str]:
-    from .regressor import LWPPR
+    from dmp_lwppr.lwppr.regressor import LWPPR
 
     model = LWPPR.load(path)
     if _rf_count(model) == "0":
@@ -618,7 +618,7 @@ def _info_lwppr(path: str) -> list[str]:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from . import _h5
+    from dmp_lwppr.recording import _h5
 
     path = args.file
     with _about(path):
@@ -644,7 +644,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
-    from . import _h5
+    from dmp_lwppr.recording import _h5
 
     src = args.file
     with _Outputs([src]) as out:
@@ -666,8 +666,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def _check_view_times(path: str, kind: str) -> None:
     """rerun's time line is int64 nanoseconds: refuse times it would drop (|t| > 9.2e9 s)."""
-    from . import _h5
-    from ._validation import check_times
+    from dmp_lwppr._validation import check_times
+    from dmp_lwppr.recording import _h5
 
     names = {"rollout": ["t"], "primitive": ["demo_t"]}.get(kind, [])
     with _h5.open_for_reading(path) as f:
@@ -704,7 +704,7 @@ def _headless_rendering() -> None:
 
 def _demo_target(text: str) -> tuple[float, float]:
     """``--target X,Y`` as two numbers inside the opponent's singles court."""
-    from .court import parse_target
+    from dmp_lwppr.tennis.court import parse_target
 
     try:
         x, y = parse_target(text)
@@ -718,8 +718,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
     _headless_rendering()
 
-    run = _optional_function("showcase", "run", "demo")
-    summary_text = getattr(_optional_module("showcase", "demo"), "format_summary", None)
+    run = _optional_function("tennis.showcase", "run", "demo")
+    summary_text = getattr(_optional_module("tennis.showcase", "demo"), "format_summary", None)
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"{args.out}: is a file; --out needs a folder")
@@ -770,7 +770,7 @@ def _epilog(text: str) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``dmp-lwppr`` argument parser (one sub-parser per subcommand)."""
-    from . import __version__
+    from dmp_lwppr import __version__
 
     fmt = argparse.RawDescriptionHelpFormatter
     parser = _Parser(

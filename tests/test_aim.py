@@ -8,10 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr import aim, ball, court, machine, sim
-from dmp_lwppr.primitive import Primitive
-from dmp_lwppr.recording import Demonstration
-from dmp_lwppr.showcase import demo_path
+from dmp_lwppr.primitive.dmp import Primitive
+from dmp_lwppr.recording.demonstration import Demonstration
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import aim, ball, court, machine
+from dmp_lwppr.tennis.showcase import demo_path
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +156,7 @@ def test_rehearsal_does_not_land_farther_from_the_target(demo, prim, model, feed
 def test_showcase_run_writes_the_court_the_flights_and_the_rates(tmp_path):
     from test_viz import read_rrd
 
-    from dmp_lwppr import showcase
+    from dmp_lwppr.tennis import showcase
 
     try:
         summary = showcase.run(tmp_path, n_balls=1, seed=0, rehearsals=0, progress=None)

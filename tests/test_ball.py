@@ -6,7 +6,8 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr import ball, court, sim
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import ball, court
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +123,7 @@ def test_flight_outcome_of_a_straight_path():
 
 
 def test_run_trajectory_flies_an_incoming_ball_with_drag_like_the_ball_model(model):
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     t = np.linspace(0.0, 0.3, 4)
     z = np.zeros((4, 1))

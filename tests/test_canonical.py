@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from dmp_lwppr.canonical import CanonicalSystem, derivatives, initial_state, phase_start
+from dmp_lwppr.primitive.canonical import CanonicalSystem, derivatives, initial_state, phase_start
 
 
 def closed_forms(cs: CanonicalSystem, p: np.ndarray, y0: np.ndarray, gc: np.ndarray):

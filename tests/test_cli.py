@@ -19,8 +19,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import cli
-from dmp_lwppr.primitive import reproduction_errors
-from dmp_lwppr.recording import Demonstration
+from dmp_lwppr.primitive.dmp import reproduction_errors
+from dmp_lwppr.recording.demonstration import Demonstration
 
 SUBCOMMANDS = ("record", "fit", "replay", "info", "view", "demo")
 
@@ -146,9 +146,9 @@ def test_record_time_column_option(tmp_path, capsys):
 
 
 def test_record_teacher_absent_is_a_clean_error(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "dmp_lwppr.teacher", None)
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.tennis.teacher", None)
     code, _, err = run(["record", "--teacher", "forehand", "-o", tmp_path / "f.h5"], capsys)
-    assert_user_error(code, err, "--teacher forehand", "dmp_lwppr.teacher")
+    assert_user_error(code, err, "--teacher forehand", "dmp_lwppr.tennis.teacher")
     assert not (tmp_path / "f.h5").exists()
 
 
@@ -160,9 +160,9 @@ def test_record_teacher_passes_seed_and_rate(tmp_path, capsys, monkeypatch):
         t = np.arange(0, 0.5, 1.0 / rate_hz)
         return Demonstration(t, np.column_stack([t, t**2]), ["a", "b"], source="teacher")
 
-    fake = types.ModuleType("dmp_lwppr.teacher")
+    fake = types.ModuleType("dmp_lwppr.tennis.teacher")
     fake.forehand_demonstration = forehand_demonstration
-    monkeypatch.setitem(sys.modules, "dmp_lwppr.teacher", fake)
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.tennis.teacher", fake)
     code, _, err = run(["record", "--teacher", "forehand", "--seed", "7", "--rate", "100",
                         "-o", tmp_path / "f.h5"], capsys)  # fmt: skip
     assert code == 0, err
@@ -182,7 +182,7 @@ def test_info_demonstration(tmp_path, capsys):
 
 
 def test_info_rollout(tmp_path, capsys):
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     t, y = swing(n=11)
     Trajectory(t=t, y=y, yd=np.gradient(y, t, axis=0), ydd=np.zeros_like(y),
@@ -324,7 +324,7 @@ def test_console_script_user_error(tmp_path):
 
 
 # ----------------------------------------------------------------------------------------
-# view and demo: wired to dmp_lwppr.viz / dmp_lwppr.showcase
+# view and demo: wired to dmp_lwppr.viz / dmp_lwppr.tennis.showcase
 # ----------------------------------------------------------------------------------------
 
 
@@ -355,18 +355,20 @@ def test_view_writes_the_rrd_through_viz(tmp_path, capsys, monkeypatch):
 def test_view_and_demo_absent_modules_are_clean_errors(tmp_path, capsys, monkeypatch):
     demo = _demo_file(tmp_path)
     monkeypatch.setitem(sys.modules, "dmp_lwppr.viz", None)
-    monkeypatch.setitem(sys.modules, "dmp_lwppr.showcase", None)
+    monkeypatch.setitem(sys.modules, "dmp_lwppr.tennis.showcase", None)
     code, _, err = run(["view", demo, "--rrd", tmp_path / "v.rrd"], capsys)
     assert_user_error(code, err, "dmp_lwppr.viz is not available")
     assert not (tmp_path / "v.rrd").exists()
     code, _, err = run(["demo", "--out", tmp_path / "show"], capsys)
-    assert_user_error(code, err, "dmp_lwppr.showcase is not available")
+    assert_user_error(code, err, "dmp_lwppr.tennis.showcase is not available")
 
 
 def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     calls = []
     _fake_module(
-        monkeypatch, "showcase", run=lambda out_dir, n_balls: calls.append((out_dir, n_balls))
+        monkeypatch,
+        "tennis.showcase",
+        run=lambda out_dir, n_balls: calls.append((out_dir, n_balls)),
     )
     code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "4"], capsys)
     assert code == 0, err
@@ -377,7 +379,7 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
         calls.append((seed, demo_file))
         return {"hits": n_balls}
 
-    _fake_module(monkeypatch, "showcase", run=full_run)
+    _fake_module(monkeypatch, "tennis.showcase", run=full_run)
     # without format_summary the summary is printed as JSON
     demo = _demo_file(tmp_path)
     code, out, err = run(["demo", "--out", tmp_path / "show", "--balls", "2", "--seed", "5",
@@ -387,7 +389,7 @@ def test_demo_calls_showcase_run(tmp_path, capsys, monkeypatch):
     code, _, err = run(["demo", "--out", tmp_path / "show", "--balls", "0"], capsys)
     assert_user_error(code, err, "--balls 0 must be at least 1")
     # with it, its table
-    _fake_module(monkeypatch, "showcase", run=full_run,
+    _fake_module(monkeypatch, "tennis.showcase", run=full_run,
                  format_summary=lambda summary: f"table of {summary['hits']} hits")  # fmt: skip
     code, out, err = run(["demo", "--out", tmp_path / "show", "--balls", "3"], capsys)
     assert code == 0, err
@@ -401,7 +403,7 @@ def test_demo_passes_target_and_rehearsals(tmp_path, capsys, monkeypatch):
         calls.append((target, rehearsals))
         return {"hits": n_balls}
 
-    _fake_module(monkeypatch, "showcase", run=aimed_run)
+    _fake_module(monkeypatch, "tennis.showcase", run=aimed_run)
     out = tmp_path / "show"
     assert run(["demo", "--out", out, "--balls", "1"], capsys)[0] == 0
     assert calls[-1] == (None, 2)  # the showcase's own default target
@@ -430,7 +432,7 @@ class _KnownRollout:
         self.offset = np.asarray(offset, dtype=float)
 
     def rollout(self, duration=None, dt=None, **_):
-        from dmp_lwppr.trajectory import Trajectory
+        from dmp_lwppr.primitive.trajectory import Trajectory
 
         t = np.arange(int(np.floor(duration / dt + 1e-9)) + 1) * dt
         y = np.column_stack([np.sin(t), t]) + self.offset
@@ -462,7 +464,7 @@ def fitted(tmp_path_factory):
 
 
 def test_fit_writes_primitive_and_prints_the_error_table(fitted, capsys):
-    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.primitive.dmp import Primitive
 
     out = fitted / "again.h5"
     code, stdout, err = run(["fit", fitted / "demo.h5", "-o", out, "--policy", "wrist=fixed",
@@ -482,7 +484,7 @@ def test_fit_writes_primitive_and_prints_the_error_table(fitted, capsys):
 
 
 def test_fit_options_reach_the_primitive(fitted, capsys):
-    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.primitive.dmp import Primitive
 
     out = fitted / "opts.h5"
     code, _, err = run(["fit", fitted / "demo.h5", "-o", out, "--joints", "elbow,shoulder",
@@ -498,8 +500,8 @@ def test_fit_options_reach_the_primitive(fitted, capsys):
 
 
 def test_replay_matches_the_library_rollout(fitted, capsys):
-    from dmp_lwppr.primitive import Primitive
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.primitive.dmp import Primitive
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     out, csv = fitted / "roll.h5", fitted / "roll.csv"
     code, stdout, err = run(["replay", fitted / "prim.h5", "--goal", "shoulder=1.3",
@@ -537,7 +539,7 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
         (Path(out_dir) / "frame_0000.png").write_bytes(b"png")
 
     _fake_module(monkeypatch, "viz", write_recording=write_recording)
-    _fake_module(monkeypatch, "sim", render_frames=render_frames, load_humanoid=lambda: None,
+    _fake_module(monkeypatch, "sim.humanoid", render_frames=render_frames, load_humanoid=lambda: None,
                  joint_names=lambda model: ())  # fmt: skip
     out = fitted / "rf"
     out.mkdir()
@@ -553,8 +555,8 @@ def test_forehand_replay_recording_holds_the_humanoid_scene(tmp_path, capsys):
     # joints of the shipped humanoid: --rerun also simulates it and logs the 3-D scene
     from rerun.chunk import RrdReader
 
-    from dmp_lwppr.primitive import Primitive
-    from dmp_lwppr.showcase import demo_path
+    from dmp_lwppr.primitive.dmp import Primitive
+    from dmp_lwppr.tennis.showcase import demo_path
 
     demo = Demonstration.load(demo_path())
     Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names).save(tmp_path / "p.h5")
@@ -632,7 +634,7 @@ def test_end_to_end_through_the_console_script(tmp_path):
     sh("replay", "prim.h5", "--goal", "shoulder=1.1", "-o", "roll.h5", "--csv", "roll.csv")
     info = sh("info", "roll.h5")
     assert "rollout file, schema version 1" in info and "1.1" in info
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     roll = Trajectory.load(tmp_path / "roll.h5")
     assert roll.goal[0] == 1.1 and roll.joint_names == ("shoulder", "elbow", "wrist")
@@ -647,7 +649,7 @@ _KINDS = ("demo.h5", "prim.h5", "roll.h5", "model.h5")
 
 @pytest.fixture(scope="module")
 def every_kind(fitted):
-    from dmp_lwppr.primitive import Primitive
+    from dmp_lwppr.primitive.dmp import Primitive
 
     prim = Primitive.load(fitted / "prim.h5")
     prim.rollout().save(fitted / "roll.h5")
@@ -688,9 +690,9 @@ def test_info_on_corrupted_files_is_one_line(every_kind, kind, fraction, pick):
 
 def test_round_trip_of_every_format(fitted, tmp_path):
     """primitive, rollout and lwppr files written and read back give identical objects."""
-    from dmp_lwppr.primitive import Primitive
-    from dmp_lwppr.regressor import LWPPR
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.lwppr.regressor import LWPPR
+    from dmp_lwppr.primitive.dmp import Primitive
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     demo = Demonstration.load(fitted / "demo.h5")
     fresh = Primitive.fit(demo.t, demo.positions, joint_names=list(demo.joint_names),
@@ -720,7 +722,7 @@ def test_round_trip_of_every_format(fitted, tmp_path):
 
 
 def test_record_append_builds_a_file_of_several(tmp_path, capsys):
-    from dmp_lwppr.recording import load_demonstrations
+    from dmp_lwppr.recording.demonstration import load_demonstrations
 
     src = write_csv(tmp_path / "s.csv")
     out = tmp_path / "many.h5"

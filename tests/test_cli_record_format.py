@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from dmp_lwppr import cli
-from dmp_lwppr.recording import Demonstration
+from dmp_lwppr.recording.demonstration import Demonstration
 
 NAMES = ("shoulder", "elbow")
 

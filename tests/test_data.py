@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from dmp_lwppr.data.__main__ import copy, main, shipped
 
-from dmp_lwppr.recording import from_csv
+from dmp_lwppr.recording.demonstration import from_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "data" / "swing.csv"

@@ -31,8 +31,8 @@ import numpy as np
 import pytest
 
 from dmp_lwppr import LWPPR, Demonstration, FileFormatError, Primitive
-from dmp_lwppr.recording import from_csv, from_h5, from_npz, load_demonstrations
-from dmp_lwppr.trajectory import Trajectory
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.recording.demonstration import from_csv, from_h5, from_npz, load_demonstrations
 
 DRIVER = Path(__file__).with_name("_hostile_driver.py")
 #: Address space of the driver: the interpreter with every library (~0.5 GB) plus 1.5 GB;

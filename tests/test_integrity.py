@@ -15,8 +15,9 @@ import h5py
 import numpy as np
 import pytest
 
-from dmp_lwppr import Demonstration, Primitive, _files
+from dmp_lwppr import Demonstration, Primitive
 from dmp_lwppr.cli import main
+from dmp_lwppr.recording import _files
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -163,7 +164,7 @@ def test_many_metadata_attributes_are_refused_fast(tmp_path, capsys):
 def test_a_concurrent_append_is_refused_not_lost(files, tmp_path, capsys, monkeypatch):
     """The second ``record --append`` runs while the first holds the file (between its
     read and its commit): it must fail, not write a file the first then overwrites."""
-    from dmp_lwppr import recording
+    from dmp_lwppr.recording import demonstration as recording
 
     out = tmp_path / "all.h5"
     _demo().with_name("first").save(out)
@@ -202,7 +203,7 @@ def test_concurrent_appends_in_processes_keep_every_demonstration(files, tmp_pat
     ]  # fmt: skip
     for p in procs:
         assert p.wait(timeout=120) == 0, p.stderr.read()
-    from dmp_lwppr.recording import load_demonstrations
+    from dmp_lwppr.recording.demonstration import load_demonstrations
 
     assert sorted(d.name for d in load_demonstrations(out)) == ["d0", "d1", "d2", "d3"]
 
@@ -211,7 +212,7 @@ def test_concurrent_appends_in_processes_keep_every_demonstration(files, tmp_pat
 
 
 def test_demo_refuses_to_overwrite_its_input(tmp_path, capsys):
-    from dmp_lwppr import showcase
+    from dmp_lwppr.tennis import showcase
 
     src = tmp_path / "primitive.h5"
     src.write_bytes(showcase.demo_path().read_bytes())
@@ -281,7 +282,7 @@ def test_a_kill_between_renames_is_rolled_forward(files, tmp_path):
     (out / "r.csv").write_text("old")
     code = textwrap.dedent(f"""
         import os
-        from dmp_lwppr import _files
+        from dmp_lwppr.recording import _files
         from dmp_lwppr.cli import main
         real = _files._apply
         done = []
@@ -311,7 +312,7 @@ def test_sigterm_removes_the_staged_files(tmp_path):
     code = textwrap.dedent(f"""
         import sys, time
         from pathlib import Path
-        from dmp_lwppr import _files
+        from dmp_lwppr.recording import _files
         with _files.signal_handlers(), _files.OutputSet() as out:
             stage = out.claim(Path({str(tmp_path / "a.h5")!r}))
             stage.write_text("partial")

@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr import inverse_dynamics as idn
+from dmp_lwppr.experiments import inverse_dynamics as idn
 
 ARM_XML = """
 <mujoco model="test_arm">
@@ -183,7 +183,7 @@ def test_wrong_model_gravity_torque_scales_by_factor(arm):
 
 
 def test_humanoid_wrong_model_gravity_scales():
-    sim = pytest.importorskip("dmp_lwppr.sim")
+    sim = pytest.importorskip("dmp_lwppr.sim.humanoid")
     m = sim.load_humanoid()
     q = m.qpos0.copy()
     act = idn.actuated_joints(m)
@@ -322,7 +322,7 @@ def test_learning_curve_rejects_bad_checkpoints(arm, arm_experiment):
 
 
 def test_humanoid_experiment_learns_all_torques():
-    sim = pytest.importorskip("dmp_lwppr.sim")
+    sim = pytest.importorskip("dmp_lwppr.sim.humanoid")
     ex = idn.humanoid_experiment(train_seconds=1.0, test_seconds=1.0, scale_probe_seconds=0.5)
     names = [ex.joints.names[i] for i in ex.hand_chain()]
     assert names == [*sim.TORSO_JOINTS, *sim.ARM_JOINTS]
@@ -380,11 +380,11 @@ def _mj_inverse(m, q_full, q, qd, qdd):
 @pytest.mark.parametrize("which", ["arm", "humanoid"])
 def test_rigid_body_regressor_reproduces_mj_inverse(arm, which):
     """Y(q, qd, qdd) phi_true is MuJoCo's inverse dynamics (independent computation)."""
-    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    rb = pytest.importorskip("dmp_lwppr.sim.identification")
     if which == "arm":
         m = arm
     else:
-        m = pytest.importorskip("dmp_lwppr.sim").load_humanoid()
+        m = pytest.importorskip("dmp_lwppr.sim.humanoid").load_humanoid()
     reg = rb.RigidBodyRegressor(m)
     phi = rb.true_parameters(reg)
     assert reg.n_params == 10 * reg.n_links + 2 * reg.n_joints
@@ -409,7 +409,7 @@ def test_rigid_body_regressor_reproduces_mj_inverse(arm, which):
 
 def test_identification_recovers_the_torques_of_unseen_states(arm):
     """Noise-free data of the true model: the identified model predicts new states exactly."""
-    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    rb = pytest.importorskip("dmp_lwppr.sim.identification")
     reg = rb.RigidBodyRegressor(arm)
     Q, QD, QDD = _random_states(arm, 200, 2)
     TAU = np.array([_mj_inverse(arm, arm.qpos0, *s) for s in zip(Q, QD, QDD, strict=True)])
@@ -477,7 +477,7 @@ def test_whole_body_task_derivatives_and_drift():
 
 
 def test_whole_body_experiment_moves_legs_and_trunk():
-    pytest.importorskip("dmp_lwppr.sim")
+    pytest.importorskip("dmp_lwppr.sim.humanoid")
     ex = idn.whole_body_experiment(train_seconds=1.0, test_seconds=1.5, scale_probe_seconds=0.5)
     assert ex.metric == "joint"
     names = ex.joints.names

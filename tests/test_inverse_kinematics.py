@@ -1,4 +1,4 @@
-"""Tests of dmp_lwppr.inverse_kinematics (paper section 3.2, Figure 3)."""
+"""Tests of dmp_lwppr.experiments.inverse_kinematics (paper section 3.2, Figure 3)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr.inverse_dynamics import Figure8Task
-from dmp_lwppr.inverse_kinematics import (
+from dmp_lwppr.experiments.inverse_kinematics import (
     ArmKinematics,
     Exploration,
     JacobianPseudoInverse,
@@ -21,6 +20,7 @@ from dmp_lwppr.inverse_kinematics import (
     train_on_motion,
     velocity_samples,
 )
+from dmp_lwppr.experiments.tasks import Figure8Task
 
 # A 4-DoF arm (base yaw, then three pitch joints): redundant by one for the 3-D tip.
 ARM_XML = """

@@ -9,9 +9,10 @@ from hypothesis import strategies as st
 from scipy.integrate import cumulative_trapezoid, solve_ivp
 from scipy.interpolate import make_interp_spline
 
-from dmp_lwppr import FileFormatError, Primitive, synthetic
-from dmp_lwppr.derivatives import smooth
-from dmp_lwppr.primitive import ForcingTable
+from dmp_lwppr import FileFormatError, Primitive
+from dmp_lwppr.experiments import synthetic
+from dmp_lwppr.primitive.derivatives import smooth
+from dmp_lwppr.primitive.dmp import ForcingTable
 
 HYP = settings(
     max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
@@ -102,7 +103,7 @@ def test_reproduction_does_not_depend_on_the_joint_scale(suite):
 
 def test_reproduces_the_shipped_forehand_within_one_percent():
     from dmp_lwppr import Demonstration
-    from dmp_lwppr.showcase import demo_path
+    from dmp_lwppr.tennis.showcase import demo_path
 
     demo = Demonstration.load(demo_path())
     moving = np.ptp(demo.positions, axis=0) > 1e-6
@@ -472,7 +473,7 @@ def test_forcing_table_matches_regressor_predictions(via, suite):
 
 
 def test_kernel_input_is_the_density_map_of_the_phase_warp(via, suite):
-    from dmp_lwppr.primitive import apply_density_map, phase_warp, rf_density_map
+    from dmp_lwppr.primitive.dmp import apply_density_map, phase_warp, rf_density_map
 
     t, Y, _ = suite["via_points"]
     tg = via.learning_targets(t, Y)
@@ -491,7 +492,7 @@ def test_kernel_input_is_the_density_map_of_the_phase_warp(via, suite):
 
 
 def test_density_map_is_steep_where_the_target_changes_quickly():
-    from dmp_lwppr.primitive import apply_density_map, rf_density_map
+    from dmp_lwppr.primitive.dmp import apply_density_map, rf_density_map
 
     u = np.linspace(0.0, 1.0, 2001)
     f = np.tanh((u - 0.6) / 0.01) + 0.1 * u  # a fast change at 0.6 on a slow ramp
@@ -541,7 +542,7 @@ def test_save_load_rolls_out_bit_identically(fitted, tmp_path):
 def test_load_rejects_bad_files(fitted, tmp_path):
     import h5py
 
-    from dmp_lwppr import _h5
+    from dmp_lwppr.recording import _h5
 
     with pytest.raises(FileFormatError, match="no such file"):
         Primitive.load(tmp_path / "missing.h5")
@@ -699,7 +700,7 @@ def test_smoothing_recovers_derivatives_of_uneven_noisy_samples():
 def test_generic_spline_solver_equals_scipys_cubic_smoothing_spline():
     from scipy.interpolate import make_smoothing_spline
 
-    from dmp_lwppr.derivatives import smoothing_lambda, smoothing_spline
+    from dmp_lwppr.primitive.derivatives import smoothing_lambda, smoothing_spline
 
     rng = np.random.default_rng(1)
     t = np.sort(np.concatenate([[0.0, 1.5], rng.uniform(0, 1.5, 300)]))

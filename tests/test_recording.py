@@ -13,7 +13,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
-from dmp_lwppr.recording import (
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.recording.demonstration import (
     Demonstration,
     from_csv,
     from_h5,
@@ -21,7 +22,6 @@ from dmp_lwppr.recording import (
     load_demonstrations,
     save_demonstrations,
 )
-from dmp_lwppr.trajectory import Trajectory
 
 
 def make_demo(n: int = 51, name: str = "demo", velocities: bool = True) -> Demonstration:
@@ -536,7 +536,7 @@ def test_formats_doc_names_every_field(tmp_path):
     traj.save(tmp_path / "r.h5")
     files.append(tmp_path / "r.h5")
     try:
-        from dmp_lwppr.primitive import Primitive
+        from dmp_lwppr.primitive.dmp import Primitive
     except ImportError:  # pragma: no cover - the primitive lands separately
         Primitive = None
     if Primitive is not None:

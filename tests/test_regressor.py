@@ -1,4 +1,4 @@
-"""Tests of the LWPPR regressor (dmp_lwppr.regressor)."""
+"""Tests of the LWPPR regressor (dmp_lwppr.lwppr.regressor)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
-from dmp_lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
+from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
 
 
 def _sin_data(n=400, noise=0.0, seed=0):
@@ -205,7 +205,7 @@ def test_local_models_raw_units_with_normalisation():
 # ---------------------------------------------------------------------- prediction paths
 def _reference_prediction(m, X, U=None):
     """Eq. (8) and (P1) in NumPy from the model's raw RF arrays, (n, n_out) each."""
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     Xn = X / m._norm_in
     Un = (X if U is None else U) / m._norm_u
@@ -387,7 +387,7 @@ def test_metric_gradient_matches_finite_differences(diag_only, intercept):
 def test_kernel_weight_derivative_sums_to_the_batch_gradient(intercept):
     # the incremental rule's per-sample dJ1/dw (numba kernel, eq. D3), fed with the batch
     # traces, summed with dw/dM over the data is the finite-difference-checked gradient
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     rng = np.random.default_rng(11)
     X = rng.uniform(-1, 1, (200, 2))
@@ -684,7 +684,7 @@ def test_step_safeguard_under_meta_learning_skips_the_step_without_lowering_the_
     written into b and repeated refusals froze the RF's metric for good."""
     import math
 
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     X, y = _sin_data(300)
     for keep in (True, False):
@@ -772,7 +772,7 @@ def test_projections_are_added_while_they_halve_the_error():
     """add_threshold (LWPR's rule): starting from one projection on a 4-D linear map of
     inputs of unequal spread, the RF adds projections until it is least squares (batch and
     streaming); with add_threshold=0 it keeps one."""
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     rng = np.random.default_rng(6)
     X = rng.standard_normal((2000, 4)) * [1.0, 0.5, 0.25, 0.125]  # one PLS direction is not LS

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 from scipy.interpolate import make_interp_spline
 
-from dmp_lwppr import sim, teacher, tennis
-from dmp_lwppr.trajectory import Trajectory
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import planner as tennis
+from dmp_lwppr.tennis import teacher
 
 EXPECTED_JOINTS = (
     "torso_flex torso_bend torso_rot neck_flex neck_bend neck_rot "
@@ -299,10 +301,10 @@ def test_goal_solver_puts_the_racket_on_the_target(model, demo, offset):
 
 
 def test_goal_solver_with_the_fitted_primitive(model, demo):
-    primitive = pytest.importorskip("dmp_lwppr.primitive")
+    primitive = pytest.importorskip("dmp_lwppr.primitive.dmp")
     prim = primitive.Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names)
     # goal-only planning: the fast swing fills most of the trunk's range, so the goals
-    # alone reach less than before (dmp_lwppr.aim also shifts the start)
+    # alone reach less than before (dmp_lwppr.tennis.aim also shifts the start)
     target = contact_point(demo) + (0.05, -0.12, 0.3)
     plan = tennis.plan_forehand(prim, target, contact_time=demo.metadata["contact_time"],
                                 model=model)  # fmt: skip
@@ -389,7 +391,7 @@ def test_goal_solver_base_goal_and_simulated_hit(model, demo):
                                 model=model, base_goal={"l_wrist_flex": 0.3})  # fmt: skip
     assert plan.goal[wrist] == pytest.approx(0.3)
     res = sim.run_trajectory(plan.trajectory, ball=plan.launch, model=model)
-    # position only: the face is not aimed (dmp_lwppr.aim aims it) and the scaled fast
+    # position only: the face is not aimed (dmp_lwppr.tennis.aim aims it) and the scaled fast
     # swing exceeds the forearm's torque (tracking error), but the ball is touched
     assert res.contact is not None and res.contact.geom == sim.STRINGS_GEOM
 

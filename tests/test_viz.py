@@ -19,8 +19,8 @@ from dmp_lwppr.viz import SceneReplay, rerun_executable, view_file, write_record
 from dmp_lwppr.viz.scene import geom_shape, hfield_mesh, hidden_geom_paths, mesh_vertex_normals
 from rerun.chunk import RrdReader
 
-from dmp_lwppr.regressor import LocalModels
-from dmp_lwppr.trajectory import Trajectory
+from dmp_lwppr.lwppr.regressor import LocalModels
+from dmp_lwppr.primitive.trajectory import Trajectory
 
 esc = rr.escape_entity_path_part
 
@@ -111,7 +111,7 @@ def make_trajectory(
 
 @dataclass
 class FakeDemonstration:
-    """Duck-typed stand-in of dmp_lwppr.recording.Demonstration (contract attributes)."""
+    """Duck-typed stand-in of dmp_lwppr.recording.demonstration.Demonstration (contract attributes)."""
 
     t: np.ndarray
     positions: np.ndarray
@@ -141,7 +141,7 @@ class FakeRegressor:
 
 
 class FakePrimitive:
-    """Duck-typed stand-in of dmp_lwppr.primitive.Primitive (contract attributes)."""
+    """Duck-typed stand-in of dmp_lwppr.primitive.dmp.Primitive (contract attributes)."""
 
     def __init__(self, joints=JOINTS):
         self.joint_names = tuple(joints)
@@ -617,8 +617,8 @@ def test_rerun_executable_is_the_sdk_viewer():
 @pytest.fixture(scope="module")
 def fitted():
     """A real Demonstration and the Primitive fitted to it (two joints)."""
-    from dmp_lwppr.primitive import Primitive
-    from dmp_lwppr.recording import Demonstration
+    from dmp_lwppr.primitive.dmp import Primitive
+    from dmp_lwppr.recording.demonstration import Demonstration
 
     t = 0.5 + np.linspace(0.0, 1.0, 201)
     tau = (t - t[0]) / (t[-1] - t[0])
@@ -681,7 +681,7 @@ def test_view_file_demonstration_and_primitive(tmp_path, fitted):
 def test_scene_from_sim_result_on_the_humanoid(tmp_path):
     from types import SimpleNamespace
 
-    from dmp_lwppr.sim import load_humanoid
+    from dmp_lwppr.sim.humanoid import load_humanoid
 
     model = load_humanoid()
     n = 25

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr._files import check_output_path, output_mode
+from dmp_lwppr.recording._files import check_output_path, output_mode
 
 from . import series as _series
 from .blueprint import DETAIL_JOINTS, default_blueprint
@@ -48,7 +48,7 @@ def _demo_series(demo: Any) -> _series.JointSeries:
 
 
 def _check_trajectory(label: str, traj: Any) -> None:
-    from dmp_lwppr.trajectory import Trajectory
+    from dmp_lwppr.primitive.trajectory import Trajectory
 
     if not isinstance(traj, Trajectory):
         raise ValueError(f"rollouts[{label!r}]: expected a Trajectory, got {type(traj).__name__}")
@@ -386,7 +386,7 @@ def view_file(
     ValueError
         If the kind cannot be shown (``lwppr``), or ``spawn`` is asked without a display.
     """
-    from dmp_lwppr import _h5
+    from dmp_lwppr.recording import _h5
 
     if spawn and not _display_available():
         raise ValueError(
@@ -396,7 +396,7 @@ def view_file(
     kind, _ = _h5.peek_kind(in_h5)
     out = Path(out_rrd) if out_rrd is not None else Path(in_h5).with_suffix(".rrd")
     if kind == "demonstration":
-        from dmp_lwppr.recording import Demonstration, load_demonstrations
+        from dmp_lwppr.recording.demonstration import Demonstration, load_demonstrations
 
         if name is None:
             demo = load_demonstrations(in_h5)[0]
@@ -404,11 +404,11 @@ def view_file(
             demo = Demonstration.load(in_h5, name=name)
         write_recording(out, demonstration=demo)
     elif kind == "primitive":
-        from dmp_lwppr.primitive import Primitive
+        from dmp_lwppr.primitive.dmp import Primitive
 
         write_recording(out, primitive=Primitive.load(in_h5))
     elif kind == "rollout":
-        from dmp_lwppr.trajectory import Trajectory
+        from dmp_lwppr.primitive.trajectory import Trajectory
 
         traj = Trajectory.load(in_h5)
         label = str(traj.metadata.get("label", "rollout")) or "rollout"

@@ -172,7 +172,7 @@ class SceneReplay:
         label: str = "replay",
         offset: np.ndarray | None = None,
     ) -> SceneReplay:
-        """Build a replay from a ``dmp_lwppr.sim.SimResult``.
+        """Build a replay from a ``dmp_lwppr.sim.humanoid.SimResult``.
 
         Parameters
         ----------
@@ -181,14 +181,14 @@ class SceneReplay:
             traced as ``"racket"`` and ``"ball"``, and ``contact`` (``time``, ``point``)
             if any.
         model : mujoco.MjModel, optional
-            The simulated model; default ``dmp_lwppr.sim.load_humanoid()``.
+            The simulated model; default ``dmp_lwppr.sim.humanoid.load_humanoid()``.
         label : str
             Name of the replay (``/world/<label>``).
         offset : ndarray, shape (3,), optional
             Shift of the replay in the world (metres).
         """
         if model is None:
-            from dmp_lwppr.sim import load_humanoid
+            from dmp_lwppr.sim.humanoid import load_humanoid
 
             model = load_humanoid()
         points = {}

@@ -2,14 +2,14 @@
 
 From the shipped forehand demonstration (``data/forehand_demo.h5``) it
 
-1. fits a :class:`~dmp_lwppr.primitive.Primitive` in one shot (one copy of eq. 9 per joint);
+1. fits a :class:`~dmp_lwppr.primitive.dmp.Primitive` in one shot (one copy of eq. 9 per joint);
 2. replays it on its own goal and measures the reproduction error per joint;
 3. replays it at half and double speed and measures the temporal invariance
    ``y_{tau'}(t) = y_tau(t tau / tau')``;
 4. simulates the humanoid tracking the reproduction in MuJoCo, then returns balls from
-   the ball machine on the far baseline (:mod:`dmp_lwppr.machine`: contact points spread
+   the ball machine on the far baseline (:mod:`dmp_lwppr.tennis.machine`: contact points spread
    over +-0.2 m in depth, +-0.5 m sideways, +-0.3 m in height around the demonstrated
-   one): for each, :func:`dmp_lwppr.aim.plan_and_rehearse` chooses the goals, starts,
+   one): for each, :func:`dmp_lwppr.tennis.aim.plan_and_rehearse` chooses the goals, starts,
    timing and speed that send it over the net to the target (court coordinates, default
    8 m beyond the net on the centre line), the swing is simulated with its ball and the
    ball followed to its landing;
@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from ._files import OutputSet
+from dmp_lwppr.recording._files import OutputSet
 
 #: Files written into the output folder, all committed together (``_files.OutputSet``).
 OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
@@ -90,7 +90,7 @@ def run(
         Demonstration to learn from; default the shipped forehand.
     target : (float, float), optional
         Landing target in court coordinates (m beyond the net, m to the player's left);
-        default :data:`dmp_lwppr.court.DEFAULT_TARGET`.
+        default :data:`dmp_lwppr.tennis.court.DEFAULT_TARGET`.
     rehearsals : int, default 2
         Aim corrections by simulating the planned swing (0: restitution model only).
     progress : callable, optional
@@ -101,9 +101,10 @@ def run(
     dict
         The summary also written to ``summary.json``.
     """
-    from . import court, machine, sim
-    from .primitive import Primitive, reproduction_errors
-    from .recording import Demonstration
+    from dmp_lwppr.primitive.dmp import Primitive, reproduction_errors
+    from dmp_lwppr.recording.demonstration import Demonstration
+    from dmp_lwppr.sim import humanoid as sim
+    from dmp_lwppr.tennis import court, machine
 
     if n_balls < 1:
         raise ValueError(f"n_balls: {n_balls!r} must be >= 1")
@@ -195,7 +196,7 @@ def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.n
                   contact_time: float, model: Any, rehearsals: int,
                   say: Callable[[str], None]) -> tuple[list, list, list, float, float]:  # fmt: skip
     """Plan, rehearse and simulate every ball: (records, plans, stories, sim s, wall s)."""
-    from . import aim, rally
+    from dmp_lwppr.tennis import aim, rally
 
     swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
     balls, plans, stories = [], [], []
@@ -223,7 +224,7 @@ def _ball_record(
     feed: Any, result: Any, contact: np.ndarray, target: np.ndarray
 ) -> dict[str, Any]:
     """The summary's entry for one ball."""
-    from . import court
+    from dmp_lwppr.tennis import court
 
     c, out = result.contact, result.outcome
     landed = c is not None and out.landing is not None
@@ -273,7 +274,7 @@ def _shown_ball(balls: list[dict[str, Any]]) -> int:
 def _scene(run: dict[str, Any]) -> Any:
     """The 3-D scene: the shown return (swing start at time 0), every ball's flight after
     the hit, the landing spots and the aimed target."""
-    from .viz import SceneReplay
+    from dmp_lwppr.viz import SceneReplay
 
     shown, st = run["shown"], run["stories"][run["shown"]]
     flights = {f"ball_{i + 1}": s.ball[s.t >= s.contact_time]
@@ -295,8 +296,8 @@ def _scene(run: dict[str, Any]) -> Any:
 def _write_outputs(staged: dict[str, Path], summary: dict[str, Any], timings: dict[str, float],
                    t_start: float, **run: Any) -> None:  # fmt: skip
     """Write the :data:`OUTPUTS` to their staging paths (``staged``: name -> path)."""
-    from .filmstrip import write_filmstrip
-    from .viz import write_recording
+    from dmp_lwppr.sim.filmstrip import write_filmstrip
+    from dmp_lwppr.viz import write_recording
 
     shown = run["shown"]
     t0 = time.perf_counter()

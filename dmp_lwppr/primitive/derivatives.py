@@ -38,11 +38,11 @@ from scipy import sparse
 from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
 from scipy.linalg import solveh_banded
 
-from ._validation import as_float_array
+from dmp_lwppr._validation import as_float_array
 
 #: Default spline bandwidth as a fraction of the demonstration's duration. Measured with
 #: the rest-ended quintic spline; the sub-movement suite
-#: (:func:`dmp_lwppr.synthetic.submovement_suite`: fast segments of 0.12-0.2 s, 120 Hz -
+#: (:func:`dmp_lwppr.experiments.synthetic.submovement_suite`: fast segments of 0.12-0.2 s, 120 Hz -
 #: 1 kHz, 1 mrad noise, seeds 0-2) against the noise-free movement, worst joint::
 #:
 #:     bandwidth                  0.2 %    0.3 %    0.4 %    0.6 %    1 %
@@ -51,7 +51,7 @@ from ._validation import as_float_array
 #:     start error, RMS (mrad)    0.54     0.52     0.63     1.8      9.9
 #:
 #: A wider bandwidth flattens the fast segments and pulls the ends. On the slower suite
-#: of :data:`dmp_lwppr.synthetic.DEMO_NAMES` (noise 0.1 % of range) the velocity estimate
+#: of :data:`dmp_lwppr.experiments.synthetic.DEMO_NAMES` (noise 0.1 % of range) the velocity estimate
 #: is noisier at 0.3 % (worst joint 1.9-7.0 % of the peak speed, against 0.3-1.2 % at 1 %),
 #: but the forcing term's RFs average that noise: the reproduction of that suite improved
 #: from 0.39 % to 0.21 % (``python benchmarks/primitive.py --sweep-rf`` has the

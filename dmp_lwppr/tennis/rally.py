@@ -1,8 +1,8 @@
 """One returned ball from the machine's launch to its landing, as a single time series.
 
 A return is simulated in three pieces on two clocks: the machine's flight (ball clock,
-launch at 0; :mod:`dmp_lwppr.machine`), the humanoid's simulation from the swing's start
-(:func:`dmp_lwppr.sim.run_trajectory`, its time 0 at sample ``start_index`` of that
+launch at 0; :mod:`dmp_lwppr.tennis.machine`), the humanoid's simulation from the swing's start
+(:func:`dmp_lwppr.sim.humanoid.run_trajectory`, its time 0 at sample ``start_index`` of that
 flight) and the hit ball's flight after it (``result.flight``, ball-only model). This
 module joins them on the ball clock for the rerun recording and the filmstrip:
 
@@ -20,7 +20,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import sim
+from dmp_lwppr.sim import humanoid as sim
 
 
 @dataclass
@@ -61,10 +61,10 @@ def story(
 
     Parameters
     ----------
-    feed : dmp_lwppr.machine.Feed
-    plan : dmp_lwppr.aim.AimPlan
+    feed : dmp_lwppr.tennis.machine.Feed
+    plan : dmp_lwppr.tennis.aim.AimPlan
         Its ``incoming.start_index`` places the simulation on the ball clock.
-    result : dmp_lwppr.sim.SimResult
+    result : dmp_lwppr.sim.humanoid.SimResult
         With ``flight`` (``follow_ball`` > 0) to show the landing.
     step : int
         Keep every ``step``-th sample (1 ms each).

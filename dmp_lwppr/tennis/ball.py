@@ -33,7 +33,7 @@ import mujoco
 import numba
 import numpy as np
 
-from . import court
+from dmp_lwppr.tennis import court
 
 BALL_BODY = "ball"
 BALL_MASS = 0.057
@@ -57,7 +57,7 @@ def ball_model() -> mujoco.MjModel:
 
     Cached; do not modify the returned model. qpos 0..6 and qvel 0..5 are the ball's.
     """
-    from . import sim
+    from dmp_lwppr.sim import humanoid as sim
 
     spec = mujoco.MjSpec.from_file(sim.model_path())
     for cam in list(spec.cameras):
@@ -247,7 +247,7 @@ def flight_outcome(t: np.ndarray, pos: np.ndarray) -> FlightOutcome:
 
 @dataclass
 class IncomingBall:
-    """A ball already in flight, handed to :func:`dmp_lwppr.sim.run_trajectory`.
+    """A ball already in flight, handed to :func:`dmp_lwppr.sim.humanoid.run_trajectory`.
 
     ``flight`` is its MuJoCo flight on the ball's own clock (e.g. from the ball machine's
     launch at 0); ``start_index`` is the sample at which the humanoid's simulation starts

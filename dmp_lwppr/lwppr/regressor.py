@@ -177,8 +177,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import _h5
-from . import _lwppr_kernels as kr
+from dmp_lwppr.lwppr import _kernels as kr
+from dmp_lwppr.recording import _h5
 
 #: 2 (issue 12): parameters ``metric_error`` and ``max_rfs``, and the effective
 #: normalisation (``state_norm_in``, ``state_norm_u``, ``state_norm_out``) of a fitted model.
@@ -333,9 +333,9 @@ class _PredictCache:
 
     Built by :meth:`LWPPR._prediction_cache` from the RF sets and dropped by every change
     of them (``fit``, ``partial_fit``, loading), so a prediction only reads it. Arrays as
-    documented at :func:`dmp_lwppr._lwppr_kernels.gather_trusted`: ``offs`` (n_out + 1,)
+    documented at :func:`dmp_lwppr.lwppr._kernels.gather_trusted`: ``offs`` (n_out + 1,)
     row offsets of the outputs, ``lead`` (n_out,) the output whose activations each output
-    shares (:func:`~dmp_lwppr._lwppr_kernels.share_kernels`).
+    shares (:func:`~dmp_lwppr.lwppr._kernels.share_kernels`).
     """
 
     __slots__ = ("offs", "lead", "KX", "MT", "KU", "KS")
@@ -1403,7 +1403,7 @@ def metric_cost_and_gradient(
 
     The local model (``beta``, ``u_mean``, ``b0``) is held fixed; ``W`` and ``SS`` are
     recomputed from the weights ``w_i(M)``. This is the cost whose per-sample gradient
-    :func:`dmp_lwppr._lwppr_kernels.update_rf` follows.
+    :func:`dmp_lwppr.lwppr._kernels.update_rf` follows.
 
     Parameters
     ----------

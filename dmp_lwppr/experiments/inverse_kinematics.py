@@ -73,7 +73,7 @@ Units: joint angles in rad, joint velocities in rad/s, positions in m, velocitie
 time in s, gains in 1/s.
 
 Layout: pure functions (excitation signals, the RMRC command, sample construction) first
-(the figure-8 is :class:`dmp_lwppr.inverse_dynamics.Figure8Task`, shared with the inverse
+(the figure-8 is :class:`dmp_lwppr.experiments.tasks.Figure8Task`, shared with the inverse
 dynamics experiment); then :class:`ArmKinematics` (the simulated arm), the inverse models
 (:class:`LearnedInverseKinematics`, :class:`JacobianPseudoInverse` as the reference with a
 perfect model), the closed loop :func:`track`, and the Figure 3 protocol
@@ -89,8 +89,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._validation import as_float_array
-from .inverse_dynamics import Figure8Task
+from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.experiments.tasks import Figure8Task
 
 __all__ = [
     "ArmKinematics",
@@ -450,7 +450,7 @@ def humanoid_right_arm(
     path : Figure8Task
         No drift, ``frequency = 1 / period``.
     """
-    from .sim import ARM_JOINTS, load_humanoid
+    from dmp_lwppr.sim.humanoid import ARM_JOINTS, load_humanoid
 
     kin = ArmKinematics(load_humanoid(), ARM_JOINTS, site=HAND_SITE)
     theta0 = np.radians(START_POSTURE_DEG)
@@ -649,7 +649,7 @@ class LearnedInverseKinematics:
         posture_warmup: int = 2000,
         shared_fields: bool = False,
     ) -> None:
-        from .regressor import LWPPR
+        from dmp_lwppr.lwppr.regressor import LWPPR
 
         if int(n_joints) < 1:
             raise ValueError(f"n_joints: must be >= 1, got {n_joints!r}")

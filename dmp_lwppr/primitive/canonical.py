@@ -24,7 +24,7 @@ so it falls monotonically from ``b / (1 + b)`` to 0 (its drive ``b q / (1 + b q)
 
 This module holds pure functions (:func:`derivatives`, :func:`initial_state`,
 :func:`phase_start`) and a small immutable :class:`CanonicalSystem` holding the constants;
-the integrators are numba kernels in :mod:`dmp_lwppr._primitive_kernels`.
+the integrators are numba kernels in :mod:`dmp_lwppr.primitive._kernels`.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from . import _primitive_kernels as _k
-from ._validation import as_float_array, check_substeps
+from dmp_lwppr._validation import as_float_array, check_substeps
+from dmp_lwppr.primitive import _kernels as _k
 
 #: Default constants, per unit of ``tau`` (see :class:`CanonicalSystem` for the measurement
 #: that chose them).
@@ -112,7 +112,7 @@ class CanonicalSystem:
     -----
     Defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) were chosen by the
     worst reproduction error (RMS / range of motion, worst joint) over the synthetic suite
-    (:mod:`dmp_lwppr.synthetic`, seeds 0/1/2) with LWPPR RFs of width ``init_D = 20000``
+    (:mod:`dmp_lwppr.experiments.synthetic`, seeds 0/1/2) with LWPPR RFs of width ``init_D = 20000``
     and ``w_gen = 0.2`` (``python benchmarks/primitive.py --sweep``)::
 
         a_s  a_r  b   b_v   s(tau)/s0  1-x(tau)  RFs  worst (seeds 0/1/2)
@@ -132,7 +132,7 @@ class CanonicalSystem:
     function of time, whose flanks are less compressed than an exponential decay: the
     RFs, which were evenly spaced over ``s`` when this was measured, covered the start and
     the end of the movement better. Since issue 16 the RFs' input is the inverse of that
-    equilibrium (:func:`dmp_lwppr.primitive.phase_warp`), which is within 0.05 of
+    equilibrium (:func:`dmp_lwppr.primitive.dmp.phase_warp`), which is within 0.05 of
     ``t / tau`` precisely because ``s`` stays close to it.
     """
 
@@ -202,7 +202,7 @@ class CanonicalSystem:
             ``s, r, v, x`` each of shape (N, J): classical RK4 with substeps of at most
             ``max_step * tau``, the scheme of the rollouts (``s`` is integrated
             exponentially in the rare steps where its equation is stiff, see
-            :func:`dmp_lwppr._primitive_kernels._canon_stages`).
+            :func:`dmp_lwppr.primitive._kernels._canon_stages`).
         """
         t = as_float_array("t", t, ndim=1, min_rows=1)
         if t.shape[0] > 1 and np.any(np.diff(t) <= 0):

@@ -6,7 +6,7 @@ section 2)::
     tau z' = a_z (b_z (g - y) - z)                     transformation system
     tau y' = a_y (f(s, v) + z)
     tau s' = a_s (-s + (1 - s) b (g_c - r)^2 / A^2)    canonical system, on g_c
-    tau r' = a_r (g_c - r)                             (dmp_lwppr.canonical)
+    tau r' = a_r (g_c - r)                             (dmp_lwppr.primitive.canonical)
     tau v' = a_v (b_v (g_c - x) - v)
     tau x' = v
     f(s, v) = sum_k w_k(x) beta_k v / sum_k w_k(x)     LWPPR in split mode (eq. 8),
@@ -28,12 +28,12 @@ from the demonstrated goal for a proportional joint is handled as ``opposite_goa
 ``"raise"`` (``ValueError``).
 
 Learning (paper section 3.3, FORMULATION.md section 2): the demonstration is smoothed
-(:mod:`dmp_lwppr.derivatives`; ``ends="rest"``: zero velocity and acceleration at both
+(:mod:`dmp_lwppr.primitive.derivatives`; ``ends="rest"``: zero velocity and acceleration at both
 ends), ``y0, g`` are the smoothed first and last samples, the canonical system is
 integrated over the learning grid (:func:`learning_grid`: the demonstration's own time
 stamps, or 1000-5000 evenly spaced times of its spline) and ``z`` along the smoothed
 ``y``; the target ``f_target = tau ydot / a_y - z`` is fitted as a function of
-``(s, v)`` by one :class:`dmp_lwppr.regressor.LWPPR` per joint (kernel input
+``(s, v)`` by one :class:`dmp_lwppr.lwppr.regressor.LWPPR` per joint (kernel input
 ``X = W_j(u(s))``, regression input ``U = v``, ``intercept=False``, batch ``fit``). The
 system starts at rest (``v = z = 0``, so ``y' = 0`` at ``t = 0``): a demonstration that
 does not start at rest cannot be reproduced at its beginning (fit it with
@@ -56,9 +56,9 @@ synthetic suite at the demonstration's own goal and duration, ``benchmarks/primi
   term of schema 1, RFs on ``s``): 0.40 % on seed 0, against
   0.45 % for ``b_z = 3``, 0.71 % for ``b_z = 12``, 0.45 % for ``a_y = 0.5``, 0.75 % for
   ``a_y = 2``;
-- canonical constants: see :class:`dmp_lwppr.canonical.CanonicalSystem`;
+- canonical constants: see :class:`dmp_lwppr.primitive.canonical.CanonicalSystem`;
 - forcing term (``python benchmarks/primitive.py --sweep-rf``; sub-movement suite of
-  :func:`dmp_lwppr.synthetic.submovement_suite`, worst joint against the noise-free
+  :func:`dmp_lwppr.experiments.synthetic.submovement_suite`, worst joint against the noise-free
   movement, seeds 0/1/2; smooth 7-joint demonstration RMSE; the suite above): LWPPR
   ``init_D = 20000`` in units of ``W`` (0 .. 1 over the demonstration), ``rf_density =
   0.25``, ``init_S2 = 1e-6``: 0.22 / 0.26 / 0.25 %, 0.85 / 0.81 / 0.82 mrad, 0.21 / 0.21
@@ -86,7 +86,7 @@ synthetic suite at the demonstration's own goal and duration, ``benchmarks/primi
 
 Hot paths (rollout, step) never call ``predict``: each joint's
 ``local_models()`` is copied once into padded (J, K_max) arrays (:class:`ForcingTable`)
-evaluated inside numba loops (:mod:`dmp_lwppr._primitive_kernels`). Anything with a
+evaluated inside numba loops (:mod:`dmp_lwppr.primitive._kernels`). Anything with a
 ``local_models()`` returning centres, metrics and local slopes could replace LWPPR.
 """
 
@@ -100,10 +100,9 @@ from typing import Any
 
 import numpy as np
 
-from . import _files, _h5
-from . import _primitive_kernels as _k
-from ._validation import MAX_TIME_S, check_substeps, joint_name_problem
-from .canonical import (
+from dmp_lwppr._validation import MAX_TIME_S, check_substeps, joint_name_problem
+from dmp_lwppr.primitive import _kernels as _k
+from dmp_lwppr.primitive.canonical import (
     DEFAULT_A_R,
     DEFAULT_A_S,
     DEFAULT_B,
@@ -111,8 +110,9 @@ from .canonical import (
     DEFAULT_MAX_STEP,
     CanonicalSystem,
 )
-from .derivatives import DEFAULT_BANDWIDTH, ENDS, check_samples, smooth
-from .trajectory import Trajectory
+from dmp_lwppr.primitive.derivatives import DEFAULT_BANDWIDTH, ENDS, check_samples, smooth
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.recording import _files, _h5
 
 PRIMITIVE_SCHEMA_VERSION = 2
 POLICIES = ("proportional", "fixed")
@@ -148,7 +148,7 @@ _FIT_PARAMS = (
 
 
 def _regressor_class() -> type:
-    from .regressor import LWPPR
+    from dmp_lwppr.lwppr.regressor import LWPPR
 
     return LWPPR
 
@@ -354,7 +354,7 @@ class ForcingTable:
 
         Rows ``centers, dmetric, beta, b0, umean``, a lane row ``nrf, qmax, radius,
         hint, warp, warp_a, warp_b, gn, glo, ginv`` and the density map's values (see
-        :mod:`dmp_lwppr._primitive_kernels`); ``hint`` is the kernels' scratch.
+        :mod:`dmp_lwppr.primitive._kernels`); ``hint`` is the kernels' scratch.
         """
         nj, kmax = self.centers.shape
         tab = np.zeros((nj, 7, max(kmax, _k.N_LANE, self.density.shape[1])))

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from . import _h5
+from dmp_lwppr.recording import _h5
 
 ROLLOUT_SCHEMA_VERSION = 1
 

@@ -3,7 +3,7 @@
 The machine's mouth is at :data:`MOUTH` (1.0 m above the court, 0.53 m behind the far
 baseline, on the centre line). :func:`feed_ball` solves the launch velocity
 ``v0 = s (cos e cos a, cos e sin a, sin e)`` (speed ``s``, elevation ``e``, azimuth
-``a``) so that the ball, flown by MuJoCo (:func:`dmp_lwppr.ball.simulate_flight`: drag,
+``a``) so that the ball, flown by MuJoCo (:func:`dmp_lwppr.tennis.ball.simulate_flight`: drag,
 the court bounce, the net), bounces at a chosen distance in front of the player and
 then passes through the chosen contact point (its centre crosses the plane
 ``x = x_contact`` at ``(y_contact, z_contact)``):
@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from . import ball
+from dmp_lwppr.tennis import ball
 
 #: Where the balls leave the machine (m, world).
 MOUTH = np.array([25.3, 0.0, 1.0])
@@ -46,7 +46,7 @@ class Feed:
 
     Attributes
     ----------
-    flight : dmp_lwppr.ball.BallFlight
+    flight : dmp_lwppr.tennis.ball.BallFlight
         Its MuJoCo flight from the launch (ball clock: launch at t = 0).
     launch_velocity : ndarray, shape (3,)
         m/s.
@@ -212,7 +212,7 @@ def feed_ball(
         crossing of its plane (the bounce makes the path only piecewise smooth in the
         launch: typically a few mm, at worst a few cm).
     model : mujoco.MjModel, optional
-        Ball-only model (default :func:`dmp_lwppr.ball.ball_model`).
+        Ball-only model (default :func:`dmp_lwppr.tennis.ball.ball_model`).
 
     Returns
     -------

@@ -7,7 +7,7 @@ in units per second. It is validated when constructed, so every object in memory
 usable demonstration; every error names the field and the value.
 
 Files (HDF5, kind ``"demonstration"``, schema version 1; layout in ``docs/formats.md``)
-hold one or several demonstrations, written atomically through :mod:`dmp_lwppr._h5`:
+hold one or several demonstrations, written atomically through :mod:`dmp_lwppr.recording._h5`:
 
 - :meth:`Demonstration.save` / :meth:`Demonstration.load` for one;
 - :func:`save_demonstrations` / :func:`load_demonstrations` for several.
@@ -32,9 +32,9 @@ from typing import Any
 import h5py
 import numpy as np
 
-from . import _files, _h5
-from ._h5 import FileFormatError
-from ._validation import as_float_array, check_times, joint_name_problem
+from dmp_lwppr._validation import as_float_array, check_times, joint_name_problem
+from dmp_lwppr.recording import _files, _h5
+from dmp_lwppr.recording._h5 import FileFormatError
 
 __all__ = [
     "DEMONSTRATION_SCHEMA_VERSION",
@@ -55,7 +55,7 @@ UNITS = ("rad", "m")
 #: Header names recognised as the time column of a CSV file (case-insensitive).
 TIME_COLUMNS = ("t", "time", "time_s")
 
-#: A CSV file may be at most this fraction of :func:`dmp_lwppr._files.max_bytes`: parsing
+#: A CSV file may be at most this fraction of :func:`dmp_lwppr.recording._files.max_bytes`: parsing
 #: holds every cell as a Python string (11 times the file, measured on a 47 MB CSV).
 CSV_FRACTION = 16
 
@@ -1019,7 +1019,7 @@ def from_h5(path: str | os.PathLike[str], name: str | None = None) -> Demonstrat
         if kind == "demonstration":
             return Demonstration.load(label, name=name)
         if kind == "rollout":
-            from .trajectory import Trajectory
+            from dmp_lwppr.primitive.trajectory import Trajectory
 
             traj = Trajectory.load(label)
             return _as_demo(

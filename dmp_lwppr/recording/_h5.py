@@ -24,7 +24,7 @@ the field and the value. Files come from strangers, so before anything is read
 - any link that is not a hard link (soft links, external links to other files, user
   links): nothing outside the file is ever opened;
 - virtual datasets and datasets with external raw storage;
-- declared sizes above :func:`dmp_lwppr._files.max_bytes`: each dataset and attribute
+- declared sizes above :func:`dmp_lwppr.recording._files.max_bytes`: each dataset and attribute
   (shape times item size, whatever its compression: a gzip bomb or a sparse file is
   refused by what it declares), their total, and the allocation that the LWPPR
   dimension attributes ``n_features_in``, ``n_regression_inputs``, ``n_outputs`` imply;
@@ -45,8 +45,8 @@ import h5py
 import numpy as np
 from h5py import h5a, h5d, h5l, h5o
 
-from . import _files
-from ._validation import joint_name_problem
+from dmp_lwppr._validation import joint_name_problem
+from dmp_lwppr.recording import _files
 
 FORMAT_NAME = "dmp_lwppr"
 KINDS = ("demonstration", "primitive", "rollout", "lwppr")
@@ -114,7 +114,7 @@ def atomic_write(
     # in memory: the HDF5 library never writes to disk, so a full disk cannot corrupt it
     f = h5py.File(os.fspath(dest), "w", driver="core", backing_store=False)
     try:
-        from . import __version__
+        from dmp_lwppr import __version__
 
         f.attrs["format"] = FORMAT_NAME
         f.attrs["kind"] = kind
@@ -220,7 +220,7 @@ def open_for_reading(
 def open_checked(path: str | os.PathLike[str]) -> Iterator[h5py.File]:
     """Open any HDF5 file for reading, after the checks a file from a stranger needs.
 
-    The path must be a regular file within :func:`dmp_lwppr._files.max_bytes`; the file
+    The path must be a regular file within :func:`dmp_lwppr.recording._files.max_bytes`; the file
     must open as HDF5; then :func:`scan` refuses links to elsewhere, virtual or external
     datasets and declared sizes above the limit. Nothing is read before these checks.
 

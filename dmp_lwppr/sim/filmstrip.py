@@ -21,7 +21,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from . import sim
+from dmp_lwppr.sim import humanoid as sim
 
 _TRAIL = np.array([1.0, 0.85, 0.1, 1.0])
 _LANDING = np.array([0.9, 0.1, 0.1, 1.0])
@@ -124,9 +124,9 @@ def write_filmstrip(
 
     Parameters
     ----------
-    demonstrated : dmp_lwppr.sim.SimResult
+    demonstrated : dmp_lwppr.sim.humanoid.SimResult
         The reproduction of the demonstration, simulated.
-    stories : sequence of dmp_lwppr.rally.Story
+    stories : sequence of dmp_lwppr.tennis.rally.Story
         Every return; ``stories[shown]`` gets row 2.
     target : ndarray, shape (2,)
         Aimed landing point, world (x, y) (m).

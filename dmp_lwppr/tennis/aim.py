@@ -1,6 +1,6 @@
 """The aiming planner: a forehand that sends an incoming ball over the net to a target.
 
-Given a fitted primitive, an incoming ball (its MuJoCo flight, :mod:`dmp_lwppr.machine`)
+Given a fitted primitive, an incoming ball (its MuJoCo flight, :mod:`dmp_lwppr.tennis.machine`)
 and a landing target in the opponent's singles court, :func:`plan_return` chooses
 
 - the goal ``g`` and the start ``y0`` of the aimed joints (default the ten trunk and
@@ -13,14 +13,14 @@ so that the ball touches the string bed at that spot at ``t_p`` with the racket'
 velocity and face orientation that send it to the target.
 
 **Affine swing.** The primitive's rollout is affine in its goal and start, joint by
-joint (FORMULATION.md section 3; exact to rounding for :class:`~dmp_lwppr.primitive.
+joint (FORMULATION.md section 3; exact to rounding for :class:`~dmp_lwppr.primitive.dmp.
 Primitive`), and time-scales exactly with the speed factor, so three rollouts at speed 1
 give every candidate's joint angles and velocities:
 
     q_j(t) = a_j(t) + B_j(t) dg_j + C_j(t) dy0_j,      qd at speed kappa = kappa dq/dt,
 
 with ``a`` the rollout at the default goal and start, ``B``, ``C`` from rollouts with all
-goals / all starts shifted by ``delta`` (:class:`~dmp_lwppr.affine.AffineSwing`).
+goals / all starts shifted by ``delta`` (:class:`~dmp_lwppr.tennis.affine.AffineSwing`).
 
 **Outgoing ball.** A restitution model of the string-bed impact (:class:`Restitution`):
 with the string-bed normal ``n``, the racket-centre velocity ``v_r`` and the ball velocity
@@ -30,8 +30,8 @@ with the string-bed normal ``n``, the racket-centre velocity ``v_r`` and the bal
 
 ``e`` the apparent coefficient of restitution along the normal (racket recoil included)
 and ``alpha`` the tangential retention, calibrated by linear least squares on MuJoCo's
-contacts (:mod:`dmp_lwppr.restitution`; command in docs/decisions.md). The landing
-point follows from the drag flight (:func:`dmp_lwppr.ball.predict_flight`).
+contacts (:mod:`dmp_lwppr.tennis.restitution`; command in docs/decisions.md). The landing
+point follows from the drag flight (:func:`dmp_lwppr.tennis.ball.predict_flight`).
 
 **Solve.** ``scipy.optimize.least_squares`` (trust region reflective, finite
 differences, bounds) on the residuals
@@ -68,9 +68,15 @@ import mujoco
 import numpy as np
 from scipy.optimize import least_squares
 
-from . import ball, sim
-from .affine import AffineSwing
-from .restitution import RESTITUTION, Restitution, calibrate_restitution, impact_sample
+from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.tennis import ball
+from dmp_lwppr.tennis.affine import AffineSwing
+from dmp_lwppr.tennis.restitution import (
+    RESTITUTION,
+    Restitution,
+    calibrate_restitution,
+    impact_sample,
+)
 
 __all__ = [
     "AIM_JOINTS", "AffineSwing", "AimPlan", "RESTITUTION", "Restitution",
@@ -100,7 +106,7 @@ class AimPlan:
         Phase of the swing at contact (s, speed-1 clock).
     trajectory : Trajectory
         The rollout at ``goal``, ``start``, ``speed``.
-    incoming : dmp_lwppr.ball.IncomingBall
+    incoming : dmp_lwppr.tennis.ball.IncomingBall
         The ball, with the simulation's time 0 at the swing's start.
     contact_time : float
         Planned contact time (s, simulation clock).
@@ -245,11 +251,11 @@ def plan_return(
     ----------
     primitive : Primitive
         Fitted to the forehand; its joints are humanoid joints.
-    feed : dmp_lwppr.machine.Feed
+    feed : dmp_lwppr.tennis.machine.Feed
         The incoming ball (``flight``, ``contact_time``: when it crosses the contact
         plane, ball clock).
     target : array_like, shape (2,)
-        Landing target, world ``(x, y)`` (m); see :func:`dmp_lwppr.court.to_world`.
+        Landing target, world ``(x, y)`` (m); see :func:`dmp_lwppr.tennis.court.to_world`.
     contact_time : float
         Demonstrated contact time (s, speed 1).
     joints : sequence of str
@@ -328,7 +334,7 @@ def plan_and_rehearse(
     """Plan with :func:`plan_return`, then correct the aim by simulating the swing.
 
     MuJoCo itself predicts the outcome: the planned swing is simulated with its ball
-    (:func:`dmp_lwppr.sim.run_trajectory`, the ball followed to its landing); while it
+    (:func:`dmp_lwppr.sim.humanoid.run_trajectory`, the ball followed to its landing); while it
     landed beyond the net and ``rehearsals`` remain, the aim point of the best swing so
     far moves by its landing error, ``aim <- aim - (landing - target)``, the swing is
     planned again and simulated, and kept if it lands closer (else the search stops).
@@ -338,7 +344,7 @@ def plan_and_rehearse(
     -------
     plan : AimPlan
         The kept plan (``plan.target`` is its aim point).
-    result : dmp_lwppr.sim.SimResult
+    result : dmp_lwppr.sim.humanoid.SimResult
         Its simulation (the one to report: the simulation is deterministic).
     simulations : int
         Swings simulated.

@@ -35,7 +35,7 @@ How the demonstration is made (:func:`forehand_demonstration`):
    (rest at ready, backswing and finish; ``qd_c`` at contact) and zero key accelerations
    (``scipy.interpolate.BPoly.from_derivatives``), which is the minimum-jerk movement
    between consecutive key states (Flash & Hogan 1985). Simulated with the tracking
-   controller of :func:`dmp_lwppr.sim.run_trajectory`, the racket centre meets the
+   controller of :func:`dmp_lwppr.sim.humanoid.run_trajectory`, the racket centre meets the
    contact point at about 21 m/s within the actuator limits (peak torque at most 0.9 of
    a limit; see docs/decisions.md).
 6. Sampled at ``rate_hz`` with exact spline velocities, all 32 model joints.
@@ -51,8 +51,8 @@ import numpy as np
 from scipy.interpolate import BPoly
 from scipy.optimize import lsq_linear
 
-from . import sim
-from .recording import Demonstration
+from dmp_lwppr.recording.demonstration import Demonstration
+from dmp_lwppr.sim import humanoid as sim
 
 #: Joints the inverse kinematics moves: trunk then right arm.
 IK_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
@@ -374,7 +374,7 @@ def forehand_demonstration(
     variability : float
         Scale of the variability (0: the nominal key poses).
     model : mujoco.MjModel, optional
-        Default :func:`dmp_lwppr.sim.load_humanoid`.
+        Default :func:`dmp_lwppr.sim.humanoid.load_humanoid`.
 
     Returns
     -------
@@ -426,7 +426,7 @@ def forehand_demonstration(
         "seed": int(seed),
         "variability": float(variability),
         "ik_max_error_m": float(errors.max()),
-        "generator": "dmp_lwppr.teacher.forehand_demonstration",
+        "generator": "dmp_lwppr.tennis.teacher.forehand_demonstration",
         "model": "dmp_lwppr/data/humanoid.xml",
     }
     return Demonstration(
@@ -436,11 +436,11 @@ def forehand_demonstration(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m dmp_lwppr.teacher [OUT.h5] [--seed S] [--rate HZ]``: write the demo."""
+    """``python -m dmp_lwppr.tennis.teacher [OUT.h5] [--seed S] [--rate HZ]``: write the demo."""
     import argparse
 
     p = argparse.ArgumentParser(
-        prog="python -m dmp_lwppr.teacher", description=__doc__.splitlines()[0]
+        prog="python -m dmp_lwppr.tennis.teacher", description=__doc__.splitlines()[0]
     )
     p.add_argument("output", nargs="?", default="data/forehand_demo.h5")
     p.add_argument("--seed", type=int, default=0)

@@ -4,9 +4,9 @@ The model is ``data/humanoid.xml`` (shipped as ``dmp_lwppr.data``): a 70 kg, 1.7
 humanoid with a welded pelvis and 32 hinge joints (ctrl = joint torque in N m), a racket
 in the right hand (site ``racket_center`` at the string-bed centre, geom
 ``racket_strings`` colliding with the ball), a free tennis ball ``ball`` (57 g, r = 33 mm)
-and an ITF court with a net (:mod:`dmp_lwppr.court`). World frame: z up, the player faces
-+x, its right is -y. Incoming balls (:class:`dmp_lwppr.ball.IncomingBall`) fly with the
-air drag of :mod:`dmp_lwppr.ball`, applied every step as ``xfrc_applied``; a hit ball can
+and an ITF court with a net (:mod:`dmp_lwppr.tennis.court`). World frame: z up, the player faces
++x, its right is -y. Incoming balls (:class:`dmp_lwppr.tennis.ball.IncomingBall`) fly with the
+air drag of :mod:`dmp_lwppr.tennis.ball`, applied every step as ``xfrc_applied``; a hit ball can
 be followed to its landing on the ball-only model (``follow_ball``).
 
 Layout of this module:
@@ -17,7 +17,7 @@ Layout of this module:
   :func:`ballistic_state`, :func:`launch_ball` (a drag-free ballistic ball, for tests
   and the position-only planner), :func:`write_png` (Pillow);
 - :func:`run_trajectory`: the only stateful simulation loop (computed-torque tracking of a
-  :class:`~dmp_lwppr.trajectory.Trajectory`, optional ball, contact detection), returning
+  :class:`~dmp_lwppr.primitive.trajectory.Trajectory`, optional ball, contact detection), returning
   a :class:`SimResult`;
 - :func:`render_frames`: PNG frames and a filmstrip with ``MUJOCO_GL=egl``.
 """
@@ -38,9 +38,9 @@ import mujoco
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
-from . import ball as ball_flight
-from ._validation import as_float_array
-from .trajectory import Trajectory
+from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.tennis import ball as ball_flight
 
 MODEL_FILE = "humanoid.xml"
 
@@ -504,9 +504,9 @@ class SimResult:
     wall_time : float
         Wall-clock time of the simulation loop (s); ``realtime_factor`` = sim / wall.
     ball : BallLaunch or IncomingBall or None
-    flight : dmp_lwppr.ball.BallFlight or None
+    flight : dmp_lwppr.tennis.ball.BallFlight or None
         The ball's flight after the humanoid's end (``follow_ball``), ball-only model.
-    outcome : dmp_lwppr.ball.FlightOutcome or None
+    outcome : dmp_lwppr.tennis.ball.FlightOutcome or None
         Net clearance and landing of the ball after the first racket contact (from the
         simulated path, ``flight`` included), if there was a contact.
     """
@@ -602,10 +602,10 @@ def run_trajectory(
     traj : Trajectory
         Desired joint trajectory; its joints must be joints of the model; time from
         ``traj.t[0]`` maps to simulation time 0.
-    ball : BallLaunch or dmp_lwppr.ball.IncomingBall, optional
+    ball : BallLaunch or dmp_lwppr.tennis.ball.IncomingBall, optional
         The ball: the simulation starts it in its state at time 0 (``initial_state()``)
         and, when ``ball.drag`` is true (an incoming ball of the scene), applies the air
-        drag of :mod:`dmp_lwppr.ball` to it every step (``xfrc_applied``). Without it the
+        drag of :mod:`dmp_lwppr.tennis.ball` to it every step (``xfrc_applied``). Without it the
         ball is parked far away.
     model : mujoco.MjModel, optional
         Default :func:`load_humanoid`.
@@ -621,7 +621,7 @@ def run_trajectory(
         Use the inverse-dynamics feedforward (off: PD only, for comparison).
     follow_ball : float
         Seconds of ball flight simulated after the humanoid's end on the ball-only model
-        (:func:`dmp_lwppr.ball.simulate_flight`: court, net, drag), to see where a hit
+        (:func:`dmp_lwppr.tennis.ball.simulate_flight`: court, net, drag), to see where a hit
         ball lands; the result's ``flight`` and ``outcome``. 0: none.
 
     Returns
@@ -788,7 +788,7 @@ def write_png(path: str | os.PathLike[str], image: np.ndarray) -> Path:
     """
     from PIL import Image
 
-    from ._files import default_file_mode
+    from dmp_lwppr.recording._files import default_file_mode
 
     img = np.ascontiguousarray(image, dtype=np.uint8)
     if img.ndim != 3 or img.shape[2] != 3:

@@ -58,7 +58,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from ._validation import as_float_array
+from dmp_lwppr._validation import as_float_array
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -103,7 +103,7 @@ class RigidBodyRegressor:
     ----------
     model : mujoco.MjModel
         Hinge / slide joints driven by ``motor`` actuators
-        (:func:`dmp_lwppr.inverse_dynamics.actuated_joints`); the non-actuated
+        (:func:`dmp_lwppr.experiments.inverse_dynamics.actuated_joints`); the non-actuated
         coordinates are held at ``q_full`` (e.g. a free ball, which does not act on
         the actuated joints).
     q_full : array_like, shape (nq,), optional
@@ -119,7 +119,7 @@ class RigidBodyRegressor:
     """
 
     def __init__(self, model: mujoco.MjModel, q_full: Any | None = None) -> None:
-        from .inverse_dynamics import actuated_joints
+        from dmp_lwppr.experiments.inverse_dynamics import actuated_joints
 
         self.model = model
         self._act = actuated_joints(model)
@@ -266,7 +266,7 @@ def true_parameters(
     Link parameters from ``body_mass``, ``body_ipos``, ``body_iquat``, ``body_inertia``
     (the welded bodies of a link included), joint parameters from ``dof_armature`` and
     ``dof_damping``. ``model`` defaults to the regressor's (a perturbed copy, e.g.
-    :func:`dmp_lwppr.inverse_dynamics.scaled_inertia_model`, gives its parameters).
+    :func:`dmp_lwppr.experiments.inverse_dynamics.scaled_inertia_model`, gives its parameters).
     """
     m = regressor.model if model is None else model
     d = mujoco.MjData(m)

@@ -1,7 +1,7 @@
 """Numba kernels of the LWPPR regressor (pure functions on preallocated arrays).
 
 Everything here works in *normalised* units (inputs divided by ``norm_in`` / ``norm_u``,
-outputs by ``norm_out``); :mod:`dmp_lwppr.regressor` does the scaling and owns the state.
+outputs by ``norm_out``); :mod:`dmp_lwppr.lwppr.regressor` does the scaling and owns the state.
 
 One receptive-field (RF) set (one output) is stored in five contiguous arrays, grown by
 doubling on the Python side, so that the kernels loop over RFs without Python overhead:
@@ -18,7 +18,7 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
 
 The equations (paper numbers refer to Schaal et al., section 2, and the corrected
 E-step of ``docs/formulation.md``) are written in the docstrings of
-:mod:`dmp_lwppr.regressor`; the comments here point to them.
+:mod:`dmp_lwppr.lwppr.regressor`; the comments here point to them.
 """
 
 from __future__ import annotations

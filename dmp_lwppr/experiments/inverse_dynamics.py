@@ -15,7 +15,7 @@ with low PD gains, so that tracking quality is decided by the feedforward model
   (``rigid_body_wrong``: a rigid-body model with wrong parameters);
 - the rigid-body model whose parameters were identified by least squares from the
   measured training data (``identified_rigid_body``, the paper's ``x_param``, the
-  estimated rigid-body model [25]; :mod:`dmp_lwppr.rigid_body_id`);
+  estimated rigid-body model [25]; :mod:`dmp_lwppr.sim.identification`);
 - an LWPPR model learned on line (``lwppr``, the paper's ``x_lwpr``), with inputs
   ``(q, qd, qdd)`` of every actuated joint and outputs their torques, trained at every
   control step while the robot performs a pseudo-randomly drifting version of the task.
@@ -68,7 +68,7 @@ Layout (pure functions apart from stateful classes):
 - :class:`PDGains`, :func:`pd_gains`; feedforward models :class:`NoFeedforward`,
   :class:`MjInverseFeedforward` (with :func:`scaled_inertia_model` for the wrong one) and
   :class:`LearnedFeedforward`;
-- :class:`OnlineInverseDynamics`: the learner (an :class:`~dmp_lwppr.regressor.LWPPR`);
+- :class:`OnlineInverseDynamics`: the learner (an :class:`~dmp_lwppr.lwppr.regressor.LWPPR`);
 - :func:`run_tracking`: the closed loop, optionally training the learner at every step;
 - :func:`learning_curve`: the Figure 2b protocol (train, freeze, test, repeat);
 - :class:`Experiment`, :func:`humanoid_experiment`, :func:`whole_body_experiment`: the two
@@ -80,14 +80,15 @@ from __future__ import annotations
 
 import copy
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
 import mujoco
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from ._validation import as_float_array
+from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.experiments.tasks import Figure8Task, WholeBodyTask
 
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 _SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
@@ -118,267 +119,6 @@ __all__ = [
     "whole_body_experiment",
     "whole_body_task",
 ]
-
-
-# --------------------------------------------------------------------------------------
-# The figure-8 task
-# --------------------------------------------------------------------------------------
-
-
-def _unit(name: str, v: Any) -> np.ndarray:
-    a = as_float_array(name, v, ndim=1)
-    if a.shape != (3,):
-        raise ValueError(f"{name}: expected a 3-vector, got shape {a.shape}")
-    n = float(np.linalg.norm(a))
-    if n < 1e-12:
-        raise ValueError(f"{name}: must not be the zero vector, got {a.tolist()}")
-    return a / n
-
-
-@dataclass(frozen=True)
-class Figure8Task:
-    """A planar figure-8 for the hand, optionally drifting pseudo-randomly.
-
-    The curve (an upright "8", a Lissajous figure of frequency ratio 1:2) is
-
-        p(t) = c(t) + (height / 2) sin(phi(t)) e_v + (width / 2) sin(2 phi(t)) e_h
-
-    in metres, world frame, where ``e_h``, ``e_v`` span the drawing plane. With ``phi``
-    running over ``[0, 2 pi)`` it is one closed traversal: the upper loop for
-    ``phi in [0, pi]``, the lower one for ``[pi, 2 pi]``, crossing at the centre. Its
-    extent is exactly ``width`` along ``e_h`` and ``height`` along ``e_v``.
-
-    Drift (training pattern; the test pattern has none): every coordinate of the centre
-    moves by a sum of three sinusoids of random frequency in ``drift_band`` (Hz) and
-    random phase, scaled so that its amplitude is at most ``drift`` metres; the speed
-    varies as ``phi'(t) = 2 pi f (1 + speed_drift sin(2 pi f_s t + p_s))``. All random
-    numbers come from ``numpy.random.default_rng(seed)``, so a task is reproducible.
-
-    Parameters
-    ----------
-    center : array_like, shape (3,)
-        Mean centre of the figure (m, world frame).
-    horizontal, vertical : array_like, shape (3,)
-        Directions of the plane's axes (normalised here; should be orthogonal).
-    width, height : float
-        Full extents of the figure along ``horizontal`` and ``vertical`` (m).
-    frequency : float
-        Traversals of the whole figure per second (Hz).
-    drift : float, default 0
-        Amplitude bound of the centre's drift, per coordinate (m).
-    speed_drift : float, default 0
-        Relative amplitude of the speed variation (dimensionless, < 1).
-    drift_band : tuple of float, default (0.03, 0.15)
-        Frequency range of the drift sinusoids (Hz).
-    seed : int, default 0
-    """
-
-    center: tuple[float, float, float]
-    horizontal: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    vertical: tuple[float, float, float] = (0.0, 0.0, 1.0)
-    width: float = 0.1
-    height: float = 0.2
-    frequency: float = 2.0
-    drift: float = 0.0
-    speed_drift: float = 0.0
-    drift_band: tuple[float, float] = (0.03, 0.15)
-    seed: int = 0
-    _c: np.ndarray = field(init=False, repr=False, compare=False)
-    _eh: np.ndarray = field(init=False, repr=False, compare=False)
-    _ev: np.ndarray = field(init=False, repr=False, compare=False)
-    _drift_amp: np.ndarray = field(init=False, repr=False, compare=False)
-    _drift_omega: np.ndarray = field(init=False, repr=False, compare=False)
-    _drift_phase: np.ndarray = field(init=False, repr=False, compare=False)
-    _speed_omega: float = field(init=False, repr=False, compare=False)
-    _speed_phase: float = field(init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        c = as_float_array("center", self.center, ndim=1)
-        if c.shape != (3,):
-            raise ValueError(f"center: expected a 3-vector, got shape {c.shape}")
-        for name in ("width", "height", "frequency"):
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: must be a positive number, got {v!r}")
-        if not (np.isfinite(self.drift) and self.drift >= 0):
-            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
-        if not (np.isfinite(self.speed_drift) and 0 <= self.speed_drift < 1):
-            raise ValueError(f"speed_drift: must be in [0, 1), got {self.speed_drift!r}")
-        lo, hi = (float(b) for b in self.drift_band)
-        if not (0 < lo <= hi):
-            raise ValueError(f"drift_band: expected 0 < low <= high, got {self.drift_band!r}")
-        rng = np.random.default_rng(self.seed)
-        amp = rng.uniform(0.5, 1.0, size=(3, 3))
-        amp *= self.drift / amp.sum(axis=1, keepdims=True)  # |sum| <= drift per coordinate
-        set_ = object.__setattr__
-        set_(self, "_c", c)
-        set_(self, "_eh", _unit("horizontal", self.horizontal))
-        set_(self, "_ev", _unit("vertical", self.vertical))
-        set_(self, "_drift_amp", amp)
-        set_(self, "_drift_omega", 2 * np.pi * rng.uniform(lo, hi, size=(3, 3)))
-        set_(self, "_drift_phase", rng.uniform(0, 2 * np.pi, size=(3, 3)))
-        set_(self, "_speed_omega", float(2 * np.pi * rng.uniform(lo, hi)))
-        set_(self, "_speed_phase", float(rng.uniform(0, 2 * np.pi)))
-
-    @property
-    def period(self) -> float:
-        """Duration of one traversal without speed drift, ``1 / frequency`` (s)."""
-        return 1.0 / self.frequency
-
-    def without_drift(self) -> Figure8Task:
-        """The same figure-8 at its mean centre and constant speed (the test pattern)."""
-        return replace(self, drift=0.0, speed_drift=0.0)
-
-    def phase(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Phase ``phi(t)`` (rad) and its first two time derivatives, each shape (N,)."""
-        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
-        w0 = 2 * np.pi * self.frequency
-        eps, ws, ps = self.speed_drift, self._speed_omega, self._speed_phase
-        phi = w0 * (t - eps / ws * (np.cos(ws * t + ps) - np.cos(ps)))
-        dphi = w0 * (1 + eps * np.sin(ws * t + ps))
-        ddphi = w0 * eps * ws * np.cos(ws * t + ps)
-        return phi, dphi, ddphi
-
-    def center_at(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Centre ``c(t)`` (m) and its first two derivatives, each shape (N, 3)."""
-        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
-        arg = self._drift_omega[None] * t[:, None, None] + self._drift_phase[None]
-        a, w = self._drift_amp[None], self._drift_omega[None]
-        c = self._c + (a * np.sin(arg)).sum(axis=2)
-        cd = (a * w * np.cos(arg)).sum(axis=2)
-        cdd = -(a * w**2 * np.sin(arg)).sum(axis=2)
-        return c, cd, cdd
-
-    def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Desired hand position (m), velocity (m/s), acceleration (m/s^2), each (N, 3).
-
-        Closed-form chain rule of the curve in the class docstring.
-        """
-        phi, dphi, ddphi = self.phase(t)
-        c, cd, cdd = self.center_at(t)
-        av, ah = 0.5 * self.height, 0.5 * self.width
-        s1, c1, s2, c2 = np.sin(phi), np.cos(phi), np.sin(2 * phi), np.cos(2 * phi)
-        ev, eh = self._ev[None], self._eh[None]
-        p = c + (av * s1)[:, None] * ev + (ah * s2)[:, None] * eh
-        pd = cd + (av * c1 * dphi)[:, None] * ev + (2 * ah * c2 * dphi)[:, None] * eh
-        pdd = (
-            cdd
-            + (av * (-s1 * dphi**2 + c1 * ddphi))[:, None] * ev
-            + (2 * ah * (-2 * s2 * dphi**2 + c2 * ddphi))[:, None] * eh
-        )
-        return p, pd, pdd
-
-    def position(self, t: Any) -> np.ndarray:
-        """Desired hand position, shape (N, 3), metres."""
-        return self.evaluate(t)[0]
-
-
-@dataclass(frozen=True)
-class WholeBodyTask:
-    """A periodic whole-body joint movement, optionally drifting pseudo-randomly.
-
-    Every joint ``j`` moves as
-
-        q_j(t) = q_home_j + o_j(t) + g(t) (A_j s(phi(t)) + B_j sin(phi(t))),
-        s(phi) = (1 - cos phi) / 2,
-
-    in rad: ``s`` goes from 0 to 1 and back once per traversal (a squat: hips, knees,
-    ankles, trunk flexion), ``sin phi`` swings to one side on the way down and to the other
-    on the way up (a torso twist). ``A`` (``squat``) and ``B`` (``twist``) are per-joint
-    amplitudes (rad) in actuated-joint order.
-
-    Drift (training pattern; the test pattern has none): the offset ``o_j(t)`` of each
-    moving joint (``A_j`` or ``B_j`` not 0; the others stay at ``q_home``) is a sum of
-    three sinusoids of random frequency in ``drift_band`` (Hz) with amplitude at most
-    ``drift`` rad; the gain ``g(t) = 1 + amp_drift sin(2 pi f_g t + p_g)`` scales the
-    movement; the speed varies as in :class:`Figure8Task` (``speed_drift``). Random numbers
-    from ``numpy.random.default_rng(seed)``.
-
-    Parameters
-    ----------
-    q_home : array_like, shape (n,)
-        Posture at ``phi = 0`` (rad), actuated-joint order.
-    squat, twist : array_like, shape (n,)
-        ``A``, ``B`` (rad).
-    frequency : float
-        Traversals per second (Hz).
-    drift, amp_drift, speed_drift : float, default 0
-        Offset bound (rad), relative amplitude and speed variations (< 1).
-    drift_band : tuple of float, default (0.03, 0.15)
-    seed : int, default 0
-    """
-
-    q_home: tuple[float, ...]
-    squat: tuple[float, ...]
-    twist: tuple[float, ...]
-    frequency: float = 1.0
-    drift: float = 0.0
-    amp_drift: float = 0.0
-    speed_drift: float = 0.0
-    drift_band: tuple[float, float] = (0.03, 0.15)
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        n = len(self.q_home)
-        for name in ("squat", "twist"):
-            if len(getattr(self, name)) != n:
-                raise ValueError(f"{name}: expected {n} values, got {len(getattr(self, name))}")
-        if not (np.isfinite(self.frequency) and self.frequency > 0):
-            raise ValueError(f"frequency: must be a positive number, got {self.frequency!r}")
-        if not (np.isfinite(self.drift) and self.drift >= 0):
-            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
-        for name in ("amp_drift", "speed_drift"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0 <= v < 1):
-                raise ValueError(f"{name}: must be in [0, 1), got {v!r}")
-
-    @property
-    def period(self) -> float:
-        """Duration of one traversal without speed drift (s)."""
-        return 1.0 / self.frequency
-
-    def without_drift(self) -> WholeBodyTask:
-        """The same movement without drift (the test pattern)."""
-        return replace(self, drift=0.0, amp_drift=0.0, speed_drift=0.0)
-
-    def evaluate(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint positions (rad), velocities (rad/s), accelerations (rad/s^2), each (N, n)."""
-        t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
-        n = len(self.q_home)
-        rng = np.random.default_rng(self.seed)
-        lo, hi = self.drift_band
-        amp = rng.uniform(0.5, 1.0, size=(n, 3))
-        amp *= self.drift / amp.sum(axis=1, keepdims=True)
-        moving = (np.asarray(self.squat) != 0) | (np.asarray(self.twist) != 0)
-        amp[~moving] = 0.0  # joints the movement holds stay held
-        om = 2 * np.pi * rng.uniform(lo, hi, size=(n, 3))
-        ph = rng.uniform(0, 2 * np.pi, size=(n, 3))
-        wg, pg = 2 * np.pi * rng.uniform(lo, hi), rng.uniform(0, 2 * np.pi)
-        ws, ps = 2 * np.pi * rng.uniform(lo, hi), rng.uniform(0, 2 * np.pi)
-        arg = om[None] * t[:, None, None] + ph[None]
-        o = (amp * np.sin(arg)).sum(axis=2)
-        od = (amp * om * np.cos(arg)).sum(axis=2)
-        odd = -(amp * om**2 * np.sin(arg)).sum(axis=2)
-        eg = self.amp_drift
-        g = 1 + eg * np.sin(wg * t + pg)
-        gd = eg * wg * np.cos(wg * t + pg)
-        gdd = -eg * wg**2 * np.sin(wg * t + pg)
-        w0, es = 2 * np.pi * self.frequency, self.speed_drift
-        phi = w0 * (t - es / ws * (np.cos(ws * t + ps) - np.cos(ps)))
-        dphi = w0 * (1 + es * np.sin(ws * t + ps))
-        ddphi = w0 * es * ws * np.cos(ws * t + ps)
-        A, B = np.asarray(self.squat, float), np.asarray(self.twist, float)
-        sp, cp = np.sin(phi)[:, None], np.cos(phi)[:, None]
-        m = A * (1 - cp) / 2 + B * sp  # movement shape m(phi)
-        m1 = A * sp / 2 + B * cp  # dm / dphi
-        m2 = A * cp / 2 - B * sp  # d2m / dphi2
-        md = m1 * dphi[:, None]
-        mdd = m2 * dphi[:, None] ** 2 + m1 * ddphi[:, None]
-        G, Gd, Gdd = g[:, None], gd[:, None], gdd[:, None]
-        q = np.asarray(self.q_home, float) + o + G * m
-        qd = od + Gd * m + G * md
-        qdd = odd + Gdd * m + 2 * Gd * md + G * mdd
-        return q, qd, qdd
 
 
 # --------------------------------------------------------------------------------------
@@ -968,7 +708,7 @@ class OnlineInverseDynamics:
         Expected range of every torque (Nm): the regressor's ``norm_out`` (unless
         ``regressor_params`` sets it).
     regressor_params : dict, optional
-        Keyword arguments of :class:`~dmp_lwppr.regressor.LWPPR`; default
+        Keyword arguments of :class:`~dmp_lwppr.lwppr.regressor.LWPPR`; default
         :attr:`DEFAULT_REGRESSOR_PARAMS`.
 
     Attributes
@@ -1012,7 +752,7 @@ class OnlineInverseDynamics:
         output_scale: Any | None = None,
         regressor_params: dict[str, Any] | None = None,
     ) -> None:
-        from .regressor import LWPPR
+        from dmp_lwppr.lwppr.regressor import LWPPR
 
         self.n_joints = int(n_joints)
         scale = as_float_array("input_scale", input_scale, ndim=1)
@@ -1539,14 +1279,18 @@ class Experiment:
     ) -> Any:
         """The rigid-body model identified by least squares from measured runs.
 
-        :func:`dmp_lwppr.rigid_body_id.identify` on every ``stride``-th sample (default 5:
+        :func:`dmp_lwppr.sim.identification.identify` on every ``stride``-th sample (default 5:
         100 Hz at 500 Hz control; the torques of a 2 Hz figure-8 have no content near 50
         Hz) of the concatenated ``training`` runs: measured ``q, qd, qdd`` and applied
         torque, the same data the learner is trained on. Returns an
-        :class:`~dmp_lwppr.rigid_body_id.IdentifiedFeedforward` with the
-        :class:`~dmp_lwppr.rigid_body_id.Identification` as attribute ``identification``.
+        :class:`~dmp_lwppr.sim.identification.IdentifiedFeedforward` with the
+        :class:`~dmp_lwppr.sim.identification.Identification` as attribute ``identification``.
         """
-        from .rigid_body_id import IdentifiedFeedforward, RigidBodyRegressor, identify
+        from dmp_lwppr.sim.identification import (
+            IdentifiedFeedforward,
+            RigidBodyRegressor,
+            identify,
+        )
 
         if not training or int(stride) < 1:
             raise ValueError(f"training, stride: need runs and stride >= 1, got {stride!r}")
@@ -1803,17 +1547,17 @@ def humanoid_experiment(
     seed: int = 0,
     **kw: Any,
 ) -> Experiment:
-    """The paper's experiment on the project's humanoid (:func:`dmp_lwppr.sim.load_humanoid`).
+    """The paper's experiment on the project's humanoid (:func:`dmp_lwppr.sim.humanoid.load_humanoid`).
 
     The right hand (site ``r_grip``, the palm, where the racket is held) draws an upright
     figure-8 ``width`` x ``height`` metres (default 0.1 x 0.2) in the frontal plane
     ``x = 0.45 m``, centred 0.25 m right of the midline at 1.25 m height (in front of
     the chest), at ``frequency`` traversals per second (default 2 Hz, the paper's test
-    pattern). The IK moves the 7 joints of the right arm (:data:`dmp_lwppr.sim.ARM_JOINTS`); all 32
+    pattern). The IK moves the 7 joints of the right arm (:data:`dmp_lwppr.sim.humanoid.ARM_JOINTS`); all 32
     joints are controlled, learned and hold :data:`HUMANOID_HOME_DEG` otherwise.
     Further keyword arguments go to :func:`make_experiment`.
     """
-    from .sim import ARM_JOINTS, load_humanoid
+    from dmp_lwppr.sim.humanoid import ARM_JOINTS, load_humanoid
 
     model = load_humanoid()
     task = Figure8Task(
@@ -1895,7 +1639,7 @@ def whole_body_experiment(
     Cartesian RMS of the right hand (site ``r_grip``) is recorded as well. Gains, scales
     and control rate as in :func:`humanoid_experiment`.
     """
-    from .sim import load_humanoid
+    from dmp_lwppr.sim.humanoid import load_humanoid
 
     model = load_humanoid()
     q_home = humanoid_home(model)

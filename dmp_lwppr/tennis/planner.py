@@ -1,7 +1,7 @@
 """Goal from the task: choose a primitive's goal so the racket meets an incoming ball.
 
 Position only, goals only, a drag-free ball: the racket centre reaches a point at the
-demonstrated contact time. :mod:`dmp_lwppr.aim` is the aiming planner (goals and starts,
+demonstrated contact time. :mod:`dmp_lwppr.tennis.aim` is the aiming planner (goals and starts,
 timing, speed, face orientation and velocity, so that a ball from the machine lands on a
 target); this module stays for the simple case and ``demos/02_new_targets.py``.
 
@@ -25,7 +25,7 @@ a few joints (default trunk yaw and flexion, shoulder flexion and abduction, elb
 ``w_j = rms_t b_j(t)`` makes the regulariser measure how much the whole movement changes
 (rad) rather than the goal itself. The solution is checked with a real rollout at the
 planned goal (and re-linearised once if the primitive is not exactly affine). The ball is
-then launched so that it passes the target at ``t_c`` (:func:`dmp_lwppr.sim.launch_ball`).
+then launched so that it passes the target at ``t_c`` (:func:`dmp_lwppr.sim.humanoid.launch_ball`).
 """
 
 from __future__ import annotations
@@ -40,9 +40,9 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 from scipy.optimize import least_squares
 
-from . import sim
-from ._validation import as_float_array
-from .trajectory import Trajectory
+from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.sim import humanoid as sim
 
 #: Joints whose goals the solver adjusts by default: the trunk (yaw, flexion, lateral
 #: bend), the shoulder (flexion, abduction, rotation) and the elbow. Measured with
@@ -61,7 +61,7 @@ GOAL_JOINTS: tuple[str, ...] = (
 
 
 class PrimitiveLike(Protocol):
-    """What the planner needs of a :class:`dmp_lwppr.primitive.Primitive`."""
+    """What the planner needs of a :class:`dmp_lwppr.primitive.dmp.Primitive`."""
 
     joint_names: Sequence[str]
     goal: np.ndarray
@@ -94,7 +94,7 @@ class ForehandPlan:
         ``goal - default goal`` of those joints (rad).
     trajectory : Trajectory
         The rollout at ``goal``.
-    launch : dmp_lwppr.sim.BallLaunch
+    launch : dmp_lwppr.sim.humanoid.BallLaunch
         Initial ball state so that the ball passes ``target`` at ``contact_time``.
     """
 
@@ -213,7 +213,7 @@ def plan_forehand(
     joints : sequence of str
         Joints whose goals are solved for (default :data:`GOAL_JOINTS`).
     model : mujoco.MjModel, optional
-        Default :func:`dmp_lwppr.sim.load_humanoid`.
+        Default :func:`dmp_lwppr.sim.humanoid.load_humanoid`.
     regularization : float
         ``lambda``: metres of racket error worth one radian (RMS) of movement change.
     tolerance : float
@@ -228,7 +228,7 @@ def plan_forehand(
         Extra starts of the solver (spread over the feasible goal box, fixed seed) tried
         when the first solve from the default goal ends farther than half the tolerance.
     launch : dict, optional
-        Keyword arguments for :func:`dmp_lwppr.sim.launch_ball` (``origin``,
+        Keyword arguments for :func:`dmp_lwppr.sim.humanoid.launch_ball` (``origin``,
         ``flight_time``...).
     base_goal : array_like shape (J,) or dict name -> rad, optional
         The goal to start from and regularise towards (default ``primitive.goal``); a
