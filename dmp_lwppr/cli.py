@@ -459,9 +459,10 @@ def _humanoid_scene(traj: Any) -> Any:
     """The humanoid tracking ``traj`` in MuJoCo, as a rerun scene, if every joint of the
     trajectory is a joint of the shipped humanoid (a forehand replay); else None."""
     from dmp_lwppr.sim import humanoid as sim
+    from dmp_lwppr.sim import model as sim_model
 
     model = sim.load_humanoid()
-    if not set(traj.joint_names) <= set(sim.joint_names(model)):
+    if not set(traj.joint_names) <= set(sim_model.joint_names(model)):
         return None
     from dmp_lwppr.viz import SceneReplay
 

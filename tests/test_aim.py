@@ -11,6 +11,7 @@ import pytest
 from dmp_lwppr.primitive.dmp import Primitive
 from dmp_lwppr.recording.demonstration import Demonstration
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import model as sim_model
 from dmp_lwppr.tennis import aim, ball, court, machine
 from dmp_lwppr.tennis.showcase import demo_path
 
@@ -123,7 +124,7 @@ def test_planned_return_clears_the_net_and_lands_near_the_target(demo, prim, mod
     assert plan.face_miss < 0.01
     assert np.linalg.norm(plan.landing - target) < 0.5 and plan.net_margin > 0.1
     assert np.linalg.norm(plan.racket_velocity) >= 20.5
-    rng = sim.joint_ranges(model, plan.trajectory.joint_names)
+    rng = sim_model.joint_ranges(model, plan.trajectory.joint_names)
     assert np.all(plan.trajectory.y >= rng[:, 0]) and np.all(plan.trajectory.y <= rng[:, 1])
     # the simulation (restitution model only, no rehearsal)
     res = sim.run_trajectory(plan.trajectory, ball=plan.incoming, model=model, follow_ball=2.5)

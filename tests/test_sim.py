@@ -11,6 +11,7 @@ from scipy.interpolate import make_interp_spline
 
 from dmp_lwppr.primitive.trajectory import Trajectory
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import model as sim_model
 from dmp_lwppr.tennis import planner as tennis
 from dmp_lwppr.tennis import teacher
 
@@ -76,7 +77,7 @@ def contact_point(demo) -> np.ndarray:
 
 
 def test_model_joints_actuators_and_ranges(model):
-    assert sim.joint_names(model) == tuple(EXPECTED_JOINTS)
+    assert sim_model.joint_names(model) == tuple(EXPECTED_JOINTS)
     assert sim.arm_joint_names() == tuple(EXPECTED_JOINTS[6:13])
     assert model.nu == 32 and model.opt.timestep <= 0.001
     # one torque motor per joint, in joint order, with a finite torque range
@@ -84,7 +85,7 @@ def test_model_joints_actuators_and_ranges(model):
         model.joint(n).id for n in EXPECTED_JOINTS
     ]
     assert np.all(model.actuator_ctrlrange[:, 1] >= 15) and np.all(model.actuator_ctrllimited)
-    deg = np.degrees(sim.joint_ranges(model, ["r_elbow", "r_shoulder_flex", "r_knee"]))
+    deg = np.degrees(sim_model.joint_ranges(model, ["r_elbow", "r_shoulder_flex", "r_knee"]))
     np.testing.assert_allclose(deg, [[0, 150], [-60, 180], [0, 140]])
     # the racket site, the string geom and a 57 g, 33 mm ball
     assert model.site(sim.RACKET_SITE).id >= 0
@@ -198,8 +199,8 @@ def test_tracking_controller_follows_a_smooth_fast_trajectory(model):
 def test_inverse_dynamics_reproduces_the_forward_acceleration(model):
     d = mujoco.MjData(model)
     rng = np.random.default_rng(3)
-    names = sim.joint_names(model)
-    d.qpos[:] = sim.named_to_qpos(model, rng.uniform(-0.3, 0.3, len(names)), names)
+    names = sim_model.joint_names(model)
+    d.qpos[:] = sim_model.named_to_qpos(model, rng.uniform(-0.3, 0.3, len(names)), names)
     d.qvel[:32] = rng.normal(0, 1, 32)
     d.ctrl[:] = rng.uniform(-5, 5, model.nu)
     m = sim._no_constraint_copy(model)
@@ -211,13 +212,15 @@ def test_inverse_dynamics_reproduces_the_forward_acceleration(model):
 
 
 def test_named_qpos_round_trip_and_errors(model):
-    q = sim.named_to_qpos(model, {"r_elbow": 1.0, "torso_rot": -0.5})
+    q = sim_model.named_to_qpos(model, {"r_elbow": 1.0, "torso_rot": -0.5})
     assert q.shape == (model.nq,)
-    np.testing.assert_allclose(sim.qpos_to_named(model, q, ["torso_rot", "r_elbow"]), [-0.5, 1])
+    np.testing.assert_allclose(
+        sim_model.qpos_to_named(model, q, ["torso_rot", "r_elbow"]), [-0.5, 1]
+    )
     with pytest.raises(ValueError, match="r_knuckle"):
-        sim.joint_qpos_indices(model, ["r_elbow", "r_knuckle"])
+        sim_model.joint_qpos_indices(model, ["r_elbow", "r_knuckle"])
     with pytest.raises(ValueError, match="ball"):
-        sim.joint_qpos_indices(model, ["ball"])  # the free joint is not a named joint angle
+        sim_model.joint_qpos_indices(model, ["ball"])  # the free joint is not a named joint angle
 
 
 # -- the teacher -------------------------------------------------------------------------
@@ -230,7 +233,7 @@ def test_teacher_demo_reaches_the_contact_point_it_reports(model, demo):
     t_c = demo.metadata["contact_time"]
     k = int(np.argmin(np.abs(demo.t - t_c)))
     assert demo.t[k] == pytest.approx(t_c, abs=1e-12)
-    qpos = sim.named_to_qpos(model, demo.positions[k], demo.joint_names)
+    qpos = sim_model.named_to_qpos(model, demo.positions[k], demo.joint_names)
     np.testing.assert_allclose(sim.site_position(model, qpos), contact_point(demo), atol=1e-9)
     # string bed faces the net at contact, racket moving fast
     d = mujoco.MjData(model)
@@ -241,7 +244,7 @@ def test_teacher_demo_reaches_the_contact_point_it_reports(model, demo):
     # a club player's racket speed (issue 17: at least 20 m/s), rising low to high
     assert demo.metadata["contact_speed"] > 20.0
     # inside the joint ranges; some joints still, several return to their start
-    rng = sim.joint_ranges(model, demo.joint_names)
+    rng = sim_model.joint_ranges(model, demo.joint_names)
     assert np.all(demo.positions >= rng[:, 0]) and np.all(demo.positions <= rng[:, 1])
     moved = np.ptp(demo.positions, axis=0) > np.radians(5)
     same_end = np.abs(demo.positions[-1] - demo.positions[0]) < np.radians(5)
@@ -289,10 +292,10 @@ def test_goal_solver_puts_the_racket_on_the_target(model, demo, offset):
     # independent FK check on the rollout at the planned goal, at the contact sample
     traj = prim.rollout(goal=plan.goal)
     k = int(np.argmin(np.abs(traj.t - plan.contact_time)))
-    qpos = sim.named_to_qpos(model, traj.y[k], traj.joint_names)
+    qpos = sim_model.named_to_qpos(model, traj.y[k], traj.joint_names)
     assert np.linalg.norm(sim.site_position(model, qpos) - target) < 0.01
     assert plan.miss < 0.01
-    rng = sim.joint_ranges(model, traj.joint_names)
+    rng = sim_model.joint_ranges(model, traj.joint_names)
     assert np.all(traj.y >= rng[:, 0] - 1e-9) and np.all(traj.y <= rng[:, 1] + 1e-9)
     # only the selected goals changed
     others = [i for i, n in enumerate(prim.joint_names) if n not in tennis.GOAL_JOINTS]
@@ -309,7 +312,7 @@ def test_goal_solver_with_the_fitted_primitive(model, demo):
     plan = tennis.plan_forehand(prim, target, contact_time=demo.metadata["contact_time"],
                                 model=model)  # fmt: skip
     q = tennis.state_at(plan.trajectory, plan.contact_time)
-    qpos = sim.named_to_qpos(model, q, prim.joint_names)
+    qpos = sim_model.named_to_qpos(model, q, prim.joint_names)
     assert np.linalg.norm(sim.site_position(model, qpos) - target) < 0.01
 
 

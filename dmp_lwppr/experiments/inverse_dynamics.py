@@ -78,10 +78,9 @@ Layout (pure functions apart from stateful classes):
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -89,6 +88,16 @@ from scipy.interpolate import CubicSpline
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.experiments.tasks import Figure8Task, WholeBodyTask
+from dmp_lwppr.sim.control import (
+    Feedforward,
+    MjInverseFeedforward,
+    NoFeedforward,
+    PDGains,
+    pd_gains,
+    scaled_inertia_model,
+)
+from dmp_lwppr.sim.ik import solve_ik
+from dmp_lwppr.sim.model import ActuatedJoints, actuated_joints, chain_dofs, site_id
 
 _HINGE = int(mujoco.mjtJoint.mjJNT_HINGE)
 _SLIDE = int(mujoco.mjtJoint.mjJNT_SLIDE)
@@ -126,205 +135,9 @@ __all__ = [
 # --------------------------------------------------------------------------------------
 
 
-@dataclass(frozen=True)
-class ActuatedJoints:
-    """The joints driven by ``motor`` actuators, in actuator order.
-
-    Attributes
-    ----------
-    names : tuple of str, length n
-    actuator_ids, joint_ids, dof_ids, qpos_ids : ndarray of int, shape (n,)
-    gear : ndarray, shape (n,)
-        ``actuator_gear[:, 0]``: joint torque = gear * ctrl (Nm or N per unit of ctrl).
-    """
-
-    names: tuple[str, ...]
-    actuator_ids: np.ndarray
-    joint_ids: np.ndarray
-    dof_ids: np.ndarray
-    qpos_ids: np.ndarray
-    gear: np.ndarray
-
-    @property
-    def n(self) -> int:
-        """Number of actuated joints."""
-        return len(self.names)
-
-
-def actuated_joints(model: mujoco.MjModel) -> ActuatedJoints:
-    """List the hinge / slide joints that have a joint-transmission actuator.
-
-    Parameters
-    ----------
-    model : mujoco.MjModel
-
-    Returns
-    -------
-    ActuatedJoints
-
-    Raises
-    ------
-    ValueError
-        If an actuator drives anything but a single hinge or slide joint, if two actuators
-        drive the same joint, or if the model has no actuator.
-    """
-    if model.nu == 0:
-        raise ValueError("model: has no actuators")
-    names, act, jnt, dof, qpos, gear = [], [], [], [], [], []
-    for a in range(model.nu):
-        aname = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, a) or f"actuator{a}"
-        if model.actuator_trntype[a] != _TRN_JOINT:
-            raise ValueError(f"model: actuator {aname!r} does not drive a joint")
-        j = int(model.actuator_trnid[a, 0])
-        if model.jnt_type[j] not in (_HINGE, _SLIDE):
-            raise ValueError(f"model: actuator {aname!r} drives a joint that is not 1-DoF")
-        if j in jnt:
-            raise ValueError(f"model: joint {j} is driven by two actuators")
-        names.append(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{j}")
-        act.append(a)
-        jnt.append(j)
-        dof.append(int(model.jnt_dofadr[j]))
-        qpos.append(int(model.jnt_qposadr[j]))
-        gear.append(float(model.actuator_gear[a, 0]))
-    return ActuatedJoints(
-        names=tuple(names),
-        actuator_ids=np.array(act),
-        joint_ids=np.array(jnt),
-        dof_ids=np.array(dof),
-        qpos_ids=np.array(qpos),
-        gear=np.array(gear),
-    )
-
-
-def chain_dofs(model: mujoco.MjModel, body: int) -> np.ndarray:
-    """Dof indices of the 1-DoF joints between ``body`` and the world, root first."""
-    dofs: list[int] = []
-    b = int(body)
-    while b > 0:
-        for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b]):
-            if model.jnt_type[j] in (_HINGE, _SLIDE):
-                dofs.append(int(model.jnt_dofadr[j]))
-        b = int(model.body_parentid[b])
-    return np.array(sorted(dofs), dtype=int)
-
-
-def _site_id(model: mujoco.MjModel, site: str | int) -> int:
-    if isinstance(site, str):
-        sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
-        if sid < 0:
-            raise ValueError(f"site: no site named {site!r} in the model")
-        return int(sid)
-    if not 0 <= int(site) < model.nsite:
-        raise ValueError(f"site: index {site!r} out of range 0..{model.nsite - 1}")
-    return int(site)
-
-
 # --------------------------------------------------------------------------------------
 # Inverse kinematics and the desired joint trajectory
 # --------------------------------------------------------------------------------------
-
-
-def solve_ik(
-    model: mujoco.MjModel,
-    targets: Any,
-    *,
-    site: str | int,
-    q_init: Any,
-    dofs: Any,
-    q_rest: Any | None = None,
-    damping: float = 1e-3,
-    nullspace_gain: float = 1.0,
-    tol: float = 1e-10,
-    max_iter: int = 100,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Damped least-squares IK for a site position, along a sequence of targets.
-
-    For each target ``x*`` (warm-started from the previous solution, linearly
-    extrapolated), iterate on the joints ``dofs`` (all others stay at ``q_init``)
-
-        e = x* - x(q),   J = d x / d q[dofs]   (3 x m, ``mj_jacSite``)
-        dq = J^T (J J^T + lambda^2 I)^-1 e + k_n (I - J^+ J) (q_rest - q)
-
-    until ``|e| < tol`` (m) and the step is below ``tol`` (rad), then clip to the joint
-    ranges. The null-space term pulls the redundant joints towards ``q_rest``, so the
-    solution is (nearly) a function of the target alone and does not wander over a long
-    drifting task. With ``k_n = 1`` the iteration is Gauss-Newton on
-    ``min |q - q_rest|^2  s.t.  x(q) = x*`` and converges in a few steps.
-
-    Parameters
-    ----------
-    model : mujoco.MjModel
-    targets : array_like, shape (N, 3)
-        Site positions (m, world frame).
-    site : str or int
-    q_init : array_like, shape (nq,)
-        Start configuration (also the value of every joint not in ``dofs``).
-    dofs : array_like of int, shape (m,)
-        Dof indices the IK may move (1-DoF joints only).
-    q_rest : array_like, shape (nq,), optional
-        Null-space attractor; default ``q_init``.
-    damping : float, default 1e-3
-        ``lambda`` (m).
-    nullspace_gain : float, default 1
-        ``k_n`` per iteration.
-    tol : float, default 1e-10
-    max_iter : int, default 100
-
-    Returns
-    -------
-    Q : ndarray, shape (N, nq)
-        Configurations.
-    err : ndarray, shape (N,)
-        Final position error ``|e|`` per target (m).
-    """
-    targets = as_float_array("targets", targets, ndim=2)
-    if targets.shape[1] != 3:
-        raise ValueError(f"targets: expected shape (N, 3), got {targets.shape}")
-    sid = _site_id(model, site)
-    q = as_float_array("q_init", q_init, ndim=1).copy()
-    if q.shape != (model.nq,):
-        raise ValueError(f"q_init: expected shape ({model.nq},), got {q.shape}")
-    rest = q.copy() if q_rest is None else as_float_array("q_rest", q_rest, ndim=1)
-    dofs = np.asarray(dofs, dtype=int)
-    dof_jnt = model.dof_jntid[dofs]
-    if np.any((model.jnt_type[dof_jnt] != _HINGE) & (model.jnt_type[dof_jnt] != _SLIDE)):
-        raise ValueError("dofs: IK supports hinge and slide joints only")
-    qadr = model.jnt_qposadr[dof_jnt]
-    limited = model.jnt_limited[dof_jnt].astype(bool)
-    lo = np.where(limited, model.jnt_range[dof_jnt, 0], -np.inf)
-    hi = np.where(limited, model.jnt_range[dof_jnt, 1], np.inf)
-    data = mujoco.MjData(model)
-    jacp = np.zeros((3, model.nv))
-    eye3 = np.eye(3)
-    lam2 = damping**2
-    Q = np.empty((len(targets), model.nq))
-    err = np.empty(len(targets))
-    prev = q[qadr].copy()
-    for n, x_star in enumerate(targets):
-        qa = q[qadr]
-        guess = np.clip(2 * qa - prev, lo, hi) if n > 1 else qa
-        prev = qa.copy()
-        q[qadr] = guess
-        for _ in range(max_iter):
-            data.qpos[:] = q
-            mujoco.mj_kinematics(model, data)
-            mujoco.mj_comPos(model, data)
-            e = x_star - data.site_xpos[sid]
-            mujoco.mj_jacSite(model, data, jacp, None, sid)
-            J = jacp[:, dofs]
-            JJt = J @ J.T
-            dq = J.T @ np.linalg.solve(JJt + lam2 * eye3, e)
-            g = rest[qadr] - q[qadr]
-            Jpinv_g = J.T @ np.linalg.solve(JJt + 1e-12 * eye3, J @ g)
-            dq += nullspace_gain * (g - Jpinv_g)
-            q[qadr] = np.clip(q[qadr] + dq, lo, hi)
-            if np.linalg.norm(e) < tol and np.linalg.norm(dq) < tol:
-                break
-        data.qpos[:] = q
-        mujoco.mj_kinematics(model, data)
-        err[n] = np.linalg.norm(x_star - data.site_xpos[sid])
-        Q[n] = q
-    return Q, err
 
 
 @dataclass
@@ -413,7 +226,7 @@ class DesiredTrajectory:
         dt = float(model.opt.timestep if dt is None else dt)
         if not dt > 0:
             raise ValueError(f"dt: must be positive, got {dt!r}")
-        sid = _site_id(model, site)
+        sid = site_id(model, site)
         act = actuated_joints(model)
         q_home = model.qpos0.copy() if q_home is None else as_float_array("q_home", q_home, ndim=1)
         if q_home.shape != (model.nq,):
@@ -502,7 +315,7 @@ class DesiredTrajectory:
             raise ValueError(
                 f"task: has {len(task.q_home)} joints, the model {act.n} actuated ones"
             )
-        sid = _site_id(model, site)
+        sid = site_id(model, site)
         full = model.qpos0.copy() if q_full is None else as_float_array("q_full", q_full, ndim=1)
         t = np.arange(int(round(duration / dt)) + 1) * dt
         q, qd, qdd = task.evaluate(t)
@@ -533,139 +346,6 @@ class DesiredTrajectory:
 # --------------------------------------------------------------------------------------
 # Controllers
 # --------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class PDGains:
-    """Joint-space PD gains, ``tau_fb = kp (q_des - q) + kd (qd_des - qd)``.
-
-    Attributes
-    ----------
-    kp : ndarray, shape (n,)
-        Nm/rad (N/m for slide joints).
-    kd : ndarray, shape (n,)
-        Nm s/rad.
-    """
-
-    kp: np.ndarray
-    kd: np.ndarray
-
-
-def pd_gains(
-    model: mujoco.MjModel,
-    q: Any | None = None,
-    *,
-    frequency_hz: float = 2.0,
-    damping_ratio: float = 1.0,
-) -> PDGains:
-    """Low PD gains from the diagonal of the joint-space inertia matrix.
-
-    ``kp_j = M_jj (2 pi f)^2``, ``kd_j = 2 zeta M_jj (2 pi f)``: each joint, seen alone
-    with the rest of the body rigid, is a second-order system of natural frequency ``f``
-    and damping ratio ``zeta``. ``f`` at or below the task's frequency makes tracking
-    depend on the feedforward, as in the paper ("low gain PD").
-
-    Parameters
-    ----------
-    model : mujoco.MjModel
-    q : array_like, shape (nq,), optional
-        Configuration at which ``M`` is evaluated; default ``model.qpos0``.
-    frequency_hz : float, default 2
-    damping_ratio : float, default 1
-
-    Returns
-    -------
-    PDGains
-    """
-    if not (frequency_hz > 0 and damping_ratio >= 0):
-        raise ValueError(
-            f"frequency_hz, damping_ratio: need > 0 and >= 0, got {frequency_hz!r}, "
-            f"{damping_ratio!r}"
-        )
-    act = actuated_joints(model)
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0 if q is None else as_float_array("q", q, ndim=1)
-    mujoco.mj_forward(model, data)
-    M = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, M)
-    mjj = np.diag(M)[act.dof_ids]
-    w = 2 * np.pi * frequency_hz
-    return PDGains(kp=mjj * w**2, kd=2 * damping_ratio * mjj * w)
-
-
-class Feedforward(Protocol):
-    """A feedforward torque model ``tau_ff(q, qd, qdd)`` over the actuated joints."""
-
-    name: str
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Torques, shape (n,), for positions / velocities / accelerations, shape (n,)."""
-        ...
-
-
-class NoFeedforward:
-    """``tau_ff = 0``: the PD controller alone (the paper's ``x_nouff``)."""
-
-    name = "pd_only"
-
-    def __init__(self, n: int) -> None:
-        self._zero = np.zeros(int(n))
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        return self._zero
-
-
-class MjInverseFeedforward:
-    """Rigid-body inverse dynamics of a MuJoCo model, ``tau = M(q) qdd + c(q, qd) + g(q)``.
-
-    Evaluated by ``mujoco.mj_inverse`` (which also accounts for the model's passive
-    forces: ``qfrc_inverse = M qdd + qfrc_bias - qfrc_passive - qfrc_constraint``) at the
-    desired state, with every joint that is not actuated held at the model's ``qpos0`` /
-    at rest. The model may be the simulated one (exact) or a perturbed copy
-    (:func:`scaled_inertia_model`).
-
-    Parameters
-    ----------
-    model : mujoco.MjModel
-        Model used for the inverse dynamics.
-    q_full : array_like, shape (nq,), optional
-        Values of the non-actuated coordinates; default ``model.qpos0``.
-    name : str, default "exact_model"
-    """
-
-    def __init__(
-        self, model: mujoco.MjModel, q_full: Any | None = None, *, name: str = "exact_model"
-    ) -> None:
-        self.model = model
-        self.name = name
-        self._data = mujoco.MjData(model)
-        self._act = actuated_joints(model)
-        self._data.qpos[:] = model.qpos0 if q_full is None else np.asarray(q_full, float)
-
-    def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        d, a = self._data, self._act
-        d.qpos[a.qpos_ids] = q
-        d.qvel[a.dof_ids] = qd
-        d.qacc[a.dof_ids] = qdd
-        mujoco.mj_inverse(self.model, d)
-        return d.qfrc_inverse[a.dof_ids].copy()
-
-
-def scaled_inertia_model(model: mujoco.MjModel, factor: float = 1.2) -> mujoco.MjModel:
-    """A copy of ``model`` with every body's mass and rotational inertia times ``factor``.
-
-    Deterministic: the "estimated rigid-body model" of the paper's Figure 2a is here
-    a uniform 20 % (``factor = 1.2``) error in all inertial parameters. Joint armature,
-    damping and the kinematics are unchanged, so gravity torques scale by exactly
-    ``factor`` (they are linear in the masses) while the inertia matrix scales by
-    ``factor`` only in its rigid-body part.
-    """
-    if not (np.isfinite(factor) and factor > 0):
-        raise ValueError(f"factor: must be positive, got {factor!r}")
-    m = copy.deepcopy(model)
-    m.body_mass[:] *= factor
-    m.body_inertia[:] *= factor
-    return m
 
 
 class LearnedFeedforward:

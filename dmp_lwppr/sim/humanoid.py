@@ -29,7 +29,7 @@ import importlib.resources
 import os
 import tempfile
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,6 +40,12 @@ from scipy.interpolate import CubicHermiteSpline
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.sim.model import (
+    joint_dof_indices,
+    joint_names,
+    joint_qpos_indices,
+    named_to_qpos,
+)
 from dmp_lwppr.tennis import ball as ball_flight
 
 MODEL_FILE = "humanoid.xml"
@@ -62,7 +68,6 @@ STRINGS_GEOM = "racket_strings"
 BALL_BODY = "ball"
 BALL_RADIUS = 0.033
 GRAVITY = np.array([0.0, 0.0, -9.81])
-_HINGE_SLIDE = (int(mujoco.mjtJoint.mjJNT_HINGE), int(mujoco.mjtJoint.mjJNT_SLIDE))
 
 
 def model_path() -> str:
@@ -88,111 +93,9 @@ def load_humanoid() -> mujoco.MjModel:
 # ----------------------------------------------------------------------------------------
 
 
-def joint_names(model: mujoco.MjModel) -> tuple[str, ...]:
-    """Names of the model's hinge and slide joints (the humanoid), in model order."""
-    kinds = _HINGE_SLIDE
-    return tuple(
-        mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j)
-        for j in range(model.njnt)
-        if model.jnt_type[j] in kinds
-    )
-
-
 def arm_joint_names() -> tuple[str, ...]:
     """The seven right-arm joints, shoulder to wrist (see :data:`ARM_JOINTS`)."""
     return ARM_JOINTS
-
-
-def _joint_ids(
-    model: mujoco.MjModel, names: Sequence[str], what: str = "joint_names"
-) -> np.ndarray:
-    ids = []
-    missing = []
-    for n in names:
-        j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, str(n))
-        if j < 0 or int(model.jnt_type[j]) not in _HINGE_SLIDE:
-            missing.append(str(n))
-        ids.append(j)
-    if missing:
-        raise ValueError(
-            f"{what}: not hinge/slide joints of the model: {', '.join(missing)} "
-            f"(model joints: {', '.join(joint_names(model))})"
-        )
-    return np.array(ids, dtype=int)
-
-
-def joint_qpos_indices(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
-    """qpos addresses of named joints, shape (J,).
-
-    Raises
-    ------
-    ValueError
-        Naming every name that is not a hinge/slide joint of the model.
-    """
-    return model.jnt_qposadr[_joint_ids(model, names)].copy()
-
-
-def joint_dof_indices(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
-    """qvel (dof) addresses of named joints, shape (J,)."""
-    return model.jnt_dofadr[_joint_ids(model, names)].copy()
-
-
-def joint_ranges(model: mujoco.MjModel, names: Sequence[str] | None = None) -> np.ndarray:
-    """Joint ranges in rad, shape (J, 2) (``[-inf, inf]`` for unlimited joints)."""
-    names = joint_names(model) if names is None else names
-    ids = _joint_ids(model, names)
-    out = model.jnt_range[ids].copy()
-    out[~model.jnt_limited[ids].astype(bool)] = (-np.inf, np.inf)
-    return out
-
-
-def named_to_qpos(
-    model: mujoco.MjModel,
-    values: Mapping[str, float] | Sequence[float] | np.ndarray,
-    names: Sequence[str] | None = None,
-    *,
-    qpos: np.ndarray | None = None,
-) -> np.ndarray:
-    """Write named joint values into a qpos vector.
-
-    Parameters
-    ----------
-    values : dict name -> value, or array_like shape (J,) or (M, J)
-        Joint angles in rad; with an array, ``names`` gives the columns.
-    names : sequence of str, optional
-        Joint names of the columns of ``values`` (default: :func:`joint_names`).
-    qpos : ndarray, shape (nq,) or (M, nq), optional
-        Base vector for the joints not given (default ``model.qpos0``).
-
-    Returns
-    -------
-    ndarray, shape (nq,) or (M, nq)
-    """
-    if isinstance(values, Mapping):
-        names = list(values)
-        values = np.array([values[n] for n in names], dtype=float)
-    names = joint_names(model) if names is None else tuple(names)
-    vals = np.asarray(values, dtype=float)
-    if vals.shape[-1:] != (len(names),):
-        raise ValueError(
-            f"values: expected last dimension {len(names)} (one per joint name), "
-            f"got shape {vals.shape}"
-        )
-    idx = joint_qpos_indices(model, names)
-    if qpos is None:
-        base = np.broadcast_to(model.qpos0, vals.shape[:-1] + (model.nq,)).copy()
-    else:
-        base = np.array(qpos, dtype=float, copy=True)
-    base[..., idx] = vals
-    return base
-
-
-def qpos_to_named(
-    model: mujoco.MjModel, qpos: np.ndarray, names: Sequence[str] | None = None
-) -> np.ndarray:
-    """Joint angles of named joints from qpos, shape (..., J)."""
-    names = joint_names(model) if names is None else names
-    return np.asarray(qpos, dtype=float)[..., joint_qpos_indices(model, names)]
 
 
 def site_position(

@@ -69,6 +69,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import model as sim_model
 from dmp_lwppr.tennis import ball
 from dmp_lwppr.tennis.affine import AffineSwing
 from dmp_lwppr.tennis.restitution import (
@@ -169,11 +170,11 @@ class _Problem:
             n,
         )
         self.data = mujoco.MjData(model)
-        self.qidx = sim.joint_qpos_indices(model, swing.base.joint_names)
-        self.didx = sim.joint_dof_indices(model, swing.base.joint_names)
+        self.qidx = sim_model.joint_qpos_indices(model, swing.base.joint_names)
+        self.didx = sim_model.joint_dof_indices(model, swing.base.joint_names)
         self.site = model.site(sim.RACKET_SITE).id
         self.jac = np.zeros((3, model.nv))
-        rng = sim.joint_ranges(model, [swing.base.joint_names[i] for i in swing.sel])
+        rng = sim_model.joint_ranges(model, [swing.base.joint_names[i] for i in swing.sel])
         margin = np.radians(3.0)
         self.lo, self.hi = rng[:, 0] + margin, rng[:, 1] - margin
 

@@ -43,6 +43,7 @@ from scipy.optimize import least_squares
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.primitive.trajectory import Trajectory
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import model as sim_model
 
 #: Joints whose goals the solver adjusts by default: the trunk (yaw, flexion, lateral
 #: bend), the shoulder (flexion, abduction, rotation) and the elbow. Measured with
@@ -112,7 +113,7 @@ class ForehandPlan:
 
 def check_joints(model: mujoco.MjModel, names: Sequence[str]) -> None:
     """Raise a ValueError naming the joints of ``names`` that the model does not have."""
-    known = set(sim.joint_names(model))
+    known = set(sim_model.joint_names(model))
     missing = [n for n in names if n not in known]
     if missing:
         raise ValueError(
@@ -135,7 +136,7 @@ def check_goal(
         names, values = list(goal), np.array([goal[n] for n in goal], dtype=float)
     else:
         values = np.asarray(goal, dtype=float)
-    rng = sim.joint_ranges(model, names)
+    rng = sim_model.joint_ranges(model, names)
     bad = [
         f"{n} = {np.degrees(v):.1f} deg (range {np.degrees(lo):.0f}..{np.degrees(hi):.0f})"
         for n, v, (lo, hi) in zip(names, values, rng, strict=True)
@@ -276,7 +277,7 @@ def plan_forehand(
         if g0.shape != (len(names),):
             raise ValueError(f"base_goal: expected shape ({len(names)},), got {g0.shape}")
         check_goal(model, names, g0)
-    rng = sim.joint_ranges(model, names)
+    rng = sim_model.joint_ranges(model, names)
     lo, hi = rng[sel, 0], rng[sel, 1]
 
     traj0 = primitive.rollout(goal=g0, speed=speed, dt=dt)
@@ -298,7 +299,7 @@ def plan_forehand(
     glo = np.minimum(glo, 0.0)
     ghi = np.maximum(ghi, 0.0)
 
-    qidx = sim.joint_qpos_indices(model, names)
+    qidx = sim_model.joint_qpos_indices(model, names)
     data = mujoco.MjData(model)
     site = model.site(sim.RACKET_SITE).id
     base_q = q_c0.copy()
@@ -314,7 +315,7 @@ def plan_forehand(
     def residual(dg: np.ndarray) -> np.ndarray:
         return np.concatenate([racket(dg) - target, regularization * weight * dg])
 
-    sel_dofs = sim.joint_dof_indices(model, [names[i] for i in sel])
+    sel_dofs = sim_model.joint_dof_indices(model, [names[i] for i in sel])
     jacp = np.zeros((3, model.nv))
     reg_rows = np.diag(regularization * weight)
 

@@ -53,6 +53,7 @@ from scipy.optimize import lsq_linear
 
 from dmp_lwppr.recording.demonstration import Demonstration
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import model as sim_model
 
 #: Joints the inverse kinematics moves: trunk then right arm.
 IK_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
@@ -166,11 +167,11 @@ def contact_joint_velocity(
     mujoco.mj_comPos(model, d)
     jacp = np.zeros((3, model.nv))
     mujoco.mj_jacSite(model, d, jacp, None, model.site(sim.RACKET_SITE).id)
-    jac = jacp[:, sim.joint_dof_indices(model, IK_JOINTS)]
+    jac = jacp[:, sim_model.joint_dof_indices(model, IK_JOINTS)]
     e = np.radians(elevation_deg)
     v_c = speed * np.array([np.cos(e), 0.0, np.sin(e)])
-    q = sim.qpos_to_named(model, qpos, IK_JOINTS)
-    rng = sim.joint_ranges(model, IK_JOINTS)
+    q = sim_model.qpos_to_named(model, qpos, IK_JOINTS)
+    rng = sim_model.joint_ranges(model, IK_JOINTS)
     m = np.radians(SWING_RANGE_MARGIN_DEG)
     lo, hi = rng[:, 0] + m, rng[:, 1] - m
     r = FOLLOW_THROUGH_RATIO
@@ -193,7 +194,7 @@ def _swing_knots(
     v = np.zeros_like(y)
     v[ic] = (key_q[iff] - key_q[ib]) / (times[iff] - times[ib])
     cols = [list(names).index(n) for n in IK_JOINTS]
-    qd = contact_joint_velocity(model, sim.named_to_qpos(model, key_q[ic], names), t1, t2)
+    qd = contact_joint_velocity(model, sim_model.named_to_qpos(model, key_q[ic], names), t1, t2)
     v[ic, cols] = qd
     y[ib, cols] = key_q[ic, cols] - qd * t1 / 2.0
     y[iff, cols] = key_q[ic, cols] + qd * t2 / FOLLOW_THROUGH_RATIO
@@ -281,9 +282,9 @@ def solve_ik(
         Final position error (m) plus ``normal_weight`` times the axis error (rad).
     """
     target = np.asarray(target, dtype=float)
-    qidx = sim.joint_qpos_indices(model, joints)
-    didx = sim.joint_dof_indices(model, joints)
-    rng = sim.joint_ranges(model, joints)
+    qidx = sim_model.joint_qpos_indices(model, joints)
+    didx = sim_model.joint_dof_indices(model, joints)
+    rng = sim_model.joint_ranges(model, joints)
     lo, hi = rng[:, 0] + range_margin, rng[:, 1] - range_margin
     sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
     if sid < 0:
@@ -329,7 +330,7 @@ def _key_configurations(
     model: mujoco.MjModel, keys: Sequence[KeyPose], rng: np.random.Generator, spread: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Solve every key pose; returns key times (K,), qpos (K, nq) and IK errors (K,)."""
-    names = sim.joint_names(model)
+    names = sim_model.joint_names(model)
     times = np.array([k.time for k in keys], dtype=float)
     # timing variability: each interval scaled by ~2 %, then rounded later to the grid
     intervals = np.diff(times) * (1.0 + spread * 0.02 * rng.standard_normal(len(times) - 1))
@@ -341,10 +342,10 @@ def _key_configurations(
         angles = {
             n: np.radians(v + spread * 2.0 * rng.standard_normal()) for n, v in key.posture.items()
         }
-        base = sim.named_to_qpos(model, angles, qpos=model.qpos0.copy())
-        posture = sim.qpos_to_named(model, base, IK_JOINTS)
+        base = sim_model.named_to_qpos(model, angles, qpos=model.qpos0.copy())
+        posture = sim_model.qpos_to_named(model, base, IK_JOINTS)
         start = base.copy()
-        start[sim.joint_qpos_indices(model, IK_JOINTS)] = sim.qpos_to_named(
+        start[sim_model.joint_qpos_indices(model, IK_JOINTS)] = sim_model.qpos_to_named(
             model, qpos_prev, IK_JOINTS
         )
         target = np.asarray(key.racket) + spread * 0.015 * rng.standard_normal(3)
@@ -395,8 +396,8 @@ def forehand_demonstration(
     times, configs, errors = _key_configurations(model, FOREHAND_KEYS, rng, float(variability))
     dt = 1.0 / float(rate_hz)
     times = np.round(times / dt) * dt  # keys on the sample grid: the contact is a sample
-    names = sim.joint_names(model)
-    qidx = sim.joint_qpos_indices(model, names)
+    names = sim_model.joint_names(model)
+    qidx = sim_model.joint_qpos_indices(model, names)
     key_y, key_v = _swing_knots(model, times, configs[:, qidx], names)
     n = int(round(times[-1] / dt)) + 1
     t = np.arange(n) * dt
@@ -404,10 +405,10 @@ def forehand_demonstration(
 
     ic = [k.name for k in FOREHAND_KEYS].index("contact")
     t_c = float(times[ic])
-    q_c = sim.named_to_qpos(model, key_y[ic], names)
+    q_c = sim_model.named_to_qpos(model, key_y[ic], names)
     d = mujoco.MjData(model)
     d.qpos[:] = q_c
-    d.qvel[sim.joint_dof_indices(model, names)] = key_v[ic]
+    d.qvel[sim_model.joint_dof_indices(model, names)] = key_v[ic]
     mujoco.mj_forward(model, d)
     sid = model.site(sim.RACKET_SITE).id
     p_c = d.site_xpos[sid].copy()
