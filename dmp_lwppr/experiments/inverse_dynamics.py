@@ -88,6 +88,7 @@ from scipy.interpolate import CubicSpline
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.experiments.tasks import Figure8Task, WholeBodyTask
+from dmp_lwppr.experiments.tracking import CartesianTracking
 from dmp_lwppr.sim.control import (
     Feedforward,
     MjInverseFeedforward,
@@ -525,7 +526,7 @@ class OnlineInverseDynamics:
 
 
 @dataclass
-class TrackingResult:
+class TrackingResult(CartesianTracking):
     """One closed-loop run.
 
     Attributes
@@ -558,15 +559,9 @@ class TrackingResult:
     tau_ff: np.ndarray
     wall_time: float = 0.0
 
-    def rms(self, t_from: float | None = None) -> float:
-        """Cartesian tracking RMS ``sqrt(mean_k |x_k - x_des_k|^2)`` (m) over ``t >= t_from``."""
-        sel = slice(None) if t_from is None else self.t >= self.t[0] + t_from
-        err = self.x[sel] - self.x_des[sel]
-        return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
-
     def joint_rms(self, t_from: float | None = None) -> float:
         """Joint-space RMS ``sqrt(mean_k |q_k - q_des_k|^2)`` (rad, norm over all joints)."""
-        sel = slice(None) if t_from is None else self.t >= self.t[0] + t_from
+        sel = self._window(t_from, None)
         err = self.q[sel] - self.q_des[sel]
         return float(np.sqrt(np.mean(np.sum(err**2, axis=1))))
 

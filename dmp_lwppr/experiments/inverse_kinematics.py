@@ -91,6 +91,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.experiments.tasks import Figure8Task
+from dmp_lwppr.experiments.tracking import CartesianTracking
 
 __all__ = [
     "ArmKinematics",
@@ -862,7 +863,7 @@ class Exploration:
 
 
 @dataclass
-class TrackingRun:
+class TrackingRun(CartesianTracking):
     """A closed-loop run: what the arm did.
 
     Attributes
@@ -885,42 +886,6 @@ class TrackingRun:
     theta: np.ndarray
     thetad: np.ndarray
     seconds: float = 0.0
-
-    @property
-    def error(self) -> np.ndarray:
-        """Tracking error ``|x - x_des|`` (M,), m."""
-        return np.linalg.norm(self.x - self.x_des, axis=1)
-
-    def rms(self, t_from: float = -np.inf, t_to: float = np.inf) -> float:
-        """RMS tracking error (m) over ``t_from <= t < t_to``."""
-        m = (self.t >= t_from) & (self.t < t_to)
-        if not np.any(m):
-            raise ValueError(f"t_from, t_to: no samples in [{t_from}, {t_to})")
-        return float(np.sqrt(np.mean(self.error[m] ** 2)))
-
-    def plane_rms(self, normal: Any, t_from: float = -np.inf) -> tuple[float, float]:
-        """In-plane and out-of-plane RMS errors (m) for a plane of unit normal ``normal``.
-
-        With ``e = x - x_des`` and ``n`` the normal: ``e_out = n^T e`` and ``e_in = e - n
-        e_out``; returns ``(sqrt(mean |e_in|^2), sqrt(mean e_out^2))`` over ``t >= t_from``
-        (their squares add up to :meth:`rms` squared).
-        """
-        n = as_float_array("normal", normal, ndim=1)
-        if n.shape != (3,) or not np.isclose(np.linalg.norm(n), 1.0):
-            raise ValueError(f"normal: expected a unit 3-vector, got {n.tolist()}")
-        m = self.t >= t_from
-        e = (self.x - self.x_des)[m]
-        out = e @ n
-        inp = e - out[:, None] * n
-        return float(np.sqrt(np.mean(np.sum(inp**2, axis=1)))), float(np.sqrt(np.mean(out**2)))
-
-    def rms_by_window(self, window: float) -> list[float]:
-        """RMS error (m) of each consecutive window of ``window`` s (last one if complete)."""
-        n = int(np.floor((self.t[-1] - self.t[0] + 1e-9) / window))
-        return [
-            self.rms(self.t[0] + i * window, self.t[0] + (i + 1) * window)
-            for i in range(max(n, 1))
-        ]
 
 
 def _concatenate(runs: Sequence[TrackingRun]) -> TrackingRun:
