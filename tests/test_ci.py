@@ -36,3 +36,18 @@ def test_the_profile_is_chosen_by_the_environment():
             cwd=ROOT, env=env, capture_output=True, text=True, check=True,
         )  # fmt: skip
         assert out.stdout.strip() == expected
+
+
+def test_ci_checks_lint_format_and_types_with_the_dev_pins():
+    import tomllib
+
+    script = (ROOT / ".ci" / "run").read_text()
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    dev = project["project"]["optional-dependencies"]["dev"]
+    pins = [d for d in dev if "==" in d]
+    assert {p.split("==")[0] for p in pins} >= {"ruff", "mypy"}
+    for pin in pins:
+        assert f'"{pin}"' in script, pin
+    for command in ("ruff check", "ruff format --check", "bin/mypy"):
+        assert command in script, command
+    assert project["tool"]["mypy"]["files"] == ["dmp_lwppr", "viz"]
