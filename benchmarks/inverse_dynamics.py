@@ -71,104 +71,129 @@ def _unit(ex: idn.Experiment) -> tuple[float, str]:
     return (1000.0, "mm") if ex.metric == "cartesian" else (1000.0, "mrad")
 
 
-def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
-    """All figures of one task: baselines, then learning curve + identification per seed."""
-    make = idn.humanoid_experiment if task == "figure8" else idn.whole_body_experiment
-    settings = idn.HUMANOID_LEARNER if task == "figure8" else idn.WHOLE_BODY_LEARNER
-    T = args.train_seconds
-    checkpoints = tuple(float(c) for c in np.arange(10.0, T + 1e-9, 10.0))
-    scale, unit = 1.0, ""
-    out: dict = {"by_seed": {}}
-    rows: list[tuple[str, float]] = []
-    for si, seed in enumerate(args.seeds):
-        ex = make(train_seconds=T, seed=seed)
-        scale, unit = _unit(ex)
-        if si == 0:
-            print(
-                f"[{task}] {ex.joints.n} joints, control {1 / ex.train.dt:.0f} Hz, score "
-                f"{ex.metric} RMS over t >= {ex.rms_from} s of {ex.test.t[-1]:.1f} s",
-                flush=True,
-            )
-            for name, ff in ex.baselines().items():
-                res = idn.run_tracking(ex.model, ex.test, controller=ff, gains=ex.gains)
-                out[name] = ex.score(res)
-                out[f"{name}.hand_rms_m"] = res.rms(ex.rms_from)
-                rows.append((name, out[name]))
-                print(f"  {name:24s} {scale * out[name]:9.3f} {unit}", flush=True)
-        learner = ex.make_learner(**settings)
+def _baselines(task: str, ex: idn.Experiment, out: dict, rows: list[tuple[str, float]]) -> None:
+    """Print the set-up and score the baseline controllers into ``out`` and ``rows``."""
+    scale, unit = _unit(ex)
+    print(
+        f"[{task}] {ex.joints.n} joints, control {1 / ex.train.dt:.0f} Hz, score "
+        f"{ex.metric} RMS over t >= {ex.rms_from} s of {ex.test.t[-1]:.1f} s",
+        flush=True,
+    )
+    for name, ff in ex.baselines().items():
+        res = idn.run_tracking(ex.model, ex.test, controller=ff, gains=ex.gains)
+        out[name] = ex.score(res)
+        out[f"{name}.hand_rms_m"] = res.rms(ex.rms_from)
+        rows.append((name, out[name]))
+        print(f"  {name:24s} {scale * out[name]:9.3f} {unit}", flush=True)
 
-        def progress(
-            sec: float, rms: float, seed=seed, learner=learner, scale=scale, unit=unit
-        ) -> None:
-            print(
-                f"  seed {seed} lwppr after {sec:4.0f} s {scale * rms:9.3f} {unit}  "
-                f"({learner.n_receptive_fields} RFs, {time.perf_counter() - t_start:.0f} s)",
-                flush=True,
-            )
 
-        curve = ex.learning_curve(learner, checkpoints, progress)
-        ident = ex.identified_model(curve.training)
-        res_id = idn.run_tracking(ex.model, ex.test, controller=ident, gains=ex.gains)
-        s = {
-            "curve": {int(c): curve.rms[c] for c in checkpoints},
-            "identified_rigid_body": ex.score(res_id),
-            "identified_rank": ident.identification.rank,
-            "rfs": learner.n_receptive_fields,
-            "lookup_hz_in_loop": curve.n_updates / curve.lookup_seconds,
-            "update_hz_in_loop": curve.n_updates / curve.update_seconds,
-        }
+def _seed_run(
+    ex: idn.Experiment, seed: int, settings: dict, checkpoints: tuple[float, ...], t_start: float
+) -> tuple[dict, idn.OnlineInverseDynamics, idn.LearningCurve, idn.IdentifiedModel]:
+    """Learning curve and identified model of one training seed, printed as they come."""
+    scale, unit = _unit(ex)
+    learner = ex.make_learner(**settings)
+
+    def progress(sec: float, rms: float) -> None:
         print(
-            f"  seed {seed} identified_rigid_body {scale * s['identified_rigid_body']:9.3f} "
-            f"{unit} (rank {s['identified_rank']} of {ident.regressor.n_params}); "
-            f"in-loop lookup {s['lookup_hz_in_loop']:.0f} Hz, update "
-            f"{s['update_hz_in_loop']:.0f} Hz",
+            f"  seed {seed} lwppr after {sec:4.0f} s {scale * rms:9.3f} {unit}  "
+            f"({learner.n_receptive_fields} RFs, {time.perf_counter() - t_start:.0f} s)",
             flush=True,
         )
-        if si == 0:
-            for c in checkpoints:
-                out[f"lwppr_{int(c)}s"] = curve.rms[c]
-            out["identified_rigid_body"] = s["identified_rigid_body"]
-            out["identified_rank"] = s["identified_rank"]
-            out["identified_n_params"] = ident.regressor.n_params
-            out["n_inputs"] = learner.n_inputs
-            out["n_outputs"] = int(learner.outputs.size)
-            out["rfs"] = learner.n_receptive_fields
-            out["lookup_hz_in_loop"] = s["lookup_hz_in_loop"]
-            out["update_hz_in_loop"] = s["update_hz_in_loop"]
-            out["lookup_hz"], out["update_hz"] = call_rates(learner, curve.tests[checkpoints[-1]])
-            out["metric"] = ex.metric
-            out["learner"] = {k: (v if not isinstance(v, np.ndarray) else v.tolist())
-                              for k, v in settings.items()}  # fmt: skip
-        out["by_seed"][str(seed)] = s
-        if si == 0 and task == "figure8" and not args.no_chain_inputs:
-            chain = ex.make_learner(**idn.CHAIN_LEARNER)
-            cc = ex.learning_curve(chain, checkpoints)
-            for c in checkpoints:
-                out[f"chain_inputs.lwppr_{int(c)}s"] = cc.rms[c]
-            out["chain_inputs.n_inputs"] = chain.n_inputs
-            out["chain_inputs.n_outputs"] = int(chain.outputs.size)
-            out["chain_inputs.rfs"] = chain.n_receptive_fields
-            lookup, update = call_rates(chain, cc.tests[checkpoints[-1]])
-            out["chain_inputs.lookup_hz"], out["chain_inputs.update_hz"] = lookup, update
-            print(
-                f"  chain_inputs (30 inputs, 10 outputs, seed {seed}): "
-                + ", ".join(f"{int(c)} s {scale * cc.rms[c]:.3f}" for c in checkpoints)
-                + f" {unit}; lookup {lookup:.0f} Hz, update {update:.0f} Hz",
-                flush=True,
-            )
+
+    curve = ex.learning_curve(learner, checkpoints, progress)
+    ident = ex.identified_model(curve.training)
+    res_id = idn.run_tracking(ex.model, ex.test, controller=ident, gains=ex.gains)
+    s = {
+        "curve": {int(c): curve.rms[c] for c in checkpoints},
+        "identified_rigid_body": ex.score(res_id),
+        "identified_rank": ident.identification.rank,
+        "rfs": learner.n_receptive_fields,
+        "lookup_hz_in_loop": curve.n_updates / curve.lookup_seconds,
+        "update_hz_in_loop": curve.n_updates / curve.update_seconds,
+    }
+    print(
+        f"  seed {seed} identified_rigid_body {scale * s['identified_rigid_body']:9.3f} "
+        f"{unit} (rank {s['identified_rank']} of {ident.regressor.n_params}); "
+        f"in-loop lookup {s['lookup_hz_in_loop']:.0f} Hz, update "
+        f"{s['update_hz_in_loop']:.0f} Hz",
+        flush=True,
+    )
+    return s, learner, curve, ident
+
+
+def _headline(
+    out: dict,
+    s: dict,
+    learner: idn.OnlineInverseDynamics,
+    curve: idn.LearningCurve,
+    ident: idn.IdentifiedModel,
+    settings: dict,
+    metric: str,
+) -> None:
+    """The first seed's figures as the task's headline keys of ``out``."""
+    checkpoints = curve.checkpoints
+    for c in checkpoints:
+        out[f"lwppr_{int(c)}s"] = curve.rms[c]
+    out["identified_rigid_body"] = s["identified_rigid_body"]
+    out["identified_rank"] = s["identified_rank"]
+    out["identified_n_params"] = ident.regressor.n_params
+    out["n_inputs"] = learner.n_inputs
+    out["n_outputs"] = int(learner.outputs.size)
+    out["rfs"] = learner.n_receptive_fields
+    out["lookup_hz_in_loop"] = s["lookup_hz_in_loop"]
+    out["update_hz_in_loop"] = s["update_hz_in_loop"]
+    out["lookup_hz"], out["update_hz"] = call_rates(learner, curve.tests[checkpoints[-1]])
+    out["metric"] = metric
+    out["learner"] = {k: (v if not isinstance(v, np.ndarray) else v.tolist())
+                      for k, v in settings.items()}  # fmt: skip
+
+
+def _chain_inputs(
+    ex: idn.Experiment, out: dict, seed: int, checkpoints: tuple[float, ...]
+) -> None:
+    """The reduced ``CHAIN_LEARNER`` (30 inputs, 10 outputs) on the same experiment."""
+    scale, unit = _unit(ex)
+    chain = ex.make_learner(**idn.CHAIN_LEARNER)
+    cc = ex.learning_curve(chain, checkpoints)
+    for c in checkpoints:
+        out[f"chain_inputs.lwppr_{int(c)}s"] = cc.rms[c]
+    out["chain_inputs.n_inputs"] = chain.n_inputs
+    out["chain_inputs.n_outputs"] = int(chain.outputs.size)
+    out["chain_inputs.rfs"] = chain.n_receptive_fields
+    lookup, update = call_rates(chain, cc.tests[checkpoints[-1]])
+    out["chain_inputs.lookup_hz"], out["chain_inputs.update_hz"] = lookup, update
+    print(
+        f"  chain_inputs (30 inputs, 10 outputs, seed {seed}): "
+        + ", ".join(f"{int(c)} s {scale * cc.rms[c]:.3f}" for c in checkpoints)
+        + f" {unit}; lookup {lookup:.0f} Hz, update {update:.0f} Hz",
+        flush=True,
+    )
+
+
+def _summary(
+    task: str,
+    out: dict,
+    seeds: list[int],
+    checkpoints: tuple[float, ...],
+    rows: list[tuple[str, float]],
+    scale: float,
+    unit: str,
+) -> None:
+    """The per-seed keys of ``out`` and the printed table of the task."""
     last = int(checkpoints[-1])
-    out[f"lwppr_{last}s_by_seed"] = [out["by_seed"][str(s)]["curve"][last] for s in args.seeds]
+    out[f"lwppr_{last}s_by_seed"] = [out["by_seed"][str(s)]["curve"][last] for s in seeds]
     out["identified_rigid_body_by_seed"] = [
-        out["by_seed"][str(s)]["identified_rigid_body"] for s in args.seeds
+        out["by_seed"][str(s)]["identified_rigid_body"] for s in seeds
     ]
-    out["seeds"] = list(args.seeds)
+    out["seeds"] = list(seeds)
     ratio = np.asarray(out[f"lwppr_{last}s_by_seed"]) / out["exact_model"]
     out[f"lwppr_{last}s_over_exact_max"] = float(ratio.max())
 
     print(f"\n[{task}] test RMS ({unit}); learning curve per 10 s by training seed")
     head = "".join(f"{f'{int(c)} s':>9s}" for c in checkpoints)
     print(f"{'seed':>6s}{head}{'/ exact':>9s}{'ident.':>9s}{'RFs':>7s}")
-    for seed in args.seeds:
+    for seed in seeds:
         s = out["by_seed"][str(seed)]
         vals = "".join(f"{scale * s['curve'][int(c)]:9.3f}" for c in checkpoints)
         print(
@@ -184,6 +209,29 @@ def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
         f"{out['update_hz']:.0f} Hz (paper: 480 / 70 Hz)",
         flush=True,
     )
+
+
+def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
+    """All figures of one task: baselines, then learning curve + identification per seed."""
+    make = idn.humanoid_experiment if task == "figure8" else idn.whole_body_experiment
+    settings = idn.HUMANOID_LEARNER if task == "figure8" else idn.WHOLE_BODY_LEARNER
+    T = args.train_seconds
+    checkpoints = tuple(float(c) for c in np.arange(10.0, T + 1e-9, 10.0))
+    scale, unit = 1.0, ""
+    out: dict = {"by_seed": {}}
+    rows: list[tuple[str, float]] = []
+    for si, seed in enumerate(args.seeds):
+        ex = make(train_seconds=T, seed=seed)
+        scale, unit = _unit(ex)
+        if si == 0:
+            _baselines(task, ex, out, rows)
+        s, learner, curve, ident = _seed_run(ex, seed, settings, checkpoints, t_start)
+        if si == 0:
+            _headline(out, s, learner, curve, ident, settings, ex.metric)
+        out["by_seed"][str(seed)] = s
+        if si == 0 and task == "figure8" and not args.no_chain_inputs:
+            _chain_inputs(ex, out, seed, checkpoints)
+    _summary(task, out, args.seeds, checkpoints, rows, scale, unit)
     return out
 
 

@@ -141,6 +141,55 @@ def test_desired_trajectory_reaches_the_figure8_and_is_consistent(arm, test_traj
     assert np.ptp(tr.q, axis=0).max() > 0.1
 
 
+def test_desired_trajectory_names_the_unknown_joint_or_site(arm):
+    from dmp_lwppr.sim.model import UnknownNameError
+
+    kw = dict(duration=0.1, q_home=Q_HOME, dt=0.002)
+    with pytest.raises(UnknownNameError, match=r"ik_joints: 'knee' .*valid: .*elbow"):
+        idn.DesiredTrajectory.from_task(arm, _task(), site="hand_site", ik_joints=["knee"], **kw)
+    with pytest.raises(UnknownNameError, match=r"'palm' .*valid: hand_site"):
+        idn.DesiredTrajectory.from_task(arm, _task(), site="palm", **kw)
+    with pytest.raises(ValueError, match=r"q_home: expected shape \(4,\)"):
+        idn.DesiredTrajectory.from_task(
+            arm, _task(), site="hand_site", duration=0.1, q_home=np.zeros(3)
+        )
+    with pytest.raises(UnknownNameError, match=r"HUMANOID_HOME_DEG: 'r_shoulder_flex'"):
+        idn.humanoid_home(arm)
+
+
+def test_joint_task_trajectory_is_the_forward_kinematics(arm):
+    task = _wb_task(drift=0.05, seed=1)
+    tr = idn.DesiredTrajectory.from_joint_task(
+        arm, task, site="hand_site", duration=1.0, q_full=Q_HOME, dt=0.002
+    )
+    q, qd, qdd = task.evaluate(tr.t)
+    np.testing.assert_array_equal(tr.q, q)
+    np.testing.assert_array_equal(tr.qdd, qdd)
+    data = mujoco.MjData(arm)
+    act = idn.actuated_joints(arm)
+    for k in (0, 137, len(tr.t) - 1):
+        data.qpos[act.qpos_ids] = q[k]
+        mujoco.mj_kinematics(arm, data)
+        np.testing.assert_allclose(tr.x[k], data.site_xpos[tr.site], atol=1e-12)
+    np.testing.assert_allclose(tr.xd, np.gradient(tr.x, 0.002, axis=0))
+    assert np.ptp(tr.x, axis=0).max() > 0.05  # the hand really moves
+    np.testing.assert_array_equal(tr.q_full0[act.qpos_ids], q[0])
+
+
+def test_inverse_dynamics_module_reexports_the_split_modules():
+    from dmp_lwppr.experiments import id_curve, id_experiment, id_learner, id_loop, id_presets
+
+    for name in idn.__all__:
+        assert getattr(idn, name) is not None, name
+    assert idn.run_tracking is id_loop.run_tracking
+    assert idn.TrackingResult is id_loop.TrackingResult
+    assert idn.learning_curve is id_curve.learning_curve
+    assert idn.OnlineInverseDynamics is id_learner.OnlineInverseDynamics
+    assert idn.Experiment is id_experiment.Experiment
+    assert idn.humanoid_experiment is id_presets.humanoid_experiment
+    assert not hasattr(idn, "_HINGE")
+
+
 def test_actuated_joints_reads_gears(arm):
     act = idn.actuated_joints(arm)
     assert act.names == ("shoulder_yaw", "shoulder_pitch", "elbow", "wrist")
