@@ -20,7 +20,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from dmp_lwppr._validation import as_float_array
+from dmp_lwppr._validation import positive_array
 
 __all__ = ["InverseDynamicsModel", "OnlineInverseDynamics", "LearnedFeedforward"]
 
@@ -106,11 +106,10 @@ class OnlineInverseDynamics:
         from dmp_lwppr.lwppr.regressor import LWPPR
 
         self.n_joints = int(n_joints)
-        scale = as_float_array("input_scale", input_scale, ndim=1)
-        if scale.shape != (3 * self.n_joints,) or np.any(scale <= 0):
+        scale = positive_array("input_scale", input_scale, ndim=1)
+        if scale.shape != (3 * self.n_joints,):
             raise ValueError(
-                f"input_scale: expected {3 * self.n_joints} positive values, got shape "
-                f"{scale.shape}, min {scale.min() if scale.size else None!r}"
+                f"input_scale: expected {3 * self.n_joints} values, got shape {scale.shape}"
             )
         self.input_scale = scale
         n = self.n_joints
@@ -137,11 +136,9 @@ class OnlineInverseDynamics:
         params.setdefault("norm_in", np.ones(self._cols.size))
         if output_scale is not None and "norm_out" not in params:
             n = self.n_joints
-            out_scale = as_float_array("output_scale", output_scale, ndim=1)
-            if out_scale.shape != (n,) or np.any(out_scale <= 0):
-                raise ValueError(
-                    f"output_scale: expected {n} positive values, got shape {out_scale.shape}"
-                )
+            out_scale = positive_array("output_scale", output_scale, ndim=1)
+            if out_scale.shape != (n,):
+                raise ValueError(f"output_scale: expected {n} values, got shape {out_scale.shape}")
             params["norm_out"] = out_scale[self.outputs]
         return params
 

@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from dmp_lwppr._validation import as_float_array
+from dmp_lwppr._validation import as_float_array, positive
 from dmp_lwppr.experiments.tasks import Figure8Task, WholeBodyTask
 from dmp_lwppr.sim.configuration import Configuration
 from dmp_lwppr.sim.ik import solve_ik
@@ -34,12 +34,8 @@ __all__ = ["DesiredTrajectory"]
 
 def _control_dt(model: mujoco.MjModel, duration: float, dt: float | None) -> float:
     """The control grid step (default the model's time step), with ``duration`` checked."""
-    if not (np.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration: must be positive, got {duration!r}")
-    step = float(model.opt.timestep if dt is None else dt)
-    if not step > 0:
-        raise ValueError(f"dt: must be positive, got {step!r}")
-    return step
+    positive("duration", duration)
+    return positive("dt", model.opt.timestep if dt is None else dt)
 
 
 def _full_posture(model: mujoco.MjModel, name: str, q: Any | None) -> np.ndarray:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from dmp_lwppr._validation import as_float_array
+from dmp_lwppr._validation import as_float_array, positive
 
 __all__ = ["Figure8Task", "WholeBodyTask"]
 
@@ -30,6 +30,21 @@ def _unit(name: str, v: Any) -> np.ndarray:
     if n < 1e-12:
         raise ValueError(f"{name}: must not be the zero vector, got {a.tolist()}")
     return a / n
+
+
+def _drifting_phase(
+    t: np.ndarray, frequency: float, eps: float, ws: float, ps: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Phase of a movement whose speed drifts, and its first two time derivatives (N,).
+
+    ``phi'(t) = w0 (1 + eps sin(ws t + ps))`` with ``w0 = 2 pi frequency`` and
+    ``phi(0) = 0``, integrated in closed form (rad, rad/s, rad/s^2).
+    """
+    w0 = 2 * np.pi * frequency
+    phi = w0 * (t - eps / ws * (np.cos(ws * t + ps) - np.cos(ps)))
+    dphi = w0 * (1 + eps * np.sin(ws * t + ps))
+    ddphi = w0 * eps * ws * np.cos(ws * t + ps)
+    return phi, dphi, ddphi
 
 
 @dataclass(frozen=True)
@@ -94,11 +109,8 @@ class Figure8Task:
         if c.shape != (3,):
             raise ValueError(f"center: expected a 3-vector, got shape {c.shape}")
         for name in ("width", "height", "frequency"):
-            v = float(getattr(self, name))
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"{name}: must be a positive number, got {v!r}")
-        if not (np.isfinite(self.drift) and self.drift >= 0):
-            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
+            positive(name, getattr(self, name))
+        positive("drift", self.drift, allow_zero=True)
         if not (np.isfinite(self.speed_drift) and 0 <= self.speed_drift < 1):
             raise ValueError(f"speed_drift: must be in [0, 1), got {self.speed_drift!r}")
         lo, hi = (float(b) for b in self.drift_band)
@@ -129,12 +141,9 @@ class Figure8Task:
     def phase(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Phase ``phi(t)`` (rad) and its first two time derivatives, each shape (N,)."""
         t = np.atleast_1d(as_float_array("t", t, ndim=(0, 1)))
-        w0 = 2 * np.pi * self.frequency
-        eps, ws, ps = self.speed_drift, self._speed_omega, self._speed_phase
-        phi = w0 * (t - eps / ws * (np.cos(ws * t + ps) - np.cos(ps)))
-        dphi = w0 * (1 + eps * np.sin(ws * t + ps))
-        ddphi = w0 * eps * ws * np.cos(ws * t + ps)
-        return phi, dphi, ddphi
+        return _drifting_phase(
+            t, self.frequency, self.speed_drift, self._speed_omega, self._speed_phase
+        )
 
     def center_at(self, t: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Centre ``c(t)`` (m) and its first two derivatives, each shape (N, 3)."""
@@ -220,10 +229,8 @@ class WholeBodyTask:
         for name in ("squat", "twist"):
             if len(getattr(self, name)) != n:
                 raise ValueError(f"{name}: expected {n} values, got {len(getattr(self, name))}")
-        if not (np.isfinite(self.frequency) and self.frequency > 0):
-            raise ValueError(f"frequency: must be a positive number, got {self.frequency!r}")
-        if not (np.isfinite(self.drift) and self.drift >= 0):
-            raise ValueError(f"drift: must be >= 0, got {self.drift!r}")
+        positive("frequency", self.frequency)
+        positive("drift", self.drift, allow_zero=True)
         for name in ("amp_drift", "speed_drift"):
             v = getattr(self, name)
             if not (np.isfinite(v) and 0 <= v < 1):
@@ -260,10 +267,7 @@ class WholeBodyTask:
         g = 1 + eg * np.sin(wg * t + pg)
         gd = eg * wg * np.cos(wg * t + pg)
         gdd = -eg * wg**2 * np.sin(wg * t + pg)
-        w0, es = 2 * np.pi * self.frequency, self.speed_drift
-        phi = w0 * (t - es / ws * (np.cos(ws * t + ps) - np.cos(ps)))
-        dphi = w0 * (1 + es * np.sin(ws * t + ps))
-        ddphi = w0 * es * ws * np.cos(ws * t + ps)
+        phi, dphi, ddphi = _drifting_phase(t, self.frequency, self.speed_drift, ws, ps)
         A, B = np.asarray(self.squat, float), np.asarray(self.twist, float)
         sp, cp = np.sin(phi)[:, None], np.cos(phi)[:, None]
         m = A * (1 - cp) / 2 + B * sp  # movement shape m(phi)
