@@ -21,10 +21,11 @@ by least squares from the same 60 s of measured training data the learner saw,
 The learning curve and the identified model are measured for every training seed
 (``--seeds``, default 0-4: the drift of the training pattern); the headline keys
 (``lwppr_<T>s``, rates) are seed 0's. ``chain_inputs.*``: the former reduced learner
-(``CHAIN_LEARNER``: inputs and outputs the 10 joints of the hand's chain), seed 0. ``lookup_hz_in_loop`` / ``update_hz_in_loop``:
-``predict`` / ``update`` calls per second of wall time spent in them inside the closed
-training loop (seed 0, whole 60 s); ``lookup_hz`` / ``update_hz``: the same calls in a
-quiet loop after training (2000 each on the samples of the last test run).
+(``CHAIN_LEARNER``: inputs and outputs the 10 joints of the hand's chain), seed 0.
+``lookup_hz_in_loop`` / ``update_hz_in_loop``: ``predict`` / ``update`` calls per second
+of wall time spent in them inside the closed training loop (seed 0, whole 60 s);
+``lookup_hz`` / ``update_hz``: the same calls in a quiet loop after training (2000 each
+on the samples of the last test run).
 
 Run: ``OMP_NUM_THREADS=1 python benchmarks/inverse_dynamics.py`` (about half an hour on a
 quiet 2-core machine; ``--task figure8`` or ``--task whole_body`` for one task,

@@ -34,6 +34,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from dmp_lwppr.experiments import inverse_dynamics as idn
+from dmp_lwppr.recording._files import write_bytes_atomic
 
 TIMELINE = "time"
 LEARNING = "learning_time"
@@ -68,59 +69,45 @@ def _trace(rec: rr.RecordingStream, label: str, run: idn.TrackingResult, color, 
     )
 
 
-def write_id_recording(
-    path: str | Path,
+def _blueprint(ex: idn.Experiment) -> rrb.Blueprint:
+    """The figure-8 seen from in front of the robot beside the RMS plots and the summary."""
+    center = np.asarray(ex.test_task.center, dtype=float)
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(
+                name="figure-8 (Fig. 2a/b), seen from in front of the robot",
+                origin="/world",
+                eye_controls=rrb.EyeControls3D(
+                    kind=rrb.Eye3DKind.Orbital,
+                    position=center + np.array([0.6, 0.0, 0.05]),
+                    look_target=center,
+                    eye_up=(0.0, 0.0, 1.0),
+                ),
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(
+                    name=f"test RMS ({'m' if ex.metric == 'cartesian' else 'rad'}) "
+                    "over learning time",
+                    origin="/rms",
+                ),
+                rrb.TimeSeriesView(name="RMS per task period while learning", origin="/errors"),
+                rrb.TextDocumentView(name="summary", origin="/summary"),
+            ),
+            column_shares=[3, 2],
+        ),
+        rrb.TimePanel(timeline=LEARNING),
+        collapse_panels=True,
+    )
+
+
+def _log_rms(
+    rec: rr.RecordingStream,
     ex: idn.Experiment,
     baselines: dict[str, idn.TrackingResult],
     curve: idn.LearningCurve,
-    summary: str,
-    *,
-    t_from: float = 0.5,
-) -> Path:
-    """Write the Figure 2 recording to ``path`` (see the module docstring)."""
-    rec = rr.RecordingStream("dmp_lwppr_inverse_dynamics")
-    rec.save(str(path))
-    center = np.asarray(ex.test_task.center, dtype=float)
-    rec.send_blueprint(
-        rrb.Blueprint(
-            rrb.Horizontal(
-                rrb.Spatial3DView(
-                    name="figure-8 (Fig. 2a/b), seen from in front of the robot",
-                    origin="/world",
-                    eye_controls=rrb.EyeControls3D(
-                        kind=rrb.Eye3DKind.Orbital,
-                        position=center + np.array([0.6, 0.0, 0.05]),
-                        look_target=center,
-                        eye_up=(0.0, 0.0, 1.0),
-                    ),
-                ),
-                rrb.Vertical(
-                    rrb.TimeSeriesView(
-                        name=f"test RMS ({'m' if ex.metric == 'cartesian' else 'rad'}) "
-                        "over learning time",
-                        origin="/rms",
-                    ),
-                    rrb.TimeSeriesView(
-                        name="RMS per task period while learning", origin="/errors"
-                    ),
-                    rrb.TextDocumentView(name="summary", origin="/summary"),
-                ),
-                column_shares=[3, 2],
-            ),
-            rrb.TimePanel(timeline=LEARNING),
-            collapse_panels=True,
-        )
-    )
-    one_period = ex.test.t <= ex.test_task.period + 1e-9  # the desired hand path
-    rec.log(
-        "world/figure8/desired",
-        rr.LineStrips3D([ex.test.x[one_period]], colors=[COLORS["desired"]], radii=0.0015),
-        static=True,
-    )
-    for name, run in baselines.items():
-        _trace(rec, name, run, COLORS[name], t_from)
-    for i, c in enumerate(curve.checkpoints):
-        _trace(rec, f"lwppr_{int(c)}s", curve.tests[c], LWPPR_COLORS[i % 6], t_from)
+    t_from: float,
+) -> None:
+    """The learning curve, the baselines' scores and the error while learning."""
     times = np.asarray(curve.checkpoints)
     rec.send_columns(
         "rms/lwppr",
@@ -147,8 +134,44 @@ def write_id_recording(
         indexes=[rr.TimeColumn(LEARNING, duration=seg_t[per - 1 : n_win * per : per])],
         columns=rr.Scalars.columns(scalars=win_rms),
     )
-    rec.log("summary", rr.TextDocument(summary), static=True)
-    rec.flush()
+
+
+def write_id_recording(
+    path: str | Path,
+    ex: idn.Experiment,
+    baselines: dict[str, idn.TrackingResult],
+    curve: idn.LearningCurve,
+    summary: str,
+    *,
+    t_from: float = 0.5,
+) -> Path:
+    """Write the Figure 2 recording to ``path`` (see the module docstring).
+
+    Logged into memory and written through a temporary file and a rename
+    (:func:`dmp_lwppr.recording._files.write_bytes_atomic`): a failed write leaves no
+    partial recording.
+    """
+    rec = rr.RecordingStream("dmp_lwppr_inverse_dynamics")
+    mem = rec.memory_recording()
+    try:
+        rec.send_blueprint(_blueprint(ex))
+        one_period = ex.test.t <= ex.test_task.period + 1e-9  # the desired hand path
+        rec.log(
+            "world/figure8/desired",
+            rr.LineStrips3D([ex.test.x[one_period]], colors=[COLORS["desired"]], radii=0.0015),
+            static=True,
+        )
+        for name, run in baselines.items():
+            _trace(rec, name, run, COLORS[name], t_from)
+        for i, c in enumerate(curve.checkpoints):
+            _trace(rec, f"lwppr_{int(c)}s", curve.tests[c], LWPPR_COLORS[i % 6], t_from)
+        _log_rms(rec, ex, baselines, curve, t_from)
+        rec.log("summary", rr.TextDocument(summary), static=True)
+        rec.flush()
+        data = mem.drain_as_bytes()
+    finally:
+        rec.disconnect()
+    write_bytes_atomic(path, data)
     return Path(path)
 
 

@@ -82,11 +82,12 @@ class OnlineInverseDynamics:
     """
 
     #: LWPPR settings for high-dimensional inputs normalised by their expected ranges
-    #: (inputs of std about 0.5, see :func:`~dmp_lwppr.experiments.id_experiment.expected_input_scale`):
-    #: a diagonal metric (``diag_only``, LWPPR's default), ``init_D = 4`` (an RF's
-    #: half-width ``1 / sqrt(4) = 0.5`` normalised units, about one input standard
-    #: deviation), ``w_gen = 0.01`` (a new RF only where no RF is activated above 0.01)
-    #: and a fixed metric (``update_D = False``). Measured in ``docs/decisions.md``.
+    #: (inputs of std about 0.5, see
+    #: :func:`~dmp_lwppr.experiments.id_experiment.expected_input_scale`): a diagonal
+    #: metric (``diag_only``, LWPPR's default), ``init_D = 4`` (an RF's half-width
+    #: ``1 / sqrt(4) = 0.5`` normalised units, about one input standard deviation),
+    #: ``w_gen = 0.01`` (a new RF only where no RF is activated above 0.01) and a fixed
+    #: metric (``update_D = False``). Measured in ``docs/decisions.md``.
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
         "w_gen": 0.01,

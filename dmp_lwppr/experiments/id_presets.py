@@ -124,7 +124,7 @@ def humanoid_experiment(
     seed: int = 0,
     **kw: Any,
 ) -> Experiment:
-    """The paper's experiment on the project's humanoid (:func:`dmp_lwppr.sim.humanoid.load_humanoid`).
+    """The paper's experiment on the humanoid (:func:`dmp_lwppr.sim.humanoid.load_humanoid`).
 
     The right hand (site ``r_grip``, the palm, where the racket is held) draws an upright
     figure-8 ``width`` x ``height`` metres (default 0.1 x 0.2) in the frontal plane
