@@ -1,6 +1,6 @@
 """Benchmark: on-line inverse kinematics learning on the humanoid's right arm (Figure 3).
 
-Runs :func:`dmp_lwppr.experiments.inverse_kinematics.figure3_experiment` on the 7-DoF right arm
+Runs :func:`dmp_lwppr.experiments.ik_experiments.figure3_experiment` on the 7-DoF right arm
 (end effector: site ``r_grip`` in the palm) tracking a 0.2 m x 0.3 m figure-8 in the
 frontal plane in front of the right shoulder, 5 s per cycle; RMRC at 100 Hz with
 feedback gain 10 /s, on-line learning at 25 Hz:
@@ -36,16 +36,15 @@ import time
 
 import numpy as np
 
-from dmp_lwppr.experiments.inverse_kinematics import (
-    Exploration,
-    JacobianPseudoInverse,
-    LearnedInverseKinematics,
+from dmp_lwppr.experiments.ik_arm import humanoid_right_arm
+from dmp_lwppr.experiments.ik_experiments import (
     figure3_experiment,
-    humanoid_right_arm,
     learn_from_scratch,
     posture_experiment,
-    track,
 )
+from dmp_lwppr.experiments.ik_learner import JacobianPseudoInverse, LearnedInverseKinematics
+from dmp_lwppr.experiments.ik_tracking import track
+from dmp_lwppr.experiments.ik_training import Exploration
 
 
 def _rows(label: str, s: dict) -> list[tuple[str, float]]:
@@ -69,6 +68,91 @@ def _rows(label: str, s: dict) -> list[tuple[str, float]]:
     curve = ", ".join(f"{t:.0f} s {1000 * v:.1f}" for t, v in s["rms_from_scratch_curve_m"])
     print(f"{label} (c) test RMS [mm] after learning for: {curve}")
     return rows
+
+
+def _scratch_by_seed(kin, theta0, path, phases: dict, seeds: list[int], sb: dict) -> dict:
+    """(c) on several seeds (learner, exploration), the posture-biased learner, by minute."""
+    out: dict[str, list[float]] = {}
+    for sd in seeds:
+        if sd == phases["seed"]:
+            out[str(sd)] = sb["rms_from_scratch_by_minute_m"]
+            continue
+        _, tests, _times = learn_from_scratch(
+            kin,
+            LearnedInverseKinematics(kin.n_joints, posture=theta0),
+            path,
+            theta0=theta0,
+            minutes=phases["scratch_minutes"],
+            test_every=60.0,
+            test_seconds=2 * path.period,
+            exploration=Exploration(speed=0.3, seed=sd + 1),
+        )
+        out[str(sd)] = [r.rms() for r in tests]
+    return out
+
+
+def _print_table(path, theta0, ref, sb: dict, su: dict, post: dict, post_l: dict) -> None:
+    print(
+        "Inverse kinematics learning, humanoid right arm (7 DoF, hand site r_grip), figure-8 "
+        f"{path.width:.2f} m x {path.height:.2f} m, period {path.period:.1f} s"
+    )
+    print(f"{'case':<62} {'RMS error [mm]':>15}")
+    rows = [("true Jacobian (perfect model, reference)", ref.rms())]
+    rows += _rows("posture-biased", sb) + _rows("unbiased", su)
+    rows.append(("posture experiment: biased learner, figure-8 test", post["rms_m"]))
+    rows.append(("posture experiment: unbiased learner, figure-8 test", post["rms_unbiased_m"]))
+    rows.append(("posture experiment: biased, bias learned into the RFs", post_l["rms_m"]))
+    for name, v in rows:
+        print(f"{name:<62} {1000 * v:>15.2f}")
+    print(
+        f"receptive fields of the inverse model (summed over the 7 outputs): posture-biased "
+        f"{sb['rfs']} after (b), {sb['rfs_from_scratch']} from scratch; unbiased "
+        f"{su['rfs']} / {su['rfs_from_scratch']}"
+    )
+    print(
+        "posture experiment: mean distance to the preferred posture during the test "
+        f"{post['posture_distance_biased_rad']:.3f} rad biased, "
+        f"{post['posture_distance_unbiased_rad']:.3f} rad unbiased, "
+        f"{post['posture_distance_reference_rad']:.3f} rad with the true Jacobian "
+        f"(start {np.linalg.norm(post['posture'] - theta0):.3f} rad); bias learned into the "
+        f"RFs: {post_l['posture_distance_biased_rad']:.3f} rad"
+    )
+
+
+def _summary(sb: dict, su: dict, ref, post: dict, post_l: dict, biased, total: float,
+             scratch_by_seed: dict) -> dict:  # fmt: skip
+    """The JSON object of the last line."""
+    third = sb["rms_from_scratch_by_minute_m"]
+    last_by_seed = [vals[-1] for vals in scratch_by_seed.values()]
+    return {
+        **sb,
+        "learner": "posture-biased (theta_p = start posture, null-space mode)",
+        "unbiased": su,
+        "rms_true_jacobian_m": ref.rms(),
+        "posture_experiment": {
+            "rms_biased_m": post["rms_m"],
+            "rms_unbiased_m": post["rms_unbiased_m"],
+            "posture_distance_biased_rad": post["posture_distance_biased_rad"],
+            "posture_distance_unbiased_rad": post["posture_distance_unbiased_rad"],
+            "posture_distance_reference_rad": post["posture_distance_reference_rad"],
+            "learned_mode_rms_m": post_l["rms_m"],
+            "learned_mode_posture_distance_rad": post_l["posture_distance_biased_rad"],
+        },
+        "settings": biased.settings,
+        "timings_s": {**biased.timings, "total": total},
+        "rms_from_scratch_by_seed_m": scratch_by_seed,
+        "rms_from_scratch_final_max_m": max(last_by_seed),
+        "figure8_lowers_error": bool(sb["rms_after_figure8_m"] < sb["rms_after_random_m"]),
+        "figure8_lowers_in_plane_error": bool(
+            sb["rms_after_figure8_in_plane_m"] < sb["rms_after_random_in_plane_m"]
+        ),
+        "targets_met": bool(
+            sb["rms_after_figure8_m"] <= 0.01
+            and len(third) >= 3
+            and max(last_by_seed) <= 0.02
+            and sb["rms_after_figure8_m"] < sb["rms_after_random_m"]
+        ),
+    }
 
 
 def main() -> None:
@@ -108,50 +192,10 @@ def main() -> None:
         learner_params={"posture_mode": "learned"},
     )
     sb, su = biased.summary(), unbiased.summary()
-    # (c) on several seeds (learner, exploration), the posture-biased learner
-    scratch_by_seed: dict[str, list[float]] = {}
-    for sd in scratch_seeds:
-        if sd == args.seed:
-            scratch_by_seed[str(sd)] = sb["rms_from_scratch_by_minute_m"]
-            continue
-        _, tests, times = learn_from_scratch(
-            kin,
-            LearnedInverseKinematics(kin.n_joints, posture=theta0),
-            path,
-            theta0=theta0,
-            minutes=phases["scratch_minutes"],
-            test_every=60.0,
-            test_seconds=2 * path.period,
-            exploration=Exploration(speed=0.3, seed=sd + 1),
-        )
-        scratch_by_seed[str(sd)] = [r.rms() for r in tests]
+    scratch_by_seed = _scratch_by_seed(kin, theta0, path, phases, scratch_seeds, sb)
     total = time.perf_counter() - t_start
 
-    print(
-        "Inverse kinematics learning, humanoid right arm (7 DoF, hand site r_grip), figure-8 "
-        f"{path.width:.2f} m x {path.height:.2f} m, period {path.period:.1f} s"
-    )
-    print(f"{'case':<62} {'RMS error [mm]':>15}")
-    rows = [("true Jacobian (perfect model, reference)", ref.rms())]
-    rows += _rows("posture-biased", sb) + _rows("unbiased", su)
-    rows.append(("posture experiment: biased learner, figure-8 test", post["rms_m"]))
-    rows.append(("posture experiment: unbiased learner, figure-8 test", post["rms_unbiased_m"]))
-    rows.append(("posture experiment: biased, bias learned into the RFs", post_l["rms_m"]))
-    for name, v in rows:
-        print(f"{name:<62} {1000 * v:>15.2f}")
-    print(
-        f"receptive fields of the inverse model (summed over the 7 outputs): posture-biased "
-        f"{sb['rfs']} after (b), {sb['rfs_from_scratch']} from scratch; unbiased "
-        f"{su['rfs']} / {su['rfs_from_scratch']}"
-    )
-    print(
-        "posture experiment: mean distance to the preferred posture during the test "
-        f"{post['posture_distance_biased_rad']:.3f} rad biased, "
-        f"{post['posture_distance_unbiased_rad']:.3f} rad unbiased, "
-        f"{post['posture_distance_reference_rad']:.3f} rad with the true Jacobian "
-        f"(start {np.linalg.norm(post['posture'] - theta0):.3f} rad); bias learned into the "
-        f"RFs: {post_l['posture_distance_biased_rad']:.3f} rad"
-    )
+    _print_table(path, theta0, ref, sb, su, post, post_l)
     print(
         "timings [s]: "
         + ", ".join(f"{k} {v:.1f}" for k, v in biased.timings.items())
@@ -164,37 +208,7 @@ def main() -> None:
             for k, vals in scratch_by_seed.items()
         )
     )
-    third = sb["rms_from_scratch_by_minute_m"]
-    last_by_seed = [vals[-1] for vals in scratch_by_seed.values()]
-    out = {
-        **sb,
-        "learner": "posture-biased (theta_p = start posture, null-space mode)",
-        "unbiased": su,
-        "rms_true_jacobian_m": ref.rms(),
-        "posture_experiment": {
-            "rms_biased_m": post["rms_m"],
-            "rms_unbiased_m": post["rms_unbiased_m"],
-            "posture_distance_biased_rad": post["posture_distance_biased_rad"],
-            "posture_distance_unbiased_rad": post["posture_distance_unbiased_rad"],
-            "posture_distance_reference_rad": post["posture_distance_reference_rad"],
-            "learned_mode_rms_m": post_l["rms_m"],
-            "learned_mode_posture_distance_rad": post_l["posture_distance_biased_rad"],
-        },
-        "settings": biased.settings,
-        "timings_s": {**biased.timings, "total": total},
-        "rms_from_scratch_by_seed_m": scratch_by_seed,
-        "rms_from_scratch_final_max_m": max(last_by_seed),
-        "figure8_lowers_error": bool(sb["rms_after_figure8_m"] < sb["rms_after_random_m"]),
-        "figure8_lowers_in_plane_error": bool(
-            sb["rms_after_figure8_in_plane_m"] < sb["rms_after_random_in_plane_m"]
-        ),
-        "targets_met": bool(
-            sb["rms_after_figure8_m"] <= 0.01
-            and len(third) >= 3
-            and max(last_by_seed) <= 0.02
-            and sb["rms_after_figure8_m"] < sb["rms_after_random_m"]
-        ),
-    }
+    out = _summary(sb, su, ref, post, post_l, biased, total, scratch_by_seed)
     print(json.dumps(out, default=float))
 
 

@@ -24,14 +24,11 @@ from pathlib import Path
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr.experiments.inverse_kinematics import (
-    ArmKinematics,
-    Figure3Result,
-    TrackingRun,
-    figure3_experiment,
-    humanoid_right_arm,
-)
+from dmp_lwppr.experiments.ik_arm import ArmKinematics, humanoid_right_arm
+from dmp_lwppr.experiments.ik_experiments import Figure3Result, figure3_experiment
+from dmp_lwppr.experiments.ik_tracking import TrackingRun
 from dmp_lwppr.experiments.tasks import Figure8Task
+from dmp_lwppr.recording._files import write_bytes_atomic
 
 TIMELINE = "time"
 COLORS = {
@@ -62,15 +59,9 @@ def _arm_scene(kin: ArmKinematics, run: TrackingRun, label: str, step: int = 4):
                        site_paths={"hand": kin.end_effector})  # fmt: skip
 
 
-def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Task,
-                       summary_text: str, kin: ArmKinematics | None = None) -> Path:  # fmt: skip
-    """Write the Figure 3 recording (desired figure-8, traces, errors) to ``path``.
-
-    With ``kin``, also the humanoid drawing the 8 of the test after (b) under
-    ``/world/arm``.
-    """
-    rec = rr.RecordingStream("dmp_lwppr_inverse_kinematics")
-    rec.save(str(path))
+def _log_figure3(rec: rr.RecordingStream, result: Figure3Result, path8: Figure8Task,
+                 summary_text: str, kin: ArmKinematics | None) -> None:  # fmt: skip
+    """Log the desired figure-8, the traces and the errors of the three cases."""
     if kin is not None:
         from dmp_lwppr.viz.scene import log_scene
 
@@ -93,7 +84,25 @@ def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Ta
                      indexes=[rr.TimeColumn(TIMELINE, duration=result.figure8_learning.t)],
                      columns=rr.Scalars.columns(scalars=result.figure8_learning.error))  # fmt: skip
     rec.log("summary", rr.TextDocument(summary_text), static=True)
-    rec.flush()
+
+
+def write_ik_recording(path: str | Path, result: Figure3Result, path8: Figure8Task,
+                       summary_text: str, kin: ArmKinematics | None = None) -> Path:  # fmt: skip
+    """Write the Figure 3 recording (desired figure-8, traces, errors) to ``path``.
+
+    With ``kin``, also the humanoid drawing the 8 of the test after (b) under
+    ``/world/arm``.
+    """
+    rec = rr.RecordingStream("dmp_lwppr_inverse_kinematics")
+    # logged into memory, then written through a temporary file and a rename
+    mem = rec.memory_recording()
+    try:
+        _log_figure3(rec, result, path8, summary_text, kin)
+        rec.flush()
+        data = mem.drain_as_bytes()
+    finally:
+        rec.disconnect()
+    write_bytes_atomic(path, data)
     return Path(path)
 
 

@@ -1,4 +1,8 @@
-"""Tests of dmp_lwppr.experiments.inverse_kinematics (paper section 3.2, Figure 3)."""
+"""Tests of the inverse kinematics experiment (paper section 3.2, Figure 3).
+
+The modules ``dmp_lwppr.experiments.ik_*``, re-exported by
+``dmp_lwppr.experiments.inverse_kinematics``.
+"""
 
 from __future__ import annotations
 
@@ -6,21 +10,19 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr.experiments.inverse_kinematics import (
-    ArmKinematics,
+from dmp_lwppr.experiments import inverse_kinematics
+from dmp_lwppr.experiments.ik_arm import ArmKinematics, humanoid_right_arm, joint_box
+from dmp_lwppr.experiments.ik_experiments import figure3_experiment
+from dmp_lwppr.experiments.ik_learner import JacobianPseudoInverse, LearnedInverseKinematics
+from dmp_lwppr.experiments.ik_tracking import rmrc_command, track
+from dmp_lwppr.experiments.ik_training import (
     Exploration,
-    JacobianPseudoInverse,
-    LearnedInverseKinematics,
-    figure3_experiment,
-    humanoid_right_arm,
-    joint_box,
-    rmrc_command,
     sinusoidal_joint_motion,
-    track,
     train_on_motion,
     velocity_samples,
 )
 from dmp_lwppr.experiments.tasks import Figure8Task
+from dmp_lwppr.sim.model import UnknownNameError
 
 # A 4-DoF arm (base yaw, then three pitch joints): redundant by one for the 3-D tip.
 ARM_XML = """
@@ -188,6 +190,58 @@ def test_arm_rejects_bad_arguments():
         ArmKinematics(m, JOINTS, site="hand")
     with pytest.raises(ValueError, match="exactly one"):
         ArmKinematics(m, JOINTS)
+    # the errors list the valid names
+    with pytest.raises(UnknownNameError, match=r"joint_names: 'nope' .*valid: j0, j1, j2, j3"):
+        ArmKinematics(m, ["j0", "nope"], site="tip")
+    with pytest.raises(UnknownNameError, match=r"'hand' is not a site .*valid: tip"):
+        ArmKinematics(m, JOINTS, site="hand")
+    with pytest.raises(UnknownNameError, match=r"valid: world, b0, b1, b2, b3"):
+        ArmKinematics(m, JOINTS, body="b9")
+    hinge_free = mujoco.MjModel.from_xml_string(
+        '<mujoco><worldbody><body><joint name="s" type="slide"/><geom size=".1"/>'
+        '<site name="p"/></body></worldbody></mujoco>'
+    )
+    with pytest.raises(ValueError, match="'s' is not a hinge"):
+        ArmKinematics(hinge_free, ["s"], site="p")
+
+
+def test_arm_with_a_body_end_effector():
+    # the frame origin of b3 (the last joint's axis point), 0.15 m short of the tip site
+    m = mujoco.MjModel.from_xml_string(ARM_XML)
+    body = ArmKinematics(m, JOINTS, body="b3")
+    assert body.end_effector == "b3"
+    short = ArmKinematics(m, JOINTS[:3], site="tip")  # j3 at 0: tip is b3 + 0.15 m along
+    q3 = THETA0.copy()
+    q3[3] = 0.0
+    p_tip, p_b3 = short.position(q3[:3]), body.position(q3)
+    assert np.linalg.norm(p_tip - p_b3) == pytest.approx(0.15, abs=1e-12)
+    eps = 1e-6
+    Jn = np.stack(
+        [
+            (body.position(THETA0 + eps * e) - body.position(THETA0 - eps * e)) / (2 * eps)
+            for e in np.eye(4)
+        ],
+        axis=1,
+    )
+    np.testing.assert_allclose(body.jacobian(THETA0), Jn, atol=1e-8)
+    np.testing.assert_allclose(body.jacobian(THETA0)[:, 3], 0.0, atol=1e-12)  # j3 at b3
+
+
+def test_inverse_kinematics_reexports_the_split_modules():
+    import dmp_lwppr
+    import dmp_lwppr.experiments
+    from dmp_lwppr.experiments import ik_arm, ik_experiments, ik_learner, ik_tracking, ik_training
+
+    homes = (ik_arm, ik_experiments, ik_learner, ik_tracking, ik_training)
+    for name in inverse_kinematics.__all__:
+        owners = [m for m in homes if name in m.__all__]
+        assert len(owners) == 1, name
+        assert getattr(inverse_kinematics, name) is getattr(owners[0], name)
+    assert set(inverse_kinematics.__all__) < {n for m in homes for n in m.__all__}
+    for name in ("HAND_SITE", "START_POSTURE_DEG", "DEFAULT_INVERSE_PARAMS"):
+        assert hasattr(inverse_kinematics, name)
+    assert dmp_lwppr.LearnedInverseKinematics is ik_learner.LearnedInverseKinematics
+    assert dmp_lwppr.experiments.LearnedInverseKinematics is ik_learner.LearnedInverseKinematics
 
 
 def test_tracking_with_true_jacobian_is_accurate(arm):
@@ -411,6 +465,7 @@ def test_shared_fields_learn_the_inverse_in_the_forward_models_fields(arm):
     theta, _ = sinusoidal_joint_motion(t, center=THETA0, amplitude=amp, rng=rng)
     shared = LearnedInverseKinematics(arm.n_joints, shared_fields=True)
     train_on_motion(arm, shared, theta, dt=0.02)
+    assert shared.forward is not None
     fwd, inv = shared.forward.local_models(0), shared.inverse.local_models(arm.n_joints - 1)
     assert fwd.centers.shape[0] > 3
     np.testing.assert_array_equal(inv.centers, fwd.centers)
@@ -419,6 +474,7 @@ def test_shared_fields_learn_the_inverse_in_the_forward_models_fields(arm):
     # separate fields (the default) adapt their own metrics: the fields differ
     own = LearnedInverseKinematics(arm.n_joints)
     train_on_motion(arm, own, theta, dt=0.02)
+    assert own.forward is not None
     a, b = own.forward.local_models(0), own.inverse.local_models(0)
     assert a.centers.shape != b.centers.shape or not np.array_equal(a.D, b.D)
     # the shared model is a local inverse as good as the one with its own fields
