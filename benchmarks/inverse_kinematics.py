@@ -37,12 +37,9 @@ import time
 import numpy as np
 
 from dmp_lwppr.experiments.ik_arm import humanoid_right_arm
-from dmp_lwppr.experiments.ik_experiments import (
-    figure3_experiment,
-    learn_from_scratch,
-    posture_experiment,
-)
+from dmp_lwppr.experiments.ik_experiments import figure3_experiment, learn_from_scratch
 from dmp_lwppr.experiments.ik_learner import JacobianPseudoInverse, LearnedInverseKinematics
+from dmp_lwppr.experiments.ik_posture import posture_experiment
 from dmp_lwppr.experiments.ik_tracking import track
 from dmp_lwppr.experiments.ik_training import Exploration
 

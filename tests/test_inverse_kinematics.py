@@ -230,9 +230,16 @@ def test_arm_with_a_body_end_effector():
 def test_inverse_kinematics_reexports_the_split_modules():
     import dmp_lwppr
     import dmp_lwppr.experiments
-    from dmp_lwppr.experiments import ik_arm, ik_experiments, ik_learner, ik_tracking, ik_training
+    from dmp_lwppr.experiments import (
+        ik_arm,
+        ik_experiments,
+        ik_learner,
+        ik_posture,
+        ik_tracking,
+        ik_training,
+    )
 
-    homes = (ik_arm, ik_experiments, ik_learner, ik_tracking, ik_training)
+    homes = (ik_arm, ik_experiments, ik_learner, ik_posture, ik_tracking, ik_training)
     for name in inverse_kinematics.__all__:
         owners = [m for m in homes if name in m.__all__]
         assert len(owners) == 1, name

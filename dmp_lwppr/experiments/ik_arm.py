@@ -15,15 +15,19 @@ hand site ``r_grip``, its start posture and a figure-8 in front of the body;
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.experiments.tasks import Figure8Task
-from dmp_lwppr.sim.configuration import Configuration
-from dmp_lwppr.sim.model import object_id
+
+if TYPE_CHECKING:  # pragma: no cover
+    import mujoco
+
+    from dmp_lwppr.sim.configuration import Configuration
+
+# MuJoCo is imported when an arm is built: importing the experiment's names stays light.
 
 __all__ = [
     "HAND_SITE",
@@ -45,6 +49,10 @@ def _hinge_joints(
     model: mujoco.MjModel, names: Sequence[str]
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """qpos and dof addresses and ranges (rad; ``+-pi`` if unlimited) of hinge joints."""
+    import mujoco
+
+    from dmp_lwppr.sim.model import object_id
+
     qadr, dadr, lo, hi = [], [], [], []
     for n in names:
         jid = object_id(model, "joint", n, what="joint_names")
@@ -92,6 +100,9 @@ class ArmKinematics:
         site: str | None = None,
         body: str | None = None,
     ) -> None:
+        from dmp_lwppr.sim.configuration import Configuration
+        from dmp_lwppr.sim.model import object_id
+
         names = tuple(str(n) for n in joint_names)
         if not names:
             raise ValueError("joint_names: must not be empty")
@@ -107,7 +118,7 @@ class ArmKinematics:
             self.end_effector = body
         self._is_site = site is not None
         self.joint_names = names
-        self.config = Configuration(model)
+        self.config: Configuration = Configuration(model)
         self._q = np.array(model.qpos0, dtype=float)
         self._jacp = np.zeros((3, model.nv))
 
@@ -182,6 +193,8 @@ class ArmKinematics:
         self._set(th)
         if self._is_site:
             return self.config.site_jacobian(self._oid, self._dadr)
+        import mujoco
+
         mujoco.mj_jacBody(self.model, self.data, self._jacp, None, self._oid)
         return self._jacp[:, self._dadr]
 

@@ -1,4 +1,4 @@
-"""The protocol of Figure 3 (paper section 3.2) and the preferred-posture experiment.
+"""The protocol of Figure 3 (paper section 3.2).
 
 :func:`figure3_experiment` runs the paper's three cases on an arm tracking a figure-8 with
 resolved motion rate control (:func:`~dmp_lwppr.experiments.ik_tracking.track`):
@@ -12,9 +12,6 @@ resolved motion rate control (:func:`~dmp_lwppr.experiments.ik_tracking.track`):
 
 Each test tracks the figure-8 with learning off; the score is the RMS hand error
 ``sqrt(mean |x - x_des|^2)`` (m), also split into the figure's plane and its normal.
-:func:`posture_experiment` compares a learner biased towards a preferred posture
-``theta_p`` (null-space motion ``alpha N (theta_p - theta)``) with an unbiased one and with
-the true-Jacobian reference, by the mean distance ``|theta - theta_p|`` during a test.
 The settings and their measurements: ``docs/decisions.md``, "3.2 Inverse kinematics"
 (``python benchmarks/inverse_kinematics.py``).
 """
@@ -28,21 +25,16 @@ from typing import Any
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
-from dmp_lwppr.experiments.ik_arm import ArmKinematics, joint_box
+from dmp_lwppr.experiments.ik_arm import ArmKinematics
 from dmp_lwppr.experiments.ik_learner import (
     InverseModel,
-    JacobianPseudoInverse,
     LearnedInverseKinematics,
 )
 from dmp_lwppr.experiments.ik_tracking import TrackingRun, concatenate_runs, track
-from dmp_lwppr.experiments.ik_training import (
-    Exploration,
-    sinusoidal_joint_motion,
-    train_on_motion,
-)
+from dmp_lwppr.experiments.ik_training import Exploration, random_arm_motion, train_on_motion
 from dmp_lwppr.experiments.tasks import Figure8Task
 
-__all__ = ["Figure3Result", "figure3_experiment", "learn_from_scratch", "posture_experiment"]
+__all__ = ["Figure3Result", "figure3_experiment", "learn_from_scratch"]
 
 
 @dataclass
@@ -122,25 +114,6 @@ class Figure3Result:
         }
 
 
-def _random_motion(
-    kinematics: ArmKinematics,
-    theta0: np.ndarray,
-    *,
-    minutes: float,
-    half_range: Any,
-    dt: float,
-    rng: np.random.Generator,
-) -> np.ndarray:
-    """Case (a)'s training movement around ``theta0``, (M, J) rad, sampled every ``dt`` s.
-
-    :func:`sinusoidal_joint_motion` over ``minutes`` (``M = 60 minutes / dt + 1``), with
-    the amplitude ``half_range`` cut to the joint ranges (:func:`joint_box`).
-    """
-    t = np.arange(0.0, minutes * 60.0 + dt / 2, dt)
-    amp = joint_box(theta0, half_range, kinematics.lower, kinematics.upper)
-    return sinusoidal_joint_motion(t, center=theta0, amplitude=amp, rng=rng)[0]
-
-
 @dataclass
 class _CasesAB:
     """Runs, wall-clock seconds and receptive-field counts of cases (a) and (b)."""
@@ -170,13 +143,13 @@ def _cases_a_b(
     dt: float,
     gain: float,
 ) -> _CasesAB:
-    """Train ``learner`` on :func:`_random_motion`, then cases (a) and (b).
+    """Train ``learner`` on :func:`random_arm_motion`, then cases (a) and (b).
 
     (a) a test from ``theta0``; (b) on-line learning on the figure-8 from ``theta0`` for
     ``extra_seconds``, then the test again, continuing from where the learning left the
     arm (hand on the path), on the path's clock.
     """
-    motion = _random_motion(kinematics, theta0, minutes=random_minutes,
+    motion = random_arm_motion(kinematics, theta0, minutes=random_minutes,
                             half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
     t1 = time.perf_counter()
     train_on_motion(kinematics, learner, motion, dt=random_dt)
@@ -354,92 +327,3 @@ def learn_from_scratch(
         tests.append(track(kinematics, learner, path, theta0=theta_k, t0=t_k,
                            duration=test_seconds, dt=dt, gain=gain))  # fmt: skip
     return segments, tests, test_times
-
-
-def _default_posture(kinematics: ArmKinematics, theta0: np.ndarray) -> np.ndarray:
-    """``theta0 + N (0.3 d)``: 0.3 rad from ``theta0`` in the true Jacobian's null space.
-
-    ``d``: the unit vector of joints 2, 3 and 5 (-1, 1, 1: rotating the elbow outwards),
-    ``N = I - J^+ J`` at ``theta0``, so that the hand stays at the same place.
-    """
-    J = kinematics.n_joints
-    d = np.zeros(J)
-    d[[i for i in (1, 2, 4) if i < J]] = [-1.0, 1.0, 1.0][: min(3, J - 1)]
-    Jm = kinematics.jacobian(theta0)
-    d = d - np.linalg.pinv(Jm) @ (Jm @ d)
-    return theta0 + 0.3 * d / np.linalg.norm(d)
-
-
-def _posture_distance(run: TrackingRun, posture: np.ndarray) -> float:
-    """Mean ``|theta - theta_p|`` over a run, rad."""
-    return float(np.mean(np.linalg.norm(run.theta - posture, axis=1)))
-
-
-def posture_experiment(
-    kinematics: ArmKinematics,
-    path: Figure8Task,
-    *,
-    theta0: Any,
-    posture: Any = None,
-    posture_gain: float = 1.0,
-    random_minutes: float = 10.0,
-    random_half_range: Any = 0.4,
-    random_dt: float = 0.02,
-    test_cycles: int = 2,
-    dt: float = 0.01,
-    gain: float = 10.0,
-    learner_params: dict[str, Any] | None = None,
-    seed: int = 0,
-) -> dict[str, Any]:
-    """Effect of the preferred-posture criterion: a biased and an unbiased learner.
-
-    Both learn from the same pseudo-random sinusoidal movement (as in case (a) of
-    :func:`figure3_experiment`); then each tracks the figure-8 from ``theta0`` with
-    learning off.
-
-    Parameters
-    ----------
-    posture : array_like, shape (J,), optional
-        Preferred posture (rad). Default: ``theta0 + N (0.3 d)``, ``d`` the unit vector
-        of joints 2, 3 and 5 (rotating the elbow outwards), ``N`` the null-space projector
-        of the true Jacobian at ``theta0``: a posture with the hand at the same place.
-    posture_gain : float
-        ``alpha`` (1/s) of :class:`LearnedInverseKinematics`.
-    (others as in :func:`figure3_experiment`)
-
-    Returns
-    -------
-    dict
-        ``rms_m`` (biased learner), ``rms_unbiased_m``, ``posture`` (J,),
-        ``posture_distance_biased_rad`` / ``_unbiased_rad`` / ``_reference_rad`` (mean
-        ``|theta - posture|`` over the test; the reference is the same criterion with the
-        true Jacobian, :class:`JacobianPseudoInverse`), ``runs`` (the three
-        :class:`TrackingRun`).
-    """
-    th0 = as_float_array("theta0", theta0, ndim=1)
-    J = kinematics.n_joints
-    if posture is None:
-        posture = _default_posture(kinematics, th0)
-    posture = as_float_array("posture", posture, ndim=1)
-    rng = np.random.default_rng(seed)
-    motion = _random_motion(kinematics, th0, minutes=random_minutes,
-                            half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
-    test_T = test_cycles * path.period
-    models: dict[str, InverseModel] = {}
-    for label, p in (("biased", posture), ("unbiased", None)):
-        learner = LearnedInverseKinematics(
-            J, posture=p, posture_gain=posture_gain, **dict(learner_params or {})
-        )
-        train_on_motion(kinematics, learner, motion, dt=random_dt)
-        models[label] = learner
-    models["reference"] = JacobianPseudoInverse(
-        kinematics, posture=posture, posture_gain=posture_gain
-    )
-    out: dict[str, Any] = {"posture": posture, "runs": {}}
-    for label, model in models.items():
-        run = track(kinematics, model, path, theta0=th0, duration=test_T, dt=dt, gain=gain)
-        out["runs"][label] = run
-        out[f"posture_distance_{label}_rad"] = _posture_distance(run, posture)
-    out["rms_m"] = out["runs"]["biased"].rms()
-    out["rms_unbiased_m"] = out["runs"]["unbiased"].rms()
-    return out

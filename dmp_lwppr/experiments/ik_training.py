@@ -2,6 +2,7 @@
 
 - :func:`sinusoidal_joint_motion`: the pseudo-random sinusoidal arm movement,
   ``theta_j(t) = c_j + sum_i a_ji sin(2 pi t / P_ji + phi_ji)``, ``sum_i a_ji = A_j``;
+- :func:`random_arm_motion`: that movement around a posture, within the joint ranges;
 - :class:`Exploration`: the joint-velocity excitation added to the command while learning
   from scratch, ``thetadot_e(t) = s(t) sum_i a_i cos(2 pi t / P_i + phi_i)``,
   ``s(t) = max(floor, exp(-t / decay))``;
@@ -22,12 +23,19 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.experiments.ik_arm import joint_box
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.experiments.ik_arm import ArmKinematics
     from dmp_lwppr.experiments.ik_learner import InverseModel
 
-__all__ = ["Exploration", "sinusoidal_joint_motion", "train_on_motion", "velocity_samples"]
+__all__ = [
+    "Exploration",
+    "random_arm_motion",
+    "sinusoidal_joint_motion",
+    "train_on_motion",
+    "velocity_samples",
+]
 
 
 def _random_sines(
@@ -102,6 +110,31 @@ def sinusoidal_joint_motion(
     theta = c + np.sum(weights * np.sin(arg), axis=2)
     thetad = np.sum(weights * om * np.cos(arg), axis=2)
     return theta, thetad
+
+
+def random_arm_motion(
+    kinematics: ArmKinematics,
+    theta0: np.ndarray,
+    *,
+    minutes: float,
+    half_range: Any,
+    dt: float,
+    rng: np.random.Generator,
+) -> np.ndarray:
+    """The training movement of Figure 3a: random sines around ``theta0`` within the ranges.
+
+    :func:`sinusoidal_joint_motion` sampled every ``dt`` s over ``minutes``, with the
+    amplitude ``half_range`` (rad) cut to the arm's joint ranges
+    (:func:`~dmp_lwppr.experiments.ik_arm.joint_box`).
+
+    Returns
+    -------
+    ndarray, shape (M, J)
+        Joint angles, rad; ``M = round(60 minutes / dt) + 1``.
+    """
+    t = np.arange(0.0, minutes * 60.0 + dt / 2, dt)
+    amp = joint_box(theta0, half_range, kinematics.lower, kinematics.upper)
+    return sinusoidal_joint_motion(t, center=theta0, amplitude=amp, rng=rng)[0]
 
 
 def velocity_samples(

@@ -18,18 +18,20 @@ with the optional null-space motion towards a preferred posture ``theta_p``,
 ``N = I - J^+ J`` from the learned Jacobian. The learner only sees measured ``theta`` and
 ``x`` (velocities by finite differences), never the model's Jacobian.
 
-The experiment lives in five modules, re-exported here:
+The experiment lives in six modules, re-exported here:
 
 - :mod:`.ik_arm`: the simulated arm (:class:`ArmKinematics`, :func:`humanoid_right_arm`,
   :func:`joint_box`);
 - :mod:`.ik_learner`: the inverse models (:class:`LearnedInverseKinematics`, the
   reference :class:`JacobianPseudoInverse`, the :class:`InverseModel` protocol);
 - :mod:`.ik_training`: training data and exploration (:func:`sinusoidal_joint_motion`,
-  :class:`Exploration`, :func:`velocity_samples`, :func:`train_on_motion`);
+  ``random_arm_motion``, :class:`Exploration`, :func:`velocity_samples`,
+  :func:`train_on_motion`);
 - :mod:`.ik_tracking`: the closed loop (:func:`rmrc_command`, :func:`track`,
   :class:`TrackingRun`);
 - :mod:`.ik_experiments`: the protocol of Figure 3 (:func:`figure3_experiment`,
-  :func:`learn_from_scratch`, :class:`Figure3Result`) and :func:`posture_experiment`.
+  :func:`learn_from_scratch`, :class:`Figure3Result`);
+- :mod:`.ik_posture`: the preferred-posture experiment (:func:`posture_experiment`).
 
 Units: joint angles in rad, joint velocities in rad/s, positions in m, velocities in m/s,
 time in s, gains in 1/s. Settings and measurements: ``docs/decisions.md``, "3.2 Inverse
@@ -49,7 +51,6 @@ from dmp_lwppr.experiments.ik_experiments import (
     Figure3Result,
     figure3_experiment,
     learn_from_scratch,
-    posture_experiment,
 )
 from dmp_lwppr.experiments.ik_learner import _METRIC_RULE as _METRIC_RULE
 from dmp_lwppr.experiments.ik_learner import DEFAULT_FORWARD_PARAMS as DEFAULT_FORWARD_PARAMS
@@ -59,6 +60,7 @@ from dmp_lwppr.experiments.ik_learner import (
     JacobianPseudoInverse,
     LearnedInverseKinematics,
 )
+from dmp_lwppr.experiments.ik_posture import posture_experiment
 from dmp_lwppr.experiments.ik_tracking import TrackingRun, rmrc_command, track
 from dmp_lwppr.experiments.ik_training import (
     Exploration,
