@@ -26,10 +26,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array
 from dmp_lwppr.experiments.ik_arm import ArmKinematics
-from dmp_lwppr.experiments.ik_learner import (
-    InverseModel,
-    LearnedInverseKinematics,
-)
+from dmp_lwppr.experiments.ik_learner import InverseModel, LearnedInverseKinematics
 from dmp_lwppr.experiments.ik_tracking import TrackingRun, concatenate_runs, track
 from dmp_lwppr.experiments.ik_training import Exploration, random_arm_motion, train_on_motion
 from dmp_lwppr.experiments.tasks import Figure8Task
@@ -150,7 +147,7 @@ def _cases_a_b(
     arm (hand on the path), on the path's clock.
     """
     motion = random_arm_motion(kinematics, theta0, minutes=random_minutes,
-                            half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
+                               half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
     t1 = time.perf_counter()
     train_on_motion(kinematics, learner, motion, dt=random_dt)
     timings = {"random_training": time.perf_counter() - t1}

@@ -67,8 +67,8 @@ def posture_experiment(
     """Effect of the preferred-posture criterion: a biased and an unbiased learner.
 
     Both learn from the same pseudo-random sinusoidal movement (as in case (a) of
-    :func:`~dmp_lwppr.experiments.ik_experiments.figure3_experiment`); then each tracks the figure-8 from ``theta0`` with
-    learning off.
+    :func:`~dmp_lwppr.experiments.ik_experiments.figure3_experiment`); then each tracks
+    the figure-8 from ``theta0`` with learning off.
 
     Parameters
     ----------
@@ -96,7 +96,7 @@ def posture_experiment(
     posture = as_float_array("posture", posture, ndim=1)
     rng = np.random.default_rng(seed)
     motion = random_arm_motion(kinematics, th0, minutes=random_minutes,
-                            half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
+                               half_range=random_half_range, dt=random_dt, rng=rng)  # fmt: skip
     test_T = test_cycles * path.period
     models: dict[str, InverseModel] = {}
     for label, p in (("biased", posture), ("unbiased", None)):
