@@ -38,7 +38,7 @@ _EXPORTS: dict[str, str] = {
     "Primitive": ".primitive.dmp",
     "PrimitiveState": ".primitive.dmp",
     "Demonstration": ".recording.demonstration",
-    "LearnedInverseKinematics": ".experiments.inverse_kinematics",
+    "LearnedInverseKinematics": ".experiments.ik_learner",
 }
 
 _compat.install()
@@ -46,7 +46,7 @@ _compat.install()
 __all__ = ["__version__", *_EXPORTS]
 
 if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
-    from dmp_lwppr.experiments.inverse_kinematics import LearnedInverseKinematics
+    from dmp_lwppr.experiments.ik_learner import LearnedInverseKinematics
     from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels
     from dmp_lwppr.primitive.canonical import CanonicalSystem
     from dmp_lwppr.primitive.dmp import Primitive, PrimitiveState
