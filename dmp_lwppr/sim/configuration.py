@@ -6,7 +6,12 @@ so that Jacobians are valid). Every query then reads the same state:
 
     x_site = data.site_xpos[site]                       (m, world frame)
     J_site = d x_site / d qvel                          (3 x nv, ``mj_jacSite``)
+    J_rot  = d omega_site / d qvel                      (3 x nv, ``mj_jacSite``)
+    v_site = J_site qvel                                (m/s)
     M(q)   = the joint-space inertia matrix             (nv x nv, ``mj_fullM``)
+
+:meth:`Configuration.of_data` wraps the data of a running simulation instead (after
+``mj_step1`` its kinematics are those of the current state).
 """
 
 from __future__ import annotations
@@ -53,6 +58,19 @@ class Configuration:
         self._inertia_valid = False
         self.update(q)
 
+    @classmethod
+    def of_data(cls, model: mujoco.MjModel, data: mujoco.MjData) -> Configuration:
+        """Wrap existing ``data`` (e.g. a simulation's) without running the kinematics.
+
+        The queries read ``data`` as it is: the caller keeps its kinematics current
+        (``mj_step1``, ``mj_forward``, or :meth:`update`).
+        """
+        cfg = cls.__new__(cls)
+        cfg.model, cfg.data = model, data
+        cfg._jacp = np.zeros((3, model.nv))
+        cfg._inertia_valid = False
+        return cfg
+
     @property
     def q(self) -> np.ndarray:
         """Joint positions, shape (nq,) (a copy)."""
@@ -87,6 +105,24 @@ class Configuration:
         mujoco.mj_jacSite(self.model, self.data, self._jacp, None, site_id(self.model, site))
         jac = self._jacp.copy()
         return jac if dofs is None else jac[:, np.asarray(dofs, dtype=int)]
+
+    def site_rotation_jacobian(self, site: str | int, dofs: Any | None = None) -> np.ndarray:
+        """Rotational Jacobian ``d omega_site / d qvel``, shape (3, nv) or (3, len(dofs))."""
+        jacr = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, self.data, None, jacr, site_id(self.model, site))
+        return jacr if dofs is None else jacr[:, np.asarray(dofs, dtype=int)]
+
+    def site_velocity(self, site: str | int, qvel: Any | None = None) -> np.ndarray:
+        """Linear velocity of a site ``J_site qvel`` (m/s), shape (3,).
+
+        Parameters
+        ----------
+        site : str or int
+        qvel : array_like, shape (nv,), optional
+            Joint velocities; default ``data.qvel``.
+        """
+        v = self.data.qvel if qvel is None else as_float_array("qvel", qvel, ndim=1)
+        return self.site_jacobian(site) @ v
 
     def inertia_matrix(self) -> np.ndarray:
         """Joint-space inertia matrix ``M(q)`` (with armature), shape (nv, nv)."""

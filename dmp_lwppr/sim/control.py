@@ -3,7 +3,9 @@
     tau = tau_ff(q_des, qd_des, qdd_des) + kp (q_des - q) + kd (qd_des - qd)
 
 ``kp_j = M_jj (2 pi f)^2`` and ``kd_j = 2 zeta M_jj (2 pi f)``; the rigid-body
-feedforward is ``tau = M(q) qdd + c(q, qd) + g(q)`` evaluated by ``mujoco.mj_inverse``.
+feedforward is ``tau = M(q) qdd + c(q, qd) + g(q) - qfrc_passive`` evaluated by
+``mujoco.mj_inverse`` (:func:`inverse_dynamics`, the one wrapper of it; on
+:func:`unconstrained` copies of a model, contacts and joint limits are left out).
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ from dmp_lwppr.sim.model import actuated_joints
 __all__ = [
     "PDGains",
     "pd_gains",
+    "inverse_dynamics",
+    "unconstrained",
     "Feedforward",
     "NoFeedforward",
     "MjInverseFeedforward",
@@ -86,6 +90,54 @@ def pd_gains(
     return PDGains(kp=mjj * w**2, kd=2 * damping_ratio * mjj * w)
 
 
+def inverse_dynamics(
+    model: mujoco.MjModel,
+    q: Any,
+    qd: Any,
+    qdd: Any,
+    *,
+    data: mujoco.MjData | None = None,
+) -> np.ndarray:
+    """Generalised forces that produce given accelerations, with ``mujoco.mj_inverse``.
+
+    ``tau = M(q) qdd + qfrc_bias(q, qd) - qfrc_passive(q, qd) - qfrc_constraint``: the
+    rigid-body dynamics with armature, gravity, Coriolis and joint damping, and the
+    constraint forces of the model (none on an :func:`unconstrained` copy).
+
+    Parameters
+    ----------
+    model : mujoco.MjModel
+    q, qd, qdd : array_like, shape (T, nq) / (T, nv) / (T, nv), or one state (nq,) / (nv,)
+        Positions (rad; a free joint's position and quaternion), velocities (rad/s),
+        accelerations (rad/s^2).
+    data : mujoco.MjData, optional
+        Scratch data to reuse (its state is overwritten).
+
+    Returns
+    -------
+    ndarray, shape (T, nv), or (nv,) for one state
+        N m for hinges, N for slides.
+    """
+    one = np.ndim(q) == 1
+    q, qd, qdd = np.atleast_2d(q), np.atleast_2d(qd), np.atleast_2d(qdd)
+    d = mujoco.MjData(model) if data is None else data
+    out = np.empty((q.shape[0], model.nv))
+    for i in range(q.shape[0]):
+        d.qpos[:] = q[i]
+        d.qvel[:] = qd[i]
+        d.qacc[:] = qdd[i]
+        mujoco.mj_inverse(model, d)
+        out[i] = d.qfrc_inverse
+    return out[0] if one else out
+
+
+def unconstrained(model: mujoco.MjModel) -> mujoco.MjModel:
+    """A copy of ``model`` with its constraints (contacts, joint limits) disabled."""
+    m = copy.deepcopy(model)
+    m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+    return m
+
+
 class Feedforward(Protocol):
     """A feedforward torque model ``tau_ff(q, qd, qdd)`` over the actuated joints."""
 
@@ -133,15 +185,17 @@ class MjInverseFeedforward:
         self.name = name
         self._data = mujoco.MjData(model)
         self._act = actuated_joints(model)
-        self._data.qpos[:] = model.qpos0 if q_full is None else np.asarray(q_full, float)
+        self._q = (model.qpos0 if q_full is None else np.asarray(q_full, float)).copy()
+        self._qd = np.zeros(model.nv)
+        self._qdd = np.zeros(model.nv)
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        d, a = self._data, self._act
-        d.qpos[a.qpos_ids] = q
-        d.qvel[a.dof_ids] = qd
-        d.qacc[a.dof_ids] = qdd
-        mujoco.mj_inverse(self.model, d)
-        return d.qfrc_inverse[a.dof_ids].copy()
+        a = self._act
+        self._q[a.qpos_ids] = q
+        self._qd[a.dof_ids] = qd
+        self._qdd[a.dof_ids] = qdd
+        tau = inverse_dynamics(self.model, self._q, self._qd, self._qdd, data=self._data)
+        return tau[a.dof_ids]
 
 
 def scaled_inertia_model(model: mujoco.MjModel, factor: float = 1.2) -> mujoco.MjModel:

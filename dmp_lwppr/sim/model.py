@@ -38,12 +38,16 @@ class UnknownNameError(ValueError):
         )
 
 
+def _count(model: mujoco.MjModel, kind: str) -> int:
+    """Number of objects of ``kind`` in the model (named or not)."""
+    return int({"joint": model.njnt, "site": model.nsite, "body": model.nbody,
+                "camera": model.ncam, "actuator": model.nu, "geom": model.ngeom}[kind])  # fmt: skip
+
+
 def names(model: mujoco.MjModel, kind: str) -> tuple[str, ...]:
     """All names of objects of ``kind`` (``"joint"``, ``"site"``, ``"body"``, ...)."""
     obj = _KINDS[kind]
-    count = {"joint": model.njnt, "site": model.nsite, "body": model.nbody,
-             "camera": model.ncam, "actuator": model.nu, "geom": model.ngeom}[kind]  # fmt: skip
-    return tuple(n for i in range(count) if (n := mujoco.mj_id2name(model, obj, i)))
+    return tuple(n for i in range(_count(model, kind)) if (n := mujoco.mj_id2name(model, obj, i)))
 
 
 def object_id(model: mujoco.MjModel, kind: str, name: str | int, what: str | None = None) -> int:
@@ -67,7 +71,7 @@ def object_id(model: mujoco.MjModel, kind: str, name: str | int, what: str | Non
     if kind not in _KINDS:
         raise ValueError(f"kind: {kind!r} is not one of {', '.join(_KINDS)}")
     if not isinstance(name, str):
-        n = len(names(model, kind)) if kind != "body" else model.nbody
+        n = _count(model, kind)
         if not 0 <= int(name) < n:
             raise ValueError(f"{what or kind}: index {name!r} out of range 0..{n - 1}")
         return int(name)
