@@ -59,6 +59,8 @@ import mujoco
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.sim.configuration import Configuration
+from dmp_lwppr.sim.model import actuated_joints, chain_dofs
 
 __all__ = [
     "PARAMETER_NAMES",
@@ -96,6 +98,35 @@ def _inertia_map(v: np.ndarray) -> np.ndarray:
     )
 
 
+def _moved_links(model: mujoco.MjModel, dofs: set[int]) -> list[int]:
+    """Bodies with a joint among ``dofs``, all in one kinematic tree."""
+    links = [
+        b
+        for b in range(1, model.nbody)
+        if any(
+            model.jnt_dofadr[j] in dofs
+            for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])
+        )
+    ]
+    if not links:
+        raise ValueError("model: no body is moved by an actuated joint")
+    roots = {int(model.body_rootid[b]) for b in links}
+    if len(roots) != 1:
+        raise ValueError(f"model: the actuated joints move {len(roots)} trees, expected 1")
+    return links
+
+
+def _welded_members(model: mujoco.MjModel, links: list[int]) -> dict[int, list[int]]:
+    """Per link, the bodies welded to it (no joints of their own), itself included."""
+    owner = {}
+    for b in range(1, model.nbody):
+        c = b
+        while c > 0 and model.body_jntnum[c] == 0:
+            c = int(model.body_parentid[c])
+        owner[b] = c
+    return {b: [c for c in range(1, model.nbody) if owner[c] == b] for b in links}
+
+
 class RigidBodyRegressor:
     """The linear regressor ``tau = Y(q, qd, qdd) phi`` of a MuJoCo model's actuated joints.
 
@@ -103,7 +134,7 @@ class RigidBodyRegressor:
     ----------
     model : mujoco.MjModel
         Hinge / slide joints driven by ``motor`` actuators
-        (:func:`dmp_lwppr.experiments.inverse_dynamics.actuated_joints`); the non-actuated
+        (:func:`dmp_lwppr.sim.model.actuated_joints`); the non-actuated
         coordinates are held at ``q_full`` (e.g. a free ball, which does not act on
         the actuated joints).
     q_full : array_like, shape (nq,), optional
@@ -119,52 +150,22 @@ class RigidBodyRegressor:
     """
 
     def __init__(self, model: mujoco.MjModel, q_full: Any | None = None) -> None:
-        from dmp_lwppr.experiments.inverse_dynamics import actuated_joints
-
         self.model = model
         self._act = actuated_joints(model)
-        self._data = mujoco.MjData(model)
-        self._data.qpos[:] = (
-            model.qpos0 if q_full is None else as_float_array("q_full", q_full, ndim=1)
-        )
-        dofs = set(self._act.dof_ids.tolist())
-        links = []
-        for b in range(1, model.nbody):
-            if model.body_jntnum[b] > 0 and any(
-                model.jnt_dofadr[j] in dofs
-                for j in range(model.body_jntadr[b], model.body_jntadr[b] + model.body_jntnum[b])
-            ):
-                links.append(b)
-        if not links:
-            raise ValueError("model: no body is moved by an actuated joint")
-        roots = {int(model.body_rootid[b]) for b in links}
-        if len(roots) != 1:
-            raise ValueError(f"model: the actuated joints move {len(roots)} trees, expected 1")
-        self._root = roots.pop()
+        q0 = model.qpos0 if q_full is None else as_float_array("q_full", q_full, ndim=1)
+        self._cfg = Configuration(model, q0)
+        self._data = self._cfg.data
+        links = _moved_links(model, set(self._act.dof_ids.tolist()))
+        self._root = int(model.body_rootid[links[0]])
         self.links = tuple(links)
         self.link_names = tuple(
             mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}" for b in links
         )
         # ancestry: A[l, k] = 1 if actuated dof k moves link l
-        A = np.zeros((len(links), self._act.n))
-        col = {d: k for k, d in enumerate(self._act.dof_ids)}
-        for li, b in enumerate(links):
-            c = b
-            while c > 0:
-                for j in range(model.body_jntadr[c], model.body_jntadr[c] + model.body_jntnum[c]):
-                    d = int(model.jnt_dofadr[j])
-                    if d in col:
-                        A[li, col[d]] = 1.0
-                c = int(model.body_parentid[c])
-        self._anc = A
-        # bodies welded to each link (no joints of their own, same moving parent)
-        owner = {}
-        for b in range(1, model.nbody):
-            c = b
-            while c > 0 and model.body_jntnum[c] == 0:
-                c = int(model.body_parentid[c])
-            owner[b] = c
-        self._members = {b: [c for c in range(1, model.nbody) if owner[c] == b] for b in links}
+        self._anc = np.array(
+            [np.isin(self._act.dof_ids, chain_dofs(model, b)) for b in links], dtype=float
+        )
+        self._members = _welded_members(model, links)
         self.n_links = len(links)
         self.n_params = 10 * self.n_links + 2 * self._act.n
 
@@ -181,8 +182,7 @@ class RigidBodyRegressor:
         d.qvel[a.dof_ids] = qd
         d.qacc[a.dof_ids] = qdd
         m = self.model
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
+        self._cfg.update()
         mujoco.mj_comVel(m, d)
         mujoco.mj_rnePostConstraint(m, d)
         return d
@@ -266,12 +266,10 @@ def true_parameters(
     Link parameters from ``body_mass``, ``body_ipos``, ``body_iquat``, ``body_inertia``
     (the welded bodies of a link included), joint parameters from ``dof_armature`` and
     ``dof_damping``. ``model`` defaults to the regressor's (a perturbed copy, e.g.
-    :func:`dmp_lwppr.experiments.inverse_dynamics.scaled_inertia_model`, gives its parameters).
+    :func:`dmp_lwppr.sim.control.scaled_inertia_model`, gives its parameters).
     """
     m = regressor.model if model is None else model
-    d = mujoco.MjData(m)
-    d.qpos[:] = m.qpos0
-    mujoco.mj_kinematics(m, d)
+    d = Configuration(m).data
     phi = np.zeros(regressor.n_params)
     E = np.eye(3)
     for li, b in enumerate(regressor.links):
@@ -314,6 +312,24 @@ class Identification:
     rank: int
     n_samples: int
     residual_rms: float
+
+
+def _normal_equations(
+    regressor: RigidBodyRegressor, Q: np.ndarray, QD: Any, QDD: Any, TAU: np.ndarray, chunk: int
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """``Y^T Y`` (P, P), ``Y^T tau`` (P,) and ``tau^T tau``, accumulated in blocks."""
+    P = regressor.n_params
+    G = np.zeros((P, P))
+    g = np.zeros(P)
+    tt = 0.0
+    for i in range(0, len(Q), chunk):
+        sl = slice(i, i + chunk)
+        Y = regressor.matrices(Q[sl], np.asarray(QD)[sl], np.asarray(QDD)[sl]).reshape(-1, P)
+        t = TAU[sl].reshape(-1)
+        G += Y.T @ Y
+        g += Y.T @ t
+        tt += float(t @ t)
+    return G, g, tt
 
 
 def identify(
@@ -359,16 +375,7 @@ def identify(
     if not (np.isfinite(mu) and mu >= 0):
         raise ValueError(f"mu: must be >= 0, got {mu!r}")
     P = regressor.n_params
-    G = np.zeros((P, P))
-    g = np.zeros(P)
-    tt = 0.0
-    for i in range(0, len(Q), chunk):
-        sl = slice(i, i + chunk)
-        Y = regressor.matrices(Q[sl], np.asarray(QD)[sl], np.asarray(QDD)[sl]).reshape(-1, P)
-        t = TAU[sl].reshape(-1)
-        G += Y.T @ Y
-        g += Y.T @ t
-        tt += float(t @ t)
+    G, g, tt = _normal_equations(regressor, Q, QD, QDD, TAU, chunk)
     s = np.sqrt(np.diag(G))
     s[s == 0] = 1.0
     Gs = G / np.outer(s, s)

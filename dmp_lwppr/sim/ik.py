@@ -96,37 +96,42 @@ def _error_and_jacobian(
     return e, jac, float(np.linalg.norm(e_p) + wn * np.linalg.norm(e_r))
 
 
+@dataclass(frozen=True)
+class _Iteration:
+    """Settings of the iteration: ``lambda^2``, ``mu^2``, ``k_n`` and the stopping rule."""
+
+    lam2: float
+    mu2: float
+    k_n: float
+    tol: float
+    max_iter: int
+    converge_on_step: bool
+
+
 def _dls_step(
-    jac: np.ndarray, e: np.ndarray, g: np.ndarray, task: _Task, lam2: float, mu2: float, k_n: float
+    jac: np.ndarray, e: np.ndarray, g: np.ndarray, task: _Task, it: _Iteration
 ) -> np.ndarray:
     """``dq = J^+_lambda e + k_n (g - J^+_mu J g)`` (module docstring)."""
     jw = jac * task.w_inv
     jwjt = jac @ jw.T
     eye = np.eye(len(e))
-    dq = jw.T @ np.linalg.solve(jwjt + lam2 * eye, e)
-    return dq + k_n * (g - jw.T @ np.linalg.solve(jwjt + mu2 * eye, jac @ g))
+    dq = jw.T @ np.linalg.solve(jwjt + it.lam2 * eye, e)
+    return dq + it.k_n * (g - jw.T @ np.linalg.solve(jwjt + it.mu2 * eye, jac @ g))
 
 
 def _solve_one(
-    cfg: Configuration,
-    task: _Task,
-    x_star: np.ndarray,
-    rest: np.ndarray,
-    *,
-    lam2: float,
-    mu2: float,
-    k_n: float,
-    tol: float,
-    max_iter: int,
+    cfg: Configuration, task: _Task, x_star: np.ndarray, rest: np.ndarray, it: _Iteration
 ) -> float:
     """Iterate on ``cfg`` (its joints ``task.qadr``) towards ``x_star``; the final error."""
     q = cfg.data.qpos.copy()
-    for _ in range(max_iter):
+    for _ in range(it.max_iter):
         cfg.update(q)
-        e, jac, _ = _error_and_jacobian(cfg, task, x_star)
-        dq = _dls_step(jac, e, rest - q[task.qadr], task, lam2, mu2, k_n)
+        e, jac, err = _error_and_jacobian(cfg, task, x_star)
+        if not it.converge_on_step and err < it.tol:
+            break
+        dq = _dls_step(jac, e, rest - q[task.qadr], task, it)
         q[task.qadr] = np.clip(q[task.qadr] + dq, task.lo, task.hi)
-        if np.linalg.norm(e) < tol and np.linalg.norm(dq) < tol:
+        if it.converge_on_step and err < it.tol and np.linalg.norm(dq) < it.tol:
             break
     cfg.update(q)
     return _error_and_jacobian(cfg, task, x_star)[2]
@@ -145,6 +150,7 @@ def solve_ik(
     nullspace_damping: float = 1e-6,
     tol: float = 1e-10,
     max_iter: int = 100,
+    converge_on_step: bool = True,
     normal: Any | None = None,
     normal_axis: int = 1,
     normal_weight: float = 0.3,
@@ -155,8 +161,8 @@ def solve_ik(
 
     For each target ``x*`` (warm-started from the previous solution, linearly
     extrapolated), iterate the step of the module docstring on the joints ``dofs`` (all
-    others stay at ``q_init``) until ``|e| < tol`` and ``|dq| < tol``, or ``max_iter``
-    steps. The null-space term pulls the redundant joints towards ``q_rest``, so the
+    others stay at ``q_init``) until the error and the step are below ``tol``, or
+    ``max_iter`` steps. The null-space term pulls the redundant joints towards ``q_rest``, so the
     solution is (nearly) a function of the target alone and does not wander over a long
     drifting task. With ``k_n = 1`` and no weights the iteration is Gauss-Newton on
     ``min |q - q_rest|^2  s.t.  x(q) = x*`` and converges in a few steps.
@@ -181,7 +187,13 @@ def solve_ik(
     nullspace_damping : float, default 1e-6
         ``mu`` of the null-space projector.
     tol : float, default 1e-10
+        Convergence threshold of the error (m) and, with ``converge_on_step``, of the
+        step (rad).
     max_iter : int, default 100
+        Iterations per target at most.
+    converge_on_step : bool, default True
+        Stop when the error and the step are below ``tol``; if false, as soon as the
+        error is (before taking the step).
     normal : array_like, shape (3,), optional
         Desired direction (world) of the site's ``normal_axis`` axis.
     normal_axis : int, default 1
@@ -214,8 +226,8 @@ def solve_ik(
     rest = np.clip(rest[task.qadr], task.lo, task.hi)
     q[task.qadr] = np.clip(q[task.qadr], task.lo, task.hi)
     cfg = Configuration(model, q)
-    opts = {"lam2": damping**2, "mu2": nullspace_damping**2, "k_n": nullspace_gain,
-            "tol": tol, "max_iter": max_iter}  # fmt: skip
+    it = _Iteration(damping**2, nullspace_damping**2, float(nullspace_gain), float(tol),
+                    int(max_iter), bool(converge_on_step))  # fmt: skip
     Q = np.empty((len(targets), model.nq))
     err = np.empty(len(targets))
     prev = q[task.qadr].copy()
@@ -223,6 +235,6 @@ def solve_ik(
         qa = cfg.data.qpos[task.qadr].copy()
         cfg.data.qpos[task.qadr] = np.clip(2 * qa - prev, task.lo, task.hi) if n > 1 else qa
         prev = qa
-        err[n] = _solve_one(cfg, task, x_star, rest, **opts)
+        err[n] = _solve_one(cfg, task, x_star, rest, it)
         Q[n] = cfg.data.qpos
     return Q, err

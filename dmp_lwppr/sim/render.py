@@ -182,12 +182,10 @@ def render_frames(
     out.mkdir(parents=True, exist_ok=True)
     times = np.arange(0.0, t[-1] + 1e-9, 1.0 / fps)
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
-    view = {"width": width, "height": height, "camera": camera}
-    paths = [
-        write_png(out / f"frame_{k:05d}.png", image)
-        for k, image in enumerate(_shots(model, qpos, idx, **view))
-    ]
+    frames = _shots(model, qpos, idx, width=width, height=height, camera=camera)
+    paths = [write_png(out / f"frame_{k:05d}.png", image) for k, image in enumerate(frames)]
     poses = np.linspace(0, len(t) - 1, max(int(n_poses), 1)).round().astype(int)
-    strip = np.concatenate(list(_shots(model, qpos, poses, **view)), axis=1)
+    shots = _shots(model, qpos, poses, width=width, height=height, camera=camera)
+    strip = np.concatenate(list(shots), axis=1)
     paths.append(write_png(out / "filmstrip.png", strip))
     return paths

@@ -8,10 +8,11 @@ How the demonstration is made (:func:`forehand_demonstration`):
    2 % of each interval between keys, and 2 deg per scripted angle), then rounded to the
    sample grid. The contact pose is a racket-centre position and a string-bed normal
    facing the net (+x).
-2. The ready and contact poses are solved by damped-least-squares inverse kinematics
-   (:func:`solve_ik`, with ``mujoco.mj_jacSite``) over the torso (3) and right-arm (7)
-   joints, with a null-space pull towards a human-looking posture (:data:`POSTURE_DEG`),
-   5 deg clear of the joint limits, trunk joints 8x costlier.
+2. The key poses are solved by weighted damped-least-squares inverse kinematics
+   (:func:`dmp_lwppr.sim.ik.solve_ik`, settings :data:`KEY_IK`) over the torso (3) and
+   right-arm (7) joints, with a null-space pull towards a human-looking posture
+   (:data:`POSTURE_DEG`), 5 deg clear of the joint limits, trunk joints 8x costlier
+   (:data:`TRUNK_IK_WEIGHT`), the string-bed normal aimed at the contact.
 3. The racket velocity at contact is prescribed: :data:`CONTACT_SPEED` = 24 m/s, rising
    :data:`CONTACT_ELEVATION_DEG` = 10 deg (low to high). The joint velocities at contact
    ``qd_c`` (:func:`contact_joint_velocity`) solve the bounded least-squares problem
@@ -34,17 +35,18 @@ How the demonstration is made (:func:`forehand_demonstration`):
 5. Timing: per joint, the piecewise quintic through the keys with the key velocities
    (rest at ready, backswing and finish; ``qd_c`` at contact) and zero key accelerations
    (``scipy.interpolate.BPoly.from_derivatives``), which is the minimum-jerk movement
-   between consecutive key states (Flash & Hogan 1985). Simulated with the tracking
-   controller of :func:`dmp_lwppr.sim.humanoid.run_trajectory`, the racket centre meets the
-   contact point at about 21 m/s within the actuator limits (peak torque at most 0.9 of
-   a limit; see docs/decisions.md).
+   between consecutive key states (Flash & Hogan 1985). The speed reached in simulation
+   (:func:`dmp_lwppr.sim.tracking.run_trajectory`) and the torque margins are in
+   docs/decisions.md ("Simulation").
 6. Sampled at ``rate_hz`` with exact spline velocities, all 32 model joints.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -53,7 +55,9 @@ from scipy.optimize import lsq_linear
 
 from dmp_lwppr.recording.demonstration import Demonstration
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim import ik as sim_ik
 from dmp_lwppr.sim import model as sim_model
+from dmp_lwppr.sim.configuration import Configuration
 
 #: Joints the inverse kinematics moves: trunk then right arm.
 IK_JOINTS: tuple[str, ...] = sim.TORSO_JOINTS + sim.ARM_JOINTS
@@ -161,13 +165,8 @@ def contact_joint_velocity(
         rad/s; the racket velocity ``J qd`` falls short of the request where the range
         bounds bind.
     """
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos
-    mujoco.mj_kinematics(model, d)
-    mujoco.mj_comPos(model, d)
-    jacp = np.zeros((3, model.nv))
-    mujoco.mj_jacSite(model, d, jacp, None, model.site(sim.RACKET_SITE).id)
-    jac = jacp[:, sim_model.joint_dof_indices(model, IK_JOINTS)]
+    cfg = Configuration(model, qpos)
+    jac = cfg.site_jacobian(sim.RACKET_SITE, sim_model.joint_dof_indices(model, IK_JOINTS))
     e = np.radians(elevation_deg)
     v_c = speed * np.array([np.cos(e), 0.0, np.sin(e)])
     q = sim_model.qpos_to_named(model, qpos, IK_JOINTS)
@@ -225,112 +224,92 @@ def piecewise_quintic(
     return out[0], out[1], out[2]
 
 
+#: Settings of the key-pose inverse kinematics (step 2 of the module docstring), for
+#: :func:`dmp_lwppr.sim.ik.solve_ik`: posture pull 0.1 per iteration with a damped
+#: projector, 5 deg clear of the joint limits, 500 iterations.
+KEY_IK = {"damping": 1e-3, "nullspace_gain": 0.1, "nullspace_damping": 1e-3, "tol": 1e-6,
+          "max_iter": 500, "converge_on_step": False, "normal_axis": 1, "normal_weight": 0.3,
+          "range_margin": float(np.radians(5.0))}  # fmt: skip
+#: Cost of moving a joint in the key-pose IK: the trunk is 8x costlier than the arm.
+TRUNK_IK_WEIGHT = 8.0
+
+
+def _solve_key(
+    model: mujoco.MjModel,
+    target: Sequence[float] | np.ndarray,
+    *,
+    qpos_init: np.ndarray,
+    normal: Sequence[float] | np.ndarray | None = None,
+    posture: np.ndarray | None = None,
+    joints: Sequence[str] = IK_JOINTS,
+    **options: Any,
+) -> tuple[np.ndarray, float]:
+    """One key pose by :func:`dmp_lwppr.sim.ik.solve_ik` over ``joints`` (step 2).
+
+    Parameters
+    ----------
+    target : array_like, shape (3,)
+        Racket-centre position (m, world).
+    qpos_init : ndarray, shape (nq,)
+        Start configuration; joints not in ``joints`` keep its values.
+    normal : array_like, shape (3,), optional
+        Desired string-bed normal (the site's y axis).
+    posture : ndarray, shape (len(joints),), optional
+        Null-space target (rad); default the initial angles.
+    **options
+        Override :data:`KEY_IK` (and ``joint_weights``).
+
+    Returns
+    -------
+    qpos : ndarray, shape (nq,)
+    error : float
+        Position error (m) plus ``normal_weight`` times the axis error (rad).
+    """
+    q0 = np.asarray(qpos_init, dtype=float)
+    rest = q0.copy()
+    if posture is not None:
+        rest[sim_model.joint_qpos_indices(model, joints)] = posture
+    weights = [TRUNK_IK_WEIGHT if n in sim.TORSO_JOINTS else 1.0 for n in joints]
+    kw: dict[str, Any] = {**KEY_IK, "joint_weights": weights, **options}
+    Q, err = sim_ik.solve_ik(
+        model, np.asarray(target, dtype=float)[None], site=sim.RACKET_SITE, q_init=q0,
+        dofs=sim_model.joint_dof_indices(model, joints), q_rest=rest, normal=normal, **kw,
+    )  # fmt: skip
+    return Q[0], float(err[0])
+
+
 def solve_ik(
     model: mujoco.MjModel,
     target: Sequence[float] | np.ndarray,
     *,
     qpos_init: np.ndarray,
     joints: Sequence[str] = IK_JOINTS,
-    site: str = sim.RACKET_SITE,
     normal: Sequence[float] | np.ndarray | None = None,
-    normal_axis: int = 1,
-    normal_weight: float = 0.3,
     posture: np.ndarray | None = None,
     posture_gain: float = 0.1,
-    joint_weights: Sequence[float] | np.ndarray | None = None,
-    damping: float = 1e-3,
-    range_margin: float = np.radians(5.0),
-    max_iter: int = 500,
-    tol: float = 1e-6,
+    **options: Any,
 ) -> tuple[np.ndarray, float]:
-    """Damped-least-squares inverse kinematics of a site position (and one axis).
+    """Deprecated: the key-pose IK; use :func:`dmp_lwppr.sim.ik.solve_ik`.
 
-    Iterates ``dq = J^+ e + (I - J^+ J) k (q_nom - q)``, with the weighted damped
-    pseudo-inverse ``J^+ = W^-1 J^T (J W^-1 J^T + l^2 I)^-1`` (``W`` the joint weights: a
-    heavier joint moves less) and
-    ``J = [J_p; w J_r]`` from ``mujoco.mj_jacSite`` restricted to ``joints``,
-    ``e = [p_target - p; w (a x a_target)]`` (``a`` the site's ``normal_axis`` column of
-    its rotation, included only when ``normal`` is given), clipping to the joint ranges.
-
-    Parameters
-    ----------
-    target : array_like, shape (3,)
-        Desired site position (m, world).
-    qpos_init : ndarray, shape (nq,)
-        Start configuration; joints not in ``joints`` keep its values.
-    joints : sequence of str
-        Joints the IK may move.
-    normal : array_like, shape (3,), optional
-        Desired direction of the site's ``normal_axis`` axis (unit vector, world).
-    normal_weight : float
-        Metres per radian of axis misalignment in the stacked error.
-    posture : ndarray, shape (len(joints),), optional
-        Null-space target (rad); default the initial angles.
-    posture_gain : float
-        Null-space gain per iteration (0..1).
-    joint_weights : array_like, shape (len(joints),), optional
-        Cost of moving each joint (default: 1 each, 8 for the trunk joints).
-    damping : float
-        DLS damping ``l`` (m).
-    range_margin : float
-        The solution stays this far (rad) inside the joint ranges.
-
-    Returns
-    -------
-    qpos : ndarray, shape (nq,)
-    error : float
-        Final position error (m) plus ``normal_weight`` times the axis error (rad).
+    The 0.1 signature (one target, joint names, ``posture_gain``); the other keywords
+    (``normal_axis``, ``normal_weight``, ``joint_weights``, ``damping``,
+    ``range_margin``, ``max_iter``, ``tol``) are those of the new function.
     """
-    target = np.asarray(target, dtype=float)
-    qidx = sim_model.joint_qpos_indices(model, joints)
-    didx = sim_model.joint_dof_indices(model, joints)
-    rng = sim_model.joint_ranges(model, joints)
-    lo, hi = rng[:, 0] + range_margin, rng[:, 1] - range_margin
-    sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)
-    if sid < 0:
-        raise ValueError(f"site: {site!r} is not a site of the model")
-    d = mujoco.MjData(model)
-    d.qpos[:] = qpos_init
-    q = np.clip(d.qpos[qidx].copy(), lo, hi)
-    if joint_weights is None:
-        joint_weights = [8.0 if n in sim.TORSO_JOINTS else 1.0 for n in joints]
-    w_inv = 1.0 / np.asarray(joint_weights, dtype=float)
-    q_nom = q.copy() if posture is None else np.clip(np.asarray(posture, dtype=float), lo, hi)
-    jacp = np.zeros((3, model.nv))
-    jacr = np.zeros((3, model.nv))
-    n_des = None if normal is None else np.asarray(normal, dtype=float) / np.linalg.norm(normal)
-    err = np.inf
-    for _ in range(max_iter):
-        d.qpos[qidx] = q
-        mujoco.mj_kinematics(model, d)
-        mujoco.mj_comPos(model, d)
-        e_p = target - d.site_xpos[sid]
-        mujoco.mj_jacSite(model, d, jacp, jacr, sid)
-        if n_des is not None:
-            a = d.site_xmat[sid].reshape(3, 3)[:, normal_axis]
-            e_r = np.cross(a, n_des)
-            e = np.concatenate([e_p, normal_weight * e_r])
-            jac = np.vstack([jacp[:, didx], normal_weight * jacr[:, didx]])
-            err = float(np.linalg.norm(e_p) + normal_weight * np.linalg.norm(e_r))
-        else:
-            e = e_p
-            jac = jacp[:, didx]
-            err = float(np.linalg.norm(e_p))
-        if err < tol:
-            break
-        jw = jac * w_inv
-        pinv = jw.T @ np.linalg.inv(jac @ jw.T + damping**2 * np.eye(jac.shape[0]))
-        dq = pinv @ e + (np.eye(len(q)) - pinv @ jac) @ (posture_gain * (q_nom - q))
-        q = np.clip(q + dq, lo, hi)
-    d.qpos[qidx] = q
-    return d.qpos.copy(), err
+    warnings.warn(
+        "dmp_lwppr.tennis.teacher.solve_ik is deprecated: use dmp_lwppr.sim.ik.solve_ik",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    if "site" in options and options.pop("site") != sim.RACKET_SITE:
+        raise ValueError("site: the teacher's IK drives the racket centre only")
+    return _solve_key(model, target, qpos_init=qpos_init, joints=joints, normal=normal,
+                      posture=posture, nullspace_gain=posture_gain, **options)  # fmt: skip
 
 
 def _key_configurations(
     model: mujoco.MjModel, keys: Sequence[KeyPose], rng: np.random.Generator, spread: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Solve every key pose; returns key times (K,), qpos (K, nq) and IK errors (K,)."""
-    names = sim_model.joint_names(model)
     times = np.array([k.time for k in keys], dtype=float)
     # timing variability: each interval scaled by ~2 %, then rounded later to the grid
     intervals = np.diff(times) * (1.0 + spread * 0.02 * rng.standard_normal(len(times) - 1))
@@ -349,12 +328,36 @@ def _key_configurations(
             model, qpos_prev, IK_JOINTS
         )
         target = np.asarray(key.racket) + spread * 0.015 * rng.standard_normal(3)
-        qpos, err = solve_ik(model, target, qpos_init=start, normal=key.normal, posture=posture)
+        qpos, err = _solve_key(model, target, qpos_init=start, normal=key.normal, posture=posture)
         configs.append(qpos)
         errors.append(err)
         qpos_prev = qpos
-    del names
     return times, np.array(configs), np.array(errors)
+
+
+def _check_arguments(seed: Any, rate_hz: Any, variability: Any) -> None:
+    if not (isinstance(rate_hz, int | float) and 50.0 <= float(rate_hz) <= 2000.0):
+        raise ValueError(f"rate_hz: {rate_hz!r} must be a number in [50, 2000]")
+    if not (isinstance(seed, int | np.integer) and seed >= 0):
+        raise ValueError(f"seed: {seed!r} must be a non-negative integer")
+    if not (np.isfinite(variability) and variability >= 0):
+        raise ValueError(f"variability: {variability!r} must be >= 0")
+
+
+def _contact_metadata(
+    model: mujoco.MjModel, names: Sequence[str], t_c: float, q_c: np.ndarray, qd_c: np.ndarray
+) -> dict[str, float]:
+    """Racket centre, string-bed normal and racket speed at the contact key (metadata)."""
+    cfg = Configuration(model, sim_model.named_to_qpos(model, q_c, names))
+    qvel = np.zeros(model.nv)
+    qvel[sim_model.joint_dof_indices(model, names)] = qd_c
+    p_c = cfg.site_position(sim.RACKET_SITE)
+    n_c = cfg.site_rotation(sim.RACKET_SITE)[:, 1]
+    meta = {"contact_time": t_c}
+    meta.update({f"contact_{a}": float(v) for a, v in zip("xyz", p_c, strict=True)})
+    meta.update({f"contact_n{a}": float(v) for a, v in zip("xyz", n_c, strict=True)})
+    meta["contact_speed"] = float(np.linalg.norm(cfg.site_velocity(sim.RACKET_SITE, qvel)))
+    return meta
 
 
 def forehand_demonstration(
@@ -385,12 +388,7 @@ def forehand_demonstration(
         contact, m), ``contact_nx/ny/nz`` (string-bed normal), ``contact_speed`` (racket
         centre speed, m/s), ``seed``, ``ik_max_error_m``.
     """
-    if not (isinstance(rate_hz, int | float) and 50.0 <= float(rate_hz) <= 2000.0):
-        raise ValueError(f"rate_hz: {rate_hz!r} must be a number in [50, 2000]")
-    if not (isinstance(seed, int | np.integer) and seed >= 0):
-        raise ValueError(f"seed: {seed!r} must be a non-negative integer")
-    if not (np.isfinite(variability) and variability >= 0):
-        raise ValueError(f"variability: {variability!r} must be >= 0")
+    _check_arguments(seed, rate_hz, variability)
     model = sim.load_humanoid() if model is None else model
     rng = np.random.default_rng(int(seed))
     times, configs, errors = _key_configurations(model, FOREHAND_KEYS, rng, float(variability))
@@ -399,37 +397,16 @@ def forehand_demonstration(
     names = sim_model.joint_names(model)
     qidx = sim_model.joint_qpos_indices(model, names)
     key_y, key_v = _swing_knots(model, times, configs[:, qidx], names)
-    n = int(round(times[-1] / dt)) + 1
-    t = np.arange(n) * dt
+    t = np.arange(int(round(times[-1] / dt)) + 1) * dt
     y, yd, _ = piecewise_quintic(times, key_y, key_v, t)
-
     ic = [k.name for k in FOREHAND_KEYS].index("contact")
-    t_c = float(times[ic])
-    q_c = sim_model.named_to_qpos(model, key_y[ic], names)
-    d = mujoco.MjData(model)
-    d.qpos[:] = q_c
-    d.qvel[sim_model.joint_dof_indices(model, names)] = key_v[ic]
-    mujoco.mj_forward(model, d)
-    sid = model.site(sim.RACKET_SITE).id
-    p_c = d.site_xpos[sid].copy()
-    n_c = d.site_xmat[sid].reshape(3, 3)[:, 1].copy()
-    vel6 = np.zeros(6)
-    mujoco.mj_objectVelocity(model, d, mujoco.mjtObj.mjOBJ_SITE, sid, vel6, 0)
-    meta = {
-        "contact_time": t_c,
-        "contact_x": float(p_c[0]),
-        "contact_y": float(p_c[1]),
-        "contact_z": float(p_c[2]),
-        "contact_nx": float(n_c[0]),
-        "contact_ny": float(n_c[1]),
-        "contact_nz": float(n_c[2]),
-        "contact_speed": float(np.linalg.norm(vel6[3:])),
-        "seed": int(seed),
-        "variability": float(variability),
+    meta: dict[str, Any] = _contact_metadata(model, names, float(times[ic]), key_y[ic], key_v[ic])
+    meta.update({
+        "seed": int(seed), "variability": float(variability),
         "ik_max_error_m": float(errors.max()),
         "generator": "dmp_lwppr.tennis.teacher.forehand_demonstration",
         "model": "dmp_lwppr/data/humanoid.xml",
-    }
+    })  # fmt: skip
     return Demonstration(
         t, y, names, units="rad", source="synthetic teacher", metadata=meta, velocities=yd,
         name="forehand",
