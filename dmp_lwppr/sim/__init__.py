@@ -31,7 +31,7 @@ _EXPORTS = {
     "load_humanoid": ".humanoid",
     "BallLaunch": ".ball_scene",
     "launch_ball": ".ball_scene",
-    "SimResult": ".tracking",
+    "SimResult": ".results",
     "run_trajectory": ".tracking",
 }
 __all__ = list(_EXPORTS)
@@ -44,4 +44,5 @@ if TYPE_CHECKING:  # pragma: no cover
     from .humanoid import ARM_JOINTS, load_humanoid
     from .ik import solve_ik
     from .model import UnknownNameError
-    from .tracking import SimResult, run_trajectory
+    from .results import SimResult
+    from .tracking import run_trajectory

@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim.render import pose_strip, write_png
 
 _TRAIL = np.array([1.0, 0.85, 0.1, 1.0])
 _LANDING = np.array([0.9, 0.1, 0.1, 1.0])
@@ -124,7 +125,7 @@ def write_filmstrip(
 
     Parameters
     ----------
-    demonstrated : dmp_lwppr.sim.humanoid.SimResult
+    demonstrated : dmp_lwppr.sim.results.SimResult
         The reproduction of the demonstration, simulated.
     stories : sequence of dmp_lwppr.tennis.rally.Story
         Every return; ``stories[shown]`` gets row 2.
@@ -134,9 +135,9 @@ def write_filmstrip(
         Size of one frame of rows 1 and 2 (row 3: two frames of ``3 width x 2 height``).
     """
     model = sim.load_humanoid() if model is None else model
-    row1 = sim.pose_strip(demonstrated, model=model, n_poses=6, width=width, height=height,
+    row1 = pose_strip(demonstrated, model=model, n_poses=6, width=width, height=height,
                           camera="side")  # fmt: skip
     row1 = _label(row1, "the demonstrated forehand (teacher), simulated")
     row2 = np.concatenate(_return_row(model, stories[shown], width, height), axis=1)
     row3 = np.concatenate(_court_views(model, stories, target, 3 * width, 2 * height), axis=1)
-    return sim.write_png(path, np.concatenate([row1, row2, row3], axis=0))
+    return write_png(path, np.concatenate([row1, row2, row3], axis=0))

@@ -31,7 +31,8 @@ from dmp_lwppr.sim.configuration import Configuration
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.sim.ball_scene import BallLaunch, ballistic_state, launch_ball
     from dmp_lwppr.sim.render import pose_strip, render_frames, write_png
-    from dmp_lwppr.sim.tracking import Contact, SimResult, desired_on_grid, run_trajectory
+    from dmp_lwppr.sim.results import Contact, SimResult
+    from dmp_lwppr.sim.tracking import desired_on_grid, run_trajectory
 
 __all__ = [
     "MODEL_FILE", "ARM_JOINTS", "TORSO_JOINTS", "RACKET_SITE", "STRINGS_GEOM", "BALL_BODY",
@@ -69,8 +70,8 @@ _MOVED = {
     "BallLaunch": "dmp_lwppr.sim.ball_scene",
     "ballistic_state": "dmp_lwppr.sim.ball_scene",
     "launch_ball": "dmp_lwppr.sim.ball_scene",
-    "Contact": "dmp_lwppr.sim.tracking",
-    "SimResult": "dmp_lwppr.sim.tracking",
+    "Contact": "dmp_lwppr.sim.results",
+    "SimResult": "dmp_lwppr.sim.results",
     "desired_on_grid": "dmp_lwppr.sim.tracking",
     "run_trajectory": "dmp_lwppr.sim.tracking",
     "pose_strip": "dmp_lwppr.sim.render",

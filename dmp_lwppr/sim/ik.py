@@ -162,10 +162,8 @@ def solve_ik(
     For each target ``x*`` (warm-started from the previous solution, linearly
     extrapolated), iterate the step of the module docstring on the joints ``dofs`` (all
     others stay at ``q_init``) until the error and the step are below ``tol``, or
-    ``max_iter`` steps. The null-space term pulls the redundant joints towards ``q_rest``, so the
-    solution is (nearly) a function of the target alone and does not wander over a long
-    drifting task. With ``k_n = 1`` and no weights the iteration is Gauss-Newton on
-    ``min |q - q_rest|^2  s.t.  x(q) = x*`` and converges in a few steps.
+    ``max_iter`` steps. The null-space pull keeps the solution (nearly) a function of the
+    target alone (Gauss-Newton on ``min |q - q_rest|^2 s.t. x(q) = x*`` for ``k_n = 1``).
 
     Parameters
     ----------
@@ -173,33 +171,22 @@ def solve_ik(
     targets : array_like, shape (N, 3)
         Site positions (m, world frame).
     site : str or int
-    q_init : array_like, shape (nq,)
-        Start configuration (also the value of every joint not in ``dofs``); clipped to
-        the bounds.
+    q_init, q_rest : array_like, shape (nq,)
+        Start configuration (also the value of every joint not in ``dofs``) and the
+        null-space attractor (default ``q_init``), both clipped to the bounds.
     dofs : array_like of int, shape (m,)
         Dof indices the IK may move (1-DoF joints only).
-    q_rest : array_like, shape (nq,), optional
-        Null-space attractor; default ``q_init``; clipped to the bounds.
-    damping : float, default 1e-3
-        ``lambda`` (m).
+    damping, nullspace_damping : float, default 1e-3, 1e-6
+        ``lambda`` of the step and ``mu`` of the null-space projector (m).
     nullspace_gain : float, default 1
         ``k_n`` per iteration.
-    nullspace_damping : float, default 1e-6
-        ``mu`` of the null-space projector.
-    tol : float, default 1e-10
-        Convergence threshold of the error (m) and, with ``converge_on_step``, of the
-        step (rad).
-    max_iter : int, default 100
-        Iterations per target at most.
+    tol, max_iter : float, int, default 1e-10, 100
+        Threshold of the error (m) and the step (rad); iterations per target at most.
     converge_on_step : bool, default True
-        Stop when the error and the step are below ``tol``; if false, as soon as the
-        error is (before taking the step).
-    normal : array_like, shape (3,), optional
-        Desired direction (world) of the site's ``normal_axis`` axis.
-    normal_axis : int, default 1
-        Column of the site's rotation matrix that ``normal`` aims.
-    normal_weight : float, default 0.3
-        ``w_n``: metres per radian of axis misalignment in the stacked error.
+        If false, stop as soon as the error is below ``tol`` (before taking the step).
+    normal, normal_axis, normal_weight : array_like (3,), int, float; None, 1, 0.3
+        Desired world direction of the site's ``normal_axis`` rotation column (none:
+        position only), and ``w_n`` (m per rad of misalignment in the stacked error).
     joint_weights : array_like, shape (m,), optional
         ``W``: cost of moving each dof (default 1 each).
     range_margin : float, default 0
@@ -210,21 +197,13 @@ def solve_ik(
     Q : ndarray, shape (N, nq)
         Configurations.
     err : ndarray, shape (N,)
-        Final error ``|e_p| + w_n |e_r|`` per target (m; ``|e_p|`` without ``normal``).
+        Final error per target ``|e_p| + w_n |e_r|`` (m).
     """
-    targets = as_float_array("targets", targets, ndim=2)
-    if targets.shape[1] != 3:
-        raise ValueError(f"targets: expected shape (N, 3), got {targets.shape}")
-    q = as_float_array("q_init", q_init, ndim=1).copy()
-    if q.shape != (model.nq,):
-        raise ValueError(f"q_init: expected shape ({model.nq},), got {q.shape}")
     task = _make_task(
         model, site=site, dofs=dofs, normal=normal, normal_axis=normal_axis,
         normal_weight=normal_weight, joint_weights=joint_weights, range_margin=range_margin,
     )  # fmt: skip
-    rest = q.copy() if q_rest is None else as_float_array("q_rest", q_rest, ndim=1)
-    rest = np.clip(rest[task.qadr], task.lo, task.hi)
-    q[task.qadr] = np.clip(q[task.qadr], task.lo, task.hi)
+    targets, q, rest = _inputs(model, task, targets, q_init, q_rest)
     cfg = Configuration(model, q)
     it = _Iteration(damping**2, nullspace_damping**2, float(nullspace_gain), float(tol),
                     int(max_iter), bool(converge_on_step))  # fmt: skip
@@ -238,3 +217,19 @@ def solve_ik(
         err[n] = _solve_one(cfg, task, x_star, rest, it)
         Q[n] = cfg.data.qpos
     return Q, err
+
+
+def _inputs(
+    model: mujoco.MjModel, task: _Task, targets: Any, q_init: Any, q_rest: Any | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Checked targets (N, 3), start (nq,) and attractor (m,), clipped to the bounds."""
+    targets = as_float_array("targets", targets, ndim=2)
+    if targets.shape[1] != 3:
+        raise ValueError(f"targets: expected shape (N, 3), got {targets.shape}")
+    q = as_float_array("q_init", q_init, ndim=1).copy()
+    if q.shape != (model.nq,):
+        raise ValueError(f"q_init: expected shape ({model.nq},), got {q.shape}")
+    rest = q.copy() if q_rest is None else as_float_array("q_rest", q_rest, ndim=1)
+    rest = np.clip(rest[task.qadr], task.lo, task.hi)
+    q[task.qadr] = np.clip(q[task.qadr], task.lo, task.hi)
+    return targets, q, rest

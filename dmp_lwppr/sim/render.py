@@ -20,7 +20,7 @@ from dmp_lwppr.primitive.trajectory import Trajectory
 from dmp_lwppr.recording._files import write_bytes_atomic
 from dmp_lwppr.sim.humanoid import BALL_BODY, PARKED_BALL, load_humanoid
 from dmp_lwppr.sim.model import named_to_qpos, object_id
-from dmp_lwppr.sim.tracking import SimResult
+from dmp_lwppr.sim.results import SimResult
 
 __all__ = ["write_png", "pose_strip", "render_frames"]
 
