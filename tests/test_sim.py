@@ -35,7 +35,7 @@ def demo(model):
 
 
 class ScaledDemo:
-    """Closed-form primitive stand-in (FORMULATION.md 3, spatial invariance).
+    """Closed-form primitive stand-in (docs/formulation.md 3, spatial invariance).
 
     ``y_g(t) = y0 + (g - y0) / (g_d - y0) (y_d(t) - y0)`` for joints that move to a new
     goal, and a shift by ``g - g_d`` for joints with ``g_d == y0``; time scaled by speed.
@@ -241,7 +241,7 @@ def test_teacher_demo_reaches_the_contact_point_it_reports(model, demo):
     mujoco.mj_kinematics(model, d)
     normal = d.site_xmat[model.site(sim.RACKET_SITE).id].reshape(3, 3)[:, 1]
     assert normal[0] > 0.99
-    # a club player's racket speed (issue 17: at least 20 m/s), rising low to high
+    # a club player's racket speed (at least 20 m/s), rising low to high
     assert demo.metadata["contact_speed"] > 20.0
     # inside the joint ranges; some joints still, several return to their start
     rng = sim_model.joint_ranges(model, demo.joint_names)

@@ -10,7 +10,7 @@ diagonal joint weights (a heavier joint moves less) and ``e`` the task error,
 
 ``lambda`` damps the task step; the null-space pull towards ``q_rest`` is projected with
 ``mu`` (default ``1e-6``: the exact projector). ``q`` is clipped to the joint ranges after
-every step. See docs/formulation.md for the notation.
+every step.
 """
 
 from __future__ import annotations

@@ -86,6 +86,18 @@ def site_id(model: mujoco.MjModel, site: str | int) -> int:
     return object_id(model, "site", site)
 
 
+def joint_addresses(model: mujoco.MjModel, joint: str | int) -> tuple[int, int]:
+    """qpos and qvel (dof) addresses of the first coordinate of any joint (a free one too).
+
+    Raises
+    ------
+    UnknownNameError
+        For a name that is not a joint of the model, listing the valid ones.
+    """
+    j = object_id(model, "joint", joint)
+    return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+
+
 def joint_names(model: mujoco.MjModel) -> tuple[str, ...]:
     """Names of the model's hinge and slide joints (the humanoid), in model order."""
     kinds = _HINGE_SLIDE

@@ -19,7 +19,7 @@ import numpy as np
 from dmp_lwppr.primitive.trajectory import Trajectory
 from dmp_lwppr.recording._files import write_bytes_atomic
 from dmp_lwppr.sim.humanoid import BALL_BODY, PARKED_BALL, load_humanoid
-from dmp_lwppr.sim.model import named_to_qpos, object_id
+from dmp_lwppr.sim.model import joint_addresses, named_to_qpos, object_id
 from dmp_lwppr.sim.results import SimResult
 
 __all__ = ["write_png", "pose_strip", "render_frames"]
@@ -60,7 +60,7 @@ def _qpos_series(
     if isinstance(traj_or_result, Trajectory):
         t = traj_or_result.t - traj_or_result.t[0]
         qpos = named_to_qpos(model, traj_or_result.y, traj_or_result.joint_names)
-        bq = int(model.joint(BALL_BODY).qposadr[0])
+        bq = joint_addresses(model, BALL_BODY)[0]
         qpos[:, bq : bq + 3] = PARKED_BALL
         return t, qpos
     raise ValueError(

@@ -40,6 +40,7 @@ from dmp_lwppr.sim.humanoid import (
 from dmp_lwppr.sim.model import (
     ActuatedJoints,
     actuated_joints,
+    joint_addresses,
     joint_dof_indices,
     joint_qpos_indices,
     named_to_qpos,
@@ -111,8 +112,7 @@ def _desired(
     q_des[:, qidx] = q_j
     qd_des[:, didx] = qd_j
     qdd_des[:, didx] = qdd_j
-    ball_j = model.joint(BALL_BODY)
-    bq, bd = int(ball_j.qposadr[0]), int(ball_j.dofadr[0])
+    bq, bd = joint_addresses(model, BALL_BODY)
     q_des[:, bq : bq + 3] = PARKED_BALL
     qdd_des[:, bd + 2] = GRAVITY[2]
     return _Desired(t_grid, duration, q_des, qd_des, qdd_des, q_j)
@@ -166,8 +166,7 @@ def _start_data(model: mujoco.MjModel, desired: _Desired, ball: Any) -> mujoco.M
     d = mujoco.MjData(model)
     d.qpos[:] = desired.q[0]
     d.qvel[:] = desired.qd[0]
-    ball_j = model.joint(BALL_BODY)
-    bq, bd = int(ball_j.qposadr[0]), int(ball_j.dofadr[0])
+    bq, bd = joint_addresses(model, BALL_BODY)
     if ball is not None:
         if ball.timestep is not None and not np.isclose(ball.timestep, h, rtol=1e-9, atol=0):
             raise ValueError(
@@ -194,7 +193,7 @@ class _ContactWatch:
         self.site = object_id(model, "site", RACKET_SITE)
         self.strings = object_id(model, "geom", STRINGS_GEOM)
         self.ball_geom = object_id(model, "geom", BALL_BODY)
-        self.bd = int(model.joint(BALL_BODY).dofadr[0])
+        self.bd = joint_addresses(model, BALL_BODY)[1]
         self.contact: Contact | None = None
         self.pending: dict[str, Any] | None = None
         self.in_contact = False
@@ -240,7 +239,7 @@ def _ball_after(
 ) -> tuple[Any, Any]:  # fmt: skip
     """Stage 5: the ball's flight after the run (``follow_ball`` s, ball-only model) and
     the outcome (net, landing) of the path after the first contact."""
-    bq, bd = int(model.joint(BALL_BODY).qposadr[0]), int(model.joint(BALL_BODY).dofadr[0])
+    bq, bd = joint_addresses(model, BALL_BODY)
     h = float(model.opt.timestep)
     flight = outcome = None
     if follow_ball > 0:
@@ -282,7 +281,7 @@ def _simulate(
     watch = _ContactWatch(model, d)
     drag = ball_flight.DRAG_K if ball is not None and getattr(ball, "drag", False) else 0.0
     ball_body = object_id(model, "body", BALL_BODY)
-    bq, bd = int(model.joint(BALL_BODY).qposadr[0]), int(model.joint(BALL_BODY).dofadr[0])
+    bq, bd = joint_addresses(model, BALL_BODY)
     wall0 = time.perf_counter()
     for k in range(n):
         mujoco.mj_step1(model, d)
@@ -363,7 +362,7 @@ def _result(
     follow_ball: float,
 ) -> SimResult:  # fmt: skip
     """Stage 6: tracking error and RMS over the trajectory's duration, the ball's fate."""
-    bq = int(model.joint(BALL_BODY).qposadr[0])
+    bq = joint_addresses(model, BALL_BODY)[0]
     ball_pos = log.qpos[:, bq : bq + 3].copy()
     flight = outcome = None
     if ball is not None:
