@@ -64,6 +64,16 @@ class Configuration:
 
         The queries read ``data`` as it is: the caller keeps its kinematics current
         (``mj_step1``, ``mj_forward``, or :meth:`update`).
+
+        Parameters
+        ----------
+        model : mujoco.MjModel
+        data : mujoco.MjData
+            Data of ``model``, shared (not copied).
+
+        Returns
+        -------
+        Configuration
         """
         cfg = cls.__new__(cls)
         cfg.model, cfg.data = model, data
