@@ -10,6 +10,7 @@ import pytest
 from scipy.interpolate import make_interp_spline
 
 from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.sim import control
 from dmp_lwppr.sim import humanoid as sim
 from dmp_lwppr.sim import model as sim_model
 from dmp_lwppr.tennis import planner as tennis
@@ -203,7 +204,7 @@ def test_inverse_dynamics_reproduces_the_forward_acceleration(model):
     d.qpos[:] = sim_model.named_to_qpos(model, rng.uniform(-0.3, 0.3, len(names)), names)
     d.qvel[:32] = rng.normal(0, 1, 32)
     d.ctrl[:] = rng.uniform(-5, 5, model.nu)
-    m = sim._no_constraint_copy(model)
+    m = control.unconstrained(model)
     dd = mujoco.MjData(m)
     dd.qpos[:], dd.qvel[:], dd.ctrl[:] = d.qpos, d.qvel, d.ctrl
     mujoco.mj_forward(m, dd)

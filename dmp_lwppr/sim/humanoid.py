@@ -174,10 +174,6 @@ def inverse_dynamics(model: mujoco.MjModel, q: Any, qd: Any, qdd: Any) -> np.nda
     return control.inverse_dynamics(control.unconstrained(model), q, qd, qdd)
 
 
-#: The constraint-free copy of a model (``control.unconstrained``), under its 0.1 name.
-_no_constraint_copy = control.unconstrained
-
-
 def pd_gains(
     model: mujoco.MjModel, qpos: np.ndarray, *, omega: float = 60.0, zeta: float = 1.0
 ) -> tuple[np.ndarray, np.ndarray]:
