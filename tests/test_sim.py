@@ -10,6 +10,7 @@ import pytest
 from scipy.interpolate import make_interp_spline
 
 from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.sim import control
 from dmp_lwppr.sim import humanoid as sim
 from dmp_lwppr.sim import model as sim_model
 from dmp_lwppr.tennis import planner as tennis
@@ -35,7 +36,7 @@ def demo(model):
 
 
 class ScaledDemo:
-    """Closed-form primitive stand-in (FORMULATION.md 3, spatial invariance).
+    """Closed-form primitive stand-in (docs/formulation.md 3, spatial invariance).
 
     ``y_g(t) = y0 + (g - y0) / (g_d - y0) (y_d(t) - y0)`` for joints that move to a new
     goal, and a shift by ``g - g_d`` for joints with ``g_d == y0``; time scaled by speed.
@@ -203,7 +204,7 @@ def test_inverse_dynamics_reproduces_the_forward_acceleration(model):
     d.qpos[:] = sim_model.named_to_qpos(model, rng.uniform(-0.3, 0.3, len(names)), names)
     d.qvel[:32] = rng.normal(0, 1, 32)
     d.ctrl[:] = rng.uniform(-5, 5, model.nu)
-    m = sim._no_constraint_copy(model)
+    m = control.unconstrained(model)
     dd = mujoco.MjData(m)
     dd.qpos[:], dd.qvel[:], dd.ctrl[:] = d.qpos, d.qvel, d.ctrl
     mujoco.mj_forward(m, dd)
@@ -241,7 +242,7 @@ def test_teacher_demo_reaches_the_contact_point_it_reports(model, demo):
     mujoco.mj_kinematics(model, d)
     normal = d.site_xmat[model.site(sim.RACKET_SITE).id].reshape(3, 3)[:, 1]
     assert normal[0] > 0.99
-    # a club player's racket speed (issue 17: at least 20 m/s), rising low to high
+    # a club player's racket speed (at least 20 m/s), rising low to high
     assert demo.metadata["contact_speed"] > 20.0
     # inside the joint ranges; some joints still, several return to their start
     rng = sim_model.joint_ranges(model, demo.joint_names)
