@@ -1,48 +1,83 @@
 """File-system helpers with no heavy imports (the command line uses them at start-up).
 
-- **Resource limit.** :func:`max_bytes` is the largest amount of data a reader may
-  allocate for one input, or a command for one result (``DMP_LWPPR_MAX_BYTES``, default
-  :data:`DEFAULT_MAX_BYTES`; the command line's ``--max-bytes`` sets it).
-  :func:`check_bytes` refuses a declared size above it *before* anything is read or
-  allocated, with one line naming the file, the field and the value.
-- **Inputs** must be regular files (:func:`require_regular_file`): a FIFO, a device or
-  ``/dev/zero`` would hang or never end.
-- **Outputs** are absent or regular files (:func:`check_output_path`); an existing file
-  keeps its permission bits (:func:`output_mode`).
-- **Sets of outputs** (:class:`OutputSet`) are staged beside their destinations and
+This module is the one place callers import them from; it defines the sets of outputs
+and re-exports the rest:
+
+- the resource limit and the input checks (:mod:`._limits`): :func:`max_bytes`,
+  :func:`check_bytes`, :func:`require_regular_file`, :class:`LimitError`;
+- output paths, modes and the one atomic single-file write (:mod:`._atomic`):
+  :func:`check_output_path`, :func:`output_mode`, :func:`atomic_path`,
+  :func:`write_bytes_atomic`, :func:`folder_lock`;
+- **sets of outputs** (:class:`OutputSet`), staged beside their destinations and
   committed together through a journal: a commit interrupted by a kill is rolled forward
   by the next :class:`OutputSet` that claims an output in that folder (or by
   :func:`recover`); a folder output replaces the whole folder (no stale file survives)
-  if that folder is empty or an earlier output (:data:`FOLDER_MARKER`); staged files are removed on error, on SIGTERM/SIGHUP (the command
-  line turns them into :class:`Terminated`, :func:`signal_handlers`) and at interpreter exit.
-- **Read-modify-write** of one file (``record --append``) holds :func:`folder_lock`.
+  if that folder is empty or an earlier output (:data:`FOLDER_MARKER`); staged files are
+  removed on error, on SIGTERM/SIGHUP (the command line turns them into
+  :class:`Terminated`, :func:`signal_handlers`) and at interpreter exit.
 """
 
 from __future__ import annotations
 
 import contextlib
-import errno
 import fcntl
 import json
-import math
 import os
 import shutil
 import signal
-import stat
 import tempfile
-import time
 import weakref
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
-#: Default of :func:`max_bytes`: 1 GiB.
-DEFAULT_MAX_BYTES = 1 << 30
+from ._atomic import (
+    DEFAULT_LOCK_TIMEOUT,
+    OutputError,
+    atomic_path,
+    check_output_path,
+    default_file_mode,
+    folder_lock,
+    fsync_folder,
+    fsync_path,
+    output_mode,
+    same_file,
+    write_bytes_atomic,
+)
+from ._limits import (
+    DEFAULT_MAX_BYTES,
+    MAX_BYTES_ENV,
+    LimitError,
+    check_bytes,
+    max_bytes,
+    parse_bytes,
+    require_regular_file,
+)
 
-#: Environment variable that sets :func:`max_bytes` (bytes; suffixes K, M, G, T accepted).
-MAX_BYTES_ENV = "DMP_LWPPR_MAX_BYTES"
-
-#: Seconds :func:`folder_lock` waits for another writer (``DMP_LWPPR_LOCK_TIMEOUT``).
-DEFAULT_LOCK_TIMEOUT = 60.0
+__all__ = [
+    "DEFAULT_LOCK_TIMEOUT",
+    "DEFAULT_MAX_BYTES",
+    "FOLDER_MARKER",
+    "MAX_BYTES_ENV",
+    "LimitError",
+    "OutputError",
+    "OutputSet",
+    "Terminated",
+    "atomic_path",
+    "check_bytes",
+    "check_output_path",
+    "default_file_mode",
+    "folder_lock",
+    "fsync_folder",
+    "fsync_path",
+    "max_bytes",
+    "output_mode",
+    "parse_bytes",
+    "recover",
+    "require_regular_file",
+    "same_file",
+    "signal_handlers",
+    "write_bytes_atomic",
+]
 
 #: Marker file inside a folder output (``--frames``): only a folder holding it (or an
 #: empty one) is replaced by a new output, so a user's own folder is never deleted.
@@ -50,263 +85,10 @@ FOLDER_MARKER = ".dmp_lwppr-output"
 
 _JOURNAL_PREFIX = ".dmp_lwppr-commit-"
 _JOURNAL_SUFFIX = ".journal"
-_SUFFIXES = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
-
-
-class LimitError(ValueError):
-    """A declared size is above :func:`max_bytes`; the message names file, field, value."""
-
-
-class OutputError(ValueError):
-    """An output path cannot be written (a device, a folder, an input, ...)."""
 
 
 class Terminated(Exception):
     """SIGTERM or SIGHUP arrived (see :func:`signal_handlers`)."""
-
-
-def default_file_mode() -> int:
-    """``0o666`` less the process umask: the mode ``open()`` would give a new file.
-
-    Files staged with :func:`tempfile.mkstemp` are created ``0600``; outputs are given
-    this mode before they are renamed into place.
-
-    Returns
-    -------
-    int
-        Permission bits.
-    """
-    umask = os.umask(0)
-    os.umask(umask)
-    return 0o666 & ~umask
-
-
-def output_mode(dest: str | os.PathLike[str]) -> int:
-    """The permission bits an output replacing ``dest`` gets: the existing file's, if any.
-
-    Parameters
-    ----------
-    dest : str or os.PathLike
-        Destination path.
-
-    Returns
-    -------
-    int
-        ``stat.S_IMODE`` of an existing regular file at ``dest``, else
-        :func:`default_file_mode`.
-    """
-    try:
-        st = os.stat(dest)
-    except OSError:
-        return default_file_mode()
-    return stat.S_IMODE(st.st_mode) if stat.S_ISREG(st.st_mode) else default_file_mode()
-
-
-def parse_bytes(text: str) -> int:
-    """``"1e9"``, ``"512M"``, ``"4G"`` -> bytes (K/M/G/T are powers of 1024).
-
-    Raises
-    ------
-    ValueError
-        If ``text`` is not a positive size.
-    """
-    s = str(text).strip().upper().removesuffix("B").removesuffix("I")
-    unit = s[-1:] if s[-1:] in _SUFFIXES and s[-1:] else ""
-    try:
-        value = float(s[: len(s) - len(unit)]) * _SUFFIXES[unit]
-    except ValueError:
-        raise ValueError(f"{text!r} is not a size in bytes (e.g. 4e9 or 4G)") from None
-    if not math.isfinite(value) or value < 1:
-        raise ValueError(f"{text!r} is not a positive size in bytes")
-    return int(value)
-
-
-def max_bytes() -> int:
-    """The resource limit in bytes: ``DMP_LWPPR_MAX_BYTES`` or :data:`DEFAULT_MAX_BYTES`.
-
-    Raises
-    ------
-    ValueError
-        If the environment variable is set to something that is not a size.
-    """
-    raw = os.environ.get(MAX_BYTES_ENV)
-    if not raw:
-        return DEFAULT_MAX_BYTES
-    try:
-        return parse_bytes(raw)
-    except ValueError as exc:
-        raise ValueError(f"{MAX_BYTES_ENV}: {exc}") from None
-
-
-def check_bytes(label: str, field: str, nbytes: float, *, what: str = "needs") -> None:
-    """Refuse ``nbytes`` above :func:`max_bytes`, naming file, field and value.
-
-    Parameters
-    ----------
-    label : str
-        The file (or argument) concerned.
-    field : str
-        The field: a dataset path, an option, ...
-    nbytes : float
-        The declared or computed size in bytes (may be huge or infinite).
-    what : str
-        Verb of the message (``"declares"``, ``"needs"``).
-
-    Raises
-    ------
-    LimitError
-    """
-    limit = max_bytes()
-    if not nbytes <= limit:  # also catches NaN
-        raise LimitError(
-            f"{label}: {field} {what} {_human(nbytes)}, above the limit of {_human(limit)} "
-            f"(raise it with --max-bytes or {MAX_BYTES_ENV})"
-        )
-
-
-def _human(n: float) -> str:
-    if not math.isfinite(n):
-        return f"{n} bytes"
-    for unit, size in (("TiB", 1 << 40), ("GiB", 1 << 30), ("MiB", 1 << 20), ("KiB", 1 << 10)):
-        if n >= size:
-            return f"{n / size:.4g} {unit} ({n:.4g} bytes)"
-    return f"{int(n)} bytes"
-
-
-def require_regular_file(path: str | os.PathLike[str], *, limit: bool = True) -> str:
-    """Check that ``path`` is an existing regular file (no FIFO, device or folder).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The input.
-    limit : bool, default True
-        Also refuse a file larger than :func:`max_bytes` (its apparent size: a sparse
-        file counts its holes).
-
-    Returns
-    -------
-    str
-        ``os.fspath(path)``, the label for messages.
-
-    Raises
-    ------
-    ValueError
-        ``LimitError`` for a file too large, else a ``ValueError`` naming the file.
-    """
-    label = os.fspath(path)
-    try:
-        st = os.stat(label)
-    except FileNotFoundError:
-        raise ValueError(f"{label}: no such file") from None
-    except OSError as exc:
-        raise ValueError(f"{label}: cannot read: {exc.strerror}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ValueError(f"{label}: is a folder, not a file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ValueError(f"{label}: is {_file_type(st.st_mode)}, not a regular file")
-    if limit:
-        check_bytes(label, "the file", st.st_size, what="is")
-    return label
-
-
-def _file_type(mode: int) -> str:
-    if stat.S_ISFIFO(mode):
-        return "a FIFO (named pipe)"
-    if stat.S_ISCHR(mode):
-        return "a character device"
-    if stat.S_ISBLK(mode):
-        return "a block device"
-    if stat.S_ISSOCK(mode):
-        return "a socket"
-    return "a special file"
-
-
-def check_output_path(path: str | os.PathLike[str], *, folder: bool = False) -> None:
-    """Refuse an output destination that exists and is not a regular file (or a folder).
-
-    Raises
-    ------
-    OutputError
-        For a device node, a FIFO, a socket, or a file where a folder is wanted (and the
-        reverse); the message names the path.
-    """
-    label = os.fspath(path)
-    try:
-        st = os.stat(label)
-    except FileNotFoundError:
-        return
-    except OSError as exc:
-        raise OutputError(f"{label}: cannot write: {exc.strerror}") from None
-    if stat.S_ISDIR(st.st_mode):
-        if not folder:
-            raise OutputError(f"{label}: is a folder; expected a file")
-        return
-    if not stat.S_ISREG(st.st_mode):
-        raise OutputError(f"{label}: is {_file_type(st.st_mode)}; refusing to replace it")
-    if folder:
-        raise OutputError(f"{label}: is a file; expected a folder")
-
-
-def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
-    """Whether two paths name the same file (existing or not)."""
-    pa, pb = Path(a), Path(b)
-    with contextlib.suppress(OSError):
-        if pa.exists() and pb.exists():
-            return os.path.samefile(pa, pb)
-    return pa.resolve() == pb.resolve()
-
-
-def fsync_path(path: str | os.PathLike[str]) -> None:
-    """Flush a file's data, or a folder's entries (renames), to disk; ignored where unsupported."""
-    with contextlib.suppress(OSError):
-        fd = os.open(path, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def fsync_folder(folder: str | os.PathLike[str]) -> None:
-    """Flush a folder's entries (renames) to disk; ignored where unsupported."""
-    fsync_path(folder)
-
-
-def write_bytes_atomic(dest: str | os.PathLike[str], data: bytes) -> None:
-    """Write ``data`` to ``dest`` through a temporary file and a rename.
-
-    The temporary file is removed on any failure (a full disk included), and the
-    destination keeps its permission bits if it exists.
-
-    Raises
-    ------
-    OSError
-        With ``filename`` set to ``dest`` (never the temporary name).
-    """
-    dest = Path(dest)
-    folder = dest.parent if str(dest.parent) else Path(".")
-    check_output_path(dest)
-    mode = output_mode(dest)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=folder)
-    try:
-        try:
-            view = memoryview(data)
-            while view:
-                n = os.write(fd, view)
-                view = view[n:]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.chmod(tmp, mode)
-        os.replace(tmp, dest)
-    except OSError as exc:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise OSError(exc.errno, exc.strerror, os.fspath(dest)) from None
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
 
 
 # ----------------------------------------------------------------------------------------
@@ -384,6 +166,22 @@ def _apply(stage: Path, dest: Path, folder: bool) -> None:
         shutil.rmtree(old, ignore_errors=True)
     else:
         os.replace(stage, dest)
+
+
+def _seal(stage: Path, dest: Path, folder: bool) -> None:
+    """Give a staged output its final modes (and a folder its marker), flushed to disk."""
+    if folder:
+        (stage / FOLDER_MARKER).write_text(
+            "written by dmp_lwppr; the next output to this folder replaces it\n"
+        )
+        mode = default_file_mode()
+        for item in stage.rglob("*"):
+            if item.is_file():
+                os.chmod(item, mode)
+        os.chmod(stage, 0o777 & ~_umask())  # mkdtemp makes it 0700
+    else:
+        os.chmod(stage, output_mode(dest))
+        fsync_path(stage)
 
 
 def _is_stage_for(stage: Path, dest: Path, folder: bool) -> bool:
@@ -597,18 +395,7 @@ class OutputSet:
             self._made.clear()
             return
         for stage, dest, folder in self._staged:
-            if folder:
-                (stage / FOLDER_MARKER).write_text(
-                    "written by dmp_lwppr; the next output to this folder replaces it\n"
-                )
-                mode = default_file_mode()
-                for item in stage.rglob("*"):
-                    if item.is_file():
-                        os.chmod(item, mode)
-                os.chmod(stage, 0o777 & ~_umask())  # mkdtemp makes it 0700
-            else:
-                os.chmod(stage, output_mode(dest))
-                fsync_path(stage)
+            _seal(stage, dest, folder)
         steps = [{"stage": str(s.absolute()), "dest": str(d), "folder": f}
                  for s, d, f in self._staged]  # fmt: skip
         folder0 = self._staged[0][1].parent
@@ -626,8 +413,8 @@ class OutputSet:
                 fsync_folder(folder0)
                 for stage, dest, folder in self._staged:
                     _apply(stage, dest, folder)
-                for folder in {str(d.parent) for _, d, _ in self._staged}:
-                    fsync_folder(folder)
+                for parent in {str(d.parent) for _, d, _ in self._staged}:
+                    fsync_folder(parent)
                 os.unlink(journal)
             except BaseException:
                 with contextlib.suppress(OSError):
@@ -654,57 +441,3 @@ def _umask() -> int:
     umask = os.umask(0)
     os.umask(umask)
     return umask
-
-
-# ----------------------------------------------------------------------------------------
-# read-modify-write
-# ----------------------------------------------------------------------------------------
-
-
-@contextlib.contextmanager
-def folder_lock(path: str | os.PathLike[str], timeout: float | None = None) -> Iterator[None]:
-    """Hold an exclusive lock (``flock``) on the folder of ``path``.
-
-    Two ``record --append`` to one file each read the file, add a demonstration and
-    write it back; holding this lock from the read to the commit serialises them, so
-    neither loses the other's demonstration.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The file to be read and rewritten.
-    timeout : float, optional
-        Seconds to wait for another writer; default ``DMP_LWPPR_LOCK_TIMEOUT`` or
-        :data:`DEFAULT_LOCK_TIMEOUT`.
-
-    Raises
-    ------
-    OutputError
-        If the lock is not obtained in time.
-    """
-    label = os.fspath(path)
-    folder = os.path.dirname(os.path.abspath(label))
-    if timeout is None:
-        try:
-            timeout = float(os.environ.get("DMP_LWPPR_LOCK_TIMEOUT", DEFAULT_LOCK_TIMEOUT))
-        except ValueError:
-            timeout = DEFAULT_LOCK_TIMEOUT
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                break
-            except OSError as exc:
-                if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
-                    raise
-                if time.monotonic() >= deadline:
-                    raise OutputError(
-                        f"{label}: another process is writing it (folder {folder!r} locked "
-                        f"for {timeout:g} s); try again"
-                    ) from None
-                time.sleep(0.05)
-        yield
-    finally:
-        os.close(fd)  # releases the lock
