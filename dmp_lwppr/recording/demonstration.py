@@ -3,42 +3,57 @@
 A :class:`Demonstration` is one recorded movement: time stamps ``t`` (N,) in seconds,
 strictly increasing, and joint positions ``positions`` (N, J) in each joint's unit
 (``"rad"`` for a hinge, ``"m"`` for a slide), with optional measured velocities (N, J)
-in units per second. It is validated when constructed, so every object in memory is a
-usable demonstration; every error names the field and the value.
+in units per second. It is validated when constructed (:mod:`._checks`), so every object
+in memory is a usable demonstration; every error names the field and the value.
+:meth:`Demonstration.resample` interpolates each joint with a not-a-knot cubic spline
+onto ``t_k = t_0 + k / rate`` (or given stamps); nothing is extrapolated.
 
-Files (HDF5, kind ``"demonstration"``, schema version 1; layout in ``docs/formats.md``)
-hold one or several demonstrations, written atomically through :mod:`dmp_lwppr.recording._h5`:
-
-- :meth:`Demonstration.save` / :meth:`Demonstration.load` for one;
-- :func:`save_demonstrations` / :func:`load_demonstrations` for several.
-
-Importers turn other recordings into demonstrations: :func:`from_csv` (a header row of
-joint names and a time column), :func:`from_npz` (arrays ``t`` and ``positions``) and
-:func:`from_h5` (a demonstration file, a rollout file, or any HDF5 file with datasets
-``t`` and ``positions``). Every problem with an input file is a
-:class:`~dmp_lwppr.FileFormatError` (a ``ValueError``) naming the file.
+Files (HDF5, kind ``"demonstration"``, schema version 1; layout in ``docs/formats.md``
+and :mod:`.store`) hold one or several demonstrations, written atomically:
+:meth:`Demonstration.save` / :meth:`Demonstration.load` for one,
+:func:`~.store.save_demonstrations` / :func:`~.store.load_demonstrations` for several.
+Importers turn other recordings into demonstrations: :func:`~.csv_import.from_csv`,
+:func:`~.npz_import.from_npz` and :func:`~.h5_import.from_h5`. Those names are also
+importable from this module, their 0.1 home.
 """
 
 from __future__ import annotations
 
-import csv
-import io
+import importlib
 import math
 import os
-import zipfile
-from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING, Any
 
-import h5py
 import numpy as np
 
-from dmp_lwppr._validation import as_float_array, check_times, joint_name_problem
-from dmp_lwppr.recording import _files, _h5
-from dmp_lwppr.recording._h5 import FileFormatError
+from dmp_lwppr._validation import as_float_array
+
+from . import _files
+from ._checks import (
+    UNITS,
+    _check_metadata,
+    _check_name,
+    _check_names,
+    _check_time,
+    _check_units,
+)
+from ._h5fields import FileFormatError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .csv_import import CSV_FRACTION, TIME_COLUMNS, from_csv
+    from .h5_import import from_h5
+    from .npz_import import NPZ_ARRAYS, from_npz
+    from .store import DEMONSTRATION_SCHEMA_VERSION, load_demonstrations, save_demonstrations
 
 __all__ = [
+    "CSV_FRACTION",
     "DEMONSTRATION_SCHEMA_VERSION",
+    "NPZ_ARRAYS",
+    "TIME_COLUMNS",
+    "UNITS",
     "Demonstration",
+    "FileFormatError",
     "from_csv",
     "from_h5",
     "from_npz",
@@ -46,114 +61,28 @@ __all__ = [
     "save_demonstrations",
 ]
 
-#: Schema version of the ``demonstration`` HDF5 layout written by this module.
-DEMONSTRATION_SCHEMA_VERSION = 1
-
-#: Units a joint coordinate may have.
-UNITS = ("rad", "m")
-
-#: Header names recognised as the time column of a CSV file (case-insensitive).
-TIME_COLUMNS = ("t", "time", "time_s")
-
-#: A CSV file may be at most this fraction of :func:`dmp_lwppr.recording._files.max_bytes`: parsing
-#: holds every cell as a Python string (11 times the file, measured on a 47 MB CSV).
-CSV_FRACTION = 16
-
-#: Arrays :func:`from_npz` reads; other members of the archive are never decompressed.
-NPZ_ARRAYS = ("t", "positions", "joint_names", "units", "velocities")
-
-_MetaValue = str | int | float | bool
+#: Names defined by the modules that read and write files (they import this one), found
+#: here on first use: ``from dmp_lwppr.recording.demonstration import from_csv`` works.
+_ELSEWHERE = {
+    "CSV_FRACTION": ".csv_import",
+    "TIME_COLUMNS": ".csv_import",
+    "from_csv": ".csv_import",
+    "from_h5": ".h5_import",
+    "NPZ_ARRAYS": ".npz_import",
+    "from_npz": ".npz_import",
+    "DEMONSTRATION_SCHEMA_VERSION": ".store",
+    "load_demonstrations": ".store",
+    "save_demonstrations": ".store",
+}
 
 
-# ----------------------------------------------------------------------------------------
-# validation helpers (pure functions)
-# ----------------------------------------------------------------------------------------
-
-
-def _check_time(t: Any) -> np.ndarray:
-    arr = as_float_array("t", t, ndim=1, min_rows=2)
-    check_times("t", arr)
-    steps = np.diff(arr)
-    bad = np.flatnonzero(steps <= 0)
-    if bad.size:
-        i = int(bad[0]) + 1
-        raise ValueError(
-            f"t: not strictly increasing at index {i} ({arr[i - 1]:.6g} -> {arr[i]:.6g})"
-        )
-    return arr
-
-
-def _check_names(joint_names: Any, n_joints: int | None = None) -> tuple[str, ...]:
-    if isinstance(joint_names, str) or not isinstance(joint_names, Iterable):
-        raise ValueError(f"joint_names: expected a sequence of strings, got {joint_names!r}")
-    names = tuple(joint_names)
-    for i, n in enumerate(names):
-        problem = joint_name_problem(n)
-        if problem:
-            raise ValueError(f"joint_names: entry {i} is {n!r}; {problem}")
-    if not names:
-        raise ValueError("joint_names: must name at least one joint, got an empty sequence")
-    seen: set[str] = set()
-    for n in names:
-        if n in seen:
-            raise ValueError(f"joint_names: {n!r} appears more than once")
-        seen.add(n)
-    if n_joints is not None and len(names) != n_joints:
-        raise ValueError(
-            f"joint_names: {len(names)} names for {n_joints} position column(s): {list(names)}"
-        )
-    return names
-
-
-def _check_units(units: Any, n_joints: int) -> tuple[str, ...]:
-    if isinstance(units, str):
-        units = (units,) * n_joints
-    if not isinstance(units, Iterable):
-        raise ValueError(f"units: expected 'rad', 'm' or a sequence of them, got {units!r}")
-    out = tuple(units)
-    if len(out) != n_joints:
-        raise ValueError(f"units: {len(out)} entries for {n_joints} joint(s): {list(out)}")
-    for i, u in enumerate(out):
-        if u not in UNITS:
-            raise ValueError(f"units: entry {i} is {u!r}, expected one of {UNITS}")
-    return out
-
-
-def _check_metadata(metadata: Mapping[str, Any] | None) -> dict[str, _MetaValue]:
-    if metadata is None:
-        return {}
-    if not isinstance(metadata, Mapping):
-        raise ValueError(f"metadata: expected a dict of scalars and strings, got {metadata!r}")
-    if len(metadata) > _h5.MAX_ATTRIBUTES:
-        raise ValueError(
-            f"metadata: {len(metadata)} entries, more than the {_h5.MAX_ATTRIBUTES} allowed"
-        )
-    out: dict[str, _MetaValue] = {}
-    for k, v in metadata.items():
-        if not isinstance(k, str) or not k or "/" in k:
-            raise ValueError(f"metadata: key {k!r} must be a non-empty string without '/'")
-        if isinstance(v, np.generic):
-            v = v.item()
-        if isinstance(v, bool | int | str):
-            out[k] = v
-        elif isinstance(v, float):
-            if not math.isfinite(v):
-                raise ValueError(f"metadata[{k!r}]: {v!r} is not finite")
-            out[k] = v
-        else:
-            raise ValueError(f"metadata[{k!r}]: {v!r} is not a scalar or a string")
-    return out
-
-
-def _check_name(name: Any) -> str:
-    if not isinstance(name, str) or not name or "/" in name or name in (".", ".."):
-        raise ValueError(f"name: {name!r} must be a non-empty string without '/'")
-    return name
-
-
-# ----------------------------------------------------------------------------------------
-# the demonstration
-# ----------------------------------------------------------------------------------------
+def __getattr__(name: str) -> Any:
+    source = _ELSEWHERE.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source, __package__), name)
+    globals()[name] = value
+    return value
 
 
 class Demonstration:
@@ -313,7 +242,7 @@ class Demonstration:
         return self.positions[:, self._index(name)].copy()
 
     def _replace(self, **changes: Any) -> Demonstration:
-        fields = {
+        fields: dict[str, Any] = {
             "t": self.t,
             "positions": self.positions,
             "joint_names": self.joint_names,
@@ -529,6 +458,8 @@ class Demonstration:
         path : str or os.PathLike
             Destination; replaced only if the write succeeds. Layout in docs/formats.md.
         """
+        from .store import save_demonstrations
+
         save_demonstrations(path, [self])
 
     @classmethod
@@ -552,519 +483,6 @@ class Demonstration:
             If the file is not a valid demonstration file, if ``name`` is not in it, or if
             ``name`` is omitted and it holds several.
         """
-        with _h5.open_for_reading(path, "demonstration", (DEMONSTRATION_SCHEMA_VERSION,)) as f:
-            names = _read_index(f, path)
-            if name is None:
-                if len(names) != 1:
-                    raise FileFormatError(
-                        f"{os.fspath(path)}: holds {len(names)} demonstrations "
-                        f"({', '.join(names)}); choose one by name"
-                    )
-                name = names[0]
-            elif name not in names:
-                raise FileFormatError(
-                    f"{os.fspath(path)}: no demonstration named {name!r} "
-                    f"(it holds: {', '.join(names)})"
-                )
-            return _read_one(f, name, path)
+        from .store import load_demonstration
 
-
-# ----------------------------------------------------------------------------------------
-# the HDF5 layout
-# ----------------------------------------------------------------------------------------
-
-
-def save_demonstrations(path: str | os.PathLike[str], demos: Sequence[Demonstration]) -> None:
-    """Write several demonstrations to one HDF5 file (atomically).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Destination; replaced only if the whole write succeeds.
-    demos : sequence of Demonstration
-        At least one; their names must be unique. Order is kept.
-
-    Raises
-    ------
-    ValueError
-        If ``demos`` is empty, holds something else or repeats a name.
-    FileFormatError
-        If the destination folder does not exist or is not writable.
-    """
-    demos = list(demos)
-    if not demos:
-        raise ValueError("demos: at least one demonstration is needed")
-    for i, d in enumerate(demos):
-        if not isinstance(d, Demonstration):
-            raise ValueError(f"demos: entry {i} is a {type(d).__name__}, not a Demonstration")
-    names = [d.name for d in demos]
-    if len(set(names)) != len(names):
-        raise ValueError(f"demos: names must be unique, got {names}")
-    with _h5.atomic_write(path, "demonstration", DEMONSTRATION_SCHEMA_VERSION) as f:
-        _h5.write_strings(f, "names", names)
-        root = f.create_group("demonstrations")
-        for d in demos:
-            g = root.create_group(d.name)
-            g.create_dataset("t", data=d.t)
-            g.create_dataset("positions", data=d.positions)
-            _h5.write_strings(g, "joint_names", d.joint_names)
-            _h5.write_strings(g, "units", d.units)
-            if d.velocities is not None:
-                g.create_dataset("velocities", data=d.velocities)
-            g.attrs["source"] = d.source
-            meta = g.create_group("metadata")
-            for k, v in d.metadata.items():
-                meta.attrs[k] = v
-
-
-def load_demonstrations(path: str | os.PathLike[str]) -> list[Demonstration]:
-    """Read every demonstration of a demonstration file, in stored order.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        A file written by :func:`save_demonstrations` or :meth:`Demonstration.save`.
-
-    Returns
-    -------
-    list of Demonstration
-
-    Raises
-    ------
-    FileFormatError
-        If the file is not a valid demonstration file; the message names file and field.
-    """
-    with _h5.open_for_reading(path, "demonstration", (DEMONSTRATION_SCHEMA_VERSION,)) as f:
-        return [_read_one(f, n, path) for n in _read_index(f, path)]
-
-
-def _read_index(f: h5py.File, path: str | os.PathLike[str]) -> list[str]:
-    label = os.fspath(path)
-    names = _h5.read_strings(f, "names")
-    if not names:
-        raise FileFormatError(f"{label}: dataset '/names' is empty")
-    if len(set(names)) != len(names):
-        raise FileFormatError(f"{label}: dataset '/names' repeats a name: {names}")
-    root = _h5.require_group(f, "demonstrations")
-    if set(root) != set(names):
-        raise FileFormatError(
-            f"{label}: dataset '/names' lists {names}, but group '/demonstrations' holds "
-            f"{sorted(root)}"
-        )
-    for n in names:
-        if not n or "/" in n or n in (".", ".."):
-            raise FileFormatError(f"{label}: dataset '/names' holds an invalid name {n!r}")
-        _h5.require_group(root, n)
-    return names
-
-
-def _read_one(f: h5py.File, name: str, path: str | os.PathLike[str]) -> Demonstration:
-    label = os.fspath(path)
-    g = _h5.require_group(_h5.require_group(f, "demonstrations"), name)
-    t = _h5.read_array(g, "t", ndim=1)
-    joint_names = _h5.read_strings(g, "joint_names")
-    shape = (t.shape[0], len(joint_names))
-    positions = _h5.read_array(g, "positions", shape=shape)
-    units = _h5.read_strings(g, "units", length=len(joint_names))
-    velocities = _h5.read_array(g, "velocities", shape=shape) if "velocities" in g else None
-    source = _h5.read_scalar(g, "source", str)
-    meta: dict[str, Any] = {}
-    if "metadata" in g:
-        for k, v in _h5.require_group(g, "metadata").attrs.items():
-            meta[k] = _attr_value(v, label, f"{g.name}/metadata@{k}")
-    try:
-        return Demonstration(
-            t,
-            positions,
-            joint_names,
-            units=units,
-            source=source,
-            metadata=meta,
-            velocities=velocities,
-            name=name,
-        )
-    except ValueError as exc:
-        raise FileFormatError(f"{label}: demonstration {name!r}: {exc}") from None
-
-
-def _attr_value(v: Any, label: str, where: str) -> _MetaValue:
-    if isinstance(v, bytes):
-        try:
-            return v.decode("utf-8")
-        except UnicodeDecodeError:
-            raise FileFormatError(f"{label}: attribute {where!r} is not UTF-8 text") from None
-    if isinstance(v, np.ndarray) and v.shape == ():
-        v = v[()]
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, bool | int | float | str):
-        return v
-    raise FileFormatError(f"{label}: attribute {where!r} is {v!r}, expected a scalar or string")
-
-
-# ----------------------------------------------------------------------------------------
-# importers
-# ----------------------------------------------------------------------------------------
-
-
-def _require_file(path: str | os.PathLike[str], *, size_fraction: int = 1) -> str:
-    """A regular file within ``max_bytes / size_fraction`` (a FIFO or device is refused)."""
-    label = os.fspath(path)
-    try:
-        _files.require_regular_file(label, limit=False)
-        size = os.stat(label).st_size
-        what = "is" if size_fraction == 1 else f"is (x {size_fraction} to parse)"
-        _files.check_bytes(label, "the file", float(size) * size_fraction, what=what)
-    except ValueError as exc:
-        raise FileFormatError(str(exc)) from None
-    return label
-
-
-def _check_float_array(label: str, key: str, arr: np.ndarray) -> None:
-    if arr.dtype.kind != "f" or arr.dtype.itemsize < 4:
-        raise FileFormatError(
-            f"{label}: array {key!r} has type {arr.dtype}, expected float32 or float64"
-        )
-
-
-def _as_demo(label: str, **fields: Any) -> Demonstration:
-    try:
-        return Demonstration(**fields)
-    except ValueError as exc:
-        raise FileFormatError(f"{label}: {exc}") from None
-
-
-def from_csv(
-    path: str | os.PathLike[str],
-    time_column: str | None = None,
-    *,
-    delimiter: str | None = None,
-    units: str | Sequence[str] = "rad",
-    name: str = "demo",
-    time_scale: float = 1.0,
-) -> Demonstration:
-    """Import a demonstration from a CSV file.
-
-    The file has one header row naming the columns, then one row per sample. Lines that
-    start with ``#`` and blank lines are skipped. One column is the time in seconds; every
-    other column is a joint, named by its header.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The CSV file (UTF-8).
-    time_column : str, optional
-        Header of the time column. If omitted, the first of ``t``, ``time``, ``time_s``
-        (case-insensitive) present is used.
-    delimiter : str, optional, keyword-only
-        Field separator; by default the first of ``,``, ``;``, tab found in the header.
-    units : str or sequence of str, default "rad", keyword-only
-        Unit of the joint columns.
-    name : str, default "demo", keyword-only
-        Name of the demonstration.
-    time_scale : float, default 1.0, keyword-only
-        Factor turning the time column into seconds (0.001 for milliseconds).
-
-    Returns
-    -------
-    Demonstration
-        With ``source`` set to the file name.
-
-    Raises
-    ------
-    FileFormatError
-        If the file is missing or unreadable, has no time column, a row of the wrong
-        length, a cell that is not a number (row and column named), NaN, or time stamps
-        that do not increase.
-    """
-    label = _require_file(path, size_fraction=CSV_FRACTION)
-    try:
-        with open(label, encoding="utf-8-sig", newline="") as fh:
-            text = fh.read()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise FileFormatError(f"{label}: cannot read as UTF-8 text: {exc}") from None
-    lines = [
-        (i + 1, line)
-        for i, line in enumerate(text.splitlines())
-        if line.strip() and not line.lstrip().startswith("#")
-    ]
-    if not lines:
-        raise FileFormatError(f"{label}: no header row (the file is empty)")
-    header_no, header_line = lines[0]
-    if "\x00" in text:
-        raise FileFormatError(f"{label}: holds a NUL byte; not a text CSV file")
-    if delimiter is None:
-        delimiter = next((d for d in (",", ";", "\t") if d in header_line), ",")
-    try:
-        rows = list(csv.reader(io.StringIO("\n".join(line for _, line in lines)),
-                               delimiter=delimiter))  # fmt: skip
-    except csv.Error as exc:
-        raise FileFormatError(f"{label}: not a valid CSV file: {exc}") from None
-    header = [h.strip() for h in rows[0]]
-    if time_column is None:
-        lower = [h.lower() for h in header]
-        col = next((lower.index(c) for c in TIME_COLUMNS if c in lower), None)
-        if col is None:
-            raise FileFormatError(
-                f"{label}: no time column in the header {header} "
-                f"(expected one of {', '.join(TIME_COLUMNS)}, or name it)"
-            )
-    else:
-        if time_column not in header:
-            raise FileFormatError(
-                f"{label}: time column {time_column!r} not in the header {header}"
-            )
-        col = header.index(time_column)
-    joint_cols = [i for i in range(len(header)) if i != col]
-    if not joint_cols:
-        raise FileFormatError(f"{label}: the header {header} has no joint column")
-    for r, row in enumerate(rows[1:]):
-        if len(row) != len(header):
-            raise FileFormatError(
-                f"{label}: line {lines[r + 1][0]} has {len(row)} fields, the header has "
-                f"{len(header)}"
-            )
-    try:  # fast path: numpy parses every cell at once
-        data = np.array(rows[1:], dtype=float).reshape(len(rows) - 1, len(header))
-    except ValueError:  # find the first cell that is not a number, to name it
-        data = np.empty((len(rows) - 1, len(header)))
-        for r, row in enumerate(rows[1:]):
-            for c, cell in enumerate(row):
-                try:
-                    data[r, c] = float(cell)
-                except ValueError:
-                    raise FileFormatError(
-                        f"{label}: line {lines[r + 1][0]}, column {header[c]!r}: {cell!r} is "
-                        "not a number"
-                    ) from None
-    if data.shape[0] < 2:
-        raise FileFormatError(f"{label}: {data.shape[0]} data row(s); at least 2 are needed")
-    bad = np.argwhere(~np.isfinite(data))
-    if bad.size:
-        r, c = bad[0]
-        raise FileFormatError(
-            f"{label}: line {lines[r + 1][0]}, column {header[c]!r}: non-finite value "
-            f"{float(data[r, c])!r}"
-        )
-    return _as_demo(
-        label,
-        t=data[:, col] * float(time_scale),
-        positions=data[:, joint_cols],
-        joint_names=[header[i] for i in joint_cols],
-        units=units,
-        source=os.path.basename(label),
-        metadata={"imported_from": "csv"},
-        name=name,
-    )
-
-
-def from_npz(
-    path: str | os.PathLike[str], *, units: str | Sequence[str] = "rad", name: str = "demo"
-) -> Demonstration:
-    """Import a demonstration from a NumPy ``.npz`` archive.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Archive with arrays ``t`` (N,) in seconds and ``positions`` (N, J); optional
-        ``joint_names`` (J,) of strings (default ``q0, q1, ...``), ``velocities`` (N, J)
-        and ``units`` (J,) of strings (overrides ``units``). Object arrays are refused
-        (nothing is unpickled).
-    units : str or sequence of str, default "rad", keyword-only
-        Unit of the joints when the archive has no ``units`` array.
-    name : str, default "demo", keyword-only
-        Name of the demonstration.
-
-    Returns
-    -------
-    Demonstration
-
-    Raises
-    ------
-    FileFormatError
-        If the archive is unreadable, lacks an array, or holds invalid values.
-    """
-    label = _require_file(path)
-    _check_npz_headers(label)
-    try:
-        with np.load(label, allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in NPZ_ARRAYS if k in npz.files}
-            members = list(npz.files)
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, KeyError, RuntimeError) as exc:
-        raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
-    except Exception as exc:  # zlib.error and other decompression failures
-        if type(exc).__module__ in ("zlib", "zipfile"):
-            raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
-        raise
-    for key in ("t", "positions"):
-        if key not in arrays:
-            raise FileFormatError(
-                f"{label}: array {key!r} is missing (it holds: {', '.join(sorted(members))})"
-            )
-        _check_float_array(label, key, arrays[key])
-    pos = arrays["positions"]
-    n_joints = 1 if pos.ndim == 1 else (pos.shape[1] if pos.ndim == 2 else -1)
-    if "joint_names" in arrays:
-        jn = arrays["joint_names"]
-        if jn.dtype.kind not in "US" or jn.ndim != 1:
-            raise FileFormatError(
-                f"{label}: array 'joint_names' must be 1-D strings, got {jn.dtype} {jn.shape}"
-            )
-        joint_names = [v.decode() if isinstance(v, bytes) else str(v) for v in jn.tolist()]
-    else:
-        joint_names = [f"q{i}" for i in range(max(n_joints, 0))]
-    if "units" in arrays:
-        un = arrays["units"]
-        if un.dtype.kind not in "US" or un.ndim > 1:
-            raise FileFormatError(f"{label}: array 'units' must be strings, got {un.dtype}")
-        units = str(un) if un.ndim == 0 else [str(u) for u in un.tolist()]
-    vel = arrays.get("velocities")
-    if vel is not None:
-        _check_float_array(label, "velocities", vel)
-    return _as_demo(
-        label,
-        t=arrays["t"],
-        positions=pos,
-        joint_names=joint_names,
-        units=units,
-        velocities=vel,
-        source=os.path.basename(label),
-        metadata={"imported_from": "npz"},
-        name=name,
-    )
-
-
-def _check_npz_headers(label: str) -> None:
-    """Refuse an archive whose arrays declare more than the limit, before decompressing.
-
-    Reads only the zip directory and each ``.npy`` header (shape and type): the array
-    (shape times item size) must fit the limit and the member's declared size.
-    """
-    try:
-        with zipfile.ZipFile(label) as zf:
-            infos = {i.filename: i for i in zf.infolist()}
-            total = 0.0
-            for key in NPZ_ARRAYS:
-                info = infos.get(key + ".npy")
-                if info is None:
-                    continue
-                _files.check_bytes(label, f"array {key!r}", float(info.file_size),
-                                   what="declares (uncompressed)")  # fmt: skip
-                with zf.open(info) as fp:
-                    version = np.lib.format.read_magic(fp)
-                    read_header = (
-                        np.lib.format.read_array_header_1_0
-                        if version == (1, 0)
-                        else np.lib.format.read_array_header_2_0
-                    )
-                    shape, _, dtype = read_header(fp)
-                nbytes = float(np.prod([float(d) for d in shape])) * dtype.itemsize
-                _files.check_bytes(label, f"array {key!r} of shape {shape}", nbytes,
-                                   what="declares")  # fmt: skip
-                if nbytes > info.file_size:
-                    raise FileFormatError(
-                        f"{label}: array {key!r} declares shape {shape} of {dtype} "
-                        f"({nbytes:.4g} bytes) but the archive holds {info.file_size} bytes"
-                    )
-                total += nbytes
-            _files.check_bytes(label, "its arrays", total, what="declare")
-    except FileFormatError:
-        raise
-    except ValueError as exc:  # LimitError, a bad header
-        msg = str(exc)
-        raise FileFormatError(msg if msg.startswith(label) else f"{label}: {msg}") from None
-    except (OSError, EOFError, zipfile.BadZipFile, KeyError, RuntimeError) as exc:
-        raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
-    except Exception as exc:  # zlib.error and other decompression failures
-        if type(exc).__module__ in ("zlib", "zipfile"):
-            raise FileFormatError(f"{label}: not a readable .npz archive: {exc}") from None
-        raise
-
-
-def from_h5(path: str | os.PathLike[str], name: str | None = None) -> Demonstration:
-    """Import a demonstration from an HDF5 file.
-
-    Three kinds of file are accepted:
-
-    - a dmp_lwppr demonstration file (``name`` selects one of several);
-    - a dmp_lwppr rollout file (a primitive's output): its ``t`` and ``y`` become the
-      demonstration, its velocities ``yd`` are kept;
-    - any other HDF5 file with datasets ``t`` (N,) and ``positions`` (N, J) at the root,
-      or inside group ``name``, and optionally ``joint_names`` (J,) strings and
-      ``velocities`` (N, J).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        The file.
-    name : str, optional
-        Demonstration name (demonstration file) or group (plain HDF5 file).
-
-    Returns
-    -------
-    Demonstration
-
-    Raises
-    ------
-    FileFormatError
-        Naming the file and what is wrong with it.
-    """
-    label = _require_file(path)
-    with _h5.open_checked(label) as f:
-        fmt = f.attrs.get("format")
-    if isinstance(fmt, bytes):
-        fmt = fmt.decode("utf-8", "replace")
-    if fmt == _h5.FORMAT_NAME:
-        kind, _ = _h5.peek_kind(label)
-        if kind == "demonstration":
-            return Demonstration.load(label, name=name)
-        if kind == "rollout":
-            from dmp_lwppr.primitive.trajectory import Trajectory
-
-            traj = Trajectory.load(label)
-            return _as_demo(
-                label,
-                t=traj.t,
-                positions=traj.y,
-                joint_names=traj.joint_names,
-                velocities=traj.yd,
-                source=os.path.basename(label),
-                metadata={"imported_from": "rollout", "speed": float(traj.speed)},
-                name=name or "demo",
-            )
-        raise FileFormatError(
-            f"{label}: holds a {kind!r}; a demonstration or rollout file is needed"
-        )
-    return _from_plain_h5(label, name)
-
-
-def _from_plain_h5(label: str, group: str | None) -> Demonstration:
-    try:
-        with _h5.open_checked(label) as f:
-            g = f if group is None else _h5.require_group(f, group)
-            t = _h5.read_array(g, "t", ndim=1)
-            pos = _h5.read_array(g, "positions", ndim=None)
-            if pos.ndim not in (1, 2):
-                raise FileFormatError(
-                    f"{label}: dataset 'positions' has shape {pos.shape}, expected (N, J)"
-                )
-            n_joints = 1 if pos.ndim == 1 else pos.shape[1]
-            if "joint_names" in g:
-                names = _h5.read_strings(g, "joint_names", length=n_joints)
-            else:
-                names = [f"q{i}" for i in range(n_joints)]
-            vel = _h5.read_array(g, "velocities") if "velocities" in g else None
-    except FileFormatError:
-        raise
-    except (OSError, KeyError, RuntimeError, TypeError) as exc:
-        raise FileFormatError(f"{label}: corrupt or incomplete HDF5 file: {exc}") from None
-    return _as_demo(
-        label,
-        t=t,
-        positions=pos,
-        joint_names=names,
-        velocities=vel,
-        source=os.path.basename(label),
-        metadata={"imported_from": "hdf5"},
-        name=group.strip("/").split("/")[-1] if group and group.strip("/") else "demo",
-    )
+        return load_demonstration(path, name)
