@@ -7,21 +7,19 @@ The layout of the entities is described in :mod:`dmp_lwppr.viz.series` (time ser
 
 from __future__ import annotations
 
-import contextlib
 import errno
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import rerun as rr
 
-from dmp_lwppr.recording._files import check_output_path, output_mode
+from dmp_lwppr.recording._files import check_output_path, write_bytes_atomic
 
 from . import series as _series
 from .blueprint import DETAIL_JOINTS, default_blueprint
@@ -30,6 +28,14 @@ from .scene import SceneReplay, hidden_geom_paths, log_scene, scene_focus, valid
 TIMELINE = "time"
 REPRODUCTION = "reproduction"
 DEMONSTRATION = "demonstration"
+
+
+class _Targets(NamedTuple):
+    """Forcing-term learning targets: ``t`` (M,) s from the start, ``f`` (M, J)."""
+
+    t: np.ndarray
+    f: np.ndarray
+    joint_names: tuple[str, ...]
 
 
 def _demo_series(demo: Any) -> _series.JointSeries:
@@ -151,6 +157,37 @@ def write_recording(
     folder = out.parent if str(out.parent) else Path(".")
     if not folder.is_dir():
         raise ValueError(f"out_rrd: folder {str(folder)!r} does not exist")
+    rollouts, scenes = _checked_inputs(demonstration, primitive, rollouts, scene)
+    series, colors, canonical_label = _joint_series(demonstration, rollouts)
+    check_output_path(out)  # a device or FIFO is never replaced
+    try:
+        data = _log_everything(
+            application_id=application_id,
+            series=series,
+            rollouts=rollouts,
+            colors=colors,
+            canonical_label=canonical_label,
+            demonstration=demonstration,
+            primitive=primitive,
+            scenes=scenes,
+            active_tab=active_tab,
+        )
+    except RuntimeError as exc:  # rerun failed to encode the recording
+        raise OSError(
+            errno.EIO, f"rerun could not write the recording ({exc})", os.fspath(out)
+        ) from None
+    write_bytes_atomic(out, data)  # a full disk, ...: an OSError named by the destination
+    return out
+
+
+def _checked_inputs(
+    demonstration: Any | None,
+    primitive: Any | None,
+    rollouts: Mapping[str, Any] | None,
+    scene: SceneReplay | Sequence[SceneReplay] | None,
+) -> tuple[dict[str, Any], list[SceneReplay]]:
+    """Validate the arguments of :func:`write_recording`: ``(rollouts, scenes)``, with the
+    primitive's reproduction added to the rollouts when it is not given."""
     rollouts = dict(rollouts or {})
     for label, traj in rollouts.items():
         _series.check_label(label, argument="rollouts")
@@ -166,7 +203,14 @@ def write_recording(
         )
     if primitive is not None and REPRODUCTION not in rollouts:
         rollouts = {REPRODUCTION: primitive.rollout(), **rollouts}
+    return rollouts, scenes
 
+
+def _joint_series(
+    demonstration: Any | None, rollouts: dict[str, Any]
+) -> tuple[list[_series.JointSeries], dict[str, tuple[int, int, int]], str | None]:
+    """The joint series to log, each rollout's colour, and the label whose canonical
+    states are shown in full (``reproduction``, else the first rollout with a phase)."""
     series: list[_series.JointSeries] = []
     if demonstration is not None:
         series.append(_demo_series(demonstration))
@@ -188,39 +232,73 @@ def write_recording(
     canonical_label = REPRODUCTION if REPRODUCTION in rollouts else None
     if canonical_label is None:
         canonical_label = next((k for k, v in rollouts.items() if "s" in v.states), None)
+    return series, colors, canonical_label
 
-    check_output_path(out)  # a device or FIFO is never replaced
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=folder)
-    os.close(fd)
-    try:
-        try:
-            data = _log_everything(
-                application_id=application_id,
-                series=series,
-                rollouts=rollouts,
-                colors=colors,
-                canonical_label=canonical_label,
-                demonstration=demonstration,
-                primitive=primitive,
-                scenes=scenes,
-                active_tab=active_tab,
-            )
-        except RuntimeError as exc:  # rerun failed to encode the recording
-            raise OSError(
-                errno.EIO, f"rerun could not write the recording ({exc})", os.fspath(out)
-            ) from None
-        try:
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-        except OSError as exc:  # a full disk, ...: named by the destination
-            raise OSError(exc.errno, exc.strerror, os.fspath(out)) from None
-        os.chmod(tmp, output_mode(out))  # mkstemp makes 0600: the existing file's, or usual
-        os.replace(tmp, out)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    return out
+
+def _learning_targets(primitive: Any | None, demonstration: Any | None) -> _Targets | None:
+    """``(t - t0, f_target)`` of the demonstration on the primitive's learning grid, when
+    the demonstration has every joint of the primitive."""
+    if primitive is None or demonstration is None:
+        return None
+    names = list(demonstration.joint_names)
+    if not all(j in names for j in primitive.joint_names):
+        return None
+    cols = [names.index(j) for j in primitive.joint_names]
+    t_demo = np.asarray(demonstration.t, dtype=float)
+    Y = np.asarray(demonstration.positions, dtype=float)[:, cols]
+    learned = primitive.learning_targets(t_demo, Y)  # on the learning grid
+    return _Targets(learned["t"] - t_demo[0], learned["f_target"], tuple(primitive.joint_names))
+
+
+def _blueprint(
+    series: list[_series.JointSeries],
+    rollouts: dict[str, Any],
+    canonical_label: str | None,
+    primitive: Any | None,
+    targets: _Targets | None,
+    scenes: list[SceneReplay],
+    active_tab: str | None,
+) -> Any:
+    """The default blueprint for what is logged (:func:`.blueprint.default_blueprint`)."""
+    canonical_joints: list[str] = []
+    has_phase = False
+    if canonical_label is not None:
+        traj = rollouts[canonical_label]
+        has_phase = "s" in traj.states
+        if any(k in traj.states for k in ("r", "v", "x")):
+            canonical_joints = list(traj.joint_names)
+    f_joints = [j for traj in rollouts.values() if "f" in traj.states for j in traj.joint_names]
+    if targets is not None:
+        f_joints.extend(targets.joint_names)
+    return default_blueprint(
+        _unique([j for s in series for j in s.joint_names]),
+        detail_joints=_most_moving(series, DETAIL_JOINTS),
+        has_scene=bool(scenes),
+        canonical_joints=canonical_joints,
+        has_phase=has_phase,
+        f_joints=_unique(f_joints),
+        lwppr_joints=list(primitive.joint_names) if primitive is not None else [],
+        active_tab=active_tab,
+        eye=scene_focus(scenes) if scenes else None,
+        hidden=[path for sc in scenes for path in hidden_geom_paths(sc)],
+    )
+
+
+def _log_primitive(rec: rr.RecordingStream, primitive: Any, repro: Any | None) -> None:
+    """The receptive fields of every joint, with their activations along ``repro``."""
+    for j, joint in enumerate(primitive.joint_names):
+        t = s = None
+        if repro is not None and "s" in repro.states and joint in repro.joint_names:
+            t = repro.t
+            s = repro.states["s"][:, repro.joint_names.index(joint)]
+            # the RFs' input: a fixed function of s (Primitive.forcing_table)
+            table = getattr(primitive, "forcing_table", None)
+            if table is not None:
+                lanes = np.repeat(s[:, None], len(primitive.joint_names), axis=1)
+                s = table.kernel_input(lanes)[:, j]
+        _series.log_lwppr(
+            rec, joint, primitive.regressors[j].local_models(), t=t, s=s, timeline=TIMELINE
+        )
 
 
 def _log_everything(
@@ -236,46 +314,9 @@ def _log_everything(
     active_tab: str | None,
 ) -> bytes:
     """Log everything into a memory recording and return its encoded ``.rrd`` bytes."""
-    joints = _unique([j for s in series for j in s.joint_names])
-    detail = _most_moving(series, DETAIL_JOINTS)
-    canonical_joints: list[str] = []
-    f_joints: list[str] = []
-    has_phase = False
-    lwppr_joints: list[str] = []
-    targets = None
-    if primitive is not None and demonstration is not None:
-        names = list(demonstration.joint_names)
-        if all(j in names for j in primitive.joint_names):
-            cols = [names.index(j) for j in primitive.joint_names]
-            t_demo = np.asarray(demonstration.t, dtype=float)
-            Y = np.asarray(demonstration.positions, dtype=float)[:, cols]
-            learned = primitive.learning_targets(t_demo, Y)  # on the learning grid
-            targets = (learned["t"] - t_demo[0], learned["f_target"])
-    if canonical_label is not None:
-        traj = rollouts[canonical_label]
-        has_phase = "s" in traj.states
-        if any(k in traj.states for k in ("r", "v", "x")):
-            canonical_joints = list(traj.joint_names)
-    for traj in rollouts.values():
-        if "f" in traj.states:
-            f_joints.extend(traj.joint_names)
-    if targets is not None:
-        f_joints.extend(primitive.joint_names)
-    f_joints = _unique(f_joints)
-    if primitive is not None:
-        lwppr_joints = list(primitive.joint_names)
-
-    blueprint = default_blueprint(
-        joints,
-        detail_joints=detail,
-        has_scene=bool(scenes),
-        canonical_joints=canonical_joints,
-        has_phase=has_phase,
-        f_joints=f_joints,
-        lwppr_joints=lwppr_joints,
-        active_tab=active_tab,
-        eye=scene_focus(scenes) if scenes else None,
-        hidden=[path for sc in scenes for path in hidden_geom_paths(sc)],
+    targets = _learning_targets(primitive, demonstration)
+    blueprint = _blueprint(
+        series, rollouts, canonical_label, primitive, targets, scenes, active_tab
     )
     rec = rr.RecordingStream(application_id)
     # Logged into memory and written by us: rerun's own file writer (``rec.save``) can
@@ -283,42 +324,17 @@ def _log_everything(
     mem = rec.memory_recording()
     try:
         rec.send_blueprint(blueprint, make_active=False, make_default=True)
-        rec.log(
-            "/info",
-            rr.TextDocument(
-                _info_markdown(primitive, demonstration, rollouts), media_type="text/markdown"
-            ),
-            static=True,
-        )
+        info = _info_markdown(primitive, demonstration, rollouts)
+        rec.log("/info", rr.TextDocument(info, media_type="text/markdown"), static=True)
         _series.log_joints(rec, series, timeline=TIMELINE)
         for label, traj in rollouts.items():
-            _series.log_canonical(
-                rec,
-                traj,
-                label=label,
-                color=colors[label],
-                full=label == canonical_label,
-                timeline=TIMELINE,
-            )
+            _series.log_canonical(rec, traj, label=label, color=colors[label],
+                                  full=label == canonical_label, timeline=TIMELINE)  # fmt: skip
         if targets is not None:
-            _series.log_targets(
-                rec, targets[0], targets[1], tuple(primitive.joint_names), timeline=TIMELINE
-            )
+            _series.log_targets(rec, targets.t, targets.f, targets.joint_names, timeline=TIMELINE)
         if primitive is not None:
             repro = rollouts.get(canonical_label) if canonical_label is not None else None
-            for j, joint in enumerate(primitive.joint_names):
-                t = s = None
-                if repro is not None and "s" in repro.states and joint in repro.joint_names:
-                    t = repro.t
-                    s = repro.states["s"][:, repro.joint_names.index(joint)]
-                    # the RFs' input: a fixed function of s (Primitive.forcing_table)
-                    table = getattr(primitive, "forcing_table", None)
-                    if table is not None:
-                        lanes = np.repeat(s[:, None], len(primitive.joint_names), axis=1)
-                        s = table.kernel_input(lanes)[:, j]
-                _series.log_lwppr(
-                    rec, joint, primitive.regressors[j].local_models(), t=t, s=s, timeline=TIMELINE
-                )
+            _log_primitive(rec, primitive, repro)
         for sc in scenes:
             log_scene(rec, sc, timeline=TIMELINE)
         rec.flush()

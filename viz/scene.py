@@ -528,26 +528,43 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
                 translation=kin.xpos[:, b], quaternion=wxyz_to_xyzw(kin.xquat[:, b])
             ),
         )
+    _log_geoms(rec, scene, bodies)
+    # line width from the model size, capped: a court-sized scene keeps 8 mm lines
+    radius = 0.004 * min(max(float(model.stat.extent), 0.25), 2.0)
+    _log_paths(rec, scene, kin, radius, time_col)
+    _log_markers(rec, scene, radius)
+    if scene.contact_point is not None:
+        _log_contact(rec, scene, scene.contact_point, radius, timeline)
+
+
+def _log_geoms(rec: rr.RecordingStream, scene: SceneReplay, bodies: list[str]) -> None:
+    """Every drawable geom, static, in its body's frame (a warning for the others)."""
+    model = scene.model
     for g in range(model.ngeom):
         shape = geom_shape(model, g)
         if shape is None:
             warnings.warn(
                 f"scene {scene.label!r}: geom {g} of type {geom_type_name(model, g)!r} "
                 "cannot be drawn in rerun; skipped",
-                stacklevel=2,
+                stacklevel=3,
             )
             continue
-        path = geom_entity_path(scene, g, bodies)
-        rec.log(
-            path,
-            rr.Transform3D(
-                translation=model.geom_pos[g], quaternion=wxyz_to_xyzw(model.geom_quat[g])
-            ),
-            shape,
-            static=True,
+        pose = rr.Transform3D(
+            translation=model.geom_pos[g],
+            quaternion=rr.Quaternion(xyzw=wxyz_to_xyzw(model.geom_quat[g])),
         )
-    # line width from the model size, capped: a court-sized scene keeps 8 mm lines
-    radius = 0.004 * min(max(float(model.stat.extent), 0.25), 2.0)
+        rec.log(geom_entity_path(scene, g, bodies), pose, shape, static=True)
+
+
+def _log_paths(
+    rec: rr.RecordingStream,
+    scene: SceneReplay,
+    kin: Kinematics,
+    radius: float,
+    time_col: rr.TimeColumn,
+) -> None:
+    """Each traced path: the whole line (static) and the current point per frame."""
+    root = scene_root(scene)
     for i, (name, xyz) in enumerate(traced_paths(scene, kin).items()):
         color = _PATH_COLORS[i % len(_PATH_COLORS)]
         path = f"{root}/paths/{rr.escape_entity_path_part(name)}"
@@ -562,6 +579,11 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
         rec.send_columns(
             f"{path}/now", indexes=[time_col], columns=rr.Points3D.columns(positions=xyz)
         )
+
+
+def _log_markers(rec: rr.RecordingStream, scene: SceneReplay, radius: float) -> None:
+    """The static lines and points of the scene (ball flights, landing spots, target)."""
+    root = scene_root(scene)
     for i, (name, xyz) in enumerate(scene.static_paths.items()):
         rec.log(
             f"{root}/markers/{rr.escape_entity_path_part(name)}",
@@ -576,17 +598,27 @@ def log_scene(rec: rr.RecordingStream, scene: SceneReplay, *, timeline: str = "t
             ),
             static=True,
         )
-    if scene.contact_point is not None:
-        style = {"radii": [5 * radius], "colors": [(255, 30, 30)], "labels": ["contact"]}
-        if scene.contact_time is None:
-            rec.log(f"{root}/contact", rr.Points3D([scene.contact_point], **style), static=True)
-        else:
-            rec.log(f"{root}/contact", rr.Points3D.from_fields(**style), static=True)
-            rec.send_columns(
-                f"{root}/contact",
-                indexes=[time_column(timeline, np.array([scene.contact_time]))],
-                columns=rr.Points3D.columns(positions=scene.contact_point[None, :]),
-            )
+
+
+def _log_contact(
+    rec: rr.RecordingStream,
+    scene: SceneReplay,
+    point: np.ndarray,
+    radius: float,
+    timeline: str,
+) -> None:
+    """The contact point: always shown, or from ``scene.contact_time`` on."""
+    path = f"{scene_root(scene)}/contact"
+    radii, colors, labels = [5 * radius], [(255, 30, 30)], ["contact"]
+    if scene.contact_time is None:
+        rec.log(path, rr.Points3D([point], radii=radii, colors=colors, labels=labels), static=True)
+        return
+    rec.log(path, rr.Points3D.from_fields(radii=radii, colors=colors, labels=labels), static=True)
+    rec.send_columns(
+        path,
+        indexes=[time_column(timeline, np.array([scene.contact_time]))],
+        columns=rr.Points3D.columns(positions=point[None, :]),
+    )
 
 
 def validate_scenes(scene: SceneReplay | Sequence[SceneReplay] | None) -> list[SceneReplay]:

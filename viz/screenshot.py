@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from dmp_lwppr.recording._files import atomic_path
+
 
 def _rerun_executable() -> str | None:
     """The ``rerun`` viewer beside this interpreter (a venv's bin), or on PATH."""
@@ -37,7 +39,8 @@ def screenshot(rrd: str | os.PathLike[str], png: str | os.PathLike[str], *,
     rrd : path
         A rerun recording (``.rrd``).
     png : path
-        Where to save the picture (written through a temporary file, then renamed).
+        Where to save the picture (through :func:`dmp_lwppr.recording._files.atomic_path`:
+        a temporary file beside it, renamed into place only when complete).
     port : int, default 9877
         gRPC port of the spawned viewer.
     settle_s : float, default 3.0
@@ -59,16 +62,15 @@ def screenshot(rrd: str | os.PathLike[str], png: str | os.PathLike[str], *,
     if exe is None:
         raise RuntimeError("the rerun viewer executable is not installed (pip install rerun-sdk)")
     png = Path(png)
-    tmp = png.with_name(f".{png.stem}.partial{png.suffix}")
-    viewer = ViewerClient.spawn(headless=True, port=port, executable_path=exe,
-                                hide_welcome_screen=True)  # fmt: skip
-    try:
-        viewer.open(str(Path(rrd).resolve()))
-        time.sleep(settle_s)
-        viewer.save_screenshot(str(tmp.resolve()))
-    finally:
-        viewer.quit()
-    os.replace(tmp, png)
+    with atomic_path(png) as tmp:
+        viewer = ViewerClient.spawn(headless=True, port=port, executable_path=exe,
+                                    hide_welcome_screen=True)  # fmt: skip
+        try:
+            viewer.open(str(Path(rrd).resolve()))
+            time.sleep(settle_s)
+            viewer.save_screenshot(str(tmp.resolve()))
+        finally:
+            viewer.quit()
     return png
 
 
