@@ -3,7 +3,8 @@
 Without a name, lists the shipped files (``swing.csv``, the example recording;
 ``forehand_demo.h5``, the teacher's forehand; ``humanoid.xml``, the MuJoCo scene; see
 ``data/README.md``). With names, copies each into ``DIR`` (default the current folder),
-atomically (a temporary file in ``DIR``, then a rename). A file already there with the same
+atomically (``dmp_lwppr.recording._files.write_bytes_atomic``: a temporary file in
+``DIR``, then a rename). A file already there with the same
 bytes is left alone; one with other bytes is kept, and the command fails, unless
 ``--force``. A user error (unknown name, missing folder, a different file in the way) ends
 with exit status 2 and one line on stderr.
@@ -14,11 +15,10 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 from importlib import resources
 from pathlib import Path
 
-from dmp_lwppr.recording._files import default_file_mode
+from dmp_lwppr.recording._files import write_bytes_atomic
 
 PROG = "python -m dmp_lwppr.data"
 
@@ -80,15 +80,7 @@ def copy(
             raise ValueError(
                 f"{dest}: exists and differs from the shipped file (--force replaces it)"
             )
-    fd, tmp = tempfile.mkstemp(prefix=f".{name}.", suffix=".partial", dir=dest_dir)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.chmod(tmp, default_file_mode())
-        os.replace(tmp, dest)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_bytes_atomic(dest, data)
     return dest, True
 
 
