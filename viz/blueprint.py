@@ -12,9 +12,7 @@ Tabs, in order (a tab is left out when it would be empty):
   activations along the reproduction, and the fields' slopes.
 
 The *detailed* joints are at most :data:`DETAIL_JOINTS` (the caller picks them; the
-recording picks those of largest range of motion). The cap keeps the layout readable and
-light, about 50 views whatever the number of joints (30 joints with a view each in every
-tab would make over 200).
+recording picks those of largest range of motion).
 """
 
 from __future__ import annotations
