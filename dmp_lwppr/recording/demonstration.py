@@ -29,7 +29,6 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array
 
-from . import _files
 from ._checks import (
     UNITS,
     _check_metadata,
@@ -37,6 +36,8 @@ from ._checks import (
     _check_names,
     _check_time,
     _check_units,
+    _check_velocities,
+    _resample_grid,
 )
 from ._h5fields import FileFormatError
 
@@ -141,14 +142,7 @@ class Demonstration:
                 f"(shape {pos.shape})"
             )
         names = _check_names(joint_names, pos.shape[1])
-        vel = None
-        if velocities is not None:
-            vel = as_float_array("velocities", velocities, ndim=(1, 2))
-            if vel.ndim == 1:
-                vel = vel[:, None]
-            if vel.shape != pos.shape:
-                raise ValueError(f"velocities: shape {vel.shape}, expected {pos.shape}")
-            vel = np.array(vel, dtype=float)
+        vel = None if velocities is None else _check_velocities(velocities, pos.shape)
         if not isinstance(source, str):
             raise ValueError(f"source: expected a string, got {source!r}")
         self.t = np.array(t_arr, dtype=float)
@@ -345,38 +339,7 @@ class Demonstration:
             For a non-positive rate, a grid of fewer than 2 samples or stamps outside the
             recording.
         """
-        if (rate_hz is None) == (t_new is None):
-            raise ValueError("resample: give exactly one of rate_hz and t_new")
-        if rate_hz is not None:
-            rate = float(rate_hz)
-            if not math.isfinite(rate) or rate <= 0:
-                raise ValueError(f"rate_hz: {rate_hz!r} must be a positive number")
-            n_f = math.floor(self.duration * rate + 1e-9 * rate) + 1.0
-            n_arrays = 2 if self.velocities is None else 3  # the positions' spline, copy
-            _files.check_bytes(
-                "resample",
-                f"rate_hz {rate:g} Hz ({n_f:.4g} samples x {self.n_joints} joint(s))",
-                8.0 * n_f * (1 + n_arrays * self.n_joints),
-            )
-            n = int(n_f)
-            grid = self.t[0] + np.arange(n) / rate
-            if n < 2:
-                raise ValueError(
-                    f"rate_hz: {rate:g} Hz gives {n} sample(s) over {self.duration:.6g} s"
-                )
-        else:
-            grid = as_float_array("t_new", t_new, ndim=1, min_rows=2)
-            try:
-                _check_time(grid)
-            except ValueError as exc:
-                raise ValueError(f"t_new{str(exc)[1:]}") from None
-            tol = 1e-9 * max(1.0, abs(self.t[0]), abs(self.t[-1]))
-            if grid[0] < self.t[0] - tol or grid[-1] > self.t[-1] + tol:
-                raise ValueError(
-                    f"t_new: [{grid[0]:.6g}, {grid[-1]:.6g}] s is outside the recording "
-                    f"[{self.t[0]:.6g}, {self.t[-1]:.6g}] s"
-                )
-            grid = np.clip(grid, self.t[0], self.t[-1])
+        grid = _resample_grid(self.t, self.n_joints, self.velocities is not None, rate_hz, t_new)
         from scipy.interpolate import CubicSpline  # imported here: it takes ~0.5 s
 
         pos = CubicSpline(self.t, self.positions, axis=0)(grid)
