@@ -12,6 +12,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import re
 from collections.abc import Sequence
 
 import numpy as np
@@ -28,6 +29,10 @@ TIME_COLUMNS = ("t", "time", "time_s")
 #: A CSV file may be at most this fraction of :func:`dmp_lwppr.recording._files.max_bytes`:
 #: parsing holds every cell as a Python string (11 times the file, measured on a 47 MB CSV).
 CSV_FRACTION = 16
+
+#: Line breaks of a CSV file: ``\n``, ``\r\n``, ``\r``. Not ``str.splitlines``, which also
+#: breaks at ``\f``, ``\x1c``-``\x1e``, ``\x85``, ``\u2028``: a cell ``"0\x1e"`` would be read as 0.
+_LINE_BREAK = re.compile(r"\r\n|\r|\n")
 
 
 def from_csv(
@@ -102,7 +107,7 @@ def _read_rows(label: str, delimiter: str | None) -> tuple[list[tuple[int, str]]
         raise FileFormatError(f"{label}: cannot read as UTF-8 text: {exc}") from None
     lines = [
         (i + 1, line)
-        for i, line in enumerate(text.splitlines())
+        for i, line in enumerate(_LINE_BREAK.split(text))
         if line.strip() and not line.lstrip().startswith("#")
     ]
     if not lines:
