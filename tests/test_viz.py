@@ -336,13 +336,11 @@ def test_view_file_rollout_and_errors(tmp_path, monkeypatch):
     with pytest.raises(ValueError, match="no display"):
         view_file(tmp_path / "roll.h5", spawn=True)
     # with a display the viewer is started on the written file, its server on loopback
-    import dmp_lwppr.viz.recording as viz_recording
+    import dmp_lwppr.viz.view as viz_view
 
     launched = []
     monkeypatch.setenv("DISPLAY", ":99")
-    monkeypatch.setattr(
-        viz_recording.subprocess, "Popen", lambda args, **kw: launched.append(args)
-    )
+    monkeypatch.setattr(viz_view.subprocess, "Popen", lambda args, **kw: launched.append(args))
     out = view_file(tmp_path / "roll.h5", tmp_path / "spawned.rrd", spawn=True)
     assert out.is_file() and len(launched) == 1
     args = launched[0]

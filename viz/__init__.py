@@ -10,7 +10,8 @@ Entity paths: joints under ``/joints/<name>/...``, canonical states under
 ``time`` in seconds. Open a recording with ``rerun FILE.rrd``.
 """
 
-from .recording import TIMELINE, rerun_executable, view_file, write_recording
+from .recording import TIMELINE, write_recording
 from .scene import SceneReplay
+from .view import rerun_executable, view_file
 
 __all__ = ["SceneReplay", "TIMELINE", "rerun_executable", "view_file", "write_recording"]
