@@ -8,6 +8,7 @@ and re-exports the rest:
 - output paths, modes and the one atomic single-file write (:mod:`._atomic`):
   :func:`check_output_path`, :func:`output_mode`, :func:`atomic_path`,
   :func:`write_bytes_atomic`, :func:`folder_lock`;
+- :func:`signal_handlers` and :class:`Terminated` (:mod:`._signals`);
 - **sets of outputs** (:class:`OutputSet`), staged beside their destinations and
   committed together through a journal: a commit interrupted by a kill is rolled forward
   by the next :class:`OutputSet` that claims an output in that folder (or by
@@ -24,10 +25,9 @@ import fcntl
 import json
 import os
 import shutil
-import signal
 import tempfile
 import weakref
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from ._atomic import (
@@ -52,6 +52,7 @@ from ._limits import (
     parse_bytes,
     require_regular_file,
 )
+from ._signals import Terminated, _signals_blocked, signal_handlers
 
 __all__ = [
     "DEFAULT_LOCK_TIMEOUT",
@@ -85,51 +86,6 @@ FOLDER_MARKER = ".dmp_lwppr-output"
 
 _JOURNAL_PREFIX = ".dmp_lwppr-commit-"
 _JOURNAL_SUFFIX = ".journal"
-
-
-class Terminated(Exception):
-    """SIGTERM or SIGHUP arrived (see :func:`signal_handlers`)."""
-
-
-# ----------------------------------------------------------------------------------------
-# signals
-# ----------------------------------------------------------------------------------------
-
-
-def _raise_terminated(signum: int, _frame: object) -> None:
-    raise Terminated(f"terminated by {signal.Signals(signum).name}")
-
-
-@contextlib.contextmanager
-def signal_handlers() -> Iterator[None]:
-    """Inside the block, SIGTERM and SIGHUP raise :class:`Terminated`, so ``with`` blocks
-    clean up their staged files; the previous handlers are restored after it.
-
-    Only in the main thread (elsewhere it changes nothing).
-    """
-    old = {}
-    with contextlib.suppress(ValueError):  # not the main thread
-        for sig in (signal.SIGTERM, signal.SIGHUP):
-            old[sig] = signal.signal(sig, _raise_terminated)
-    try:
-        yield
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
-
-
-@contextlib.contextmanager
-def _signals_blocked() -> Iterator[None]:
-    sigs = {signal.SIGTERM, signal.SIGHUP, signal.SIGINT}
-    try:
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, sigs)
-    except (AttributeError, OSError, ValueError):
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 # ----------------------------------------------------------------------------------------
