@@ -1,8 +1,10 @@
 """rerun visualisation of dmp_lwppr: demonstrations, primitives, rollouts, MuJoCo scenes.
 
 - :func:`write_recording`: write an ``.rrd`` file from objects in memory;
-- :func:`view_file`: the same from a demonstration / primitive / rollout HDF5 file;
-- :class:`SceneReplay`: a MuJoCo model moving along a ``qpos`` series, for the 3-D view.
+- :func:`view_file` (:mod:`.view`): the same from a demonstration / primitive / rollout
+  HDF5 file, optionally opened in the viewer;
+- :class:`SceneReplay` (:mod:`.replay`): a MuJoCo model moving along a ``qpos`` series,
+  drawn by :mod:`.scene` (geometry in :mod:`.geometry`) in the 3-D view.
 
 Entity paths: joints under ``/joints/<name>/...``, canonical states under
 ``/canonical/...``, receptive fields under ``/lwppr/...``, the scene under ``/world/...``
