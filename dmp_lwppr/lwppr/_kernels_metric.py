@@ -1,0 +1,189 @@
+"""Numba kernel of the streaming distance-metric step of one RF (paper eq. 7).
+
+The cost, its gradient and the incremental rule (eqs. D1-D8) are written in
+:mod:`dmp_lwppr.lwppr._metric`; :func:`_update_metric` takes one step of eq. D6 (or D7 in
+the default prequential mode, with the floor of D8), with incremental delta-bar-delta
+learning rates as in LWPR. Normalised units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from dmp_lwppr.lwppr._layout import (
+    MM_ALPHA,
+    MM_H,
+    MM_LOGA,
+    MM_M,
+    P_DIAG_ONLY,
+    P_KEEP_RATE,
+    P_MAX_STEP,
+    P_META,
+    P_META_RATE,
+    P_METRIC_FLOOR,
+    P_PENALTY,
+    P_PREQ,
+    S_E,
+    S_E3,
+    S_EM,
+    S_W,
+    S_WM,
+    SS_FLOOR,
+    V_R,
+    V_SSE,
+    _jit,
+)
+
+
+@_jit
+def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
+    """Derivative of the LOO cost J1 (regressor docstring, eq. D3) w.r.t. the sample weight.
+
+    Uses the memory traces *after* they include the sample: ``W, E, E3`` scalars and
+    ``R, SS`` (d_u,) vectors; ``ut`` (d_u,) the centred regression input.
+    """
+    q = 1.0 / (1.0 - w * h)
+    val = -E / (W * W) + e * e * q * q * q * (1.0 + w * h) / W
+    corr = 0.0
+    if intercept:
+        corr += E3 / (W * W)
+    for m in range(ut.shape[0]):
+        if SS[m] > SS_FLOOR:
+            corr += ut[m] * ut[m] * R[m] / (SS[m] * SS[m])
+    return val - 2.0 * corr / W
+
+
+@_jit
+def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
+    """One gradient step on M_k (eqs. D3-D6 of the regressor docstring), with IDBD meta.
+
+    ``e`` is the sample's residual, ``h`` its hat value, ``ut`` its centred regression
+    input; the traces W, E, E3, R, SS already include the sample. ``trans`` in [0, 1]
+    scales the step down while the RF is in transient (LWPR's ``transMul``). With
+    ``metric_error="prequential"`` (``P_PREQ``) the LOO error of the cost is the RF's
+    prediction error *before* it saw the sample, ``epre`` (eq. D7: ``dJ1/dw = (epre^2 -
+    E_m / W_m) / W_m`` with the metric traces ``W_m = sum w``, ``E_m = sum w epre^2``
+    discounted by ``metric_lambda``, as LWPR's ``e_cv``).
+    """
+    dx = x.shape[0]
+    diag = P[P_DIAG_ONLY] > 0.5
+    W = S[k, S_W]
+    E = S[k, S_E]
+    gam = P[P_PENALTY] / dx
+    M = MM[k, MM_M]
+    preq = P[P_PREQ] > 0.5
+    if preq:
+        # the metric's own traces (forgetting factor metric_lambda)
+        W = S[k, S_WM]
+        E = S[k, S_EM]
+        dJdw = (epre * epre - E / W) / W
+    else:
+        dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
+    meta = P[P_META] > 0.5
+    d2Jdw2 = 0.0
+    if meta and preq:
+        # own-sample second derivative of D7 (the W-dependence of its two terms)
+        d2Jdw2 = (2.0 * E / (W * W) - 2.0 * epre * epre / W) / W
+    elif meta:
+        # own-sample second derivative of J1 (derivative of the first two terms of D3)
+        wh = w * h
+        q = 1.0 / (1.0 - wh)
+        e2 = e * e
+        d2Jdw2 = (
+            -e2 * q * q / W
+            + 2.0 * E / (W * W)
+            + e2 * h * q**4 * (4.0 + 2.0 * wh)
+            - e2 * q**3 * (1.0 + wh) / W
+        ) / W
+    maxM = 0.0
+    for r in range(dx):
+        hi = r + 1 if diag else dx
+        for col in range(r, hi):
+            if abs(M[r, col]) > maxM:
+                maxM = abs(M[r, col])
+    wW = w / W
+    mr = P[P_META_RATE]
+    if diag:
+        D = np.empty((0, 0))
+    else:
+        D = np.zeros((dx, dx))
+        for i in range(dx):
+            for j in range(i, dx):
+                sd = 0.0
+                for r in range(i + 1):
+                    sd += M[r, i] * M[r, j]
+                D[i, j] = sd
+                D[j, i] = sd
+    for r in range(dx):
+        # a_r = (M dx)_r and sum_j M_rj^2
+        if diag:
+            ar = M[r, r] * (x[r] - C[k, 0, r])
+            sumM2 = M[r, r] * M[r, r]
+        else:
+            ar = 0.0
+            sumM2 = 0.0
+            for j in range(r, dx):
+                ar += M[r, j] * (x[j] - C[k, 0, j])
+                sumM2 += M[r, j] * M[r, j]
+        # metric_floor (eq. D8): the chain-rule factor of row r as if M_rr were at least
+        # metric_floor * max|M|, so that an entry near 0 (an RF infinitely wide along
+        # input r) still receives the gradient dJ/dD_rr, which does not vanish there
+        fl = P[P_METRIC_FLOOR] * maxM
+        if M[r, r] < fl:
+            ar += (fl - M[r, r]) * (x[r] - C[k, 0, r])
+        hi = r + 1 if diag else dx
+        for col in range(r, hi):
+            dxc = x[col] - C[k, 0, col]
+            dwdM = -w * ar * dxc
+            # (M D)_{r,col} and D_{col,col} with D = M^T M
+            if diag:
+                Dcc = M[col, col] * M[col, col]
+                MD = M[r, col] * Dcc
+            else:
+                Dcc = D[col, col]
+                MD = 0.0
+                for j in range(dx):
+                    MD += M[r, j] * D[j, col]
+            g = dJdw * dwdM + wW * 4.0 * gam * MD
+            if meta:
+                d2wdM2 = w * dxc * dxc * (ar * ar - 1.0)
+                d2J2 = 4.0 * gam * (Dcc + sumM2 + M[r, col] * M[r, col])
+                Hrc = wW * d2J2 + d2wdM2 * dJdw + dwdM * dwdM * d2Jdw2
+                # incremental delta-bar-delta (Sutton 1992), with LWPR's clamps
+                aux = mr * trans * g * MM[k, MM_H, r, col]
+                if aux > 0.1:
+                    aux = 0.1
+                elif aux < -0.1:
+                    aux = -0.1
+                b = MM[k, MM_LOGA, r, col] - aux
+                if b > 10.0:
+                    b = 10.0
+                elif b < -10.0:
+                    b = -10.0
+                MM[k, MM_LOGA, r, col] = b
+                MM[k, MM_ALPHA, r, col] = math.exp(b)
+                al = MM[k, MM_ALPHA, r, col]
+                f = 1.0 - al * Hrc * trans
+                if f < 0.0:
+                    f = 0.0
+                MM[k, MM_H, r, col] = MM[k, MM_H, r, col] * f - al * trans * g
+            step = MM[k, MM_ALPHA, r, col] * trans * g
+            # LWPR's safeguard: a step that shrinks M (grows the RF) by more than a tenth
+            # of M's largest entry halves the learning rate instead of being taken; with
+            # meta learning the log-rate is kept (LWPR: alpha = exp(b) at the next step),
+            # so repeated refusals do not freeze the metric
+            if step > P[P_MAX_STEP] * maxM:
+                MM[k, MM_ALPHA, r, col] *= 0.5
+                if not (meta and P[P_KEEP_RATE] > 0.5):
+                    MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
+            else:
+                M[r, col] -= step
+    for r in range(dx):
+        # with the floor, keep M_rr >= 0 (D = M^T M is unchanged by the sign of a row)
+        if M[r, r] < 0.0 and P[P_METRIC_FLOOR] > 0.0:
+            for col in range(r, dx):
+                M[r, col] = -M[r, col]
+    for j in range(dx):
+        C[k, 1, j] = M[j, j]
