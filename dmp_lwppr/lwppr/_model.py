@@ -1,0 +1,207 @@
+"""The state of a fitted LWPPR model: RF sets, the prediction's compact copy, exports.
+
+:class:`RFSet` holds the receptive fields of one output in the contiguous arrays of
+:mod:`dmp_lwppr.lwppr._layout` (normalised units); :class:`PredictCache` is the compact
+copy of the trusted RFs that prediction reads; :func:`predict_sets` evaluates eq. (8)
+(and eq. P1) from either; :func:`local_models` exports one output's trusted RFs in raw
+units as :class:`LocalModels`, whose ``predict`` is a NumPy reference of eq. (8)::
+
+    yhat(x, u) = sum_k w_k (b0_k + beta_k^T (u - ubar_k)) / sum_k w_k,
+    w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k)) > w_cutoff.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from dmp_lwppr.lwppr import _kernels as kr
+
+
+@dataclass(frozen=True)
+class LocalModels:
+    """The trusted receptive fields of one output, in raw (unnormalised) units.
+
+    The prediction is ``sum_k w_k (b0_k + beta_k^T (u - u_mean_k)) / sum_k w_k`` over the
+    RFs with ``w_k = exp(-0.5 (x - c_k)^T D_k (x - c_k)) > w_cutoff``.
+
+    Attributes
+    ----------
+    centers : ndarray, shape (K, d_x)
+    D : ndarray, shape (K, d_x, d_x)
+        Distance metrics in raw kernel-input units (1 / unit^2).
+    beta : ndarray, shape (K, d_u)
+        Slopes, output units per regression-input unit.
+    b0 : ndarray, shape (K,)
+        Local intercepts (0 without intercept), output units.
+    u_mean : ndarray, shape (K, d_u)
+        Centres of the local linear models (0 without intercept).
+    n_data : ndarray, shape (K,)
+        Effective (discounted) number of samples each RF was trained on.
+    w_cutoff : float
+        Activation threshold of the prediction.
+    """
+
+    centers: np.ndarray
+    D: np.ndarray
+    beta: np.ndarray
+    b0: np.ndarray
+    u_mean: np.ndarray
+    n_data: np.ndarray
+    w_cutoff: float
+
+    def predict(self, X: np.ndarray, U: np.ndarray | None = None) -> np.ndarray:
+        """Evaluate the exported models (reference implementation in NumPy).
+
+        Parameters
+        ----------
+        X : ndarray, shape (n, d_x)
+        U : ndarray, shape (n, d_u), optional
+            Defaults to ``X``.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            0 where no RF is active.
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        U = X if U is None else np.atleast_2d(np.asarray(U, float))
+        d = X[:, None, :] - self.centers[None, :, :]
+        q = np.einsum("nki,kij,nkj->nk", d, self.D, d)
+        w = np.exp(-0.5 * q)
+        w = np.where(w > self.w_cutoff, w, 0.0)
+        yk = self.b0[None, :] + np.einsum("km,nkm->nk", self.beta, U[:, None, :] - self.u_mean)
+        sw = w.sum(axis=1)
+        return np.where(sw > 0, (w * yk).sum(axis=1) / np.where(sw > 0, sw, 1.0), 0.0)
+
+
+class RFSet:
+    """Receptive fields of one output: contiguous arrays grown by doubling."""
+
+    __slots__ = ("C", "MM", "V", "S", "CC", "K")
+    ARRAYS = ("C", "MM", "V", "S", "CC")
+
+    def __init__(self, dx: int, du: int, cap: int = 8) -> None:
+        self.C = np.zeros((cap, 2, dx))
+        self.MM = np.zeros((cap, 4, dx, dx))
+        self.V = np.zeros((cap, kr.NV, du))
+        self.S = np.zeros((cap, kr.NS))
+        self.CC = np.zeros((cap, du, du))
+        self.K = 0
+
+    def reserve(self, cap: int) -> None:
+        old = self.C.shape[0]
+        if cap <= old:
+            return
+        new = max(cap, 2 * old)
+        for name in self.ARRAYS:
+            a = getattr(self, name)
+            b = np.zeros((new,) + a.shape[1:])
+            b[: self.K] = a[: self.K]
+            setattr(self, name, b)
+
+
+class PredictCache:
+    """The trusted RFs of all outputs in the compact form of the prediction kernel.
+
+    Built by :func:`predict_sets` from the RF sets and dropped by every change
+    of them (``fit``, ``partial_fit``, loading), so a prediction only reads it. Arrays as
+    documented at :func:`dmp_lwppr.lwppr._kernels.gather_trusted`: ``offs`` (n_out + 1,)
+    row offsets of the outputs, ``lead`` (n_out,) the output whose activations each output
+    shares (:func:`~dmp_lwppr.lwppr._kernels.share_kernels`).
+    """
+
+    __slots__ = ("offs", "lead", "KX", "MT", "KU", "KS")
+
+    def __init__(self, sets: list[RFSet], P: np.ndarray, dx: int, du: int) -> None:
+        nk = sum(rs.K for rs in sets)
+        full = P[kr.P_DIAG_ONLY] <= 0.5
+        self.KX = np.empty((nk, 2, dx))
+        self.MT = np.empty((nk if full else 0, dx, dx))
+        self.KU = np.empty((nk, 3, du))
+        self.KS = np.empty((nk, 3))
+        offs = np.zeros(len(sets) + 1, dtype=np.int64)
+        for o, rs in enumerate(sets):
+            c = kr.gather_trusted(
+                rs.K, rs.C, rs.MM, rs.V, rs.S, P, int(offs[o]), self.KX, self.MT, self.KU, self.KS
+            )
+            offs[o + 1] = offs[o] + c
+        self.offs = offs
+        self.lead = np.empty(len(sets), dtype=np.int64)
+        kr.share_kernels(
+            self.KX.reshape(nk, 2 * dx).view(np.int64),
+            self.MT.reshape(self.MT.shape[0], dx * dx).view(np.int64),
+            offs,
+            self.lead,
+        )
+
+
+def local_models(
+    rs: RFSet,
+    P: np.ndarray,
+    norms: tuple[np.ndarray, np.ndarray, float],
+    intercept: bool,
+) -> LocalModels:
+    """The trusted RFs (``n_data > min_data``) of one output in raw units.
+
+    ``norms = (norm_in (d_x,), norm_u (d_u,), norm_out of this output)``.
+    """
+    K = rs.K
+    keep = np.flatnonzero(rs.S[:K, kr.S_NDATA] > P[kr.P_MIN_DATA])
+    ni, nu, no = norms
+    M = rs.MM[keep, kr.MM_M]
+    Dn = np.einsum("kri,krj->kij", M, M)
+    D = Dn / ni[None, :, None] / ni[None, None, :]
+    beta = rs.V[keep, kr.V_BETA] * no / nu[None, :]
+    if intercept:
+        b0 = rs.S[keep, kr.S_B0] * no
+        um = rs.V[keep, kr.V_UMEAN] * nu[None, :]
+    else:
+        b0 = np.zeros(len(keep))
+        um = np.zeros((len(keep), rs.V.shape[2]))
+    return LocalModels(
+        centers=rs.C[keep, 0] * ni[None, :],
+        D=D,
+        beta=beta,
+        b0=b0,
+        u_mean=um,
+        n_data=rs.S[keep, kr.S_NDATA].copy(),
+        w_cutoff=float(P[kr.P_W_CUTOFF]),
+    )
+
+
+def predict_sets(
+    X: np.ndarray,
+    U: np.ndarray,
+    sets: list[RFSet],
+    cache: PredictCache | None,
+    P: np.ndarray,
+    norms: tuple[np.ndarray, np.ndarray, np.ndarray],
+    want_std: bool,
+) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Eq. (8) (and P1 if ``want_std``) for raw inputs X (n, d_x), U (n, d_u).
+
+    From the RF arrays directly when ``cache`` is None (the first prediction after a
+    change: building the compact copy would cost more), else from the compact copy (the
+    same arithmetic in the same order, so the same bits). ``norms = (norm_in, norm_u,
+    norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
+    if X or U holds a non-finite value.
+    """
+    norm_in, norm_u, norm_out = norms
+    n = X.shape[0]
+    out = np.empty((n, len(sets)))
+    std = np.empty((n, len(sets)) if want_std else (0, 0))
+    if cache is None:
+        ok = True
+        for o, rs in enumerate(sets):
+            ok = ok and kr.predict_direct(
+                X, U, norm_in, norm_u, o, float(norm_out[o]), rs.K, rs.C, rs.MM, rs.V, rs.S,
+                P, out, std, want_std,
+            )  # fmt: skip
+        return out, std, ok
+    ok = kr.predict_compact(
+        X, U, norm_in, norm_u, norm_out, cache.offs, cache.lead, cache.KX, cache.MT,
+        cache.KU, cache.KS, P, out, std, want_std,
+    )  # fmt: skip
+    return out, std, ok
