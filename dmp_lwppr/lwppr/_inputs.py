@@ -15,7 +15,7 @@ import numpy as np
 from dmp_lwppr.lwppr import _kernels as kr
 
 if TYPE_CHECKING:  # pragma: no cover
-    from dmp_lwppr.lwppr.regressor import LWPPR
+    from dmp_lwppr.lwppr._estimator import EstimatorBase
 
 
 def raise_if_nonfinite(**arrays: np.ndarray | None) -> None:
@@ -26,7 +26,7 @@ def raise_if_nonfinite(**arrays: np.ndarray | None) -> None:
             raise ValueError(f"{name}: non-finite value {a[bad]!r} at index {bad}")
 
 
-def check_u(est: LWPPR, U: np.ndarray | None) -> None:
+def check_u(est: EstimatorBase, U: np.ndarray | None) -> None:
     """``U`` given iff the model is in split mode, with the trained number of columns."""
     if est.split_ and U is None:
         raise ValueError("U: the model is in split mode (trained with U); U is required")
@@ -39,7 +39,7 @@ def check_u(est: LWPPR, U: np.ndarray | None) -> None:
 
 
 def check_xy(
-    est: LWPPR, X: Any, y: Any, U: Any, *, first: bool
+    est: EstimatorBase, X: Any, y: Any, U: Any, *, first: bool
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Training data as float64 arrays of valid shapes (finiteness is checked after scaling).
 
@@ -70,7 +70,7 @@ def check_xy(
     return X, y, U
 
 
-def check_query(est: LWPPR, X: Any, U: Any) -> tuple[np.ndarray, np.ndarray]:
+def check_query(est: EstimatorBase, X: Any, U: Any) -> tuple[np.ndarray, np.ndarray]:
     """Prediction inputs as C-contiguous float64 ``(X (n, d_x), U (n, d_u))`` (U = X if None)."""
     X = np.asarray(X, dtype=np.float64)
     if X.ndim != 2 or X.shape[1] != est.n_features_in_:

@@ -101,6 +101,60 @@ class RFSet:
             b[: self.K] = a[: self.K]
             setattr(self, name, b)
 
+    def allocate(
+        self, data: tuple[np.ndarray, np.ndarray, np.ndarray], P: np.ndarray, M0: np.ndarray
+    ) -> float:
+        """Batch allocation (paper 2.4) from no RF; returns the samples ``max_rfs`` blocked.
+
+        ``data = (Xn (n, d_x), Un (n, d_u), Y (n,))`` in normalised units.
+        """
+        Xn, Un, Y = data
+        self.reserve(min(Xn.shape[0], int(P[kr.P_MAX_RFS])))
+        blocked = np.zeros(1)
+        self.K = kr.allocate_batch(
+            Xn, Un, Y, 0, self.C, self.MM, self.V, self.S, self.CC, P, M0, blocked
+        )
+        return float(blocked[0])
+
+    def fit_moments(
+        self, data: tuple[np.ndarray, np.ndarray, np.ndarray], P: np.ndarray, em: tuple[int, float]
+    ) -> int:
+        """Batch local models of the allocated RFs: weighted moments, EM (or PLS), LOO traces.
+
+        ``em = (max_iter, tol)``; returns the largest number of EM iterations an RF used.
+        """
+        Xn, Un, Y = data
+        K, n, du = self.K, Un.shape[0], Un.shape[1]
+        Wsum, Ysum, Cyy, Nd = (np.zeros(K) for _ in range(4))
+        sums = (Wsum, np.zeros((K, du)), Ysum, np.zeros((K, du, du)), np.zeros((K, du)), Cyy, Nd)
+        Wmat = np.empty((K, n)) if K * n <= 20_000_000 else np.empty((0, 0))
+        kr.batch_moments(Xn, Un, Y, K, self.C, self.MM, P, *sums, Wmat)
+        it = kr.em_moments(K, self.V, self.S, self.CC, P, *sums, em[0], em[1])
+        kr.loo_traces(Xn, Un, Y, K, self.C, self.MM, self.V, self.S, P, Wmat)
+        self.S[:K, kr.S_LAM] = float(P[kr.P_FINAL_LAMBDA])
+        return int(it)
+
+    def stream(
+        self,
+        data: tuple[np.ndarray, np.ndarray, np.ndarray],
+        P: np.ndarray,
+        M0: np.ndarray,
+        blocked: np.ndarray,
+    ) -> None:
+        """Streaming training on the rows of ``data``, growing the arrays as needed.
+
+        ``blocked`` (1,) counts the samples that would have created an RF beyond ``max_rfs``.
+        """
+        Xn, Un, Y = data
+        i = 0
+        while True:
+            i, self.K = kr.partial_fit_rows(
+                Xn, Un, Y, i, self.K, self.C, self.MM, self.V, self.S, self.CC, P, M0, blocked
+            )
+            if i >= Xn.shape[0]:
+                break
+            self.reserve(self.K + 1)
+
 
 class PredictCache:
     """The trusted RFs of all outputs in the compact form of the prediction kernel.

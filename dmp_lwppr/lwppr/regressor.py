@@ -52,10 +52,10 @@ import h5py
 import numpy as np
 
 from dmp_lwppr.lwppr import _inputs, _io, _params
-from dmp_lwppr.lwppr import _kernels as kr
+from dmp_lwppr.lwppr._estimator import EstimatorBase
 from dmp_lwppr.lwppr._io import LWPPR_SCHEMA_VERSION
 from dmp_lwppr.lwppr._metric import fit_metrics, metric_cost_and_gradient
-from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFSet, local_models, predict_sets
+from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFSet
 from dmp_lwppr.lwppr._params import METRIC_ERRORS
 from dmp_lwppr.recording import _h5
 
@@ -74,14 +74,13 @@ _PARAM_NAMES = _params.PARAM_NAMES
 _auto_scale = _params.auto_scale
 
 
-class LWPPR:
+class LWPPR(EstimatorBase):
     """Locally weighted probabilistic projection regression (scikit-learn conventions).
 
     Parameters are named as in the LWPR library (Klanke & Vijayakumar) where they mean
-    the same; all of them are in normalised units (inputs divided by ``norm_in`` /
-    ``norm_u``, outputs by ``norm_out``). The constructor only stores them; they are
-    checked at the first ``fit`` / ``partial_fit``. See the module docstring for the
-    equations.
+    the same, in normalised units (inputs divided by ``norm_in`` / ``norm_u``, outputs by
+    ``norm_out``). The constructor only stores them; the first ``fit`` / ``partial_fit``
+    checks them. Equations in the module docstring.
 
     Parameters
     ----------
@@ -107,11 +106,9 @@ class LWPPR:
     penalty : float, default 1e-6
         ``gamma`` of the metric cost (eq. D1): larger means smoother, larger RFs.
     norm_in : float or array_like, shape (d_x,), optional
-        Typical scale of each kernel input. Default: 1, except for an input whose scale
-        in the first training call (its standard deviation; its magnitude rounded up to
-        a power of ten if that call has one row) is outside ``[1e-6, 1e6]``: then that scale (so that inputs around
-        1e8 or 1e-8 work with the default ``init_D``). The scales used are
-        :attr:`norm_in_`.
+        Typical scale of each kernel input. Default 1, unless the input's scale in the
+        first training call is outside ``[1e-6, 1e6]``: then that scale
+        (:func:`~dmp_lwppr.lwppr._params.auto_scale`). The scales used are :attr:`norm_in_`.
     norm_u : float or array_like, shape (d_u,), optional
         Typical scale of each regression input (default ``norm_in`` in standard mode,
         in split mode 1 with the same exception as ``norm_in``).
@@ -128,59 +125,43 @@ class LWPPR:
     tol : float, default 1e-6
         EM stops when ``max |d beta| <= tol (1 + max |beta|)``.
     init_S2 : float, default 1e-3
-        Each RF's moment matrix ``sum w ut ut^T`` starts at ``init_S2 I`` (normalised
-        units; discounted like the data in streaming, added once in batch): a ridge
-        prior that keeps the first updates of a new RF (few, nearly collinear samples)
-        from producing huge slopes. The EM fixed point is then ridge regression,
-        ``beta = (C + init_S2 I)^{-1} b``; 0 gives plain least squares.
+        Ridge prior: each RF's moment matrix ``sum w ut ut^T`` starts at ``init_S2 I``
+        (discounted like the data in streaming, added once in batch), so that a young RF
+        has finite slopes; the fixed point is ``beta = (C + init_S2 I)^{-1} b``.
     ard : bool, default False
-        Automatic relevance determination of the local slopes (Bayesian backfitting
-        prior ``beta_m ~ N(0, psi_z,m / alpha_m)``, alpha learned in the M-step):
-        shrinks the slopes of inputs that do not explain the output, which keeps
-        high-dimensional local models from over-fitting.
+        Automatic relevance determination of the PPLS slopes (eq. A1): shrinks the slopes
+        of inputs that do not explain the output.
     metric_error : {"prequential", "hat"}, default "prequential"
         The leave-one-out error of the metric's cost in streaming (eq. D7): the RF's
         prediction error before it saw the sample (as LWPR's ``e_cv``), or ``"hat"``, the
         fitted residual inflated by its hat value (eq. D1, the rule of schema-1 files).
     max_rfs : int, default 10000
-        Largest number of RFs per output. A sample that would create one more does not,
-        and a ``RuntimeWarning`` says so (once per model); the usual cause is inputs on
-        a scale far from ``norm_in``.
+        Largest number of RFs per output; reaching it gives one ``RuntimeWarning``.
     metric_lambda : float, default 0.99
-        Forgetting factor of the metric's own traces ``W_m, E_m`` (eq. D7, prequential
-        mode), separate from the regression's annealed ``lambda``: the gradient then
-        compares the sample's error with the RF's *recent* mean error, not with errors of
-        long-outdated metrics and fits (measured in ``docs/decisions.md``).
+        Forgetting factor of the metric's own traces ``W_m, E_m`` (eq. D7), separate
+        from the regression's annealed ``lambda`` (``docs/decisions.md`` 5c).
     fit_metric_passes : int, default 0
-        Batch ``fit`` only: passes of metric learning on the batch cost (D1) after the
-        allocation, each one accepted-or-halved relative step per RF (see
-        :func:`~dmp_lwppr.lwppr._metric.fit_metrics`); 0 keeps ``init_D`` (the movement primitive's use).
+        Batch ``fit`` only: passes of metric learning on the batch cost (D1,
+        :func:`~dmp_lwppr.lwppr._metric.fit_metrics`); 0 keeps ``init_D``.
     n_projections : int, default 1
         0: the PPLS/EM local model (eq. 5). ``r`` in 1..8: partial least squares with r
-        directions computed from the RF's moments (eq. PLS1, LWPR's projections), more
-        added as needed by ``add_threshold``: the slopes of inputs that do not explain
-        the output are not fitted to noise (``docs/decisions.md`` 5l). ``r >= d_u`` is (ridge) least
-        squares, exact at every update; ``ard`` is then unused. A learner that needs
-        the full-rank regression from the first samples (the inverse kinematics'
-        pseudo-inverse) sets 0.
+        directions (eq. PLS1, LWPR's projections), more added by ``add_threshold``
+        (``docs/decisions.md`` 5l); ``r >= d_u`` is (ridge) least squares; ``ard`` is
+        then unused. A learner that needs full-rank slopes from the first samples sets 0.
     add_threshold : float, default 0.5
         With ``n_projections > 0``, LWPR's rule: an RF takes one more projection when
         its last one brought the (prequential; batch: residual) error below
         ``add_threshold`` times that of one projection fewer, with ``n_data (1 -
         lambda) > 0.5`` since the previous addition. 0 keeps ``n_projections`` fixed.
     metric_floor : float, default 0.5
-        Streaming metric step (eq. D8): the gradient of a diagonal entry ``M_rr`` is
-        taken as if ``M_rr`` were at least ``metric_floor`` times the RF's largest
-        ``M`` entry. With ``D = M^T M`` the gradient in ``M_rr`` vanishes as ``M_rr ->
-        0`` (an RF that grew infinitely wide along input r cannot shrink back); that of
-        ``D_rr`` does not. 0 is the plain gradient (the rule of files written before
-        this parameter).
+        Streaming metric step (eq. D8): the gradient of ``M_rr`` is taken as if ``M_rr``
+        were at least ``metric_floor`` times the RF's largest ``M`` entry, so that an RF
+        grown infinitely wide along input r can shrink back. 0 is the plain gradient
+        (the rule of files written before this parameter).
     refused_step_keeps_rate : bool, default True
-        With ``meta``: a metric step refused by the safeguard (it would grow the RF by
-        more than a tenth of max ``M``) halves its rate for that update only, the
-        log-rate being kept (LWPR 1.2.6). False writes the halving into the log-rate
-        (the rule of files written before this parameter), which can freeze an RF's
-        metric for good (``docs/decisions.md`` 5k).
+        With ``meta``: a metric step refused by the safeguard halves its rate for that
+        update only, the log-rate being kept (LWPR 1.2.6). False writes the halving into
+        the log-rate (the rule of older files; ``docs/decisions.md`` 5k).
 
     Attributes
     ----------
@@ -263,37 +244,6 @@ class LWPPR:
         self.metric_floor = metric_floor
         self.refused_step_keeps_rate = refused_step_keeps_rate
 
-    # ------------------------------------------------------------------ parameters
-    def get_params(self, deep: bool = True) -> dict[str, Any]:
-        """Constructor parameters (scikit-learn convention)."""
-        return {name: getattr(self, name) for name in _params.PARAM_NAMES}
-
-    def set_params(self, **params: Any) -> LWPPR:
-        """Set constructor parameters; takes effect at the next ``fit``."""
-        for name, value in params.items():
-            if name not in _params.PARAM_NAMES:
-                raise ValueError(f"{name}: not a parameter of LWPPR")
-            setattr(self, name, value)
-        return self
-
-    def __repr__(self) -> str:
-        default = LWPPR()
-        diff = []
-        for name in _params.PARAM_NAMES:
-            v = getattr(self, name)
-            dv = getattr(default, name)
-            same = (v is None and dv is None) or (
-                v is not None and dv is not None and np.array_equal(np.asarray(v), np.asarray(dv))
-            )
-            if not same:
-                diff.append(f"{name}={v!r}")
-        return f"LWPPR({', '.join(diff)})"
-
-    @property
-    def is_fitted(self) -> bool:
-        """Whether the model has seen data."""
-        return hasattr(self, "_sets")
-
     # ------------------------------------------------------------------ state
     def _init_model(
         self,
@@ -315,7 +265,7 @@ class LWPPR:
         self._P = _params.kernel_params(self, _params.min_data(self, du))
         self._set_norms(*norms)
         self._sets = [RFSet(dx, du) for _ in range(n_out)]
-        self._pcache: PredictCache | None = None
+        self._pcache = None
         self._n_uncached = 0
         self.n_features_in_ = dx
         self.n_regression_inputs_ = du
@@ -324,32 +274,6 @@ class LWPPR:
         self.n_em_iter_ = 0
         self._y1d = True
         self._warned_max_rfs = False
-
-    def _fitted_attr(self, name: str) -> np.ndarray:
-        if not hasattr(self, "_sets"):
-            raise AttributeError(f"{name}_: the model has seen no data")
-        return np.array(getattr(self, "_" + name), copy=True)
-
-    @property
-    def norm_in_(self) -> np.ndarray:
-        """Kernel-input scales in use, shape (d_x,)."""
-        return self._fitted_attr("norm_in")
-
-    @property
-    def norm_u_(self) -> np.ndarray:
-        """Regression-input scales in use, shape (d_u,)."""
-        return self._fitted_attr("norm_u")
-
-    @property
-    def norm_out_(self) -> np.ndarray:
-        """Output scales in use, shape (n_out,)."""
-        return self._fitted_attr("norm_out")
-
-    def _set_norms(self, norm_in: np.ndarray, norm_u: np.ndarray, norm_out: np.ndarray) -> None:
-        self._norm_in, self._norm_u, self._norm_out = norm_in, norm_u, norm_out
-        self._unit_norms = bool(
-            np.all(norm_in == 1.0) and np.all(norm_u == 1.0) and np.all(norm_out == 1.0)
-        )
 
     def _warn_blocked(self, blocked: float) -> None:
         if blocked > 0 and not self._warned_max_rfs:
@@ -361,12 +285,6 @@ class LWPPR:
                 RuntimeWarning,
                 stacklevel=4,
             )
-
-    def _scaled(
-        self, X: np.ndarray, U: np.ndarray | None, y: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        norms = None if self._unit_norms else (self._norm_in, self._norm_u, self._norm_out)
-        return _inputs.scaled(X, U, y, norms)
 
     # ------------------------------------------------------------------ training
     def fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
@@ -400,28 +318,17 @@ class LWPPR:
     def _fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
         """Batch training on checked, normalised data (``Yt`` (n_out, n))."""
         P, M0 = self._P, self._M0
-        n, du = Un.shape
         for o, rs in enumerate(self._sets):
-            Y = Yt[o]
-            rs.reserve(min(n, int(self.max_rfs)))
-            blocked = np.zeros(1)
-            rs.K = kr.allocate_batch(Xn, Un, Y, 0, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked)
-            self._warn_blocked(blocked[0])
+            data = (Xn, Un, Yt[o])
+            self._warn_blocked(rs.allocate(data, P, M0))
             if self.update_D and int(self.fit_metric_passes) > 0:
                 fit_metrics(
-                    (Xn, Un, Y), rs, int(self.fit_metric_passes), P=P, M0=M0,
+                    data, rs, int(self.fit_metric_passes), P=P, M0=M0,
                     penalty=float(self.penalty), init_S2=float(self.init_S2),
                     max_rfs=int(self.max_rfs),
                 )  # fmt: skip
-            K = rs.K
-            sums = (np.zeros(K), np.zeros((K, du)), np.zeros(K), np.zeros((K, du, du)))
-            sums += (np.zeros((K, du)), np.zeros(K), np.zeros(K))  # Cuy, Cyy, Nd
-            Wmat = np.empty((K, n)) if K * n <= 20_000_000 else np.empty((0, 0))
-            kr.batch_moments(Xn, Un, Y, K, rs.C, rs.MM, P, *sums, Wmat)
-            it = kr.em_moments(K, rs.V, rs.S, rs.CC, P, *sums, int(self.max_iter), float(self.tol))
-            self.n_em_iter_ = max(self.n_em_iter_, int(it))
-            kr.loo_traces(Xn, Un, Y, K, rs.C, rs.MM, rs.V, rs.S, P, Wmat)
-            rs.S[:K, kr.S_LAM] = float(self.final_lambda)
+            it = rs.fit_moments(data, P, (int(self.max_iter), float(self.tol)))
+            self.n_em_iter_ = max(self.n_em_iter_, it)
         return self
 
     def partial_fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
@@ -454,99 +361,14 @@ class LWPPR:
 
     def _partial_fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
         """Streaming training on checked, normalised data (``Yt`` (n_out, n))."""
-        P, M0 = self._P, self._M0
-        n = Xn.shape[0]
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
         blocked = np.zeros(1)
         for o, rs in enumerate(self._sets):
-            Y = Yt[o]
-            i = 0
-            while True:
-                i, rs.K = kr.partial_fit_rows(
-                    Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked
-                )
-                if i >= n:
-                    break
-                rs.reserve(rs.K + 1)
+            rs.stream((Xn, Un, Yt[o]), self._P, self._M0, blocked)
         if blocked[0] > 0:
             self._warn_blocked(blocked[0])
         return self
-
-    # ------------------------------------------------------------------ prediction
-    def predict(
-        self, X: Any, U: Any = None, return_std: bool = False
-    ) -> np.ndarray | tuple[np.ndarray, np.ndarray]:
-        """Predict (eq. 8), optionally with the predictive standard deviation (eq. P1).
-
-        Parameters
-        ----------
-        X : array_like, shape (n, d_x)
-        U : array_like, shape (n, d_u), optional
-            Required in split mode.
-        return_std : bool, default False
-
-        Returns
-        -------
-        y : ndarray, shape (n,) or (n, n_out)
-            Shape follows the training targets. 0 where no RF is active.
-        std : ndarray, same shape, only if ``return_std``
-            ``inf`` where no RF is active.
-        """
-        if not hasattr(self, "_sets"):
-            raise ValueError("X: cannot predict, the model has seen no data (call fit first)")
-        X, U = _inputs.check_query(self, X, U)
-        out, std = self._predict(X, U, bool(return_std))
-        if self._y1d:
-            return (out[:, 0], std[:, 0]) if return_std else out[:, 0]
-        return (out, std) if return_std else out
-
-    def _predict(self, X: np.ndarray, U: np.ndarray, want_std: bool) -> tuple[np.ndarray, ...]:
-        """``(y (n, n_out), std (n, n_out) or (0, 0))`` for checked raw inputs."""
-        cache = self._pcache
-        if cache is None and self._n_uncached == 0:
-            # first prediction since the model changed (on-line use alternates updates
-            # and predictions): straight from the RF arrays, no compact copy
-            self._n_uncached = 1
-        elif cache is None:
-            cache = self._pcache = PredictCache(
-                self._sets, self._P, self.n_features_in_, self.n_regression_inputs_
-            )
-        norms = (self._norm_in, self._norm_u, self._norm_out)
-        out, std, ok = predict_sets(X, U, self._sets, cache, self._P, norms, want_std)
-        if not ok:
-            _inputs.raise_if_nonfinite(X=X, U=U)
-            raise ValueError("X: non-finite value")  # not reached: the kernels check X, U
-        return out, std
-
-    # ------------------------------------------------------------------ inspection
-    @property
-    def n_receptive_fields_(self) -> int | list[int]:
-        """Number of RFs: an int for one output, a list for several."""
-        if not hasattr(self, "_sets"):
-            raise AttributeError("n_receptive_fields_: the model has seen no data")
-        ks = [rs.K for rs in self._sets]
-        return ks[0] if len(ks) == 1 else ks
-
-    def local_models(self, output: int = 0) -> LocalModels:
-        """The trusted RFs of one output in raw units (see :class:`LocalModels`).
-
-        Parameters
-        ----------
-        output : int, default 0
-
-        Returns
-        -------
-        LocalModels
-        """
-        if not hasattr(self, "_sets"):
-            raise ValueError("output: the model has seen no data")
-        if not (isinstance(output, (int, np.integer)) and 0 <= output < self.n_outputs_):
-            raise ValueError(
-                f"output: expected an integer in [0, {self.n_outputs_}), got {output!r}"
-            )
-        norms = (self._norm_in, self._norm_u, self._norm_out[output])
-        return local_models(self._sets[output], self._P, norms, bool(self.intercept))
 
     # ------------------------------------------------------------------ files
     def write_group(self, group: h5py.Group) -> None:
