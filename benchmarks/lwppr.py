@@ -17,7 +17,7 @@ included), ``us_predict_batch`` per row of one ``predict`` call on the whole gri
 ``us_predict_single`` per one-row ``predict`` call; ``ms_fit`` the median of 20 batch
 fits. The table also shows the process CPU time per update (not in the JSON line) and the
 movement system's use, a 1000-row 1-D split-mode batch fit.
-Settings compared on both problems (issue 12, point 4): ``LWPPR()`` (defaults), LWPR's
+Settings compared on both problems: ``LWPPR()`` (defaults), LWPR's
 recommended settings for its cross example (:data:`LWPR_SETTINGS_2D`; 20D
 :data:`LWPR_SETTINGS_20D`, wide RFs ``init_D=0.25, w_prune=0.7`` as LWPR starts them), a
 sweep of ``init_D`` over [5, 25, 100, 500] (defaults otherwise) and the tuned settings;
@@ -93,7 +93,7 @@ SETTINGS_20D = dict(
     final_lambda=0.995,
     init_S2=0.01,
 )
-#: LWPR's recommended settings for its "cross" example (the issue's new user).
+#: LWPR's recommended settings for its "cross" example (what a new user tries first).
 LWPR_SETTINGS_2D = dict(
     init_D=25.0, init_alpha=250.0, w_gen=0.2, diag_only=False, meta=True, meta_rate=250.0
 )

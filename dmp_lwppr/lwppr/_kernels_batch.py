@@ -199,7 +199,7 @@ def em_moments(K, V, S, CC, P, Wsum, Usum, Ysum, Cuu, Cuy, Cyy, Nd, max_iter, to
 
 @_jit
 def loo_traces(X, U, Y, K, C, MM, V, S, P, Wmat):
-    """Batch LOO memory traces E, E3, R of every RF (regressor docstring, eq. D2).
+    """Batch LOO memory traces E, E3, R of every RF (eq. D2 of :mod:`dmp_lwppr.lwppr._metric`).
 
     Reuses the activations in ``Wmat`` (K, n) when :func:`batch_moments` filled it.
     """

@@ -225,7 +225,7 @@ def _e_sums(k, V, S, CC, P, du, Cb):
 
     Moments: ``W = S_W``, ``C = CC[k]``, ``b = V_B``, ``syy = S_SYY``; parameters
     ``beta, psi_z, psi_y``. Results in ``V_SZU, V_SUU (= C_mm), V_SZM2`` and
-    ``S_SZY, S_SZZ`` (regressor docstring, eq. B1). ``Cb`` (d_u,) is workspace (receives
+    ``S_SZY, S_SZZ`` (eq. B1, module docstring). ``Cb`` (d_u,) is workspace (receives
     ``C beta``).
     """
     W = S[k, S_W]
@@ -261,7 +261,7 @@ def _e_sums(k, V, S, CC, P, du, Cb):
 def _m_step(k, V, S, P, du):
     """M-step of eq. (5) from the E-step sums of RF ``k``.
 
-    With ``ard``, automatic relevance determination (regressor docstring, eq. A1): the
+    With ``ard``, automatic relevance determination (eq. A1, module docstring): the
     prior ``beta_m ~ N(0, tau_m^2)`` on the whole regression (noise ``S = psi_y + sum
     psi_z``) is a ridge ``Lambda_m = S / tau_m^2`` whose PPLS form is the term
     ``Lambda_m psi_z,m / S`` added to ``sum w ut_m^2`` in the slope update (then the EM

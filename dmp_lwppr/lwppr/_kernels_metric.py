@@ -39,7 +39,7 @@ from dmp_lwppr.lwppr._layout import (
 
 @_jit
 def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
-    """Derivative of the LOO cost J1 (regressor docstring, eq. D3) w.r.t. the sample weight.
+    """Derivative of the LOO cost J1 (eq. D3 of :mod:`~dmp_lwppr.lwppr._metric`) w.r.t. the sample weight.
 
     Uses the memory traces *after* they include the sample: ``W, E, E3`` scalars and
     ``R, SS`` (d_u,) vectors; ``ut`` (d_u,) the centred regression input.
@@ -57,7 +57,7 @@ def dJ1_dw(w, e, h, W, E, E3, R, ut, SS, intercept):  # noqa: N803
 
 @_jit
 def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
-    """One gradient step on M_k (eqs. D3-D6 of the regressor docstring), with IDBD meta.
+    """One gradient step on M_k (eqs. D3-D8 of :mod:`~dmp_lwppr.lwppr._metric`), with IDBD meta.
 
     ``e`` is the sample's residual, ``h`` its hat value, ``ut`` its centred regression
     input; the traces W, E, E3, R, SS already include the sample. ``trans`` in [0, 1]

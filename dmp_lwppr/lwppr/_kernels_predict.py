@@ -165,8 +165,8 @@ def predict_compact(
     here by ``norm_in`` (d_x,), ``norm_u`` (d_u,); compact RF arrays as built by
     :func:`gather_trusted` (output ``o`` in rows ``offs[o]:offs[o + 1]``), ``lead`` from
     :func:`share_kernels`. ``out`` (n, n_out) receives the prediction times ``norm_out``;
-    if ``want_std``, ``std`` (n, n_out) the predictive standard deviation (regressor
-    docstring, eq. P1) times ``norm_out``. Rows no RF covers get 0 and inf.
+    if ``want_std``, ``std`` (n, n_out) the predictive standard deviation (eq. P1)
+    times ``norm_out``. Rows no RF covers get 0 and inf.
 
     Returns False, writing nothing, if ``X`` or ``U`` holds a non-finite value.
 

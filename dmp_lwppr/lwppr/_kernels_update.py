@@ -138,7 +138,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
 
     Discounted weighted moments with the RF's forgetting factor (exact for the
     discounted data), one EM iteration of eq. (5) on them (E-step with the current
-    parameters, M-step; regressor docstring eq. B1), LOO memory traces (D2) and, if
+    parameters, M-step; eq. B1 of :mod:`~dmp_lwppr.lwppr._kernels_local`), LOO memory traces (D2) and, if
     ``do_metric``, one distance-metric step (D6); finally the forgetting factor anneals.
     """
     du = u.shape[0]

@@ -128,7 +128,7 @@ def _qcut(wcut):
 # and an out-of-line call costs more than its few flops (array arguments are
 # reference-counted per call). Loops over samples call the diagonal or the full form
 # chosen once outside the loop: with the branch inside, the loop is not optimised
-# (measured on a 1-D split-mode fit, 47 RFs x 1001 rows: 1.76 ms -> 0.19 ms).
+# (``docs/decisions.md``, LWPPR 6).
 _inline = nb.njit(cache=True, fastmath=False, nogil=True, inline="always")
 
 
