@@ -18,15 +18,16 @@ Local model (eq. 2)
     ``b0_k`` the weighted means of ``u`` and ``y``; ``intercept=False``: ``yhat_k(u) =
     beta_k^T u`` (split mode of the movement system).
 
-Local fit (eqs. 3-6)
-    PPLS with hidden ``z_m ~ N(beta_m u_m, psi_z,m)``, ``y ~ N(1^T z, psi_y)``, by EM
-    (eq. 5 with the corrected E-step; its fixed point is weighted ridge least squares),
-    run on the RF's weighted moments (eq. B1), streaming with discounted moments (paper
-    2.3) or to convergence in batch; or PLS with r directions, ``beta = Q^T (Q C Q^T)^-1
-    Q b`` (eq. PLS1); optional relevance determination (eq. A1). Formulas in
-    :mod:`~dmp_lwppr.lwppr._kernels_local`.
+Local fit (eqs. 3-5)
+    PPLS with hidden ``z_m ~ N(beta_m u_m, psi_z,m)``, ``y ~ N(1^T z, psi_y)`` (eq. 3),
+    by EM on the likelihood (eq. 4): eq. 5 with the corrected E-step, whose fixed point
+    is weighted ridge least squares, run on the RF's weighted moments (eq. B1),
+    discounted in streaming (paper 2.3), to convergence in batch. Or PLS with r
+    directions, ``beta = Q^T (Q C Q^T)^-1 Q b`` (eq. PLS1); optional relevance
+    determination (eq. A1). Formulas in :mod:`~dmp_lwppr.lwppr._kernels_local`.
 
 Distance metric (eq. 7)
+    Gradient descent ``M <- M - alpha dJ/dM`` (``D = M^T M``) on the LOO cost
     ``J(M) = (1/W) sum_i w_i e_i^2 / (1 - w_i h_i)^2 + gamma sum_ij D_ij^2`` (eq. D1),
     ``gamma = penalty / d_x``; streaming steps on one sample's term of its gradient
     (eq. D6; by default with the prequential error of eq. D7 and the floor of eq. D8),
@@ -178,6 +179,16 @@ class LWPPR(EstimatorBase):
         EM iterations the last batch ``fit`` needed (largest over RFs).
     norm_in_, norm_u_, norm_out_ : ndarray
         The normalisation scales in use (given, or estimated at the first training call).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> X = np.linspace(-1.0, 1.0, 200)[:, None]
+    >>> model = LWPPR().fit(X, np.sin(3.0 * X[:, 0]))
+    >>> model.n_receptive_fields_
+    5
+    >>> bool(abs(model.predict([[0.5]])[0] - np.sin(1.5)) < 0.05)
+    True
     """
 
     def __init__(
