@@ -473,6 +473,28 @@ def test_load_errors_name_file_and_field(tmp_path):
 
 
 # ---------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    ("name", "zero_ok"),
+    [
+        ("init_alpha", False),
+        ("meta_rate", False),
+        ("penalty", True),
+        ("tol", True),
+        ("init_S2", True),
+        ("add_threshold", True),
+        ("metric_floor", True),
+        ("min_data", True),
+    ],
+)
+def test_bad_positive_parameter_names_itself_and_its_value(name, zero_ok):
+    X, y = _sin_data(20)
+    what = "non-negative" if zero_ok else "positive"
+    for bad in (-1.0, float("nan"), "x") if zero_ok else (0.0, -1.0, float("inf")):
+        with pytest.raises(ValueError, match=rf"^{name}: must be a {what} finite number, got "):
+            LWPPR(**{name: bad}).fit(X, y)
+    LWPPR(**{name: 0.0 if zero_ok else 1.0}).fit(X, y)  # the boundary is accepted
+
+
 def test_bad_input_errors_name_the_argument():
     X, y = _sin_data(50)
     with pytest.raises(ValueError, match="^X: cannot predict"):

@@ -203,10 +203,9 @@ def scales(
 
 def min_data(est: LWPPR, du: int) -> float:
     """``n_data`` above which an RF predicts (default ``2 (d_u + intercept)``)."""
-    md = 2.0 * (du + bool(est.intercept)) if est.min_data is None else float(est.min_data)
-    if not np.isfinite(md) or md < 0:
-        raise ValueError(f"min_data: must be a non-negative number, got {est.min_data!r}")
-    return md
+    if est.min_data is None:
+        return 2.0 * (du + bool(est.intercept))
+    return positive("min_data", est.min_data, allow_zero=True)
 
 
 def _check_counts(est: LWPPR) -> None:
