@@ -36,7 +36,7 @@ MAX_OBJECTS = 100_000
 MAX_ATTRIBUTES = 1000
 
 
-#: Receptive fields an LWPPR output set reserves when it is built (``_RFSet`` capacity).
+#: Receptive fields an LWPPR output set reserves when it is built (``dmp_lwppr.lwppr._model.RFSet`` capacity).
 _LWPPR_RESERVE = 8
 
 
