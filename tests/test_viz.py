@@ -534,7 +534,9 @@ def test_scene_pure_helpers():
         assert geom_shape(model, g) is not None
     with pytest.raises(ValueError, match=r"qpos: expected shape \(3, 8\)"):
         SceneReplay(model=model, t=[0, 1, 2], qpos=np.zeros((3, 7)))
-    with pytest.raises(ValueError, match="no site named 'nope'"):
+    with pytest.raises(
+        ValueError, match=r"site_paths\['x'\]: 'nope' is not a site of the model \(valid: "
+    ):
         SceneReplay(model=model, t=[0], qpos=np.zeros((1, 8)), site_paths={"x": "nope"})
     with pytest.raises(ValueError, match="strictly increasing"):
         SceneReplay(model=model, t=[0, 0], qpos=np.zeros((2, 8)))

@@ -15,6 +15,7 @@ import mujoco
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.sim.model import object_id
 
 __all__ = ["SceneReplay"]
 
@@ -81,11 +82,9 @@ class SceneReplay:
                 f"(T, model.nq), got {self.qpos.shape}"
             )
         for name, site in self.site_paths.items():
-            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, site) < 0:
-                raise ValueError(f"site_paths[{name!r}]: no site named {site!r} in the model")
+            object_id(self.model, "site", site, what=f"site_paths[{name!r}]")
         for name, body in self.body_paths.items():
-            if mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, body) < 0:
-                raise ValueError(f"body_paths[{name!r}]: no body named {body!r} in the model")
+            object_id(self.model, "body", body, what=f"body_paths[{name!r}]")
         points = {}
         n = self.t.shape[0]
         for name, arr in self.point_paths.items():

@@ -32,6 +32,8 @@ import mujoco
 import numpy as np
 import rerun as rr
 
+from dmp_lwppr.sim.model import object_id
+
 from .geometry import (
     INFINITE_PLANE_EXTENT,
     PLANE_HALF_THICKNESS,
@@ -103,9 +105,9 @@ def traced_paths(scene: SceneReplay, kin: Kinematics) -> dict[str, np.ndarray]:
     model = scene.model
     paths: dict[str, np.ndarray] = {}
     for name, site in scene.site_paths.items():
-        paths[name] = kin.site_xpos[:, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, site)]
+        paths[name] = kin.site_xpos[:, object_id(model, "site", site)]
     for name, body in scene.body_paths.items():
-        paths[name] = kin.xpos[:, mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, body)]
+        paths[name] = kin.xpos[:, object_id(model, "body", body)]
     paths.update(scene.point_paths)
     return paths
 
