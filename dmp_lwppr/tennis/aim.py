@@ -13,8 +13,8 @@ so that the ball touches the string bed at that spot at ``t_p`` with the racket'
 velocity and face orientation that send it to the target.
 
 **Affine swing.** The primitive's rollout is affine in its goal and start, joint by
-joint (FORMULATION.md section 3; exact to rounding for :class:`~dmp_lwppr.primitive.dmp.
-Primitive`), and time-scales exactly with the speed factor, so three rollouts at speed 1
+joint (``docs/formulation.md`` section 3; exact to rounding for
+:class:`~dmp_lwppr.primitive.dmp.Primitive`), and time-scales exactly with the speed factor, so three rollouts at speed 1
 give every candidate's joint angles and velocities:
 
     q_j(t) = a_j(t) + B_j(t) dg_j + C_j(t) dy0_j,      qd at speed kappa = kappa dq/dt,
@@ -70,6 +70,7 @@ from scipy.optimize import least_squares
 
 from dmp_lwppr.sim import humanoid as sim
 from dmp_lwppr.sim import model as sim_model
+from dmp_lwppr.sim.configuration import Configuration
 from dmp_lwppr.tennis import ball
 from dmp_lwppr.tennis.affine import AffineSwing
 from dmp_lwppr.tennis.restitution import (
@@ -160,23 +161,22 @@ class _Problem:
     """Residuals of :func:`plan_return` (module docstring) over
     ``x = [dg (n), ds (n), delta, kappa, dtau, spot (2)]``."""
 
-    def __init__(self, swing, model, flight, tau0, contact_phase, target, restitution, n):
+    def __init__(
+        self, swing: AffineSwing, model: mujoco.MjModel, flight: Any, tau0: float,
+        contact_phase: float, target: np.ndarray, restitution: Restitution, n: int,
+    ) -> None:  # fmt: skip
         self.swing, self.model, self.flight = swing, model, flight
-        self.tau0, self.tc, self.target, self.rest, self.n = (
-            tau0,
-            contact_phase,
-            target,
-            restitution,
-            n,
-        )
-        self.data = mujoco.MjData(model)
+        self.tau0, self.tc, self.target = tau0, contact_phase, target
+        self.rest, self.n = restitution, n
+        self.cfg = Configuration(model)
+        self.qpos0 = np.asarray(model.qpos0, dtype=float).copy()
         self.qidx = sim_model.joint_qpos_indices(model, swing.base.joint_names)
         self.didx = sim_model.joint_dof_indices(model, swing.base.joint_names)
-        self.site = model.site(sim.RACKET_SITE).id
-        self.jac = np.zeros((3, model.nv))
+        self.site = sim_model.site_id(model, sim.RACKET_SITE)
         rng = sim_model.joint_ranges(model, [swing.base.joint_names[i] for i in swing.sel])
         margin = np.radians(3.0)
         self.lo, self.hi = rng[:, 0] + margin, rng[:, 1] - margin
+        self.axes = np.zeros((3, 2))
 
     def racket(
         self, phase: float, dg: np.ndarray, ds: np.ndarray, kappa: float
@@ -184,16 +184,13 @@ class _Problem:
         """Racket centre (m), string-bed normal and centre velocity (m/s) at ``phase``;
         ``self.axes`` keeps the face's in-plane axes (across, along the handle)."""
         q, qd = self.swing.state(phase, dg, ds, kappa)
-        d = self.data
-        d.qpos[:] = self.model.qpos0
-        d.qpos[self.qidx] = q
-        mujoco.mj_kinematics(self.model, d)
-        mujoco.mj_comPos(self.model, d)
-        mujoco.mj_jacSite(self.model, d, self.jac, None, self.site)
-        p_r = d.site_xpos[self.site].copy()
-        frame = d.site_xmat[self.site].reshape(3, 3)
+        qpos = self.qpos0.copy()
+        qpos[self.qidx] = q
+        self.cfg.update(qpos)
+        p_r = self.cfg.site_position(self.site)
+        frame = self.cfg.site_rotation(self.site)
         self.axes = frame[:, [0, 2]].copy()
-        return p_r, frame[:, 1].copy(), self.jac[:, self.didx] @ qd
+        return p_r, frame[:, 1].copy(), self.cfg.site_jacobian(self.site, self.didx) @ qd
 
     def contact(self, x: np.ndarray) -> dict[str, Any]:
         n = self.n
@@ -286,7 +283,9 @@ def plan_return(
 
     def bad(x: np.ndarray) -> bool:
         c = prob.contact(x)
-        return np.linalg.norm(c["face"]) > 0.01 or np.linalg.norm(c["landing"] - target) > 0.3
+        return bool(
+            np.linalg.norm(c["face"]) > 0.01 or np.linalg.norm(c["landing"] - target) > 0.3
+        )
 
     sol = solve(x0)
     if bad(sol.x):
@@ -298,7 +297,10 @@ def plan_return(
     return _finish(primitive, swing, prob, sol.x, feed, model)
 
 
-def _finish(primitive, swing, prob, x, feed, model) -> AimPlan:
+def _finish(
+    primitive: Any, swing: AffineSwing, prob: _Problem, x: np.ndarray, feed: Any,
+    model: mujoco.MjModel,
+) -> AimPlan:  # fmt: skip
     """Roll the primitive out at the solution and place the ball on the simulation clock."""
     c = prob.contact(x)
     goal = swing.goal.copy()
