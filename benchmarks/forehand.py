@@ -144,7 +144,7 @@ def main(argv: list[str] | None = None) -> dict:
         "rehearsals": args.rehearsals,
     }
     if args.calibrate:
-        best = None
+        best: tuple[aim.Restitution, float] | None = None
         for delay_ms in (float(v) for v in args.delays.split(",")):
             samples = [s for pl, r in runs if (s := aim.impact_sample(pl, r, delay_ms / 1e3))]
             model_fit, rms_v = aim.calibrate_restitution(samples, delay=delay_ms / 1e3)
@@ -154,6 +154,7 @@ def main(argv: list[str] | None = None) -> dict:
             )
             if best is None or rms_v < best[1]:
                 best = (model_fit, rms_v)
+        assert best is not None  # at least one delay
         out["restitution_fit"] = {"e": best[0].e, "alpha": best[0].alpha,
                                   "delay_s": best[0].delay, "rms_mps": best[1]}  # fmt: skip
     print(f"hit {out['hit_rate']:.2f}, in court {out['in_court_rate']:.2f}, over the net "

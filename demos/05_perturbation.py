@@ -22,7 +22,7 @@ def main() -> None:
     t_push, hold = 0.3 * prim.tau, 0.1
     ref = prim.rollout(dt=dt, duration=2.0 * prim.tau)
     state = prim.start()
-    t, y = [0.0], [state.y]
+    ts, ys = [0.0], [state.y]
     held = None
     while state.t < 2.0 * prim.tau - dt / 2:
         if held is None and state.t >= t_push - dt / 2:
@@ -30,9 +30,9 @@ def main() -> None:
         if held is not None and state.t < t_push + hold:
             state.perturb(y=held)  # clamp: the arm is held away from its plan
         state.step(dt)
-        t.append(state.t)
-        y.append(state.y)
-    t, y = np.array(t), np.array(y)
+        ts.append(state.t)
+        ys.append(state.y)
+    t, y = np.array(ts), np.array(ys)
     ref_y = np.stack([np.interp(t, ref.t, ref.y[:, j]) for j in range(prim.n_joints)], axis=1)
     dev = np.max(np.abs(y - ref_y)[:, mask], axis=1)
     after = t >= t_push + hold

@@ -3,9 +3,10 @@
 - :mod:`.court`, :mod:`.ball`, :mod:`.machine`, :mod:`.restitution`: the scene and the
   ball's flight, bounce and racket impact;
 - :mod:`.teacher`: the scripted forehand that records the demonstration;
-- :mod:`.planner`, :mod:`.affine`, :mod:`.aim`: re-using the learned forehand for a new
-  ball and an aimed landing spot;
-- :mod:`.rally`, :mod:`.showcase`: the ``dmp-lwppr demo`` job.
+- :mod:`.planner`, :mod:`.goals`, :mod:`.affine`, :mod:`.aim`: re-using the learned
+  forehand for a new ball and an aimed landing spot;
+- :mod:`.rally`, :mod:`.showcase`, :mod:`.summary`: the ``dmp-lwppr demo`` job and its
+  figures.
 """
 
 from __future__ import annotations

@@ -16,8 +16,7 @@ Both simulators step at the model's ``h = 1 ms`` with the state at the start of 
   bounces and the net are simulated; the ball's dynamics are the full scene's, whose
   humanoid does not couple to it);
 - :func:`predict_flight`: the same integrator without contacts, in numba, for the planner
-  (``v += h (g - k |v| v); p += h v``, MuJoCo's update of a free body without damping):
-  about 20 us for a 1.5 s flight.
+  (``v += h (g - k |v| v); p += h v``, MuJoCo's update of a free body without damping).
 
 :func:`flight_outcome` reads a sampled path: whether the ball passed over the net (its
 centre crossed ``x = NET_X`` higher than the cord plus the radius, and went on) and where
@@ -33,6 +32,7 @@ import mujoco
 import numba
 import numpy as np
 
+from dmp_lwppr.sim.model import object_id
 from dmp_lwppr.tennis import court
 
 BALL_BODY = "ball"
@@ -120,9 +120,9 @@ def simulate_flight(
     """
     m = ball_model() if model is None else model
     d = mujoco.MjData(m)
-    j = m.joint(BALL_BODY)
-    a, b = int(j.qposadr[0]), int(j.dofadr[0])
-    body = m.body(BALL_BODY).id
+    j = object_id(m, "joint", BALL_BODY)
+    a, b = int(m.jnt_qposadr[j]), int(m.jnt_dofadr[j])
+    body = object_id(m, "body", BALL_BODY)
     d.qpos[a : a + 3] = pos
     d.qpos[a + 3 : a + 7] = (1.0, 0.0, 0.0, 0.0)
     d.qvel[b : b + 3] = vel

@@ -34,7 +34,7 @@ from dmp_lwppr.tennis import ball
 #: Where the balls leave the machine (m, world).
 MOUTH = np.array([25.3, 0.0, 1.0])
 #: Half-widths of the region of contact points around the demonstrated one (m): depth
-#: (x), sideways (y), height (z) -- the issue's +-0.2, +-0.5, +-0.3 m.
+#: (x), sideways (y), height (z) -- +-0.2, +-0.5, +-0.3 m.
 CONTACT_REGION = (0.2, 0.5, 0.3)
 #: Range of bounce distances in front of the contact point (m).
 BOUNCE_DISTANCE = (4.5, 7.5)
@@ -101,7 +101,8 @@ def _touchdown_x(flight: ball.BallFlight) -> float:
     return float((1 - w) * flight.pos[k, 0] + w * flight.pos[k + 1, 0])
 
 
-def _velocity(p: np.ndarray) -> np.ndarray:
+def _velocity(p: np.ndarray | tuple[float, float, float]) -> np.ndarray:
+    """Launch velocity (m/s), shape (3,), of ``p = (speed, elevation, azimuth)``."""
     s, e, a = p
     return s * np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
 
@@ -144,11 +145,11 @@ def fly_from_machine(
 def _bisect_speed(p: np.ndarray, x_b: float, az: float, model: mujoco.MjModel | None) -> float:
     """Launch speed whose crossing height is ``p[2]`` (bracket on a 12..32 m/s grid)."""
     speeds = np.arange(12.0, 33.0, 2.0)
-    h = []
+    heights: list[float] = []
     for speed in speeds:
         c = _crossing_height(p, x_b, speed, az, model)[2]
-        h.append(np.nan if c is None else c[1][2] - p[2])
-    h = np.array(h)
+        heights.append(np.nan if c is None else float(c[1][2] - p[2]))
+    h = np.array(heights)
     ok = np.isfinite(h[:-1]) & np.isfinite(h[1:]) & (h[:-1] * h[1:] <= 0)
     if not np.any(ok):
         return float(speeds[int(np.nanargmin(np.abs(h)))]) if np.any(np.isfinite(h)) else 20.0
@@ -235,7 +236,8 @@ def feed_ball(
         )
     t_c, point, k = c
     n = int(round((t_c + after) / (f.t[1] - f.t[0]))) + 1
-    flight = ball.BallFlight(t=f.t[:n], pos=f.pos[:n], vel=f.vel[:n], angvel=f.angvel[:n])
+    angvel = None if f.angvel is None else f.angvel[:n]
+    flight = ball.BallFlight(t=f.t[:n], pos=f.pos[:n], vel=f.vel[:n], angvel=angvel)
     return Feed(flight, v0, point, p, t_c, f.pos[k, :2].copy(), miss)
 
 

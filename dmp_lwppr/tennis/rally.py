@@ -21,6 +21,7 @@ import mujoco
 import numpy as np
 
 from dmp_lwppr.sim import humanoid as sim
+from dmp_lwppr.sim.model import object_id
 
 
 @dataclass
@@ -71,7 +72,7 @@ def story(
     after_landing : float
         Seconds kept after the landing (s).
     """
-    bq = int(model.joint(sim.BALL_BODY).qposadr[0])
+    bq = int(model.jnt_qposadr[object_id(model, "joint", sim.BALL_BODY)])
     k0 = plan.incoming.start_index
     t0 = float(feed.flight.t[k0])
     pre_t = feed.flight.t[:k0]

@@ -88,7 +88,9 @@ def calibrate_restitution(
     return Restitution(e=float(coef[0]), alpha=float(coef[1]), delay=float(delay)), rms
 
 
-def impact_sample(plan: Any, result: Any, delay: float) -> tuple[np.ndarray, ...] | None:
+def impact_sample(
+    plan: Any, result: Any, delay: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """One calibration sample of a simulated return (None without a contact): the ball
     velocity before the impact and after it (simulated), and the planned racket velocity
     and normal ``delay`` after the simulated first touch (the plan's kinematics)."""

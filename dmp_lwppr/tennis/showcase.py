@@ -30,6 +30,7 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,16 @@ from typing import Any
 import numpy as np
 
 from dmp_lwppr.recording._files import OutputSet
+from dmp_lwppr.tennis.summary import (
+    ball_record,
+    format_summary,
+    rates,
+    shown_ball,
+    time_scaling_error,
+    worst_joint,
+)
+
+__all__ = ["OUTPUTS", "demo_path", "format_summary", "run", "time_scaling_error"]
 
 #: Files written into the output folder, all committed together (``_files.OutputSet``).
 OUTPUTS = ("primitive.h5", "reproduction.h5", "filmstrip.png", "forehand.rrd", "summary.json")
@@ -49,21 +60,6 @@ def demo_path() -> Path:
 
 def _stderr_progress(message: str) -> None:
     print(f"[demo] {message}", file=sys.stderr, flush=True)
-
-
-def _resampled(traj: Any, t: np.ndarray) -> np.ndarray:
-    """Positions of ``traj`` (M, J) linearly interpolated at times ``t`` (N,) -> (N, J)."""
-    return np.stack([np.interp(t, traj.t, traj.y[:, j]) for j in range(traj.n_joints)], axis=1)
-
-
-def time_scaling_error(base: Any, scaled: Any) -> float:
-    """Worst joint of ``max_t |y_scaled(t) - y_base(t * speed)| / range`` (dimensionless)."""
-    k = scaled.speed / base.speed
-    t = scaled.t[scaled.t * k <= base.t[-1]]
-    yb = _resampled(base, t * k)
-    ys = _resampled(scaled, t)
-    rng = np.maximum(np.ptp(base.y, axis=0), 1e-9)
-    return float(np.max(np.abs(ys - yb) / rng))
 
 
 def run(
@@ -101,10 +97,8 @@ def run(
     dict
         The summary also written to ``summary.json``.
     """
-    from dmp_lwppr.primitive.dmp import Primitive, reproduction_errors
-    from dmp_lwppr.recording.demonstration import Demonstration
     from dmp_lwppr.sim import humanoid as sim
-    from dmp_lwppr.tennis import court, machine
+    from dmp_lwppr.tennis import court
 
     if n_balls < 1:
         raise ValueError(f"n_balls: {n_balls!r} must be >= 1")
@@ -113,12 +107,60 @@ def run(
     say = progress or (lambda _m: None)
     out = Path(out_dir)
     path = Path(demo_file) if demo_file is not None else demo_path()
-    # the outputs, committed together at the end (or removed on error; issue 15)
-    outs = OutputSet([path])
-    outs.make_folder(out)
-    staged = {name: outs.claim(out / name) for name in OUTPUTS}
-    timings: dict[str, float] = {}
-    t_start = time.perf_counter()
+    # the outputs, committed together at the end (or removed on error)
+    with OutputSet([path]) as outs:
+        outs.make_folder(out)
+        staged = {name: outs.claim(out / name) for name in OUTPUTS}
+        timings: dict[str, float] = {}
+        t_start = time.perf_counter()
+        learned = _learn(path, timings, say)
+        model = sim.load_humanoid()
+        t0 = time.perf_counter()
+        original = sim.run_trajectory(learned.repro, model=model)
+        timings["simulate_original_s"] = time.perf_counter() - t0
+        say(f"simulated the reproduction: tracking RMS {original.tracking_rms:.4f} rad")
+        returns = _serve(learned, n_balls, seed, target_world, model, rehearsals, timings, say)
+        summary = _summary(learned, original, returns, target_court, rehearsals)
+        _write_outputs(staged, summary, timings, t_start, prim=learned.prim, demo=learned.demo,
+                       repro=learned.repro, half=learned.half, double=learned.double,
+                       original=original, plans=returns.plans, stories=returns.stories,
+                       shown=summary["shown_ball"] - 1, target=target_world,
+                       model=model)  # fmt: skip
+        outs.commit()
+    return summary
+
+
+@dataclass
+class _Learned:
+    """The demonstration, the primitive fitted to it and its rollouts (stage 1-3)."""
+
+    path: Path
+    demo: Any
+    contact_time: float
+    contact: np.ndarray
+    prim: Any
+    repro: Any
+    half: Any
+    double: Any
+    errors: np.ndarray
+    speed_err: dict[str, float]
+
+
+@dataclass
+class _Returns:
+    """Every ball from the machine, planned, rehearsed and simulated (stage 4)."""
+
+    balls: list[dict[str, Any]]
+    plans: list[Any]
+    stories: list[Any]
+    sim_time: float
+    wall: float
+
+
+def _learn(path: Path, timings: dict[str, float], say: Callable[[str], None]) -> _Learned:
+    """Load the demonstration, fit the primitive, replay it at speeds 1, 0.5 and 2."""
+    from dmp_lwppr.primitive.dmp import Primitive, reproduction_errors
+    from dmp_lwppr.recording.demonstration import Demonstration
 
     demo = Demonstration.load(path)
     contact_time = float(demo.metadata["contact_time"])
@@ -126,43 +168,58 @@ def run(
     say(
         f"loaded {path.name}: {demo.n_joints} joints, {demo.n_samples} samples, {demo.duration:.2f} s"
     )
-
     t0 = time.perf_counter()
     prim = Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names)
     timings["fit_s"] = time.perf_counter() - t0
     say(f"fitted the primitive in {timings['fit_s'] * 1e3:.0f} ms")
-
     t0 = time.perf_counter()
     repro = prim.rollout()
     half = prim.rollout(speed=0.5)
     double = prim.rollout(speed=2.0)
     timings["rollouts_s"] = time.perf_counter() - t0
     _, errors = reproduction_errors(prim, demo.t, demo.positions)
-    moving = np.isfinite(errors)
-    worst = int(np.argmax(np.where(moving, errors, -1.0)))
     speed_err = {"x0.5": time_scaling_error(repro, half), "x2": time_scaling_error(repro, double)}
+    learned = _Learned(path=path, demo=demo, contact_time=contact_time, contact=contact,
+                       prim=prim, repro=repro, half=half, double=double, errors=errors,
+                       speed_err=speed_err)  # fmt: skip
+    worst = worst_joint(errors)
     say(f"reproduction: worst joint {demo.joint_names[worst]} at {errors[worst]:.3%} of its range")
+    return learned
 
-    model = sim.load_humanoid()
-    t0 = time.perf_counter()
-    original = sim.run_trajectory(repro, model=model)
-    timings["simulate_original_s"] = time.perf_counter() - t0
-    say(f"simulated the reproduction: tracking RMS {original.tracking_rms:.4f} rad")
+
+def _serve(
+    learned: _Learned, n_balls: int, seed: int, target: np.ndarray, model: Any,
+    rehearsals: int, timings: dict[str, float], say: Callable[[str], None],
+) -> _Returns:  # fmt: skip
+    """Draw the machine's balls and return each of them (:func:`_return_balls`)."""
+    from dmp_lwppr.tennis import machine
 
     t0 = time.perf_counter()
-    feeds = machine.sample_feeds(contact, n_balls, seed)
+    feeds = machine.sample_feeds(learned.contact, n_balls, seed)
     timings["ball_machine_s"] = time.perf_counter() - t0
     say(f"ball machine: {n_balls} balls in {timings['ball_machine_s']:.1f} s")
     t0 = time.perf_counter()
     balls, plans, stories, sim_time, wall = _return_balls(
-        prim, feeds, target_world, contact, contact_time, model, rehearsals, say
-    )
-    sim_time, wall = sim_time + original.t[-1], wall + original.wall_time
+        learned.prim, feeds, target, learned.contact, learned.contact_time, model, rehearsals,
+        say,
+    )  # fmt: skip
     timings["balls_s"] = time.perf_counter() - t0
-    shown = _shown_ball(balls)
-    summary: dict[str, Any] = {
+    return _Returns(balls=balls, plans=plans, stories=stories, sim_time=sim_time, wall=wall)
+
+
+def _summary(
+    learned: _Learned, original: Any, returns: _Returns, target_court: Any, rehearsals: int
+) -> dict[str, Any]:
+    """The figures of ``summary.json`` (without the timings and outputs)."""
+    demo, errors = learned.demo, learned.errors
+    moving = np.isfinite(errors)
+    worst = worst_joint(errors)
+    balls = returns.balls
+    sim_time = returns.sim_time + original.t[-1]
+    wall = returns.wall + original.wall_time
+    return {
         "demonstration": {
-            "file": str(path),
+            "file": str(learned.path),
             "joints": demo.n_joints,
             "samples": demo.n_samples,
             "duration_s": demo.duration,
@@ -176,20 +233,15 @@ def run(
                 n: float(e) for n, e, m in zip(demo.joint_names, errors, moving, strict=True) if m
             },
         },
-        "time_scaling_error_over_range": speed_err,
+        "time_scaling_error_over_range": learned.speed_err,
         "tracking_rms_rad": float(original.tracking_rms),
         "target_m": [float(v) for v in target_court],
         "rehearsals": int(rehearsals),
         "balls": balls,
-        "shown_ball": shown + 1,
-        **_rates(balls),
+        "shown_ball": shown_ball(balls) + 1,
+        **rates(balls),
         "realtime_factor": float(sim_time / max(wall, 1e-9)),
     }
-    _write_outputs(staged, summary, timings, t_start, prim=prim, demo=demo, repro=repro,
-                   half=half, double=double, original=original, plans=plans, stories=stories,
-                   shown=shown, target=target_world, model=model)  # fmt: skip
-    outs.commit()
-    return summary
 
 
 def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.ndarray,
@@ -206,7 +258,7 @@ def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.n
             prim, feed, target, contact_time=contact_time, model=model, swing=swing,
             rehearsals=rehearsals,
         )  # fmt: skip
-        balls.append(_ball_record(feed, result, contact, target))
+        balls.append(ball_record(feed, result, contact, target))
         plans.append(plan)
         stories.append(rally.story(feed, plan, result, model))
         sim_time += result.t[-1]
@@ -218,57 +270,6 @@ def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.n
             + (f", {b['landing_error_m']:.2f} m from the target" if b["landing_m"] else "")
         )
     return balls, plans, stories, sim_time, wall
-
-
-def _ball_record(
-    feed: Any, result: Any, contact: np.ndarray, target: np.ndarray
-) -> dict[str, Any]:
-    """The summary's entry for one ball."""
-    from dmp_lwppr.tennis import court
-
-    c, out = result.contact, result.outcome
-    landed = c is not None and out.landing is not None
-    return {
-        "contact_offset_m": [round(float(v), 4) for v in feed.contact_point - contact],
-        "incoming_speed_mps": float(np.linalg.norm(feed.flight.state_at(feed.contact_time)[1])),
-        "hit": c is not None,
-        "racket_speed_mps": float(np.linalg.norm(c.racket_velocity)) if c else None,
-        "ball_exit_speed_mps": float(np.linalg.norm(c.ball_velocity_after)) if c else None,
-        "net_clear": bool(c is not None and out.net_clear),
-        "in_court": bool(c is not None and out.in_court),
-        "landing_m": [round(float(v), 3) for v in court.to_court(out.landing)] if landed else None,
-        "landing_error_m": float(np.linalg.norm(out.landing - target)) if landed else None,
-        "tracking_rms_rad": float(result.tracking_rms),
-    }
-
-
-def _rates(balls: list[dict[str, Any]]) -> dict[str, float | None]:
-    """Rates and means over the balls (landing error: over those that landed beyond the
-    net; None when no ball did)."""
-
-    def mean(key: str) -> float | None:
-        values = [b[key] for b in balls if b[key] is not None]
-        return float(np.mean(values)) if values else None
-
-    return {
-        "hit_rate": float(np.mean([b["hit"] for b in balls])),
-        "net_clear_rate": float(np.mean([b["net_clear"] for b in balls])),
-        "in_court_rate": float(np.mean([b["in_court"] for b in balls])),
-        "landing_error_m": mean("landing_error_m"),
-        "racket_speed_mps": mean("racket_speed_mps"),
-        "ball_exit_speed_mps": mean("ball_exit_speed_mps"),
-    }
-
-
-def _shown_ball(balls: list[dict[str, Any]]) -> int:
-    """The return to show: the in-court ball whose contact is farthest from the
-    demonstrated one (else the farthest hit, else the first)."""
-    far = np.argsort([-np.linalg.norm(b["contact_offset_m"]) for b in balls])
-    for key in ("in_court", "hit"):
-        for i in far:
-            if balls[int(i)][key]:
-                return int(i)
-    return 0
 
 
 def _scene(run: dict[str, Any]) -> Any:
@@ -316,46 +317,3 @@ def _write_outputs(staged: dict[str, Path], summary: dict[str, Any], timings: di
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
     summary["outputs"] = sorted(OUTPUTS)
     staged["summary.json"].write_text(json.dumps(summary, indent=2) + "\n")
-
-
-def _target_text(target: list[float]) -> str:
-    return f"{target[0]:g},{target[1]:g} m"
-
-
-def _num(value: float | None, spec: str) -> str:
-    return "-" if value is None else format(value, spec)
-
-
-def format_summary(summary: dict[str, Any]) -> str:
-    """The short table ``dmp-lwppr demo`` prints.
-
-    Parameters
-    ----------
-    summary : dict
-        As returned by :func:`run`.
-
-    Returns
-    -------
-    str
-    """
-    r = summary["reproduction"]
-    t = summary["timings_s"]
-    lines = [
-        "figure                                   value",
-        "---------------------------------------  ----------------",
-        f"reproduction, worst joint RMS / range    {r['worst_rms_over_range']:.3%} ({r['worst_joint']})",
-        f"reproduction, mean joint RMS / range     {r['mean_rms_over_range']:.3%}",
-        f"speed x0.5 vs time-stretched original    {summary['time_scaling_error_over_range']['x0.5']:.1e} of range",
-        f"speed x2 vs time-compressed original     {summary['time_scaling_error_over_range']['x2']:.1e} of range",
-        f"tracking RMS in MuJoCo (reproduction)    {summary['tracking_rms_rad']:.4f} rad",
-        f"balls from the machine hit               {sum(b['hit'] for b in summary['balls'])}/{len(summary['balls'])} ({summary['hit_rate']:.0%})",
-        f"over the net                             {summary['net_clear_rate']:.0%}",
-        f"in the opponent's singles court          {summary['in_court_rate']:.0%}",
-        f"{'mean landing error, target ' + _target_text(summary['target_m']):<41}{_num(summary['landing_error_m'], '.2f')} m",
-        f"racket speed at contact                  {_num(summary['racket_speed_mps'], '.1f')} m/s",
-        f"ball speed off the racket                {_num(summary['ball_exit_speed_mps'], '.1f')} m/s",
-        f"simulation real-time factor              {summary['realtime_factor']:.1f}",
-        f"fit time                                 {t['fit_s'] * 1e3:.0f} ms",
-        f"total time                               {t['total_s']:.1f} s",
-    ]
-    return "\n".join(lines)
