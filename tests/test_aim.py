@@ -178,3 +178,46 @@ def test_showcase_run_writes_the_court_the_flights_and_the_rates(tmp_path):
     assert f"{root}/bodies/world/net_mesh_3" in logged  # the court and the net are drawn
     assert f"{root}/markers/aimed_target" in logged and f"{root}/markers/ball_1" in logged
     assert f"{root}/markers/landing" in logged
+
+
+# -- goal intervals and the summary figures (pure functions) -----------------------------
+
+
+def test_goal_intervals_keep_the_whole_movement_inside_the_range():
+    from dmp_lwppr.tennis.goals import goal_intervals
+
+    rng = np.random.default_rng(3)
+    a = rng.uniform(-0.5, 0.5, size=(40, 4))
+    b = rng.uniform(-1.5, 1.5, size=(40, 4))
+    b[:, 3] = 0.0  # a joint the goal does not move: unbounded
+    lo, hi = np.full(4, -1.0), np.full(4, 1.0)
+    iv = goal_intervals(a, b, lo, hi)
+    assert np.all(np.isinf(iv[3])) and iv[3, 0] < 0 < iv[3, 1]
+    for j in range(3):
+        assert iv[j, 0] <= 0.0 <= iv[j, 1]  # a(t) itself is inside
+        for dg in np.linspace(iv[j, 0], iv[j, 1], 7):
+            q = a[:, j] + b[:, j] * dg
+            assert np.all(q >= lo[j] - 1e-12) and np.all(q <= hi[j] + 1e-12)
+        # just outside either end, some sample leaves the range
+        for dg in (iv[j, 0] - 1e-6, iv[j, 1] + 1e-6):
+            q = a[:, j] + b[:, j] * dg
+            assert np.any(q < lo[j]) or np.any(q > hi[j])
+
+
+def test_summary_rates_and_the_shown_ball():
+    from dmp_lwppr.tennis.summary import rates, shown_ball
+
+    def rec(off, hit, inside, err):
+        return {"contact_offset_m": off, "hit": hit, "net_clear": inside, "in_court": inside,
+                "landing_error_m": err, "racket_speed_mps": 20.0 if hit else None,
+                "ball_exit_speed_mps": 30.0 if hit else None}  # fmt: skip
+
+    balls = [rec([0.0, 0.1, 0.0], True, True, 1.0), rec([0.0, 0.5, 0.0], True, False, 3.0),
+             rec([0.0, 0.9, 0.0], False, False, None), rec([0.3, 0.0, 0.0], True, True, 2.0)]  # fmt: skip
+    r = rates(balls)
+    assert r["hit_rate"] == 0.75 and r["in_court_rate"] == 0.5
+    assert r["landing_error_m"] == pytest.approx(2.0)  # over the three that landed
+    assert shown_ball(balls) == 3  # the in-court ball farthest from the demonstrated contact
+    assert shown_ball([balls[1], balls[2]]) == 0  # no ball in: the farthest hit
+    assert shown_ball([balls[2]]) == 0
+    assert rates([balls[2]])["landing_error_m"] is None

@@ -121,11 +121,8 @@ def run(
         say(f"simulated the reproduction: tracking RMS {original.tracking_rms:.4f} rad")
         returns = _serve(learned, n_balls, seed, target_world, model, rehearsals, timings, say)
         summary = _summary(learned, original, returns, target_court, rehearsals)
-        _write_outputs(staged, summary, timings, t_start, prim=learned.prim, demo=learned.demo,
-                       repro=learned.repro, half=learned.half, double=learned.double,
-                       original=original, plans=returns.plans, stories=returns.stories,
-                       shown=summary["shown_ball"] - 1, target=target_world,
-                       model=model)  # fmt: skip
+        _write_outputs(staged, summary, timings, t_start, learned=learned, original=original,
+                       returns=returns, target=target_world, model=model)  # fmt: skip
         outs.commit()
     return summary
 
@@ -199,12 +196,9 @@ def _serve(
     timings["ball_machine_s"] = time.perf_counter() - t0
     say(f"ball machine: {n_balls} balls in {timings['ball_machine_s']:.1f} s")
     t0 = time.perf_counter()
-    balls, plans, stories, sim_time, wall = _return_balls(
-        learned.prim, feeds, target, learned.contact, learned.contact_time, model, rehearsals,
-        say,
-    )  # fmt: skip
+    returns = _return_balls(learned, feeds, target, model, rehearsals, say)
     timings["balls_s"] = time.perf_counter() - t0
-    return _Returns(balls=balls, plans=plans, stories=stories, sim_time=sim_time, wall=wall)
+    return returns
 
 
 def _summary(
@@ -244,48 +238,49 @@ def _summary(
     }
 
 
-def _return_balls(prim: Any, feeds: list[Any], target: np.ndarray, contact: np.ndarray,
-                  contact_time: float, model: Any, rehearsals: int,
-                  say: Callable[[str], None]) -> tuple[list, list, list, float, float]:  # fmt: skip
-    """Plan, rehearse and simulate every ball: (records, plans, stories, sim s, wall s)."""
+def _return_balls(
+    learned: _Learned, feeds: list[Any], target: np.ndarray, model: Any, rehearsals: int,
+    say: Callable[[str], None],
+) -> _Returns:  # fmt: skip
+    """Plan, rehearse and simulate every ball (:func:`dmp_lwppr.tennis.aim.plan_and_rehearse`)."""
     from dmp_lwppr.tennis import aim, rally
 
+    prim = learned.prim
     swing = aim.AffineSwing(prim, aim.AIM_JOINTS)
-    balls, plans, stories = [], [], []
-    sim_time = wall = 0.0
+    ret = _Returns(balls=[], plans=[], stories=[], sim_time=0.0, wall=0.0)
     for i, feed in enumerate(feeds):
         plan, result, _ = aim.plan_and_rehearse(
-            prim, feed, target, contact_time=contact_time, model=model, swing=swing,
+            prim, feed, target, contact_time=learned.contact_time, model=model, swing=swing,
             rehearsals=rehearsals,
         )  # fmt: skip
-        balls.append(ball_record(feed, result, contact, target))
-        plans.append(plan)
-        stories.append(rally.story(feed, plan, result, model))
-        sim_time += result.t[-1]
-        wall += result.wall_time
-        b = balls[-1]
+        b = ball_record(feed, result, learned.contact, target)
+        ret.balls.append(b)
+        ret.plans.append(plan)
+        ret.stories.append(rally.story(feed, plan, result, model))
+        ret.sim_time += result.t[-1]
+        ret.wall += result.wall_time
         say(
             f"ball {i + 1}/{len(feeds)}: "
             + ("MISS" if not b["hit"] else ("in" if b["in_court"] else "out"))
             + (f", {b['landing_error_m']:.2f} m from the target" if b["landing_m"] else "")
         )
-    return balls, plans, stories, sim_time, wall
+    return ret
 
 
-def _scene(run: dict[str, Any]) -> Any:
+def _scene(stories: list[Any], shown: int, target: np.ndarray, model: Any) -> Any:
     """The 3-D scene: the shown return (swing start at time 0), every ball's flight after
     the hit, the landing spots and the aimed target."""
     from dmp_lwppr.viz import SceneReplay
 
-    shown, st = run["shown"], run["stories"][run["shown"]]
+    st = stories[shown]
     flights = {f"ball_{i + 1}": s.ball[s.t >= s.contact_time]
-               for i, s in enumerate(run["stories"]) if s.contact_time is not None}  # fmt: skip
-    landings = [np.append(s.landing, 0.02) for s in run["stories"] if s.landing is not None]
-    points = {"aimed_target": np.append(run["target"], 0.02)[None]}
+               for i, s in enumerate(stories) if s.contact_time is not None}  # fmt: skip
+    landings = [np.append(s.landing, 0.02) for s in stories if s.landing is not None]
+    points = {"aimed_target": np.append(target, 0.02)[None]}
     if landings:
         points["landing"] = np.array(landings)
     return SceneReplay(
-        model=run["model"], t=st.t - st.swing_start, qpos=st.qpos,
+        model=model, t=st.t - st.swing_start, qpos=st.qpos,
         site_paths={"racket": "racket_center"}, body_paths={"ball": "ball"},
         contact_point=st.contact_point,
         contact_time=None if st.contact_time is None else st.contact_time - st.swing_start,
@@ -294,24 +289,27 @@ def _scene(run: dict[str, Any]) -> Any:
     )  # fmt: skip
 
 
-def _write_outputs(staged: dict[str, Path], summary: dict[str, Any], timings: dict[str, float],
-                   t_start: float, **run: Any) -> None:  # fmt: skip
+def _write_outputs(
+    staged: dict[str, Path], summary: dict[str, Any], timings: dict[str, float],
+    t_start: float, *, learned: _Learned, original: Any, returns: _Returns,
+    target: np.ndarray, model: Any,
+) -> None:  # fmt: skip
     """Write the :data:`OUTPUTS` to their staging paths (``staged``: name -> path)."""
     from dmp_lwppr.sim.filmstrip import write_filmstrip
     from dmp_lwppr.viz import write_recording
 
-    shown = run["shown"]
+    shown, lrn = summary["shown_ball"] - 1, learned
     t0 = time.perf_counter()
-    run["prim"].save(staged["primitive.h5"])
-    run["repro"].save(staged["reproduction.h5"])
-    write_filmstrip(staged["filmstrip.png"], run["original"], run["stories"], shown,
-                    run["target"], model=run["model"])  # fmt: skip
+    lrn.prim.save(staged["primitive.h5"])
+    lrn.repro.save(staged["reproduction.h5"])
+    write_filmstrip(staged["filmstrip.png"], original, returns.stories, shown, target,
+                    model=model)  # fmt: skip
     timings["filmstrip_s"] = time.perf_counter() - t0
     t0 = time.perf_counter()
-    rollouts = {"reproduction": run["repro"], "speed x0.5": run["half"],
-                "speed x2": run["double"], f"ball {shown + 1}": run["plans"][shown].trajectory}  # fmt: skip
-    write_recording(staged["forehand.rrd"], demonstration=run["demo"], primitive=run["prim"],
-                    rollouts=rollouts, scene=[_scene(run)])  # fmt: skip
+    rollouts = {"reproduction": lrn.repro, "speed x0.5": lrn.half, "speed x2": lrn.double,
+                f"ball {shown + 1}": returns.plans[shown].trajectory}  # fmt: skip
+    write_recording(staged["forehand.rrd"], demonstration=lrn.demo, primitive=lrn.prim,
+                    rollouts=rollouts, scene=[_scene(returns.stories, shown, target, model)])  # fmt: skip
     timings["rerun_s"] = time.perf_counter() - t0
     timings["total_s"] = time.perf_counter() - t_start
     summary["timings_s"] = {k: round(v, 3) for k, v in timings.items()}
