@@ -332,13 +332,11 @@ def plan_forehand(
     Parameters
     ----------
     primitive : Primitive
-        A fitted primitive whose joints are joints of the humanoid model (the model's
-        other joints stay at 0 for forward kinematics).
+        Fitted; its joints are humanoid joints (the others stay at ``qpos0``).
     target : array_like, shape (3,)
         Ball position at contact (m, world frame).
     contact_time : float
-        Contact time of the demonstration (s, at speed 1; e.g. the teacher's metadata
-        ``contact_time``).
+        Contact time of the demonstration (s, speed 1; the teacher's ``contact_time``).
     speed : float
         Speed factor of the rollout (> 0); contact happens at ``contact_time / speed``.
     joints : sequence of str
@@ -356,8 +354,8 @@ def plan_forehand(
     delta : float
         Goal shift (rad) of the second rollout that measures ``b``.
     n_restarts : int
-        Extra starts of the solver (spread over the feasible goal box, fixed seed) tried
-        when the first solve from the default goal ends farther than half the tolerance.
+        Extra starts (spread over the goal box, fixed seed) when the first solve ends
+        farther than half the tolerance.
     launch : dict, optional
         Keyword arguments for :func:`dmp_lwppr.sim.humanoid.launch_ball`.
     base_goal : array_like shape (J,) or dict name -> rad, optional
@@ -372,13 +370,16 @@ def plan_forehand(
     ------
     ValueError
         If a primitive joint is not in the model, ``joints`` are not primitive joints,
-        ``target`` is not a finite 3-vector, the contact time is outside the rollout, or
+        ``target`` is not a finite 3-vector, ``speed``, ``tolerance`` or ``delta`` is not
+        a positive number, the contact time is outside the rollout, or
         (``on_unreachable="raise"``) the target is out of reach: the message says how far
         the racket stays and which joints are at a limit.
     """
     model = sim.load_humanoid() if model is None else model
     names, target, speed, sel = _checked_args(model, primitive, target, speed, joints,
                                               on_unreachable)  # fmt: skip
+    tolerance, delta = positive("tolerance", tolerance), positive("delta", delta)
+    regularization = positive("regularization", regularization, allow_zero=True)
     t_c = float(contact_time) / speed
     g0 = _base_goal(model, names, primitive.goal, base_goal)
     lin = _linearise(primitive, g0, sel, model=model, speed=speed, dt=dt, delta=delta, t_c=t_c)
