@@ -4,6 +4,12 @@
   ``v``, ``x``) shared by the joints;
 - :mod:`.dmp`: :class:`Primitive`, fitted in one shot from a demonstration, its forcing
   terms ``f(s, v)`` LWPPR regressors localised in the phase;
+- :mod:`.constants`: :class:`PrimitiveConstants`, the one list of the primitive's
+  constants (defaults, meaning, validation, file storage, CLI flags);
+- :mod:`.forcing`: the receptive-field tables, phase warp and RF density maps;
+- :mod:`.learning`: the learning targets of a demonstration;
+- :mod:`.state`: :class:`PrimitiveState`, streaming integration;
+- :mod:`.storage`: primitive files (HDF5);
 - :mod:`.trajectory`: :class:`Trajectory`, what a primitive produces;
 - :mod:`.derivatives`: smoothing and differentiation of recorded samples.
 """
@@ -17,8 +23,9 @@ from dmp_lwppr._compat import lazy_exports
 _EXPORTS = {
     "CanonicalSystem": ".canonical",
     "Primitive": ".dmp",
-    "PrimitiveState": ".dmp",
-    "ForcingTable": ".dmp",
+    "PrimitiveConstants": ".constants",
+    "PrimitiveState": ".state",
+    "ForcingTable": ".forcing",
     "reproduction_errors": ".dmp",
     "Trajectory": ".trajectory",
 }
@@ -27,5 +34,8 @@ __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, legacy=(".dmp",))
 
 if TYPE_CHECKING:  # pragma: no cover
     from .canonical import CanonicalSystem
-    from .dmp import ForcingTable, Primitive, PrimitiveState, reproduction_errors
+    from .constants import PrimitiveConstants
+    from .dmp import Primitive, reproduction_errors
+    from .forcing import ForcingTable
+    from .state import PrimitiveState
     from .trajectory import Trajectory

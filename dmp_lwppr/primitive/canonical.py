@@ -154,6 +154,12 @@ class CanonicalSystem:
             raise ValueError(f"a_v: must be a positive finite number, got {self.a_v!r}")
 
     @property
+    def _damping(self) -> float:
+        """``a_v`` as a float (``__post_init__`` has replaced a None by ``4 b_v``)."""
+        assert self.a_v is not None
+        return self.a_v
+
+    @property
     def s0(self) -> float:
         """Initial phase ``b / (1 + b)``."""
         return phase_start(self.b)
@@ -173,7 +179,7 @@ class CanonicalSystem:
         """Time derivatives (1/s) of a state dict with keys ``s, r, v, x``."""
         ds, dr, dv, dx = derivatives(
             state["s"], state["r"], state["v"], state["x"], gc=gc, amplitude=amplitude,
-            tau=tau, a_s=self.a_s, a_r=self.a_r, b=self.b, a_v=self.a_v, b_v=self.b_v,
+            tau=tau, a_s=self.a_s, a_r=self.a_r, b=self.b, a_v=self._damping, b_v=self.b_v,
         )  # fmt: skip
         return {"s": ds, "r": dr, "v": dv, "x": dx}
 
@@ -228,5 +234,5 @@ class CanonicalSystem:
     def constants(self, *, a_z: float = 0.0, b_z: float = 0.0, a_y: float = 0.0) -> np.ndarray:
         """Constant vector in the kernels' layout (:data:`_primitive_kernels.CONST_NAMES`)."""
         vals = {"a_z": a_z, "b_z": b_z, "a_y": a_y, "a_s": self.a_s, "a_r": self.a_r,
-                "b": self.b, "a_v": self.a_v, "b_v": self.b_v}  # fmt: skip
+                "b": self.b, "a_v": self._damping, "b_v": self.b_v}  # fmt: skip
         return np.array([float(vals[n]) for n in _k.CONST_NAMES])

@@ -231,6 +231,21 @@ def smoothing_spline(
     nb = kv.shape[0] - k - 1
     B = BSpline.design_matrix(t, kv, k)
     BtY = np.asarray(B.T @ Y)
+    A = (B.T @ B) + lam * _roughness(knots, kv, k, m)
+    r = m - 1
+    if ends == "rest":
+        Z = _rest_merge(nb, r)
+        A = Z.T @ A @ Z
+        BtY = np.asarray(Z.T @ BtY)
+    c = _solve_banded(sparse.csr_array(A), BtY, k)
+    if ends == "rest":
+        c = np.concatenate([np.repeat(c[:1], r, axis=0), c, np.repeat(c[-1:], r, axis=0)])
+    return BSpline(kv, c, k)
+
+
+def _roughness(knots: np.ndarray, kv: np.ndarray, k: int, m: int) -> sparse.csr_array:
+    """``Omega = D^T G D``: the penalty ``integral (f^(m))^2`` as a quadratic form in the
+    coefficients of the degree-``k`` B-splines on ``kv`` (Gauss-Legendre, exact)."""
     D, kq = _derivative_map(kv, k, m)
     q = k - m
     xg, wg = _GAUSS[q + 1]
@@ -239,22 +254,22 @@ def smoothing_spline(
     wq = (half * wg[None]).ravel()
     Bq = BSpline.design_matrix(np.clip(xq, knots[0], knots[-1]), kq, q)
     G = Bq.T @ (wq[:, None] * Bq)
-    A = (B.T @ B) + lam * (D.T @ G @ D)
-    if ends == "rest":
-        r = m - 1
-        cols = np.concatenate([np.zeros(r, np.int64), np.arange(nb - 2 * r),
-                               np.full(r, nb - 2 * r - 1)])  # fmt: skip
-        Z = sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
-        A = Z.T @ A @ Z
-        BtY = np.asarray(Z.T @ BtY)
-    A = sparse.csr_array(A)
+    return sparse.csr_array(D.T @ G @ D)
+
+
+def _rest_merge(nb: int, r: int) -> sparse.csr_array:
+    """``Z`` (nb, nb - 2 r): merges the first and the last ``r + 1`` coefficients."""
+    cols = np.concatenate([np.zeros(r, np.int64), np.arange(nb - 2 * r),
+                           np.full(r, nb - 2 * r - 1)])  # fmt: skip
+    return sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
+
+
+def _solve_banded(A: sparse.csr_array, rhs: np.ndarray, k: int) -> np.ndarray:
+    """Solve the symmetric positive definite system ``A c = rhs`` of bandwidth ``k``."""
     ab = np.zeros((k + 1, A.shape[0]))
     for d in range(k + 1):
         ab[k - d, d:] = A.diagonal(d)
-    c = solveh_banded(ab, BtY, lower=False, check_finite=False)
-    if ends == "rest":
-        c = np.concatenate([np.repeat(c[:1], r, axis=0), c, np.repeat(c[-1:], r, axis=0)])
-    return BSpline(kv, c, k)
+    return solveh_banded(ab, rhs, lower=False, check_finite=False)
 
 
 def smooth(
