@@ -352,13 +352,9 @@ def test_view_writes_the_rrd_through_viz(tmp_path, capsys, monkeypatch):
     assert not [p for p in os.listdir(tmp_path) if "partial" in p]
 
 
-def test_view_and_demo_absent_modules_are_clean_errors(tmp_path, capsys, monkeypatch):
-    demo = _demo_file(tmp_path)
-    monkeypatch.setitem(sys.modules, "dmp_lwppr.viz", None)
+def test_demo_absent_showcase_is_a_clean_error(tmp_path, capsys, monkeypatch):
+    # viz is imported normally (rerun is a dependency); the showcase needs MuJoCo
     monkeypatch.setitem(sys.modules, "dmp_lwppr.tennis.showcase", None)
-    code, _, err = run(["view", demo, "--rrd", tmp_path / "v.rrd"], capsys)
-    assert_user_error(code, err, "dmp_lwppr.viz is not available")
-    assert not (tmp_path / "v.rrd").exists()
     code, _, err = run(["demo", "--out", tmp_path / "show"], capsys)
     assert_user_error(code, err, "dmp_lwppr.tennis.showcase is not available")
 
@@ -539,8 +535,10 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
         (Path(out_dir) / "frame_0000.png").write_bytes(b"png")
 
     _fake_module(monkeypatch, "viz", write_recording=write_recording)
-    _fake_module(monkeypatch, "sim.humanoid", render_frames=render_frames, load_humanoid=lambda: None,
-                 joint_names=lambda model: ())  # fmt: skip
+    _fake_module(
+        monkeypatch, "sim.humanoid", render_frames=render_frames, load_humanoid=lambda: None
+    )
+    _fake_module(monkeypatch, "sim.model", joint_names=lambda model: ())  # not the humanoid's
     out = fitted / "rf"
     out.mkdir()
     code, _, err = run(["replay", fitted / "prim.h5", "-o", out / "r.h5", "--rerun",

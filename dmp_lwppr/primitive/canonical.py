@@ -35,15 +35,18 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, check_substeps
 from dmp_lwppr.primitive import _kernels as _k
+from dmp_lwppr.primitive.constants import (
+    DEFAULT_A_R,
+    DEFAULT_A_S,
+    DEFAULT_B,
+    DEFAULT_B_V,
+    DEFAULT_MAX_STEP,
+)
 
-#: Default constants, per unit of ``tau`` (see :class:`CanonicalSystem` for the measurement
-#: that chose them).
-DEFAULT_A_S = 20.0
-DEFAULT_A_R = 2.5
-DEFAULT_B = 8.0
-DEFAULT_B_V = 3.0
-#: Largest integration substep, as a fraction of ``tau``.
-DEFAULT_MAX_STEP = 2e-3
+__all__ = [
+    "DEFAULT_A_R", "DEFAULT_A_S", "DEFAULT_B", "DEFAULT_B_V", "DEFAULT_MAX_STEP",
+    "CanonicalSystem", "derivatives", "initial_state", "phase_start",
+]  # fmt: skip
 
 
 def phase_start(b: float) -> float:

@@ -22,15 +22,20 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any
 
-from dmp_lwppr._validation import positive
-from dmp_lwppr.primitive.canonical import (
-    DEFAULT_A_R,
-    DEFAULT_A_S,
-    DEFAULT_B,
-    DEFAULT_B_V,
-    DEFAULT_MAX_STEP,
-)
-from dmp_lwppr.primitive.derivatives import DEFAULT_BANDWIDTH, ENDS
+#: Canonical-system constants (eq. 9), per unit of ``tau`` (``docs/decisions.md``, decision 6).
+DEFAULT_A_S = 20.0
+DEFAULT_A_R = 2.5
+DEFAULT_B = 8.0
+DEFAULT_B_V = 3.0
+#: Largest integration substep, as a fraction of ``tau``.
+DEFAULT_MAX_STEP = 2e-3
+#: Smoothing bandwidth of the demonstration, as a fraction of its duration
+#: (:mod:`dmp_lwppr.primitive.derivatives`; ``docs/decisions.md``, decision 9).
+DEFAULT_BANDWIDTH = 0.003
+#: Boundary conditions of the smoothing spline: ``"rest"`` (zero velocity and acceleration
+#: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
+#: (natural boundary conditions).
+ENDS = ("rest", "free")
 
 POLICIES = ("proportional", "fixed")
 OPPOSITE_GOAL = ("fixed", "mirror", "raise")
@@ -70,6 +75,7 @@ KINDS = (
     "bandwidth",
 )
 _REQUIRED = "required"
+_PER_TAU = "per unit of tau"
 
 
 @dataclass(frozen=True)
@@ -94,6 +100,9 @@ class Constant:
     legacy : float, str or None
         Value in a file written before the constant existed (schema 1); ``"required"``
         if every file has it.
+    default_text : str
+        The default in words, when it is not simply :attr:`default` (a derived gain, a
+        default that depends on another constant).
     """
 
     name: str
@@ -103,6 +112,7 @@ class Constant:
     unit: str = ""
     choices: tuple[str, ...] = ()
     legacy: Any = _REQUIRED
+    default_text: str = ""
 
     @property
     def flag(self) -> str:
@@ -128,6 +138,8 @@ class Constant:
         if kind == "derived" and value is None:
             return None  # computed from the other gains by PrimitiveConstants.resolve
         if kind in ("positive", "derived") or (kind == "optional_positive" and value is not None):
+            from dmp_lwppr._validation import positive  # numpy: not for ``--help``
+
             return positive(name, value)
         if kind == "non_negative":
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
@@ -146,6 +158,14 @@ class Constant:
             if not (value == "gcv" or number):
                 raise ValueError(f"{name}: expected a non-negative number or 'gcv', got {value!r}")
         return value
+
+    @property
+    def help(self) -> str:
+        """``meaning, unit (default ...)``: the CLI flag's help."""
+        unit = f", {self.unit}" if self.unit else ""
+        default = self.default_text or ("none" if self.default is None else f"{self.default:g}"
+                                        if isinstance(self.default, float) else self.default)  # fmt: skip
+        return f"{self.meaning}{unit} (default {default})"
 
     def to_attr(self, value: Any) -> float | str:
         """The value as the file stores it: a float, a string, ``"none"`` for None."""
@@ -176,19 +196,18 @@ class PrimitiveConstants:
     (20.0, 12.0)
     """
 
-    a_z: float | None = _c(None, "transformation gain a_z of eq. (9) (default 4 a_y b_z)",
-                           "derived", unit="1/tau")  # fmt: skip
+    a_z: float | None = _c(None, "transformation gain a_z of eq. (9)", "derived", unit=_PER_TAU,
+                           default_text="4 a_y b_z")  # fmt: skip
     b_z: float = _c(DEFAULT_B_Z, "transformation gain b_z of eq. (9)", "positive")
-    a_y: float = _c(DEFAULT_A_Y, "transformation gain a_y of eq. (9)", "positive",
-                    unit="1/tau")  # fmt: skip
-    a_s: float = _c(DEFAULT_A_S, "phase gain a_s of eq. (9)", "positive", unit="1/tau")
-    a_r: float = _c(DEFAULT_A_R, "goal-tracker gain a_r of eq. (9)", "positive", unit="1/tau")
+    a_y: float = _c(DEFAULT_A_Y, "transformation gain a_y of eq. (9)", "positive", unit=_PER_TAU)
+    a_s: float = _c(DEFAULT_A_S, "phase gain a_s of eq. (9)", "positive", unit=_PER_TAU)
+    a_r: float = _c(DEFAULT_A_R, "goal-tracker gain a_r of eq. (9)", "positive", unit=_PER_TAU)
     b: float = _c(DEFAULT_B, "phase drive b of eq. (9)", "positive")
-    a_v: float | None = _c(None, "scaling gain a_v of eq. (9) (default 4 b_v)",
-                           "derived", unit="1/tau")  # fmt: skip
+    a_v: float | None = _c(None, "scaling gain a_v of eq. (9)", "derived", unit=_PER_TAU,
+                           default_text="4 b_v")  # fmt: skip
     b_v: float = _c(DEFAULT_B_V, "scaling gain b_v of eq. (9)", "positive")
-    max_step: float = _c(DEFAULT_MAX_STEP, "largest integration substep, as a fraction of "
-                         "tau", "positive", unit="tau")  # fmt: skip
+    max_step: float = _c(DEFAULT_MAX_STEP, "largest integration substep, as a fraction of tau",
+                         "positive")  # fmt: skip
     amplitude_threshold: float = _c(
         DEFAULT_AMPLITUDE_THRESHOLD,
         "|g - y0| / range of motion below which a joint gets the 'fixed' policy",
@@ -200,17 +219,18 @@ class PrimitiveConstants:
                                 "of its duration, or gcv (generalised cross-validation)",
                                 "bandwidth")  # fmt: skip
     ends: str = _c("rest", "ends of the smoothed demonstration: rest (zero velocity and "
-                   "acceleration) or free (natural; the default with --bandwidth gcv)",
-                   "choice", choices=ENDS, legacy="free")  # fmt: skip
+                   "acceleration there) or free (natural spline ends)", "choice",
+                   choices=ENDS, legacy="free", default_text="rest; free with bandwidth gcv")  # fmt: skip
     phase_input: str = _c("time", "kernel input of the receptive fields: time (the phase "
                           "warped to the fraction of the movement) or s (the phase)",
                           "choice", choices=PHASE_INPUTS, legacy="s")  # fmt: skip
     rf_density: float | None = _c(DEFAULT_DENSITY_FLOOR, "floor of the RF density maps in "
-                                  "(0, 1], or none for RFs of one width (the default with "
-                                  "--phase-input s)", "floor", legacy=None)  # fmt: skip
-    time_scale: float | None = _c(DEFAULT_TIME_SCALE, "duration beyond which bandwidth and "
-                                  "RF widths are absolute, or none (always relative)",
-                                  "optional_positive", unit="s", legacy=None)  # fmt: skip
+                                  "(0, 1], or none for RFs of one width", "floor", legacy=None,
+                                  default_text="0.25; none with phase input s")  # fmt: skip
+    time_scale: float | None = _c(DEFAULT_TIME_SCALE, "duration beyond which the bandwidth "
+                                  "and the RF widths are absolute, or none (always relative "
+                                  "to the duration)", "optional_positive", unit="s",
+                                  legacy=None)  # fmt: skip
     regressor: Mapping[str, Any] = field(default_factory=dict)
 
     @classmethod

@@ -39,25 +39,12 @@ from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
 from scipy.linalg import solveh_banded
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.primitive.constants import DEFAULT_BANDWIDTH, ENDS
 
-#: Default spline bandwidth as a fraction of the demonstration's duration. Measured with
-#: the rest-ended quintic spline; the sub-movement suite
-#: (:func:`dmp_lwppr.experiments.synthetic.submovement_suite`: fast segments of 0.12-0.2 s, 120 Hz -
-#: 1 kHz, 1 mrad noise, seeds 0-2) against the noise-free movement, worst joint::
-#:
-#:     bandwidth                  0.2 %    0.3 %    0.4 %    0.6 %    1 %
-#:     position RMS / range       0.056 %  0.049 %  0.055 %  0.17 %   1.0 %
-#:     velocity RMS / peak        0.68 %   0.40 %   0.33 %   0.85 %   3.5 %
-#:     start error, RMS (mrad)    0.54     0.52     0.63     1.8      9.9
-#:
-#: A wider bandwidth flattens the fast segments and pulls the ends. On the slower suite
-#: of :data:`dmp_lwppr.experiments.synthetic.DEMO_NAMES` (noise 0.1 % of range) the velocity estimate
-#: is noisier at 0.3 % (worst joint 1.9-7.0 % of the peak speed, against 0.3-1.2 % at 1 %),
-#: but the forcing term's RFs average that noise: the reproduction of that suite improved
-#: from 0.39 % to 0.21 % (``python benchmarks/primitive.py --sweep-rf`` has the
-#: bandwidth rows). Before the rest ends the default was 1 % (a cubic spline); at the
-#: time, Savitzky-Golay after resampling measured worse than the spline at every setting.
-DEFAULT_BANDWIDTH = 0.003
+__all__ = [
+    "DEFAULT_BANDWIDTH", "ENDS", "KNOTS_PER_BANDWIDTH", "ORDER", "Smoothed", "check_samples",
+    "smooth", "smoothing_lambda", "smoothing_spline",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -132,11 +119,6 @@ def smoothing_lambda(t: np.ndarray, bandwidth: float, order: int = ORDER) -> flo
 #: and 80 already differs (``docs/decisions.md``). 20 leaves a margin of 2^6 in the
 #: condition number.
 KNOTS_PER_BANDWIDTH = 20
-
-#: Boundary conditions of the smoothing spline: ``"rest"`` (zero velocity and acceleration
-#: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
-#: (natural boundary conditions).
-ENDS = ("rest", "free")
 
 
 #: Gauss-Legendre nodes and weights on [-1, 1] by number of nodes.
