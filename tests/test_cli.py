@@ -495,6 +495,32 @@ def test_fit_options_reach_the_primitive(fitted, capsys):
     assert prim.regressors[0].get_params()["init_D"] == 30.0
 
 
+def test_every_constant_has_a_fit_flag_that_reaches_the_primitive(fitted, capsys):
+    # the flags come from the one list of constants: the four that had none before, and
+    # "none" for the constants that may be None; the file equals the library's fit
+    from dmp_lwppr.primitive.constants import CONSTANTS
+    from dmp_lwppr.primitive.dmp import Primitive
+
+    help_text = cli.build_parser()._subparsers._group_actions[0].choices["fit"].format_help()
+    assert all(c.flag in help_text for c in CONSTANTS)
+    out = fitted / "flags.h5"
+    code, _, err = run(["fit", fitted / "demo.h5", "-o", out, "--ends", "free", "--phase-input",
+                        "s", "--rf-density", "none", "--time-scale", "none", "--bandwidth",
+                        "0.005", "--opposite-goal", "raise"], capsys)  # fmt: skip
+    assert code == 0, err
+    prim = Primitive.load(out)
+    want = {"ends": "free", "phase_input": "s", "rf_density": None, "time_scale": None,
+            "bandwidth": 0.005, "opposite_goal": "raise"}  # fmt: skip
+    assert {k: prim.params[k] for k in want} == want
+    demo = Demonstration.load(fitted / "demo.h5")
+    lib = Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names, **want)
+    np.testing.assert_array_equal(prim.rollout().y, lib.rollout().y)
+    code, _, err = run(["fit", fitted / "demo.h5", "-o", fitted / "bad.h5", "--rf-density",
+                        "0.3", "--phase-input", "s"], capsys)  # fmt: skip
+    assert_user_error(code, err, "demo.h5", "rf_density: needs phase_input='time'")
+    assert not (fitted / "bad.h5").exists()
+
+
 def test_replay_matches_the_library_rollout(fitted, capsys):
     from dmp_lwppr.primitive.dmp import Primitive
     from dmp_lwppr.primitive.trajectory import Trajectory

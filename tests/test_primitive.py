@@ -568,6 +568,34 @@ def test_load_rejects_bad_files(fitted, tmp_path):
         Primitive.load(path)
 
 
+def test_every_constant_round_trips_through_a_file(suite, tmp_path):
+    # one list (primitive.constants.CONSTANTS) drives fit, save and load: a value off its
+    # default for each constant comes back from the file, and the rollout with it
+    import h5py
+
+    from dmp_lwppr.primitive.constants import CONSTANTS
+
+    t, Y, names = suite["fast"]
+    kw = {"a_z": 20.0, "b_z": 5.0, "a_y": 1.5, "a_s": 15.0, "a_r": 2.0, "b": 6.0, "a_v": 10.0,
+          "b_v": 2.5, "max_step": 0.003, "amplitude_threshold": 0.3, "opposite_goal": "mirror",
+          "bandwidth": 0.004, "ends": "free", "phase_input": "time", "rf_density": 0.3,
+          "time_scale": None}  # fmt: skip
+    assert set(kw) == {c.name for c in CONSTANTS}
+    assert all(kw[c.name] != c.default for c in CONSTANTS if c.name != "phase_input")
+    prim = Primitive.fit(t, Y, names, **kw)
+    path = tmp_path / "p.h5"
+    prim.save(path)
+    with h5py.File(path, "r") as f:
+        assert set(f["constants"].attrs) == set(kw)
+    back = Primitive.load(path)
+    assert {k: back.params[k] for k in kw} == kw
+    np.testing.assert_array_equal(back.rollout().y, prim.rollout().y)
+    with h5py.File(path, "a") as f:
+        f["constants"].attrs["rf_density"] = 1.5
+    with pytest.raises(FileFormatError, match=r"constants@rf_density' is 1.5, expected in"):
+        Primitive.load(path)
+
+
 def test_schema_1_files_load_with_the_phase_as_kernel_input(suite, tmp_path):
     # schema 1 had RFs on s itself and natural spline ends: such a file must roll out as
     # the primitive fitted with those options

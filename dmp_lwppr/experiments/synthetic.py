@@ -19,7 +19,7 @@ name               joints  duration  rate    what it exercises
 =================  ======  ========  ======  ==================================================
 
 Two more, returned with their noise-free curves ``(t, Y, clean, names)`` to judge a
-reproduction against the movement rather than the samples (issue 16):
+reproduction against the movement rather than the samples:
 :func:`submovement_suite` (7 joints, 2 s at 120 / 250 / 500 / 1000 Hz, each joint stops at
 1-3 via points and has one 0.12-0.2 s sub-movement at 15-25 rad/s, 1 mrad noise) and
 :func:`smooth_demo` (7 joints of the ``bumps`` kind, 1000 samples over 1 s, noise-free).
@@ -179,7 +179,7 @@ def suite(*, seed: int = 0, noise: float = DEFAULT_NOISE
 
 
 # --------------------------------------------------------------------------------------
-# Sub-movements with fast segments (issue 16), judged against the noise-free movement
+# Sub-movements with fast segments, judged against the noise-free movement
 
 #: Sampling rates (Hz) of :func:`submovement_suite`.
 SUBMOVEMENT_RATES: tuple[float, ...] = (120.0, 250.0, 500.0, 1000.0)
@@ -224,7 +224,7 @@ def make_submovement_demo(
     rate: float, *, seed: int = 0, n_joints: int = 7, duration: float = 2.0,
     noise: float = SUBMOVEMENT_NOISE,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, tuple[str, ...]]:  # fmt: skip
-    """A demonstration of sub-movements with a fast segment per joint (issue 16's class).
+    """A demonstration of sub-movements with a fast segment per joint.
 
     Every joint stops at one to three via points; one of its sub-movements peaks at
     15-25 rad/s for about 0.1 s (see :func:`_submovement_joint`).

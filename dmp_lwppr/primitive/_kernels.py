@@ -6,11 +6,11 @@ wrappers live in :mod:`dmp_lwppr.primitive.canonical` and :mod:`dmp_lwppr.primit
 Conventions
 -----------
 Every right-hand side returns ``tau * d/dt`` of the state (the paper's eq. 9 at
-``tau = 1``, FORMULATION.md section 2); integrators divide by ``tau``. Per-lane arrays
+``tau = 1``, ``docs/formulation.md`` section 2); integrators divide by ``tau``. Per-lane arrays
 have shape (J,). Constants come as a float64 vector ``c`` laid out as :data:`CONST_NAMES`.
 
 The forcing term of lane ``j`` is the LWPPR prediction in split mode (kernel input ``s``,
-regression input ``v``, FORMULATION.md section 1, paper eqs. 1 and 8)::
+regression input ``v``, ``docs/formulation.md`` section 1, paper eqs. 1 and 8)::
 
     w_jk = exp(-0.5 D_jk (s - c_jk)^2),   kept when w_jk > w_cutoff_j
     f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk   (0 when no RF is kept)
@@ -351,7 +351,7 @@ def canonical_on_grid(t, tau, y0, gc, inv_a2, c, max_h):  # pragma: no cover
     Parameters: ``t`` (N,) seconds, ``y0, gc, inv_a2`` (J,). Each interval gets
     ``ceil((dt / tau) / max_h)`` substeps of :func:`_canon_stages` (the scheme of the
     rollouts). Initial state ``s = b / (1 + b)``, ``r = x = y0``, ``v = 0``
-    (FORMULATION.md section 2). Returns (4, N, J): ``s, r, v, x``.
+    (``docs/formulation.md`` section 2). Returns (4, N, J): ``s, r, v, x``.
     """
     n = t.shape[0]
     nj = y0.shape[0]

@@ -1,7 +1,7 @@
 """The canonical system of the movement primitive (paper eq. 9, lines 3-6).
 
 For each joint (lane) ``j``, with canonical goal ``g_c``, start ``y0`` and amplitude
-``A = g_c - y0`` (FORMULATION.md section 2)::
+``A = g_c - y0`` (``docs/formulation.md`` section 2)::
 
     tau s' = a_s (-s + (1 - s) b (g_c - r)^2 / A^2)      timing / phase variable s
     tau r' = a_r (g_c - r)                               goal tracker r
@@ -107,36 +107,16 @@ class CanonicalSystem:
     b_v : float
         Spring constant of the scaling system.
     a_v : float, optional
-        Its damping; default ``4 b_v`` (critical damping, FORMULATION.md section 2).
+        Its damping; default ``4 b_v`` (critical damping, ``docs/formulation.md`` section 2).
     max_step : float
         Largest RK4 substep as a fraction of ``tau``.
 
     Notes
     -----
-    Defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) were chosen by the
-    worst reproduction error (RMS / range of motion, worst joint) over the synthetic suite
-    (:mod:`dmp_lwppr.experiments.synthetic`, seeds 0/1/2) with LWPPR RFs of width ``init_D = 20000``
-    and ``w_gen = 0.2`` (``python benchmarks/primitive.py --sweep``)::
-
-        a_s  a_r  b   b_v   s(tau)/s0  1-x(tau)  RFs  worst (seeds 0/1/2)
-        5    4    20  3     0.070      0.017     69   0.42 / 0.42 / 0.43 %
-        20   2    5   3     0.120      0.017     57   0.53 / 0.41 / 0.39 %
-        50   2.5  12  3     0.088      0.017     66   0.44 / 0.44 / 0.45 %
-        20   3    10  3     0.037      0.017     68   0.53 / 0.47 / 0.41 %
-        20   2.5  8   2     0.073      0.092     64   0.41 / 0.39 / 0.38 %
-        20   2.5  8   4     0.073      0.003     64   0.61 / 0.65 / 0.67 %
-        20   2.5  8   3     0.073      0.017     64   0.40 / 0.37 / 0.33 %   (defaults)
-
-    With them the canonical system has settled at ``t = tau``: ``s`` is down to 7 % of
-    ``s(0) = 0.89`` and ``x`` has covered 98.3 % of ``A``, while ``v`` is still 4 % of
-    its peak (a larger ``b_v`` settles faster but leaves ``f = beta v`` too weak at the
-    end of the movement: 0.6 % error with ``b_v = 4``; ``b_v = 2`` leaves ``x`` 9 % short).
-    A large ``a_s`` keeps ``s`` on its equilibrium ``b q / (1 + b q)``, a logistic
-    function of time, whose flanks are less compressed than an exponential decay: the
-    RFs, which were evenly spaced over ``s`` when this was measured, covered the start and
-    the end of the movement better. Since issue 16 the RFs' input is the inverse of that
-    equilibrium (:func:`dmp_lwppr.primitive.dmp.phase_warp`), which is within 0.05 of
-    ``t / tau`` precisely because ``s`` stays close to it.
+    The defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) and their
+    measurement: ``docs/decisions.md``, decision 6. With them the canonical system has
+    settled at ``t = tau``: ``s`` is down to 7 % of ``s(0) = 0.89`` and ``x`` has covered
+    98.3 % of ``A``.
     """
 
     a_s: float = DEFAULT_A_S

@@ -17,16 +17,11 @@ most :data:`KNOTS_PER_BANDWIDTH` knots per bandwidth (10^6 samples at the defaul
 bandwidth: 6667 knots, one every 150 samples).
 ``order=2``, ``ends="free"`` is :func:`scipy.interpolate.make_smoothing_spline` with the
 same ``lam`` (to 1e-10). Generalised cross-validation (``lam=None`` in scipy, cubic,
-natural ends) is available as ``bandwidth="gcv"``, but costs about 0.3 s per joint for
-1000 samples, too slow for fitting 30 joints.
+natural ends) is available as ``bandwidth="gcv"`` (one scipy fit per joint, much slower).
 
-Why the rest ends and the quintic (``docs/decisions.md``): on the sub-movement suite
-(fast segments may start right at ``t = 0``, 1 mrad noise, 84 joint starts), the natural
-cubic spline at the previous default bandwidth (1 %) put the start 34 mrad RMS (133 mrad
-at worst) from the noise-free one: the motion nearby pulled it. At 0.3 %: natural cubic
-1.0 mrad RMS (5.6 worst), cubic with zero end velocity 0.78 (3.6), quintic with zero end
-velocity and acceleration 0.52 (1.7); the raw first sample is off by the noise, 1 mrad.
-See :data:`DEFAULT_BANDWIDTH` for the bandwidth.
+The choice of the quintic, the rest ends, the bandwidth (:data:`DEFAULT_BANDWIDTH`, 0.3 %
+of the duration) and the knot cap, with their measurements: ``docs/decisions.md``,
+decisions 9, 12 and 13.
 """
 
 from __future__ import annotations
@@ -109,15 +104,9 @@ def smoothing_lambda(t: np.ndarray, bandwidth: float, order: int = ORDER) -> flo
     return t.shape[0] * h ** (2 * order) / duration
 
 
-#: Largest number of knots per bandwidth of the smoothing spline. The penalised system's
-#: condition number grows like ``(knots per bandwidth)^(2 m)``: with a knot at every sample,
-#: the cubic spline broke the Cholesky factorisation ("leading minor not positive
-#: definite") from ``bandwidth * N = 5000`` (500 000 samples at a bandwidth of 1 %); the
-#: quintic degrades silently earlier: on a 20 kHz sub-movement demonstration (bandwidth
-#: 0.3 %, 120 samples per bandwidth) it was 9 mrad off the noise-free movement where 5,
-#: 10, 20 or 40 knots per bandwidth give the same 1.5 mrad (the smoothing bias) to 1e-5
-#: and 80 already differs (``docs/decisions.md``). 20 leaves a margin of 2^6 in the
-#: condition number.
+#: Largest number of knots per bandwidth of the smoothing spline: the penalised system's
+#: condition number grows like ``(knots per bandwidth)^(2 m)`` (``docs/decisions.md``,
+#: decision 13).
 KNOTS_PER_BANDWIDTH = 20
 
 

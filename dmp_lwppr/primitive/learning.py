@@ -33,11 +33,10 @@ def _joint_scales(v: np.ndarray, f: np.ndarray) -> dict[str, float]:
     """LWPPR normalisation of one joint: ``norm_u`` = max |v|, ``norm_out`` = max |f_target|.
 
     The regressor works in normalised units (LWPR's ``norm_in`` / ``norm_out``), and its
-    ridge prior ``init_S2`` is in those units. Without per-joint scales, a joint whose ``v``
-    is small (a small amplitude ``A``: ``v`` is proportional to it) has ``sum w v^2`` below
-    the prior and its slopes shrink towards 0: on the shipped forehand this made
-    ``r_ankle_flex`` (A = -0.011 rad) miss its demonstration by 34% of its range. Scales of
-    0 (a joint that does not move) fall back to 1. User-given values win.
+    ridge prior ``init_S2`` is in those units: without per-joint scales the slopes of a
+    joint with a small ``v`` (a small amplitude) shrink towards 0 (``docs/decisions.md``,
+    decision 7). Scales of 0 (a joint that does not move) fall back to 1. User-given
+    values win.
     """
     su, sf = float(np.max(np.abs(v))), float(np.max(np.abs(f)))
     return {"norm_u": su if su > 0 else 1.0, "norm_out": sf if sf > 0 else 1.0}

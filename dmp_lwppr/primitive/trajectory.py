@@ -13,7 +13,7 @@ from dmp_lwppr.recording import _h5
 ROLLOUT_SCHEMA_VERSION = 1
 
 #: Per-joint canonical / transformation states stored with every trajectory, in
-#: FORMULATION.md's names: phase ``s``, goal tracker ``r``, scaling ``v`` and its integral
+#: ``docs/formulation.md``'s names: phase ``s``, goal tracker ``r``, scaling ``v`` and its integral
 #: ``x`` (canonical part, driven by the canonical goal ``g_c``), transformation state ``z``
 #: and the forcing term ``f(s, v)``.
 STATE_NAMES = ("s", "r", "v", "x", "z", "f")
