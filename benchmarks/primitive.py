@@ -26,7 +26,7 @@ below movement_primitives', fit <= 50 ms, rollout <= 20 ms, step <= 30 us (issue
 
 ``python benchmarks/primitive.py --sweep`` instead measures the reproduction error of
 candidate canonical constants and RF widths over the suite (seeds 0-2, forehand30 cut to
-12 joints), the measurement behind the canonical defaults of :mod:`dmp_lwppr.primitive.dmp`;
+12 joints), the measurement behind the canonical defaults of :mod:`dmp_lwppr.primitive.constants`;
 ``--sweep-rf`` that of the smoothing bandwidth, RF width and density floor over both
 suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timings`` only
 the timings (to repeat them when the machine is quiet).
@@ -47,7 +47,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 from scipy.interpolate import make_interp_spline  # noqa: E402
 
-from dmp_lwppr import synthetic  # noqa: E402
+from dmp_lwppr.experiments import synthetic  # noqa: E402
 from dmp_lwppr.primitive.dmp import Primitive  # noqa: E402
 
 

@@ -26,7 +26,7 @@ _EXPORTS = {
     "PrimitiveConstants": ".constants",
     "PrimitiveState": ".state",
     "ForcingTable": ".forcing",
-    "reproduction_errors": ".dmp",
+    "reproduction_errors": ".learning",
     "Trajectory": ".trajectory",
 }
 __all__ = list(_EXPORTS)
@@ -35,7 +35,8 @@ __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, legacy=(".dmp",))
 if TYPE_CHECKING:  # pragma: no cover
     from .canonical import CanonicalSystem
     from .constants import PrimitiveConstants
-    from .dmp import Primitive, reproduction_errors
+    from .dmp import Primitive
     from .forcing import ForcingTable
+    from .learning import reproduction_errors
     from .state import PrimitiveState
     from .trajectory import Trajectory

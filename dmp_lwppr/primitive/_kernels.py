@@ -1,7 +1,8 @@
 """Numba kernels of the movement system (paper eq. 9), all joints as lanes of one state.
 
 Pure functions only: no classes, no Python objects, arrays in and out. The stateful
-wrappers live in :mod:`dmp_lwppr.primitive.canonical` and :mod:`dmp_lwppr.primitive.dmp`.
+wrappers live in :mod:`dmp_lwppr.primitive.canonical`, :mod:`dmp_lwppr.primitive.forcing`,
+:mod:`dmp_lwppr.primitive.state` and :mod:`dmp_lwppr.primitive.dmp`.
 
 Conventions
 -----------
@@ -26,7 +27,7 @@ primitives) ``phi(s) = (a - ln(s / (1 - s))) b`` with ``a = ln(b_canonical)``,
 ``b = 1 / (2 a_r)``, the inverse of the phase's equilibrium ``s_eq(p) = b q / (1 + b q)``,
 ``q = exp(-2 a_r p)``: ``u`` is close to the fraction of the movement time ``p = t / tau``
 (``phi(s(0)) = 0``; about ``p - 0.05`` with the default constants, see
-:mod:`dmp_lwppr.primitive.dmp`), so RFs evenly spaced in ``u`` are evenly spaced in time.
+:mod:`dmp_lwppr.primitive.forcing`), so RFs evenly spaced in ``u`` are evenly spaced in time.
 ``f`` stays a function of ``s`` (and ``v``) alone. ``df/ds = df/du phi'(s)`` with
 ``phi'(s) = -b / (s (1 - s))``.
 
@@ -34,7 +35,7 @@ Receptive-field density. A lane with ``gn > 0`` maps ``u`` once more through an
 increasing piecewise-linear function ``W_j`` given by its values on ``gn`` evenly spaced
 nodes ``glo + i / ginv`` (row ``GRID``; extrapolated linearly beyond the end nodes): the
 RFs are Gaussians of one width in ``W_j(phi_j(s))``, i.e. narrow where ``W_j`` is steep
-(where the forcing term changes quickly, see :mod:`dmp_lwppr.primitive.dmp`).
+(where the forcing term changes quickly, see :mod:`dmp_lwppr.primitive.forcing`).
 """
 
 from __future__ import annotations

@@ -73,7 +73,9 @@ from dmp_lwppr.primitive.learning import (
     _scaled,
     _targets,
     _warp,
+    joint_vector,
     learning_grid,
+    reproduction_errors,
 )
 from dmp_lwppr.primitive.state import (
     MIN_TAU,
@@ -171,6 +173,12 @@ class Primitive:
         return len(self.joint_names)
 
     @property
+    def constants(self) -> PrimitiveConstants:
+        """The constants as a :class:`~dmp_lwppr.primitive.constants.PrimitiveConstants`
+        (:attr:`params` holds them as a dict)."""
+        return PrimitiveConstants(**self.params)
+
+    @property
     def forcing_table(self) -> ForcingTable:
         """The padded receptive-field arrays the integrators use."""
         return self._table
@@ -261,40 +269,7 @@ class Primitive:
     # ---- goals and starts ---------------------------------------------------------
 
     def _vector(self, name: str, value: Any, default: np.ndarray) -> np.ndarray:
-        if value is None:
-            return default.copy()
-        if isinstance(value, Mapping):
-            out = default.copy()
-            for key, val in value.items():
-                if key not in self.joint_names:
-                    raise ValueError(f"{name}: unknown joint name {key!r} "
-                                     f"(joints: {', '.join(self.joint_names)})")  # fmt: skip
-                try:
-                    fval = float(val)
-                except (TypeError, ValueError):
-                    raise ValueError(f"{name}[{key!r}]: not a number: {val!r}") from None
-                if not math.isfinite(fval):
-                    raise ValueError(f"{name}[{key!r}]: non-finite value {fval!r}")
-                out[self.joint_names.index(key)] = fval
-            return out
-        n = self.n_joints
-        try:
-            arr = None if isinstance(value, str) else np.array(value, dtype=float)
-        except (TypeError, ValueError):
-            arr = None
-        if arr is not None and arr.ndim == 0 and n == 1:
-            arr = arr.reshape(1)
-        if arr is None or arr.shape != (n,):
-            got = f"shape {arr.shape}" if arr is not None else repr(value)
-            raise ValueError(
-                f"{name}: expected shape ({n},) or a dict {{joint name: value}}, got {got}"
-            )
-        if not np.all(np.isfinite(arr)):
-            j = int(np.flatnonzero(~np.isfinite(arr))[0])
-            raise ValueError(
-                f"{name}: non-finite value {float(arr[j])!r} for joint {self.joint_names[j]!r}"
-            )
-        return arr
+        return joint_vector(self.joint_names, name, value, default)
 
     def _lanes(
         self, goal: np.ndarray, start: np.ndarray
@@ -420,44 +395,3 @@ class Primitive:
             names the file and the field.
         """
         return cls(**read_primitive(path))
-
-
-def reproduction_errors(
-    primitive: Primitive, t: Any, positions: Any
-) -> tuple[np.ndarray, np.ndarray]:
-    """RMS reproduction error of a primitive on its demonstration, per joint.
-
-    The primitive is rolled out on its own goal and duration with the demonstration's
-    median time step; the rollout is linearly interpolated onto the demonstration's time
-    stamps (taken relative to their first) and compared with the recorded positions.
-
-    Parameters
-    ----------
-    primitive : Primitive
-        A primitive fitted to the demonstration.
-    t : array_like, shape (N,)
-        The demonstration's time stamps in seconds.
-    positions : array_like, shape (N, J)
-        The demonstrated positions (joint units).
-
-    Returns
-    -------
-    rms : ndarray, shape (J,)
-        Root-mean-square error, joint units.
-    rel : ndarray, shape (J,)
-        ``rms`` divided by each joint's range of motion ``max - min`` (NaN for a joint
-        that does not move).
-    """
-    t = np.asarray(t, dtype=float)
-    positions = np.asarray(positions, dtype=float)
-    rel_t = t - t[0]
-    dt = float(np.median(np.diff(t)))
-    traj = primitive.rollout(duration=float(rel_t[-1]), dt=dt)
-    y = np.column_stack(
-        [np.interp(rel_t, traj.t - traj.t[0], traj.y[:, j]) for j in range(positions.shape[1])]
-    )
-    rms = np.sqrt(np.mean((y - positions) ** 2, axis=0))
-    span = np.ptp(positions, axis=0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rel = np.where(span > 0, rms / np.where(span > 0, span, 1.0), np.nan)
-    return rms, rel

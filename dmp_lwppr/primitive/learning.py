@@ -11,13 +11,17 @@ fitted as a function of ``(s, v)``: kernel input ``x = W_j(u(s))``, regression i
 ``v``. Amplitudes: a ``proportional`` joint has ``g_c = g``; a ``fixed`` one
 ``g_c = y0 + A_ref``, ``A_ref`` its range of motion signed towards its largest excursion;
 automatic: proportional when ``|g - y0| > amplitude_threshold * range``.
+
+Also here: the goals and starts given per joint (:func:`joint_vector`) and the
+reproduction check of a fitted primitive on its demonstration
+(:func:`reproduction_errors`, RMS error per joint and relative to its range).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -27,6 +31,9 @@ from dmp_lwppr.primitive.canonical import CanonicalSystem
 from dmp_lwppr.primitive.constants import DEFAULT_TIME_SCALE, POLICIES
 from dmp_lwppr.primitive.derivatives import smooth
 from dmp_lwppr.primitive.forcing import apply_density_map, phase_warp, rf_density_map
+
+if TYPE_CHECKING:  # pragma: no cover
+    from dmp_lwppr.primitive.dmp import Primitive
 
 
 def _joint_scales(v: np.ndarray, f: np.ndarray) -> dict[str, float]:
@@ -206,3 +213,85 @@ def _targets(t: np.ndarray, Y: np.ndarray, p: Mapping[str, Any], policy_spec: An
         "kernel_input": x, **canon, "_y0": y0, "_g": g, "_gc": gc, "_amp": amp, "_rom": rom,
         "_policies": policies, "_tau": tau, "_density": density,
     }  # fmt: skip
+
+
+def joint_vector(
+    joint_names: Sequence[str], name: str, value: Any, default: np.ndarray
+) -> np.ndarray:
+    """``value`` as a (J,) array: None gives ``default``, a dict ``{joint name: value}``
+    overrides those joints of ``default``; ``ValueError`` naming ``name`` otherwise."""
+    if value is None:
+        return default.copy()
+    if isinstance(value, Mapping):
+        out = default.copy()
+        for key, val in value.items():
+            if key not in joint_names:
+                raise ValueError(f"{name}: unknown joint name {key!r} "
+                                 f"(joints: {', '.join(joint_names)})")  # fmt: skip
+            try:
+                fval = float(val)
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}[{key!r}]: not a number: {val!r}") from None
+            if not math.isfinite(fval):
+                raise ValueError(f"{name}[{key!r}]: non-finite value {fval!r}")
+            out[joint_names.index(key)] = fval
+        return out
+    n = len(joint_names)
+    try:
+        arr = None if isinstance(value, str) else np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is not None and arr.ndim == 0 and n == 1:
+        arr = arr.reshape(1)
+    if arr is None or arr.shape != (n,):
+        got = f"shape {arr.shape}" if arr is not None else repr(value)
+        raise ValueError(
+            f"{name}: expected shape ({n},) or a dict {{joint name: value}}, got {got}"
+        )
+    if not np.all(np.isfinite(arr)):
+        j = int(np.flatnonzero(~np.isfinite(arr))[0])
+        raise ValueError(
+            f"{name}: non-finite value {float(arr[j])!r} for joint {joint_names[j]!r}"
+        )
+    return arr
+
+
+def reproduction_errors(
+    primitive: Primitive, t: Any, positions: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """RMS reproduction error of a primitive on its demonstration, per joint.
+
+    The primitive is rolled out on its own goal and duration with the demonstration's
+    median time step; the rollout is linearly interpolated onto the demonstration's time
+    stamps (taken relative to their first) and compared with the recorded positions.
+
+    Parameters
+    ----------
+    primitive : Primitive
+        A primitive fitted to the demonstration.
+    t : array_like, shape (N,)
+        The demonstration's time stamps in seconds.
+    positions : array_like, shape (N, J)
+        The demonstrated positions (joint units).
+
+    Returns
+    -------
+    rms : ndarray, shape (J,)
+        Root-mean-square error, joint units.
+    rel : ndarray, shape (J,)
+        ``rms`` divided by each joint's range of motion ``max - min`` (NaN for a joint
+        that does not move).
+    """
+    t = np.asarray(t, dtype=float)
+    positions = np.asarray(positions, dtype=float)
+    rel_t = t - t[0]
+    dt = float(np.median(np.diff(t)))
+    traj = primitive.rollout(duration=float(rel_t[-1]), dt=dt)
+    y = np.column_stack(
+        [np.interp(rel_t, traj.t - traj.t[0], traj.y[:, j]) for j in range(positions.shape[1])]
+    )
+    rms = np.sqrt(np.mean((y - positions) ** 2, axis=0))
+    span = np.ptp(positions, axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(span > 0, rms / np.where(span > 0, span, 1.0), np.nan)
+    return rms, rel
