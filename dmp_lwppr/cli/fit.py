@@ -1,4 +1,4 @@
-"""``dmp-lwppr fit``: learn a primitive from a demonstration and print its reproduction error per joint.
+"""``dmp-lwppr fit``: learn a primitive from a demonstration, print its reproduction error.
 
 The flags of the primitive's constants come from the one list,
 :data:`dmp_lwppr.primitive.constants.CONSTANTS`; the regressor's from :data:`FIT_REGRESSOR`.
@@ -24,7 +24,7 @@ from dmp_lwppr.cli._common import (
     table,
     wrap,
 )
-from dmp_lwppr.primitive.constants import CONSTANTS, Constant
+from dmp_lwppr.primitive.constants import CONSTANTS, POLICIES, Constant
 
 #: ``fit`` options passed to each joint's LWPPR (``Primitive.fit(regressor={...})``).
 FIT_REGRESSOR: tuple[tuple[str, str, str], ...] = (
@@ -82,7 +82,7 @@ def _fit_kwargs(args: argparse.Namespace, label: str, joint_names: Sequence[str]
                 f"{label}: --policy {name}={value}: unknown joint {name!r} "
                 f"(joints: {', '.join(joint_names)})"
             )
-        if value not in ("proportional", "fixed"):
+        if value not in POLICIES:
             raise UserError(
                 f"{label}: --policy {name}={value}: expected 'proportional' or 'fixed'"
             )

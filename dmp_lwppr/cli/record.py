@@ -1,4 +1,5 @@
-"""``dmp-lwppr record``: import a recording (CSV, NPZ, HDF5 or the simulated teacher) as a demonstration file."""
+"""``dmp-lwppr record``: import a recording (CSV, NPZ, HDF5 or the simulated teacher) as a
+demonstration file."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
-"""``dmp-lwppr replay``: roll a primitive out (new goal, start, speed) into a rollout file, CSV, a
-rerun recording or MuJoCo frames.
+"""``dmp-lwppr replay``: roll a primitive out (new goal, start, speed) into a rollout file,
+a CSV file, a rerun recording or MuJoCo frames.
 """
 
 from __future__ import annotations
