@@ -352,13 +352,9 @@ def test_view_writes_the_rrd_through_viz(tmp_path, capsys, monkeypatch):
     assert not [p for p in os.listdir(tmp_path) if "partial" in p]
 
 
-def test_view_and_demo_absent_modules_are_clean_errors(tmp_path, capsys, monkeypatch):
-    demo = _demo_file(tmp_path)
-    monkeypatch.setitem(sys.modules, "dmp_lwppr.viz", None)
+def test_demo_absent_showcase_is_a_clean_error(tmp_path, capsys, monkeypatch):
+    # viz is imported normally (rerun is a dependency); the showcase needs MuJoCo
     monkeypatch.setitem(sys.modules, "dmp_lwppr.tennis.showcase", None)
-    code, _, err = run(["view", demo, "--rrd", tmp_path / "v.rrd"], capsys)
-    assert_user_error(code, err, "dmp_lwppr.viz is not available")
-    assert not (tmp_path / "v.rrd").exists()
     code, _, err = run(["demo", "--out", tmp_path / "show"], capsys)
     assert_user_error(code, err, "dmp_lwppr.tennis.showcase is not available")
 
@@ -499,6 +495,32 @@ def test_fit_options_reach_the_primitive(fitted, capsys):
     assert prim.regressors[0].get_params()["init_D"] == 30.0
 
 
+def test_every_constant_has_a_fit_flag_that_reaches_the_primitive(fitted, capsys):
+    # the flags come from the one list of constants: the four that had none before, and
+    # "none" for the constants that may be None; the file equals the library's fit
+    from dmp_lwppr.primitive.constants import CONSTANTS
+    from dmp_lwppr.primitive.dmp import Primitive
+
+    help_text = cli.build_parser()._subparsers._group_actions[0].choices["fit"].format_help()
+    assert all(c.flag in help_text for c in CONSTANTS)
+    out = fitted / "flags.h5"
+    code, _, err = run(["fit", fitted / "demo.h5", "-o", out, "--ends", "free", "--phase-input",
+                        "s", "--rf-density", "none", "--time-scale", "none", "--bandwidth",
+                        "0.005", "--opposite-goal", "raise"], capsys)  # fmt: skip
+    assert code == 0, err
+    prim = Primitive.load(out)
+    want = {"ends": "free", "phase_input": "s", "rf_density": None, "time_scale": None,
+            "bandwidth": 0.005, "opposite_goal": "raise"}  # fmt: skip
+    assert {k: prim.params[k] for k in want} == want
+    demo = Demonstration.load(fitted / "demo.h5")
+    lib = Primitive.fit(demo.t, demo.positions, joint_names=demo.joint_names, **want)
+    np.testing.assert_array_equal(prim.rollout().y, lib.rollout().y)
+    code, _, err = run(["fit", fitted / "demo.h5", "-o", fitted / "bad.h5", "--rf-density",
+                        "0.3", "--phase-input", "s"], capsys)  # fmt: skip
+    assert_user_error(code, err, "demo.h5", "rf_density: needs phase_input='time'")
+    assert not (fitted / "bad.h5").exists()
+
+
 def test_replay_matches_the_library_rollout(fitted, capsys):
     from dmp_lwppr.primitive.dmp import Primitive
     from dmp_lwppr.primitive.trajectory import Trajectory
@@ -539,8 +561,10 @@ def test_replay_outputs_rerun_and_frames_together(fitted, capsys, monkeypatch):
         (Path(out_dir) / "frame_0000.png").write_bytes(b"png")
 
     _fake_module(monkeypatch, "viz", write_recording=write_recording)
-    _fake_module(monkeypatch, "sim.humanoid", render_frames=render_frames, load_humanoid=lambda: None,
-                 joint_names=lambda model: ())  # fmt: skip
+    _fake_module(
+        monkeypatch, "sim.humanoid", render_frames=render_frames, load_humanoid=lambda: None
+    )
+    _fake_module(monkeypatch, "sim.model", joint_names=lambda model: ())  # not the humanoid's
     out = fitted / "rf"
     out.mkdir()
     code, _, err = run(["replay", fitted / "prim.h5", "-o", out / "r.h5", "--rerun",

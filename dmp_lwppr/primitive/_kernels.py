@@ -1,16 +1,17 @@
 """Numba kernels of the movement system (paper eq. 9), all joints as lanes of one state.
 
 Pure functions only: no classes, no Python objects, arrays in and out. The stateful
-wrappers live in :mod:`dmp_lwppr.primitive.canonical` and :mod:`dmp_lwppr.primitive.dmp`.
+wrappers live in :mod:`dmp_lwppr.primitive.canonical`, :mod:`dmp_lwppr.primitive.forcing`,
+:mod:`dmp_lwppr.primitive.state` and :mod:`dmp_lwppr.primitive.dmp`.
 
 Conventions
 -----------
 Every right-hand side returns ``tau * d/dt`` of the state (the paper's eq. 9 at
-``tau = 1``, FORMULATION.md section 2); integrators divide by ``tau``. Per-lane arrays
+``tau = 1``, ``docs/formulation.md`` section 2); integrators divide by ``tau``. Per-lane arrays
 have shape (J,). Constants come as a float64 vector ``c`` laid out as :data:`CONST_NAMES`.
 
 The forcing term of lane ``j`` is the LWPPR prediction in split mode (kernel input ``s``,
-regression input ``v``, FORMULATION.md section 1, paper eqs. 1 and 8)::
+regression input ``v``, ``docs/formulation.md`` section 1, paper eqs. 1 and 8)::
 
     w_jk = exp(-0.5 D_jk (s - c_jk)^2),   kept when w_jk > w_cutoff_j
     f_j(s, v) = sum_k w_jk (b0_jk + beta_jk (v - u_jk)) / sum_k w_jk   (0 when no RF is kept)
@@ -26,7 +27,7 @@ primitives) ``phi(s) = (a - ln(s / (1 - s))) b`` with ``a = ln(b_canonical)``,
 ``b = 1 / (2 a_r)``, the inverse of the phase's equilibrium ``s_eq(p) = b q / (1 + b q)``,
 ``q = exp(-2 a_r p)``: ``u`` is close to the fraction of the movement time ``p = t / tau``
 (``phi(s(0)) = 0``; about ``p - 0.05`` with the default constants, see
-:mod:`dmp_lwppr.primitive.dmp`), so RFs evenly spaced in ``u`` are evenly spaced in time.
+:mod:`dmp_lwppr.primitive.forcing`), so RFs evenly spaced in ``u`` are evenly spaced in time.
 ``f`` stays a function of ``s`` (and ``v``) alone. ``df/ds = df/du phi'(s)`` with
 ``phi'(s) = -b / (s (1 - s))``.
 
@@ -34,7 +35,7 @@ Receptive-field density. A lane with ``gn > 0`` maps ``u`` once more through an
 increasing piecewise-linear function ``W_j`` given by its values on ``gn`` evenly spaced
 nodes ``glo + i / ginv`` (row ``GRID``; extrapolated linearly beyond the end nodes): the
 RFs are Gaussians of one width in ``W_j(phi_j(s))``, i.e. narrow where ``W_j`` is steep
-(where the forcing term changes quickly, see :mod:`dmp_lwppr.primitive.dmp`).
+(where the forcing term changes quickly, see :mod:`dmp_lwppr.primitive.forcing`).
 """
 
 from __future__ import annotations
@@ -351,7 +352,7 @@ def canonical_on_grid(t, tau, y0, gc, inv_a2, c, max_h):  # pragma: no cover
     Parameters: ``t`` (N,) seconds, ``y0, gc, inv_a2`` (J,). Each interval gets
     ``ceil((dt / tau) / max_h)`` substeps of :func:`_canon_stages` (the scheme of the
     rollouts). Initial state ``s = b / (1 + b)``, ``r = x = y0``, ``v = 0``
-    (FORMULATION.md section 2). Returns (4, N, J): ``s, r, v, x``.
+    (``docs/formulation.md`` section 2). Returns (4, N, J): ``s, r, v, x``.
     """
     n = t.shape[0]
     nj = y0.shape[0]

@@ -1,7 +1,7 @@
 """The canonical system of the movement primitive (paper eq. 9, lines 3-6).
 
 For each joint (lane) ``j``, with canonical goal ``g_c``, start ``y0`` and amplitude
-``A = g_c - y0`` (FORMULATION.md section 2)::
+``A = g_c - y0`` (``docs/formulation.md`` section 2)::
 
     tau s' = a_s (-s + (1 - s) b (g_c - r)^2 / A^2)      timing / phase variable s
     tau r' = a_r (g_c - r)                               goal tracker r
@@ -35,15 +35,18 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, check_substeps
 from dmp_lwppr.primitive import _kernels as _k
+from dmp_lwppr.primitive.constants import (
+    DEFAULT_A_R,
+    DEFAULT_A_S,
+    DEFAULT_B,
+    DEFAULT_B_V,
+    DEFAULT_MAX_STEP,
+)
 
-#: Default constants, per unit of ``tau`` (see :class:`CanonicalSystem` for the measurement
-#: that chose them).
-DEFAULT_A_S = 20.0
-DEFAULT_A_R = 2.5
-DEFAULT_B = 8.0
-DEFAULT_B_V = 3.0
-#: Largest integration substep, as a fraction of ``tau``.
-DEFAULT_MAX_STEP = 2e-3
+__all__ = [
+    "DEFAULT_A_R", "DEFAULT_A_S", "DEFAULT_B", "DEFAULT_B_V", "DEFAULT_MAX_STEP",
+    "CanonicalSystem", "derivatives", "initial_state", "phase_start",
+]  # fmt: skip
 
 
 def phase_start(b: float) -> float:
@@ -104,36 +107,16 @@ class CanonicalSystem:
     b_v : float
         Spring constant of the scaling system.
     a_v : float, optional
-        Its damping; default ``4 b_v`` (critical damping, FORMULATION.md section 2).
+        Its damping; default ``4 b_v`` (critical damping, ``docs/formulation.md`` section 2).
     max_step : float
         Largest RK4 substep as a fraction of ``tau``.
 
     Notes
     -----
-    Defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) were chosen by the
-    worst reproduction error (RMS / range of motion, worst joint) over the synthetic suite
-    (:mod:`dmp_lwppr.experiments.synthetic`, seeds 0/1/2) with LWPPR RFs of width ``init_D = 20000``
-    and ``w_gen = 0.2`` (``python benchmarks/primitive.py --sweep``)::
-
-        a_s  a_r  b   b_v   s(tau)/s0  1-x(tau)  RFs  worst (seeds 0/1/2)
-        5    4    20  3     0.070      0.017     69   0.42 / 0.42 / 0.43 %
-        20   2    5   3     0.120      0.017     57   0.53 / 0.41 / 0.39 %
-        50   2.5  12  3     0.088      0.017     66   0.44 / 0.44 / 0.45 %
-        20   3    10  3     0.037      0.017     68   0.53 / 0.47 / 0.41 %
-        20   2.5  8   2     0.073      0.092     64   0.41 / 0.39 / 0.38 %
-        20   2.5  8   4     0.073      0.003     64   0.61 / 0.65 / 0.67 %
-        20   2.5  8   3     0.073      0.017     64   0.40 / 0.37 / 0.33 %   (defaults)
-
-    With them the canonical system has settled at ``t = tau``: ``s`` is down to 7 % of
-    ``s(0) = 0.89`` and ``x`` has covered 98.3 % of ``A``, while ``v`` is still 4 % of
-    its peak (a larger ``b_v`` settles faster but leaves ``f = beta v`` too weak at the
-    end of the movement: 0.6 % error with ``b_v = 4``; ``b_v = 2`` leaves ``x`` 9 % short).
-    A large ``a_s`` keeps ``s`` on its equilibrium ``b q / (1 + b q)``, a logistic
-    function of time, whose flanks are less compressed than an exponential decay: the
-    RFs, which were evenly spaced over ``s`` when this was measured, covered the start and
-    the end of the movement better. Since issue 16 the RFs' input is the inverse of that
-    equilibrium (:func:`dmp_lwppr.primitive.dmp.phase_warp`), which is within 0.05 of
-    ``t / tau`` precisely because ``s`` stays close to it.
+    The defaults ``a_s = 20, a_r = 2.5, b = 8, b_v = 3`` (``a_v = 12``) and their
+    measurement: ``docs/decisions.md``, decision 6. With them the canonical system has
+    settled at ``t = tau``: ``s`` is down to 7 % of ``s(0) = 0.89`` and ``x`` has covered
+    98.3 % of ``A``.
     """
 
     a_s: float = DEFAULT_A_S
@@ -152,6 +135,12 @@ class CanonicalSystem:
             object.__setattr__(self, "a_v", 4.0 * self.b_v)
         elif not (np.isfinite(self.a_v) and self.a_v > 0):
             raise ValueError(f"a_v: must be a positive finite number, got {self.a_v!r}")
+
+    @property
+    def _damping(self) -> float:
+        """``a_v`` as a float (``__post_init__`` has replaced a None by ``4 b_v``)."""
+        assert self.a_v is not None
+        return self.a_v
 
     @property
     def s0(self) -> float:
@@ -173,7 +162,7 @@ class CanonicalSystem:
         """Time derivatives (1/s) of a state dict with keys ``s, r, v, x``."""
         ds, dr, dv, dx = derivatives(
             state["s"], state["r"], state["v"], state["x"], gc=gc, amplitude=amplitude,
-            tau=tau, a_s=self.a_s, a_r=self.a_r, b=self.b, a_v=self.a_v, b_v=self.b_v,
+            tau=tau, a_s=self.a_s, a_r=self.a_r, b=self.b, a_v=self._damping, b_v=self.b_v,
         )  # fmt: skip
         return {"s": ds, "r": dr, "v": dv, "x": dx}
 
@@ -228,5 +217,5 @@ class CanonicalSystem:
     def constants(self, *, a_z: float = 0.0, b_z: float = 0.0, a_y: float = 0.0) -> np.ndarray:
         """Constant vector in the kernels' layout (:data:`_primitive_kernels.CONST_NAMES`)."""
         vals = {"a_z": a_z, "b_z": b_z, "a_y": a_y, "a_s": self.a_s, "a_r": self.a_r,
-                "b": self.b, "a_v": self.a_v, "b_v": self.b_v}  # fmt: skip
+                "b": self.b, "a_v": self._damping, "b_v": self.b_v}  # fmt: skip
         return np.array([float(vals[n]) for n in _k.CONST_NAMES])

@@ -17,16 +17,11 @@ most :data:`KNOTS_PER_BANDWIDTH` knots per bandwidth (10^6 samples at the defaul
 bandwidth: 6667 knots, one every 150 samples).
 ``order=2``, ``ends="free"`` is :func:`scipy.interpolate.make_smoothing_spline` with the
 same ``lam`` (to 1e-10). Generalised cross-validation (``lam=None`` in scipy, cubic,
-natural ends) is available as ``bandwidth="gcv"``, but costs about 0.3 s per joint for
-1000 samples, too slow for fitting 30 joints.
+natural ends) is available as ``bandwidth="gcv"`` (one scipy fit per joint, much slower).
 
-Why the rest ends and the quintic (``docs/decisions.md``): on the sub-movement suite
-(fast segments may start right at ``t = 0``, 1 mrad noise, 84 joint starts), the natural
-cubic spline at the previous default bandwidth (1 %) put the start 34 mrad RMS (133 mrad
-at worst) from the noise-free one: the motion nearby pulled it. At 0.3 %: natural cubic
-1.0 mrad RMS (5.6 worst), cubic with zero end velocity 0.78 (3.6), quintic with zero end
-velocity and acceleration 0.52 (1.7); the raw first sample is off by the noise, 1 mrad.
-See :data:`DEFAULT_BANDWIDTH` for the bandwidth.
+The choice of the quintic, the rest ends, the bandwidth (:data:`DEFAULT_BANDWIDTH`, 0.3 %
+of the duration) and the knot cap, with their measurements: ``docs/decisions.md``,
+decisions 9, 12 and 13.
 """
 
 from __future__ import annotations
@@ -39,25 +34,12 @@ from scipy.interpolate import BSpline, CubicSpline, PPoly, make_smoothing_spline
 from scipy.linalg import solveh_banded
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.primitive.constants import DEFAULT_BANDWIDTH, ENDS
 
-#: Default spline bandwidth as a fraction of the demonstration's duration. Measured with
-#: the rest-ended quintic spline; the sub-movement suite
-#: (:func:`dmp_lwppr.experiments.synthetic.submovement_suite`: fast segments of 0.12-0.2 s, 120 Hz -
-#: 1 kHz, 1 mrad noise, seeds 0-2) against the noise-free movement, worst joint::
-#:
-#:     bandwidth                  0.2 %    0.3 %    0.4 %    0.6 %    1 %
-#:     position RMS / range       0.056 %  0.049 %  0.055 %  0.17 %   1.0 %
-#:     velocity RMS / peak        0.68 %   0.40 %   0.33 %   0.85 %   3.5 %
-#:     start error, RMS (mrad)    0.54     0.52     0.63     1.8      9.9
-#:
-#: A wider bandwidth flattens the fast segments and pulls the ends. On the slower suite
-#: of :data:`dmp_lwppr.experiments.synthetic.DEMO_NAMES` (noise 0.1 % of range) the velocity estimate
-#: is noisier at 0.3 % (worst joint 1.9-7.0 % of the peak speed, against 0.3-1.2 % at 1 %),
-#: but the forcing term's RFs average that noise: the reproduction of that suite improved
-#: from 0.39 % to 0.21 % (``python benchmarks/primitive.py --sweep-rf`` has the
-#: bandwidth rows). Before the rest ends the default was 1 % (a cubic spline); at the
-#: time, Savitzky-Golay after resampling measured worse than the spline at every setting.
-DEFAULT_BANDWIDTH = 0.003
+__all__ = [
+    "DEFAULT_BANDWIDTH", "ENDS", "KNOTS_PER_BANDWIDTH", "ORDER", "Smoothed", "check_samples",
+    "smooth", "smoothing_lambda", "smoothing_spline",
+]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -122,21 +104,10 @@ def smoothing_lambda(t: np.ndarray, bandwidth: float, order: int = ORDER) -> flo
     return t.shape[0] * h ** (2 * order) / duration
 
 
-#: Largest number of knots per bandwidth of the smoothing spline. The penalised system's
-#: condition number grows like ``(knots per bandwidth)^(2 m)``: with a knot at every sample,
-#: the cubic spline broke the Cholesky factorisation ("leading minor not positive
-#: definite") from ``bandwidth * N = 5000`` (500 000 samples at a bandwidth of 1 %); the
-#: quintic degrades silently earlier: on a 20 kHz sub-movement demonstration (bandwidth
-#: 0.3 %, 120 samples per bandwidth) it was 9 mrad off the noise-free movement where 5,
-#: 10, 20 or 40 knots per bandwidth give the same 1.5 mrad (the smoothing bias) to 1e-5
-#: and 80 already differs (``docs/decisions.md``). 20 leaves a margin of 2^6 in the
-#: condition number.
+#: Largest number of knots per bandwidth of the smoothing spline: the penalised system's
+#: condition number grows like ``(knots per bandwidth)^(2 m)`` (``docs/decisions.md``,
+#: decision 13).
 KNOTS_PER_BANDWIDTH = 20
-
-#: Boundary conditions of the smoothing spline: ``"rest"`` (zero velocity and acceleration
-#: at both ends, the default: a demonstration starts and ends at rest) or ``"free"``
-#: (natural boundary conditions).
-ENDS = ("rest", "free")
 
 
 #: Gauss-Legendre nodes and weights on [-1, 1] by number of nodes.
@@ -231,6 +202,21 @@ def smoothing_spline(
     nb = kv.shape[0] - k - 1
     B = BSpline.design_matrix(t, kv, k)
     BtY = np.asarray(B.T @ Y)
+    A = (B.T @ B) + lam * _roughness(knots, kv, k, m)
+    r = m - 1
+    if ends == "rest":
+        Z = _rest_merge(nb, r)
+        A = Z.T @ A @ Z
+        BtY = np.asarray(Z.T @ BtY)
+    c = _solve_banded(sparse.csr_array(A), BtY, k)
+    if ends == "rest":
+        c = np.concatenate([np.repeat(c[:1], r, axis=0), c, np.repeat(c[-1:], r, axis=0)])
+    return BSpline(kv, c, k)
+
+
+def _roughness(knots: np.ndarray, kv: np.ndarray, k: int, m: int) -> sparse.csr_array:
+    """``Omega = D^T G D``: the penalty ``integral (f^(m))^2`` as a quadratic form in the
+    coefficients of the degree-``k`` B-splines on ``kv`` (Gauss-Legendre, exact)."""
     D, kq = _derivative_map(kv, k, m)
     q = k - m
     xg, wg = _GAUSS[q + 1]
@@ -239,22 +225,22 @@ def smoothing_spline(
     wq = (half * wg[None]).ravel()
     Bq = BSpline.design_matrix(np.clip(xq, knots[0], knots[-1]), kq, q)
     G = Bq.T @ (wq[:, None] * Bq)
-    A = (B.T @ B) + lam * (D.T @ G @ D)
-    if ends == "rest":
-        r = m - 1
-        cols = np.concatenate([np.zeros(r, np.int64), np.arange(nb - 2 * r),
-                               np.full(r, nb - 2 * r - 1)])  # fmt: skip
-        Z = sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
-        A = Z.T @ A @ Z
-        BtY = np.asarray(Z.T @ BtY)
-    A = sparse.csr_array(A)
+    return sparse.csr_array(D.T @ G @ D)
+
+
+def _rest_merge(nb: int, r: int) -> sparse.csr_array:
+    """``Z`` (nb, nb - 2 r): merges the first and the last ``r + 1`` coefficients."""
+    cols = np.concatenate([np.zeros(r, np.int64), np.arange(nb - 2 * r),
+                           np.full(r, nb - 2 * r - 1)])  # fmt: skip
+    return sparse.csr_array((np.ones(nb), (np.arange(nb), cols)), shape=(nb, nb - 2 * r))
+
+
+def _solve_banded(A: sparse.csr_array, rhs: np.ndarray, k: int) -> np.ndarray:
+    """Solve the symmetric positive definite system ``A c = rhs`` of bandwidth ``k``."""
     ab = np.zeros((k + 1, A.shape[0]))
     for d in range(k + 1):
         ab[k - d, d:] = A.diagonal(d)
-    c = solveh_banded(ab, BtY, lower=False, check_finite=False)
-    if ends == "rest":
-        c = np.concatenate([np.repeat(c[:1], r, axis=0), c, np.repeat(c[-1:], r, axis=0)])
-    return BSpline(kv, c, k)
+    return solveh_banded(ab, rhs, lower=False, check_finite=False)
 
 
 def smooth(
