@@ -30,13 +30,14 @@ __version__ = "0.1.0"
 
 # public name -> module that defines it
 _EXPORTS: dict[str, str] = {
-    "FileFormatError": ".recording._h5",
+    "FileFormatError": ".recording._h5fields",
     "Trajectory": ".primitive.trajectory",
     "LWPPR": ".lwppr.regressor",
     "LocalModels": ".lwppr.regressor",
     "CanonicalSystem": ".primitive.canonical",
     "Primitive": ".primitive.dmp",
-    "PrimitiveState": ".primitive.dmp",
+    "PrimitiveState": ".primitive.state",
+    "PrimitiveConstants": ".primitive.constants",
     "Demonstration": ".recording.demonstration",
     "LearnedInverseKinematics": ".experiments.ik_learner",
 }
@@ -49,9 +50,11 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from dmp_lwppr.experiments.ik_learner import LearnedInverseKinematics
     from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels
     from dmp_lwppr.primitive.canonical import CanonicalSystem
-    from dmp_lwppr.primitive.dmp import Primitive, PrimitiveState
+    from dmp_lwppr.primitive.constants import PrimitiveConstants
+    from dmp_lwppr.primitive.dmp import Primitive
+    from dmp_lwppr.primitive.state import PrimitiveState
     from dmp_lwppr.primitive.trajectory import Trajectory
-    from dmp_lwppr.recording._h5 import FileFormatError
+    from dmp_lwppr.recording._h5fields import FileFormatError
     from dmp_lwppr.recording.demonstration import Demonstration
 
 

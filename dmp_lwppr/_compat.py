@@ -84,7 +84,8 @@ def lazy_exports(
             value = getattr(importlib.import_module(source, package), name)
             namespace[name] = value
             return value
-        if name.startswith("_") or importlib.util.find_spec(f"{package}.{name}") is not None:
+        full = f"{package}.{name}"
+        if name.startswith("_") or full in sys.modules or importlib.util.find_spec(full):
             # a private name, or a submodule not imported yet: the import system handles it
             raise AttributeError(f"module {package!r} has no attribute {name!r}")
         for module_name in legacy:
