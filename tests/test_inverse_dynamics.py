@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from dmp_lwppr import inverse_dynamics as idn
+from dmp_lwppr.experiments import inverse_dynamics as idn
 
 ARM_XML = """
 <mujoco model="test_arm">
@@ -141,6 +141,55 @@ def test_desired_trajectory_reaches_the_figure8_and_is_consistent(arm, test_traj
     assert np.ptp(tr.q, axis=0).max() > 0.1
 
 
+def test_desired_trajectory_names_the_unknown_joint_or_site(arm):
+    from dmp_lwppr.sim.model import UnknownNameError
+
+    kw = dict(duration=0.1, q_home=Q_HOME, dt=0.002)
+    with pytest.raises(UnknownNameError, match=r"ik_joints: 'knee' .*valid: .*elbow"):
+        idn.DesiredTrajectory.from_task(arm, _task(), site="hand_site", ik_joints=["knee"], **kw)
+    with pytest.raises(UnknownNameError, match=r"'palm' .*valid: hand_site"):
+        idn.DesiredTrajectory.from_task(arm, _task(), site="palm", **kw)
+    with pytest.raises(ValueError, match=r"q_home: expected shape \(4,\)"):
+        idn.DesiredTrajectory.from_task(
+            arm, _task(), site="hand_site", duration=0.1, q_home=np.zeros(3)
+        )
+    with pytest.raises(UnknownNameError, match=r"HUMANOID_HOME_DEG: 'r_shoulder_flex'"):
+        idn.humanoid_home(arm)
+
+
+def test_joint_task_trajectory_is_the_forward_kinematics(arm):
+    task = _wb_task(drift=0.05, seed=1)
+    tr = idn.DesiredTrajectory.from_joint_task(
+        arm, task, site="hand_site", duration=1.0, q_full=Q_HOME, dt=0.002
+    )
+    q, qd, qdd = task.evaluate(tr.t)
+    np.testing.assert_array_equal(tr.q, q)
+    np.testing.assert_array_equal(tr.qdd, qdd)
+    data = mujoco.MjData(arm)
+    act = idn.actuated_joints(arm)
+    for k in (0, 137, len(tr.t) - 1):
+        data.qpos[act.qpos_ids] = q[k]
+        mujoco.mj_kinematics(arm, data)
+        np.testing.assert_allclose(tr.x[k], data.site_xpos[tr.site], atol=1e-12)
+    np.testing.assert_allclose(tr.xd, np.gradient(tr.x, 0.002, axis=0))
+    assert np.ptp(tr.x, axis=0).max() > 0.05  # the hand really moves
+    np.testing.assert_array_equal(tr.q_full0[act.qpos_ids], q[0])
+
+
+def test_inverse_dynamics_module_reexports_the_split_modules():
+    from dmp_lwppr.experiments import id_curve, id_experiment, id_learner, id_loop, id_presets
+
+    for name in idn.__all__:
+        assert getattr(idn, name) is not None, name
+    assert idn.run_tracking is id_loop.run_tracking
+    assert idn.TrackingResult is id_loop.TrackingResult
+    assert idn.learning_curve is id_curve.learning_curve
+    assert idn.OnlineInverseDynamics is id_learner.OnlineInverseDynamics
+    assert idn.Experiment is id_experiment.Experiment
+    assert idn.humanoid_experiment is id_presets.humanoid_experiment
+    assert not hasattr(idn, "_HINGE")
+
+
 def test_actuated_joints_reads_gears(arm):
     act = idn.actuated_joints(arm)
     assert act.names == ("shoulder_yaw", "shoulder_pitch", "elbow", "wrist")
@@ -183,7 +232,7 @@ def test_wrong_model_gravity_torque_scales_by_factor(arm):
 
 
 def test_humanoid_wrong_model_gravity_scales():
-    sim = pytest.importorskip("dmp_lwppr.sim")
+    sim = pytest.importorskip("dmp_lwppr.sim.humanoid")
     m = sim.load_humanoid()
     q = m.qpos0.copy()
     act = idn.actuated_joints(m)
@@ -322,7 +371,7 @@ def test_learning_curve_rejects_bad_checkpoints(arm, arm_experiment):
 
 
 def test_humanoid_experiment_learns_all_torques():
-    sim = pytest.importorskip("dmp_lwppr.sim")
+    sim = pytest.importorskip("dmp_lwppr.sim.humanoid")
     ex = idn.humanoid_experiment(train_seconds=1.0, test_seconds=1.0, scale_probe_seconds=0.5)
     names = [ex.joints.names[i] for i in ex.hand_chain()]
     assert names == [*sim.TORSO_JOINTS, *sim.ARM_JOINTS]
@@ -380,11 +429,11 @@ def _mj_inverse(m, q_full, q, qd, qdd):
 @pytest.mark.parametrize("which", ["arm", "humanoid"])
 def test_rigid_body_regressor_reproduces_mj_inverse(arm, which):
     """Y(q, qd, qdd) phi_true is MuJoCo's inverse dynamics (independent computation)."""
-    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    rb = pytest.importorskip("dmp_lwppr.sim.identification")
     if which == "arm":
         m = arm
     else:
-        m = pytest.importorskip("dmp_lwppr.sim").load_humanoid()
+        m = pytest.importorskip("dmp_lwppr.sim.humanoid").load_humanoid()
     reg = rb.RigidBodyRegressor(m)
     phi = rb.true_parameters(reg)
     assert reg.n_params == 10 * reg.n_links + 2 * reg.n_joints
@@ -409,7 +458,7 @@ def test_rigid_body_regressor_reproduces_mj_inverse(arm, which):
 
 def test_identification_recovers_the_torques_of_unseen_states(arm):
     """Noise-free data of the true model: the identified model predicts new states exactly."""
-    rb = pytest.importorskip("dmp_lwppr.rigid_body_id")
+    rb = pytest.importorskip("dmp_lwppr.sim.identification")
     reg = rb.RigidBodyRegressor(arm)
     Q, QD, QDD = _random_states(arm, 200, 2)
     TAU = np.array([_mj_inverse(arm, arm.qpos0, *s) for s in zip(Q, QD, QDD, strict=True)])
@@ -477,7 +526,7 @@ def test_whole_body_task_derivatives_and_drift():
 
 
 def test_whole_body_experiment_moves_legs_and_trunk():
-    pytest.importorskip("dmp_lwppr.sim")
+    pytest.importorskip("dmp_lwppr.sim.humanoid")
     ex = idn.whole_body_experiment(train_seconds=1.0, test_seconds=1.5, scale_probe_seconds=0.5)
     assert ex.metric == "joint"
     names = ex.joints.names

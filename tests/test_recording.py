@@ -13,7 +13,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
-from dmp_lwppr.recording import (
+from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.recording.demonstration import (
     Demonstration,
     from_csv,
     from_h5,
@@ -21,7 +22,6 @@ from dmp_lwppr.recording import (
     load_demonstrations,
     save_demonstrations,
 )
-from dmp_lwppr.trajectory import Trajectory
 
 
 def make_demo(n: int = 51, name: str = "demo", velocities: bool = True) -> Demonstration:
@@ -536,7 +536,7 @@ def test_formats_doc_names_every_field(tmp_path):
     traj.save(tmp_path / "r.h5")
     files.append(tmp_path / "r.h5")
     try:
-        from dmp_lwppr.primitive import Primitive
+        from dmp_lwppr.primitive.dmp import Primitive
     except ImportError:  # pragma: no cover - the primitive lands separately
         Primitive = None
     if Primitive is not None:
@@ -603,6 +603,7 @@ def _documented_shapes(blocks: str, name: str) -> list[tuple[str, ...]]:
     cell=st.text(alphabet=st.characters(blacklist_categories=("Cs",)), max_size=8),
 )
 @example(row=1, col=0, cell="#")  # the row becomes a comment line
+@example(row=1, col=2, cell="0\x1e")  # str.splitlines would break the line after "0"
 def test_csv_with_one_cell_replaced(row, col, cell):
     """A replaced cell either parses as the number it spells, or the file is refused."""
     rows = [["time", "a", "b"]] + [[f"{0.1 * i:.1f}", f"{i}", f"{2 * i}"] for i in range(5)]

@@ -1,4 +1,4 @@
-"""Tests of the LWPPR regressor (dmp_lwppr.regressor)."""
+"""Tests of the LWPPR regressor (dmp_lwppr.lwppr.regressor)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
-from dmp_lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
+from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
 
 
 def _sin_data(n=400, noise=0.0, seed=0):
@@ -205,7 +205,7 @@ def test_local_models_raw_units_with_normalisation():
 # ---------------------------------------------------------------------- prediction paths
 def _reference_prediction(m, X, U=None):
     """Eq. (8) and (P1) in NumPy from the model's raw RF arrays, (n, n_out) each."""
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     Xn = X / m._norm_in
     Un = (X if U is None else U) / m._norm_u
@@ -387,7 +387,7 @@ def test_metric_gradient_matches_finite_differences(diag_only, intercept):
 def test_kernel_weight_derivative_sums_to_the_batch_gradient(intercept):
     # the incremental rule's per-sample dJ1/dw (numba kernel, eq. D3), fed with the batch
     # traces, summed with dw/dM over the data is the finite-difference-checked gradient
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     rng = np.random.default_rng(11)
     X = rng.uniform(-1, 1, (200, 2))
@@ -473,6 +473,28 @@ def test_load_errors_name_file_and_field(tmp_path):
 
 
 # ---------------------------------------------------------------------- bad input
+@pytest.mark.parametrize(
+    ("name", "zero_ok"),
+    [
+        ("init_alpha", False),
+        ("meta_rate", False),
+        ("penalty", True),
+        ("tol", True),
+        ("init_S2", True),
+        ("add_threshold", True),
+        ("metric_floor", True),
+        ("min_data", True),
+    ],
+)
+def test_bad_positive_parameter_names_itself_and_its_value(name, zero_ok):
+    X, y = _sin_data(20)
+    what = "non-negative" if zero_ok else "positive"
+    for bad in (-1.0, float("nan"), "x") if zero_ok else (0.0, -1.0, float("inf")):
+        with pytest.raises(ValueError, match=rf"^{name}: must be a {what} finite number, got "):
+            LWPPR(**{name: bad}).fit(X, y)
+    LWPPR(**{name: 0.0 if zero_ok else 1.0}).fit(X, y)  # the boundary is accepted
+
+
 def test_bad_input_errors_name_the_argument():
     X, y = _sin_data(50)
     with pytest.raises(ValueError, match="^X: cannot predict"):
@@ -684,7 +706,7 @@ def test_step_safeguard_under_meta_learning_skips_the_step_without_lowering_the_
     written into b and repeated refusals froze the RF's metric for good."""
     import math
 
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     X, y = _sin_data(300)
     for keep in (True, False):
@@ -772,7 +794,7 @@ def test_projections_are_added_while_they_halve_the_error():
     """add_threshold (LWPR's rule): starting from one projection on a 4-D linear map of
     inputs of unequal spread, the RF adds projections until it is least squares (batch and
     streaming); with add_threshold=0 it keeps one."""
-    from dmp_lwppr import _lwppr_kernels as kr
+    from dmp_lwppr.lwppr import _kernels as kr
 
     rng = np.random.default_rng(6)
     X = rng.standard_normal((2000, 4)) * [1.0, 0.5, 0.25, 0.125]  # one PLS direction is not LS
