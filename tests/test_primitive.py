@@ -1,4 +1,4 @@
-"""Movement primitives (eq. 9 per joint): every property of FORMULATION.md section 3."""
+"""Movement primitives (eq. 9 per joint): every property of docs/formulation.md section 3."""
 
 from __future__ import annotations
 

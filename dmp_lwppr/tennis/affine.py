@@ -1,7 +1,7 @@
 """A primitive's rollout as an affine function of its goal and start (aiming planner).
 
 The rollout of :class:`~dmp_lwppr.primitive.dmp.Primitive` is affine in the goal and the start
-of each joint (FORMULATION.md section 3; exact to rounding while a proportional joint's
+of each joint (docs/formulation.md section 3; exact to rounding while a proportional joint's
 ``g - y0`` keeps its sign) and time-scales exactly with the speed factor, so three
 rollouts at speed 1 give every candidate's joint angles and velocities:
 
