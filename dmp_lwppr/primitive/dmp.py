@@ -131,6 +131,23 @@ class Primitive:
     density : tuple of ndarray or None
         The RF density maps ``(lo (J,), step (J,), values (J, G))`` (see
         :func:`rf_density_map`), or None.
+
+    Examples
+    --------
+    One rest-to-rest demonstration of two joints, reproduced, then replayed twice as fast
+    to a new elbow goal:
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 1.0, 201)
+    >>> s = t**3 * (10 - 15 * t + 6 * t**2)  # minimum jerk
+    >>> y = np.column_stack([0.8 * s, -0.4 * s + 0.1 * np.sin(np.pi * t) ** 2])
+    >>> prim = Primitive.fit(t, y, joint_names=["shoulder", "elbow"])
+    >>> repro = prim.rollout()
+    >>> bool(np.max(np.abs(repro.y - y)) < 1e-3)  # rad
+    True
+    >>> fast = prim.rollout(speed=2.0, goal={"elbow": -0.6})
+    >>> round(float(fast.t[-1]), 3), np.round(fast.y[-1], 3).tolist()
+    (0.5, [0.8, -0.6])
     """
 
     def __init__(

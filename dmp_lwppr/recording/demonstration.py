@@ -115,6 +115,20 @@ class Demonstration:
     ValueError
         Naming the field and the offending value, e.g.
         ``"t: not strictly increasing at index 17 (0.068 -> 0.068)"``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.arange(0.0, 0.5, 0.01)
+    >>> demo = Demonstration(t, np.column_stack([t, t**2]), ["hip", "knee"])
+    >>> demo.save("walk.h5")  # HDF5, schema-versioned, written atomically
+    >>> back = Demonstration.load("walk.h5")
+    >>> back.joint_names, bool(np.array_equal(back.positions, demo.positions))
+    (('hip', 'knee'), True)
+    >>> Demonstration([0.0, 1.0, 1.0], np.zeros((3, 1)), ["a"])
+    Traceback (most recent call last):
+    ...
+    ValueError: t: not strictly increasing at index 2 (1 -> 1)
     """
 
     __slots__ = ("t", "positions", "joint_names", "units", "source", "metadata",
