@@ -23,8 +23,10 @@ recommended settings for its cross example (:data:`LWPR_SETTINGS_2D`; 20D
 sweep of ``init_D`` over [5, 25, 100, 500] (defaults otherwise) and the tuned settings;
 each with nMSE mean and std over the seeds, RF count (mean) and us per update (seed 0,
 wall clock and process CPU time); also the defaults with ``n_projections=2`` (PLS
-started at two projections, ``defaults_pls2``) and ``n_projections=0`` (the PPLS/EM
-local models, the default before decision 5l, ``defaults_ppls``).
+started at two projections, ``defaults_pls2``), ``n_projections=0`` (the PPLS/EM
+local models, the default before decision 5l, ``defaults_ppls``) and
+``metric_error="prequential"`` (the metric rule before decision 5n,
+``defaults_prequential``).
 ``--dscan`` also times ``partial_fit`` for d in {2, 10, 20, 50, 100} inputs (cross plus
 irrelevant N(0, 0.05^2) inputs, defaults, 5 epochs).
 
@@ -32,8 +34,8 @@ Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan]``;
 shows the figures of seed 0 and the mean (std) over seeds; the last line is one JSON object
 with the seed-0 figures of the tuned settings (keys ``cross2d.*``, ``cross20d.*``,
 ``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
-``<problem>.lwpr_settings``, ``<problem>.defaults_pls2``, ``<problem>.defaults_ppls`` and
-``<problem>.sweep`` (``{init_D: {...}}``), each with
+``<problem>.lwpr_settings``, ``<problem>.defaults_pls2``, ``<problem>.defaults_ppls``,
+``<problem>.defaults_prequential`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
 ``nmse_mean, nmse_std, rfs, us_update, cpu_us_update``; with ``--dscan`` also ``dscan``
 (``{d: us_update}``).
 """
@@ -179,6 +181,10 @@ def summarise(runs: list[dict]) -> dict:
     }
 
 
+#: The rows of :func:`compare_settings` besides the sweep, in the table's order.
+_COMPARED = ("defaults", "defaults_pls2", "defaults_ppls", "defaults_prequential", "lwpr_settings")
+
+
 def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> dict:
     """Defaults, LWPR's settings and the init_D sweep on one problem (point 4)."""
 
@@ -193,6 +199,7 @@ def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> 
         "defaults": many({}),
         "defaults_pls2": many({"n_projections": 2}),
         "defaults_ppls": many({"n_projections": 0}),
+        "defaults_prequential": many({"metric_error": "prequential"}),
         "lwpr_settings": many(lwpr),
         "sweep": {f"{d:g}": many({"init_D": d}) for d in SWEEP_D},
     }
@@ -279,21 +286,19 @@ def main() -> None:
         ("cross20d", 18, 25, LWPR_SETTINGS_20D),
     ):
         comp = compare_settings(ni, ep, args.seeds, lw)
-        rows = [
-            (k, comp[k]) for k in ("defaults", "defaults_pls2", "defaults_ppls", "lwpr_settings")
-        ]
+        rows = [(k, comp[k]) for k in _COMPARED]
         rows += [(f"init_D={d}", v) for d, v in comp["sweep"].items()]
         rows.append(("tuned", summarise(results[prob])))
         print(
-            f"\n{prob}: {'settings':16s} {'nMSE mean':>10s} {'std':>8s} {'RFs':>7s} {'us/upd':>8s}"
+            f"\n{prob}: {'settings':20s} {'nMSE mean':>10s} {'std':>8s} {'RFs':>7s} {'us/upd':>8s}"
             f" {'cpu us':>8s}"
         )
         for label, v in rows:
             print(
-                f"{prob}: {label:16s} {v['nmse_mean']:10.4f} {v['nmse_std']:8.4f} "
+                f"{prob}: {label:20s} {v['nmse_mean']:10.4f} {v['nmse_std']:8.4f} "
                 f"{v['rfs']:7.1f} {v['us_update']:8.2f} {v['cpu_us_update']:8.2f}"
             )
-        for key in ("defaults", "defaults_pls2", "defaults_ppls", "lwpr_settings", "sweep"):
+        for key in (*_COMPARED, "sweep"):
             flat[f"{prob}.{key}"] = comp[key]
     if args.dscan:
         scan = run_dscan()

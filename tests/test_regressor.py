@@ -826,3 +826,59 @@ def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
     Xt = rng.uniform(-0.9, 0.9, (200, 2))
     yt = np.sin(3.0 * Xt[:, 0]) + Xt[:, 1] ** 2
     assert np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt) < 0.1
+
+
+# ---------------------------------------------------------------------- issue 12 / 5n
+def _cross_stream(metric_error, init_D, epochs=20):
+    """The 2-D cross of ``benchmarks/lwppr.py`` (seed 0): nMSE on its 41 x 41 grid."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.0, 1.0, (500, 2))
+
+    def cross(A):
+        a, b = A[:, 0], A[:, 1]
+        return np.maximum.reduce(
+            [np.exp(-10 * a**2), np.exp(-50 * b**2), 1.25 * np.exp(-5 * (a**2 + b**2))]
+        )
+
+    y = cross(X) + rng.normal(0.0, 0.1, 500)
+    order = np.random.default_rng(1000)
+    m = LWPPR(metric_error=metric_error, init_D=init_D)
+    for _ in range(epochs):
+        for i in order.permutation(500):
+            m.partial_fit(X[i : i + 1], y[i : i + 1])
+    g = np.linspace(-1.0, 1.0, 41)
+    Xt = np.array([[a, b] for a in g for b in g])
+    yt = cross(Xt)
+    return float(np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt)), m
+
+
+def test_cooperative_metric_rule_lets_too_wide_rfs_leave_the_diluted_minimum():
+    """Decision 5n: from too-wide RFs (init_D 5) on the cross, the RF on the sharp ridge
+    widens into the flat regions under D7 alone (its own mean error falls by dilution);
+    with the cooperative term of D9 it shrinks where its neighbours predict better."""
+    coop, m = _cross_stream("cooperative", 5.0)
+    alone, _ = _cross_stream("prequential", 5.0)
+    assert m.metric_error == "cooperative"
+    assert alone > 0.2
+    assert coop < 0.1
+
+
+def test_cooperative_rule_touches_only_the_metric():
+    """Without metric learning (``update_D=False``) the cooperative and the prequential
+    rules train the same model: the ensemble error enters only the metric step."""
+    X, y = _sin_data(300, noise=0.05)
+    a = LWPPR(metric_error="cooperative", update_D=False).partial_fit(X, y)
+    b = LWPPR(metric_error="prequential", update_D=False).partial_fit(X, y)
+    np.testing.assert_array_equal(a.predict(X), b.predict(X))
+
+
+def test_schema_2_file_written_before_the_cooperative_default_still_loads():
+    """``tests/data/lwppr_schema2.h5`` was written by the code before decision 5n (commit
+    c986387, default ``metric_error="prequential"``); it must load with that rule and
+    predict what it predicted then."""
+    data = Path(__file__).parent / "data"
+    ref = np.loadtxt(data / "lwppr_schema2_predictions.txt")
+    m = LWPPR.load(data / "lwppr_schema2.h5")
+    assert m.metric_error == "prequential" and m.n_receptive_fields_ == 19
+    np.testing.assert_allclose(m.predict(ref[:, :2]), ref[:, 2], rtol=0, atol=1e-12)
+    m.partial_fit(ref[:, :2], np.sin(3 * ref[:, 0]))

@@ -1,9 +1,9 @@
 """Numba kernel of the streaming distance-metric step of one RF (paper eq. 7).
 
-The cost, its gradient and the incremental rule (eqs. D1-D8) are written in
+The cost, its gradient and the incremental rule (eqs. D1-D9) are written in
 :mod:`dmp_lwppr.lwppr._metric`; :func:`_update_metric` takes one step of eq. D6 (or D7 in
-the default prequential mode, with the floor of D8), with incremental delta-bar-delta
-learning rates as in LWPR. Normalised units.
+the prequential mode, with the floor of D8 and, by default, the cooperative term of D9),
+with incremental delta-bar-delta learning rates as in LWPR. Normalised units.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from dmp_lwppr.lwppr._layout import (
     MM_LOGA,
     MM_M,
     P_DIAG_ONLY,
+    P_EENS,
     P_KEEP_RATE,
     P_MAX_STEP,
     P_META,
@@ -25,6 +26,7 @@ from dmp_lwppr.lwppr._layout import (
     P_METRIC_FLOOR,
     P_PENALTY,
     P_PREQ,
+    P_SWENS,
     S_E,
     S_E3,
     S_EM,
@@ -35,6 +37,10 @@ from dmp_lwppr.lwppr._layout import (
     V_SSE,
     _jit,
 )
+
+#: Weight of the cooperative term of eq. D9 (``metric_error="cooperative"``; 1, 2, 4, 8
+#: measured in docs/decisions.md, 5n).
+COOPERATIVE_GAIN = 2.0
 
 
 @_jit
@@ -79,6 +85,10 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
         W = S[k, S_WM]
         E = S[k, S_EM]
         dJdw = (epre * epre - E / W) / W
+        if P[P_PREQ] > 2.5 and P[P_SWENS] > 0.0:
+            # eq. D9: plus the derivative of the RFs' joint squared error (eq. 8) in w_k
+            ee = P[P_EENS]
+            dJdw += COOPERATIVE_GAIN * 2.0 * ee * (epre - ee) / W
     else:
         dJdw = dJ1_dw(w, e, h, W, E, S[k, S_E3], V[k, V_R], ut, V[k, V_SSE], intercept)
     meta = P[P_META] > 0.5
@@ -86,6 +96,10 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     if meta and preq:
         # own-sample second derivative of D7 (the W-dependence of its two terms)
         d2Jdw2 = (2.0 * E / (W * W) - 2.0 * epre * epre / W) / W
+        if P[P_PREQ] > 2.5 and P[P_SWENS] > 0.0:
+            # Gauss-Newton curvature of the cooperative term of D9
+            dee = epre - P[P_EENS]
+            d2Jdw2 += COOPERATIVE_GAIN * 2.0 * dee * dee / (P[P_SWENS] * W)
     elif meta:
         # own-sample second derivative of J1 (derivative of the first two terms of D3)
         wh = w * h

@@ -32,6 +32,7 @@ from dmp_lwppr.lwppr._layout import (
     NV,
     P_ADD,
     P_DIAG_ONLY,
+    P_EENS,
     P_FINAL_LAMBDA,
     P_INIT_ALPHA,
     P_INIT_LAMBDA,
@@ -46,6 +47,7 @@ from dmp_lwppr.lwppr._layout import (
     P_NPROJ,
     P_PREQ,
     P_PRUNE,
+    P_SWENS,
     P_TAU_LAMBDA,
     P_UPDATE_D,
     P_W_CUTOFF,
@@ -286,6 +288,28 @@ def _quad_diag_all(X, i, C, K, qv):
 
 
 @_jit
+def _ensemble_error(u, y, K, qv, V, S, P):
+    """Error ``y - yhat`` of the RFs' joint prediction (eq. 8) before the sample, into ``P``.
+
+    ``P[P_EENS]`` the error, ``P[P_SWENS]`` the sum of the activations of the trusted RFs
+    above ``w_cutoff`` (0: none); read by the cooperative metric step (eq. D9).
+    """
+    intercept = P[P_INTERCEPT] > 0.5
+    se = 0.0
+    sw = 0.0
+    for k in range(K):
+        w = math.exp(-0.5 * qv[k])
+        if w > P[P_W_CUTOFF] and S[k, S_NDATA] > P[P_MIN_DATA]:
+            ep = y - (S[k, S_B0] if intercept else 0.0)
+            for m in range(u.shape[0]):
+                ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+            se += w * ep
+            sw += w
+    P[P_EENS] = se / sw if sw > 0.0 else 0.0
+    P[P_SWENS] = sw
+
+
+@_jit
 def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
@@ -318,6 +342,8 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
         else:
             for k in range(K):
                 qv[k] = quad_full(X, i, C, MM, k)
+        if P[P_PREQ] > 2.5 and P[P_UPDATE_D] > 0.5:
+            _ensemble_error(u, y, K, qv, V, S, P)
         for k in range(K):
             w = math.exp(-0.5 * qv[k])
             if w > wmax:

@@ -15,7 +15,9 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
   logarithms (meta learning), ``MM[k, 3]`` the IDBD traces ``h``.
 - ``V``  (cap, NV, d_u): per-input vectors, rows indexed by the ``V_*`` constants.
 - ``S``  (cap, NS): per-RF scalars, columns indexed by the ``S_*`` constants.
-- ``P``  (NP,): model parameters, indexed by the ``P_*`` constants.
+- ``P``  (NP,): model parameters, indexed by the ``P_*`` constants; the last two,
+  ``P_EENS`` and ``P_SWENS``, are run-time slots that streaming writes for each row (the
+  RFs' joint error and activation sum of the cooperative metric rule, eq. D9).
 
 The activation of eq. (1) is ``w_k = exp(-q / 2)`` with the quadratic form ``q = (x -
 c_k)^T D_k (x - c_k)`` of :func:`quad`.
@@ -90,8 +92,10 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_ADD,
     P_METRIC_FLOOR,
     P_KEEP_RATE,
-) = range(28)
-NP = 28
+    P_EENS,
+    P_SWENS,
+) = range(30)
+NP = 30
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

@@ -67,6 +67,20 @@ infinitely wide along input r) stays there whatever the error says; ``dw/dD_rr =
 >= 0`` (the sign of a row does not change D)::
 
     a_r = (M dx)_r + max(0, f max|M| - M_rr) dx_r.                           (D8)
+
+Cooperative term (``metric_error="cooperative"``, the default; D9). D7 alone rewards an
+RF for widening over data it predicts only a little worse than its own mean error
+(dilution: an RF on a sharp ridge lowers ``E_m / W_m`` by taking in the flat regions
+around it). D9 adds the derivative in ``w_k`` of the squared error of the RFs' joint
+prediction (eq. 8) ``yhat = sum_j w_j yhat_j / sum_j w_j`` before the sample, with
+``ebar = y - yhat`` over the trusted RFs above ``w_cutoff`` and ``sw = sum_j w_j``::
+
+    dJ1/dw = (epre^2 - E_m / W_m) / W_m + g 2 ebar (epre - ebar) / W_m,
+    d2J1/dw2 = D7's + g 2 (epre - ebar)^2 / (sw W_m)   (Gauss-Newton, meta),  (D9)
+
+``g = COOPERATIVE_GAIN = 2``: an RF whose error on a sample exceeds that of the RFs
+together shrinks away from it, one that predicts it better widens towards it (with
+``sw = 0``, no trusted RF, D9 is D7).
 (With the regression's lambda the traces keep errors of metrics and fits long
 outdated, and the comparison ``epre^2 - E / W`` is biased towards growing the RF.)
 

@@ -69,7 +69,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
 }
-METRIC_ERRORS = ("prequential", "hat")
+METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: A scale estimated from data replaces the unit default only outside this range, so that
 #: data in natural units keep ``norm = 1`` (and the meaning of ``init_D``).
 AUTO_NORM_RANGE = (1e-6, 1e6)
@@ -249,7 +249,7 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_MAX_STEP] = MAX_STEP
     P[kr.P_INIT_S2] = positive("init_S2", est.init_S2, allow_zero=True)
     P[kr.P_ARD] = float(bool(est.ard))
-    P[kr.P_PREQ] = float(est.metric_error == "prequential")
+    P[kr.P_PREQ] = {"prequential": 1.0, "cooperative": 3.0}.get(est.metric_error, 0.0)
     P[kr.P_MAX_RFS] = float(int(est.max_rfs))
     _check_counts(est)
     P[kr.P_METRIC_LAMBDA] = float(est.metric_lambda)

@@ -30,7 +30,8 @@ Distance metric (eq. 7)
     Gradient descent ``M <- M - alpha dJ/dM`` (``D = M^T M``) on the LOO cost
     ``J(M) = (1/W) sum_i w_i e_i^2 / (1 - w_i h_i)^2 + gamma sum_ij D_ij^2`` (eq. D1),
     ``gamma = penalty / d_x``; streaming steps on one sample's term of its gradient
-    (eq. D6; by default with the prequential error of eq. D7 and the floor of eq. D8),
+    (eq. D6; by default with the prequential error of eq. D7, the floor of eq. D8 and the
+    cooperative term of eq. D9),
     batch passes on J itself: :mod:`~dmp_lwppr.lwppr._metric`.
 
 Allocation and pruning (paper 2.4)
@@ -132,10 +133,13 @@ class LWPPR(EstimatorBase):
     ard : bool, default False
         Automatic relevance determination of the PPLS slopes (eq. A1): shrinks the slopes
         of inputs that do not explain the output.
-    metric_error : {"prequential", "hat"}, default "prequential"
-        The leave-one-out error of the metric's cost in streaming (eq. D7): the RF's
-        prediction error before it saw the sample (as LWPR's ``e_cv``), or ``"hat"``, the
-        fitted residual inflated by its hat value (eq. D1, the rule of schema-1 files).
+    metric_error : {"cooperative", "prequential", "hat"}, default "cooperative"
+        The leave-one-out error of the metric's cost in streaming: ``"prequential"`` (eq.
+        D7), the RF's prediction error before it saw the sample (as LWPR's ``e_cv``);
+        ``"cooperative"`` (eq. D9), D7 plus the derivative of the squared error of the
+        RFs' joint prediction (eq. 8), so that an RF does not widen over data its
+        neighbours predict better; or ``"hat"``, the fitted residual inflated by its hat
+        value (eq. D1, the rule of schema-1 files).
     max_rfs : int, default 10000
         Largest number of RFs per output; reaching it gives one ``RuntimeWarning``.
     metric_lambda : float, default 0.99
@@ -215,7 +219,7 @@ class LWPPR(EstimatorBase):
         tol: float = 1e-6,
         init_S2: float = 1e-3,
         ard: bool = False,
-        metric_error: str = "prequential",
+        metric_error: str = "cooperative",
         max_rfs: int = 10_000,
         metric_lambda: float = 0.99,
         fit_metric_passes: int = 0,
