@@ -30,10 +30,13 @@ local models, the default before decision 5l, ``defaults_ppls``) and
 ``--dscan`` also times ``partial_fit`` for d in {2, 10, 20, 50, 100} inputs (cross plus
 irrelevant N(0, 0.05^2) inputs, defaults, 5 epochs).
 
-Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan]``; the table
-shows the figures of seed 0 and the mean (std) over seeds; the last line is one JSON object
-with the seed-0 figures of the tuned settings (keys ``cross2d.*``, ``cross20d.*``,
-``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
+``--defaults JSON`` adds parameters to every row built on the defaults (a candidate
+default; LWPR's settings and the tuned rows unchanged).
+
+Run with ``OMP_NUM_THREADS=1 python benchmarks/lwppr.py [--seeds N] [--dscan] [--defaults
+JSON]``; the table shows the figures of seed 0 and the mean (std) over seeds; the last
+line is one JSON object with the seed-0 figures of the tuned settings (keys
+``cross2d.*``, ``cross20d.*``, ``cross2d_batch.*``) and, per problem, the objects ``<problem>.defaults``,
 ``<problem>.lwpr_settings``, ``<problem>.defaults_pls2``, ``<problem>.defaults_ppls``,
 ``<problem>.defaults_prequential`` and ``<problem>.sweep`` (``{init_D: {...}}``), each with
 ``nmse_mean, nmse_std, rfs, us_update, cpu_us_update``; with ``--dscan`` also ``dscan``
@@ -185,8 +188,15 @@ def summarise(runs: list[dict]) -> dict:
 _COMPARED = ("defaults", "defaults_pls2", "defaults_ppls", "defaults_prequential", "lwpr_settings")
 
 
-def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> dict:
-    """Defaults, LWPR's settings and the init_D sweep on one problem (point 4)."""
+def compare_settings(
+    n_irrelevant: int, epochs: int, seeds: int, lwpr: dict, base: dict | None = None
+) -> dict:
+    """Defaults, LWPR's settings and the init_D sweep on one problem (point 4).
+
+    ``base`` (``--defaults``) is added to every row built on the defaults (not to LWPR's
+    settings), to measure a candidate default.
+    """
+    b = dict(base or {})
 
     def many(settings: dict) -> dict:
         runs = [
@@ -196,12 +206,12 @@ def compare_settings(n_irrelevant: int, epochs: int, seeds: int, lwpr: dict) -> 
         return summarise(runs)
 
     return {
-        "defaults": many({}),
-        "defaults_pls2": many({"n_projections": 2}),
-        "defaults_ppls": many({"n_projections": 0}),
-        "defaults_prequential": many({"metric_error": "prequential"}),
+        "defaults": many(b),
+        "defaults_pls2": many({**b, "n_projections": 2}),
+        "defaults_ppls": many({**b, "n_projections": 0}),
+        "defaults_prequential": many({**b, "metric_error": "prequential"}),
         "lwpr_settings": many(lwpr),
-        "sweep": {f"{d:g}": many({"init_D": d}) for d in SWEEP_D},
+        "sweep": {f"{d:g}": many({**b, "init_D": d}) for d in SWEEP_D},
     }
 
 
@@ -260,6 +270,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="seeds for the mean (default 5)")
     parser.add_argument("--dscan", action="store_true", help="also time d = 2 ... 100")
+    parser.add_argument(
+        "--defaults",
+        type=json.loads,
+        default={},
+        help="JSON parameters added to the rows built on the defaults, e.g. '{\"init_alpha\": 1000}'",
+    )
     args = parser.parse_args()
     warm_up()
     cases = {
@@ -285,7 +301,7 @@ def main() -> None:
         ("cross2d", 0, 20, LWPR_SETTINGS_2D),
         ("cross20d", 18, 25, LWPR_SETTINGS_20D),
     ):
-        comp = compare_settings(ni, ep, args.seeds, lw)
+        comp = compare_settings(ni, ep, args.seeds, lw, args.defaults)
         rows = [(k, comp[k]) for k in _COMPARED]
         rows += [(f"init_D={d}", v) for d, v in comp["sweep"].items()]
         rows.append(("tuned", summarise(results[prob])))
