@@ -38,7 +38,7 @@ from dmp_lwppr.lwppr._layout import (
     _jit,
 )
 
-#: Weight of the cooperative term of eq. D9 (``metric_error="cooperative"``; 1, 2, 4, 8
+#: Weight of the cooperative term of eq. D9 (``metric_error="cooperative"``; 1, 2, 4
 #: measured in docs/decisions.md, 5n).
 COOPERATIVE_GAIN = 2.0
 
