@@ -23,7 +23,9 @@ The learning curve and the identified model are measured for every training seed
 (``lwppr_<T>s``, rates) are seed 0's. ``chain_inputs.*``: the former reduced learner
 (``CHAIN_LEARNER``: inputs and outputs the 10 joints of the hand's chain), seed 0.
 ``lookup_hz_in_loop`` / ``update_hz_in_loop``: ``predict`` / ``update`` calls per second
-of wall time spent in them inside the closed training loop (seed 0, whole 60 s);
+of wall time spent in them inside the closed training loop (seed 0, whole 60 s;
+``*_in_loop_cpu``: per second of the thread's CPU time, which a loaded machine does
+not inflate);
 ``lookup_hz`` / ``update_hz``: the same calls in a quiet loop after training (2000 each
 on the samples of the last test run).
 
@@ -112,12 +114,15 @@ def _seed_run(
         "rfs": learner.n_receptive_fields,
         "lookup_hz_in_loop": curve.n_updates / curve.lookup_seconds,
         "update_hz_in_loop": curve.n_updates / curve.update_seconds,
+        "lookup_hz_in_loop_cpu": curve.n_updates / curve.lookup_cpu_seconds,
+        "update_hz_in_loop_cpu": curve.n_updates / curve.update_cpu_seconds,
     }
     print(
         f"  seed {seed} identified_rigid_body {scale * s['identified_rigid_body']:9.3f} "
         f"{unit} (rank {s['identified_rank']} of {ident.regressor.n_params}); "
         f"in-loop lookup {s['lookup_hz_in_loop']:.0f} Hz, update "
-        f"{s['update_hz_in_loop']:.0f} Hz",
+        f"{s['update_hz_in_loop']:.0f} Hz (per CPU second: "
+        f"{s['lookup_hz_in_loop_cpu']:.0f} / {s['update_hz_in_loop_cpu']:.0f} Hz)",
         flush=True,
     )
     return s, learner, curve, ident
@@ -144,6 +149,8 @@ def _headline(
     out["rfs"] = learner.n_receptive_fields
     out["lookup_hz_in_loop"] = s["lookup_hz_in_loop"]
     out["update_hz_in_loop"] = s["update_hz_in_loop"]
+    out["lookup_hz_in_loop_cpu"] = s["lookup_hz_in_loop_cpu"]
+    out["update_hz_in_loop_cpu"] = s["update_hz_in_loop_cpu"]
     out["lookup_hz"], out["update_hz"] = call_rates(learner, curve.tests[checkpoints[-1]])
     out["metric"] = metric
     out["learner"] = {k: (v if not isinstance(v, np.ndarray) else v.tolist())
@@ -206,7 +213,8 @@ def _summary(
     print(
         f"lwppr: {out['n_inputs']} inputs, {out['n_outputs']} outputs, {out['rfs']} RFs; "
         f"in the control loop lookup {out['lookup_hz_in_loop']:.0f} Hz, update "
-        f"{out['update_hz_in_loop']:.0f} Hz; quiet loop {out['lookup_hz']:.0f} / "
+        f"{out['update_hz_in_loop']:.0f} Hz (per CPU second {out['lookup_hz_in_loop_cpu']:.0f}"
+        f" / {out['update_hz_in_loop_cpu']:.0f} Hz); quiet loop {out['lookup_hz']:.0f} / "
         f"{out['update_hz']:.0f} Hz (paper: 480 / 70 Hz)",
         flush=True,
     )

@@ -328,6 +328,13 @@ def test_learning_reduces_torque_error_on_held_out_samples(arm, arm_experiment):
     after = torque_rms()
     assert learner.n_updates == round(4.0 / ex.train.dt)
     assert after < 0.1 * before
+    # the calls are timed in wall and CPU time; a thread's CPU time cannot exceed its wall
+    for wall, cpu in ((curve.update_seconds, curve.update_cpu_seconds),
+                      (curve.lookup_seconds, curve.lookup_cpu_seconds)):  # fmt: skip
+        assert 0.0 < cpu <= wall * 1.05 + 1e-3
+    # the four torques are learned with one shared copy of the RFs' moments
+    sets = learner.regressor._sets
+    assert len(sets) == 4 and all(rs.CC is sets[0].CC for rs in sets)
     # single-sample predict agrees with the batch path
     k = 123
     np.testing.assert_allclose(

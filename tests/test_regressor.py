@@ -826,3 +826,55 @@ def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
     Xt = rng.uniform(-0.9, 0.9, (200, 2))
     yt = np.sin(3.0 * Xt[:, 0]) + Xt[:, 1] ** 2
     assert np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt) < 0.1
+
+
+# ---------------------------------------------------------------------- shared moments
+def _three_outputs(n=600, seed=7):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1.0, 1.0, (n, 3))
+    Y = np.c_[np.sin(3.0 * X[:, 0]), X[:, 1] * X[:, 2], np.cos(2.0 * X[:, 2]) + X[:, 0]]
+    return X, Y
+
+
+@pytest.mark.parametrize("update_D", [False, True])
+def test_multi_output_streaming_equals_one_model_per_output(update_D):
+    """With a fixed metric the outputs share one copy of the RF centres, metrics and
+    moments (updated once per sample); with metric learning each output has its own.
+    Either way each output's model is bit for bit the one-output model of that output,
+    through several growths of the arrays, one row per call and many rows per call."""
+    X, Y = _three_outputs()
+    kw = {"init_D": 9.0, "w_gen": 0.3, "update_D": update_D, "norm_in": 1.0, "norm_out": 1.0}
+    multi = LWPPR(**kw)
+    for i in range(300):
+        multi.partial_fit(X[i : i + 1], Y[i : i + 1])
+    multi.partial_fit(X[300:], Y[300:])
+    sets = multi._sets
+    shares = [rs.CC is sets[0].CC and rs.MM is sets[0].MM for rs in sets[1:]]
+    assert all(shares) == (not update_D) and any(shares) == (not update_D)
+    assert sets[0].C.shape[0] > 8  # the arrays grew
+    Xq = np.random.default_rng(8).uniform(-1.0, 1.0, (50, 3))
+    for o in range(Y.shape[1]):
+        single = LWPPR(**kw)
+        for i in range(300):
+            single.partial_fit(X[i : i + 1], Y[i : i + 1, o])
+        single.partial_fit(X[300:], Y[300:, o])
+        K = single._sets[0].K
+        assert multi._sets[o].K == K > 1
+        for name in ("C", "MM", "V", "S", "CC"):
+            np.testing.assert_array_equal(getattr(multi._sets[o], name)[:K],
+                                          getattr(single._sets[0], name)[:K])  # fmt: skip
+        np.testing.assert_array_equal(multi.predict(Xq)[:, o], single.predict(Xq))
+
+
+def test_shared_moments_survive_save_and_load(tmp_path):
+    """A model with shared moments saves and loads to the same predictions, and the
+    loaded (unshared) model trains on exactly as the shared one does."""
+    X, Y = _three_outputs(400)
+    m = LWPPR(init_D=9.0, w_gen=0.3, update_D=False, norm_in=1.0, norm_out=1.0)
+    m.partial_fit(X[:200], Y[:200])
+    m.save(tmp_path / "m.h5")
+    back = LWPPR.load(tmp_path / "m.h5")
+    np.testing.assert_array_equal(back.predict(X[200:]), m.predict(X[200:]))
+    m.partial_fit(X[200:], Y[200:])
+    back.partial_fit(X[200:], Y[200:])
+    np.testing.assert_array_equal(back.predict(X[:50]), m.predict(X[:50]))

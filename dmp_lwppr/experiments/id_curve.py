@@ -50,6 +50,9 @@ class LearningCurve:
     update_seconds, lookup_seconds : float
         Wall time spent in ``learner.update`` and ``learner.predict`` during training.
     n_updates : int
+    update_cpu_seconds, lookup_cpu_seconds : float
+        CPU time of the calling thread in them (on a loaded machine the wall time also
+        holds the time the thread waited for a core).
     """
 
     checkpoints: tuple[float, ...]
@@ -59,6 +62,8 @@ class LearningCurve:
     update_seconds: float
     lookup_seconds: float
     n_updates: int
+    update_cpu_seconds: float = float("nan")
+    lookup_cpu_seconds: float = float("nan")
 
 
 class _Timed:
@@ -68,16 +73,20 @@ class _Timed:
         self.learner = learner
         self.update_seconds = 0.0
         self.lookup_seconds = 0.0
+        self.update_cpu_seconds = 0.0
+        self.lookup_cpu_seconds = 0.0
 
     def update(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, tau: np.ndarray) -> None:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         self.learner.update(q, qd, qdd, tau)
         self.update_seconds += time.perf_counter() - t0
+        self.update_cpu_seconds += time.thread_time() - c0
 
     def predict(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         out = self.learner.predict(q, qd, qdd)
         self.lookup_seconds += time.perf_counter() - t0
+        self.lookup_cpu_seconds += time.thread_time() - c0
         return out
 
 
@@ -165,4 +174,6 @@ def learning_curve(
         update_seconds=timed.update_seconds,
         lookup_seconds=timed.lookup_seconds,
         n_updates=learner.n_updates,
+        update_cpu_seconds=timed.update_cpu_seconds,
+        lookup_cpu_seconds=timed.lookup_cpu_seconds,
     )

@@ -15,7 +15,14 @@ import numpy as np
 
 from dmp_lwppr.lwppr import _inputs
 from dmp_lwppr.lwppr import _kernels as kr
-from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFSet, local_models, predict_sets
+from dmp_lwppr.lwppr._model import (
+    LocalModels,
+    PredictCache,
+    RFLists,
+    RFSet,
+    local_models,
+    predict_sets,
+)
 from dmp_lwppr.lwppr._params import PARAM_NAMES
 
 _E = TypeVar("_E", bound="EstimatorBase")
@@ -33,6 +40,7 @@ class EstimatorBase:
     _unit_norms: bool
     _pcache: PredictCache | None
     _n_uncached: int
+    _rflists: RFLists | None
     _y1d: bool
     _warned_max_rfs: bool
     n_features_in_: int
@@ -151,7 +159,10 @@ class EstimatorBase:
                 self._sets, self._P, self.n_features_in_, self.n_regression_inputs_
             )
         norms = (self._norm_in, self._norm_u, self._norm_out)
-        out, std, ok = predict_sets(X, U, self._sets, cache, self._P, norms, want_std)
+        lists = None
+        if cache is None:
+            lists = self._rflists = RFLists.current(getattr(self, "_rflists", None), self._sets)
+        out, std, ok = predict_sets(X, U, self._sets, cache, self._P, norms, want_std, lists)
         if not ok:
             _inputs.raise_if_nonfinite(X=X, U=U)
             raise ValueError("X: non-finite value")  # not reached: the kernels check X, U

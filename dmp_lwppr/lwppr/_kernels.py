@@ -27,6 +27,10 @@ from dmp_lwppr.lwppr._kernels_metric import (
     _update_metric,
     dJ1_dw,
 )
+from dmp_lwppr.lwppr._kernels_multi import (
+    partial_fit_outputs,
+    predict_direct_outputs,
+)
 from dmp_lwppr.lwppr._kernels_predict import (
     KS_B0,
     KS_IW,
@@ -213,6 +217,7 @@ __all__ = [
     "_init_rf",
     "_quad_diag_all",
     "partial_fit_rows",
+    "partial_fit_outputs",
     "update_rf",
     "allocate_batch",
     "batch_moments",
@@ -229,5 +234,6 @@ __all__ = [
     "gather_trusted",
     "predict_compact",
     "predict_direct",
+    "predict_direct_outputs",
     "share_kernels",
 ]

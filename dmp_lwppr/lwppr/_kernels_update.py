@@ -84,8 +84,12 @@ from dmp_lwppr.lwppr._layout import (
 
 
 @_jit
-def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
-    """Create RF ``k`` at ``x``: metric copied from RF ``src`` (or ``M0`` if ``src < 0``)."""
+def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src, own_cc=True):
+    """Create RF ``k`` at ``x``: metric copied from RF ``src`` (or ``M0`` if ``src < 0``).
+
+    ``own_cc`` False leaves ``CC[k]`` alone (moments shared with an output that has
+    already created and updated this RF, :func:`partial_fit_rows`).
+    """
     dx = x.shape[0]
     du = u.shape[0]
     for j in range(dx):
@@ -112,8 +116,9 @@ def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src):
         V[k, V_PSIZ, m] = P[P_INIT_PSI_Z]
         V[k, V_SUU, m] = P[P_INIT_S2]
         V[k, V_SSE, m] = P[P_INIT_S2]
-        for j in range(du):
-            CC[k, m, j] = P[P_INIT_S2] if j == m else 0.0
+        if own_cc:
+            for j in range(du):
+                CC[k, m, j] = P[P_INIT_S2] if j == m else 0.0
         V[k, V_UMEAN, m] = u[m] if P[P_INTERCEPT] > 0.5 else 0.0
     for j in range(NS):
         S[k, j] = 0.0
@@ -133,13 +138,15 @@ def _copy_rf(dst, src, C, MM, V, S, CC):
 
 
 @_jit
-def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
+def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     """Incremental PPLS update of RF ``k`` by one weighted sample (paper 2.1, 2.3).
 
     Discounted weighted moments with the RF's forgetting factor (exact for the
     discounted data), one EM iteration of eq. (5) on them (E-step with the current
     parameters, M-step; eq. B1 of :mod:`~dmp_lwppr.lwppr._kernels_local`), LOO memory traces (D2) and, if
     ``do_metric``, one distance-metric step (D6); finally the forgetting factor anneals.
+    ``own_cc`` False skips the update of ``CC[k]`` (``sum w ut ut^T``, O(d_u^2)): the
+    moments are shared with an output that has already added this sample to them.
     """
     du = u.shape[0]
     intercept = P[P_INTERCEPT] > 0.5
@@ -175,8 +182,9 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws):
     for a in range(du):
         fa = f * d0[a]
         V[k, V_B, a] = lam * V[k, V_B, a] + fa * e0
-        for b in range(du):
-            CC[k, a, b] = lam * CC[k, a, b] + fa * d0[b]
+        if own_cc:
+            for b in range(du):
+                CC[k, a, b] = lam * CC[k, a, b] + fa * d0[b]
     S[k, S_SYY] = lam * S[k, S_SYY] + f * e0 * e0
     S[k, S_W] = Wn
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
@@ -286,15 +294,16 @@ def _quad_diag_all(X, i, C, K, qv):
 
 
 @_jit
-def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
+def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1, own_cc=True):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
     Returns ``(next_row, K)``; stops early (``next_row < n``) when the arrays are full
     and an allocation might be needed, so the caller can grow them and call again.
     ``blocked[0]`` (shape (1,)) counts the samples that would have created an RF beyond
-    ``max_rfs``.
+    ``max_rfs``. ``stop >= 0`` processes rows ``start..stop-1`` only; ``own_cc`` False
+    leaves the moments ``CC`` to the output that shares them (:func:`update_rf`).
     """
-    n = X.shape[0]
+    n = X.shape[0] if stop < 0 else stop
     cap = C.shape[0]
     ws = np.empty((3 + 2 * MAX_PROJ, U.shape[1]))
     qv = np.empty(cap)
@@ -324,7 +333,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
                 wmax = w
                 kmax = k
             if w > wcut:
-                update_rf(k, x, u, y, w, C, MM, V, S, CC, P, True, ws)
+                update_rf(k, x, u, y, w, C, MM, V, S, CC, P, True, ws, own_cc)
             if w > w1:
                 w2 = w1
                 k2 = k1
@@ -355,7 +364,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked):
         elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
             blocked[0] += 1.0
         elif wmax <= P[P_W_GEN]:
-            _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax)
-            update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws)
+            _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax, own_cc)
+            update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws, own_cc)
             K += 1
     return n, K

@@ -13,6 +13,7 @@ units as :class:`LocalModels`, whose ``predict`` is a NumPy reference of eq. (8)
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -90,12 +91,12 @@ class RFSet:
         self.CC = np.zeros((cap, du, du))
         self.K = 0
 
-    def reserve(self, cap: int) -> None:
+    def reserve(self, cap: int, names: tuple[str, ...] = ARRAYS) -> None:
         old = self.C.shape[0]
         if cap <= old:
             return
         new = max(cap, 2 * old)
-        for name in self.ARRAYS:
+        for name in names:
             a = getattr(self, name)
             b = np.zeros((new,) + a.shape[1:])
             b[: self.K] = a[: self.K]
@@ -134,26 +135,116 @@ class RFSet:
         self.S[:K, kr.S_LAM] = float(P[kr.P_FINAL_LAMBDA])
         return int(it)
 
+
+#: The arrays :func:`share_moments` shares: centres and metric, metric traces, moments.
+SHARED_ARRAYS = ("C", "MM", "CC")
+
+
+def share_moments(sets: list[RFSet]) -> None:
+    """Let the empty RF sets of all outputs share ``C, MM, CC`` (one array each).
+
+    Valid when the RFs of every output are the same, i.e. they depend on the inputs
+    only: a fixed metric (``update_D`` False) and no pruning (``w_prune >= 1``). Then
+    one output keeps the moments ``sum w ut ut^T`` of an RF for all
+    (:func:`~dmp_lwppr.lwppr._kernels_multi.partial_fit_outputs`): the O(d_u^2) update
+    per RF and sample is done once instead of once per output, and the memory of
+    ``MM`` and ``CC`` (``5 d^2`` floats per RF) is held once.
+    """
+    if any(rs.K for rs in sets):
+        raise ValueError("share_moments: the RF sets must be empty")
+    for rs in sets[1:]:
+        for name in SHARED_ARRAYS:
+            setattr(rs, name, getattr(sets[0], name))
+
+
+def reserve_shared(sets: list[RFSet], cap: int) -> None:
+    """:meth:`RFSet.reserve` of RF sets that share ``C, MM, CC`` (:func:`share_moments`)."""
+    own = tuple(name for name in RFSet.ARRAYS if name not in SHARED_ARRAYS)
+    for rs in sets[1:]:
+        rs.reserve(cap, own)
+    sets[0].reserve(cap)
+    for rs in sets[1:]:
+        for name in SHARED_ARRAYS:
+            setattr(rs, name, getattr(sets[0], name))
+
+
+class RFLists:
+    """The RF arrays of all outputs as numba typed lists, for the kernels of all outputs.
+
+    Built from the outputs' :class:`RFSet` s and valid while none of them has grown
+    (:meth:`RFSet.reserve` replaces the arrays): :meth:`current` rebuilds it then. ``K``
+    (n_out,) int64 is refreshed from the sets by :meth:`counts` before each call and
+    written back by :meth:`store_counts` after it.
+    """
+
+    __slots__ = ("src", "C", "MM", "V", "S", "CC", "K", "shared")
+
+    def __init__(self, sets: list[RFSet]) -> None:
+        from numba.typed import List
+
+        def typed(name: str) -> Any:
+            lst = List()
+            for rs in sets:
+                lst.append(getattr(rs, name))
+            return lst
+
+        self.src = [rs.C for rs in sets]
+        self.C, self.MM, self.V, self.S, self.CC = (typed(name) for name in RFSet.ARRAYS)
+        self.K = np.zeros(len(sets), dtype=np.int64)
+        first = sets[0]
+        self.shared = len(sets) > 1 and all(
+            getattr(rs, name) is getattr(first, name) for rs in sets for name in SHARED_ARRAYS
+        )
+
+    @staticmethod
+    def current(lists: RFLists | None, sets: list[RFSet]) -> RFLists:
+        """``lists`` if it still holds the arrays of ``sets``, else a new one."""
+        if lists is None or len(lists.src) != len(sets):
+            return RFLists(sets)
+        for c, rs in zip(lists.src, sets, strict=True):
+            if c is not rs.C:
+                return RFLists(sets)
+        return lists
+
+    def counts(self, sets: list[RFSet]) -> np.ndarray:
+        """``K`` set to the sets' RF counts."""
+        for o, rs in enumerate(sets):
+            self.K[o] = rs.K
+        return self.K
+
+    def store_counts(self, sets: list[RFSet]) -> None:
+        """The kernels' RF counts back into the sets."""
+        for o, rs in enumerate(sets):
+            rs.K = int(self.K[o])
+
     def stream(
         self,
+        sets: list[RFSet],
         data: tuple[np.ndarray, np.ndarray, np.ndarray],
         P: np.ndarray,
         M0: np.ndarray,
         blocked: np.ndarray,
-    ) -> None:
-        """Streaming training on the rows of ``data``, growing the arrays as needed.
+    ) -> RFLists:
+        """Streaming training of every output in one kernel call (``data[2]`` (n_out, n)).
 
-        ``blocked`` (1,) counts the samples that would have created an RF beyond ``max_rfs``.
+        Returns the lists valid afterwards (new ones if a set had to grow).
         """
-        Xn, Un, Y = data
-        i = 0
+        Xn, Un, Yt = data
+        lists, o, i = self, 0, 0
         while True:
-            i, self.K = kr.partial_fit_rows(
-                Xn, Un, Y, i, self.K, self.C, self.MM, self.V, self.S, self.CC, P, M0, blocked
-            )
-            if i >= Xn.shape[0]:
-                break
-            self.reserve(self.K + 1)
+            K = lists.counts(sets)
+            o, i = kr.partial_fit_outputs(
+                Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.CC, P, M0,
+                blocked, lists.shared,
+            )  # fmt: skip
+            lists.store_counts(sets)
+            if o >= len(sets):
+                return lists
+            if lists.shared:
+                reserve_shared(sets, sets[0].K + 1)
+            else:
+                sets[o].reserve(sets[o].K + 1)
+            lists = RFLists(sets)
 
 
 class PredictCache:
@@ -233,11 +324,13 @@ def predict_sets(
     P: np.ndarray,
     norms: tuple[np.ndarray, np.ndarray, np.ndarray],
     want_std: bool,
+    lists: RFLists | None = None,
 ) -> tuple[np.ndarray, np.ndarray, bool]:
     """Eq. (8) (and P1 if ``want_std``) for raw inputs X (n, d_x), U (n, d_u).
 
     From the RF arrays directly when ``cache`` is None (the first prediction after a
-    change: building the compact copy would cost more), else from the compact copy (the
+    change: building the compact copy would cost more; one kernel call over the outputs,
+    on ``lists`` when they hold the arrays of ``sets``), else from the compact copy (the
     same arithmetic in the same order, so the same bits). ``norms = (norm_in, norm_u,
     norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
     if X or U holds a non-finite value.
@@ -247,12 +340,11 @@ def predict_sets(
     out = np.empty((n, len(sets)))
     std = np.empty((n, len(sets)) if want_std else (0, 0))
     if cache is None:
-        ok = True
-        for o, rs in enumerate(sets):
-            ok = ok and kr.predict_direct(
-                X, U, norm_in, norm_u, o, float(norm_out[o]), rs.K, rs.C, rs.MM, rs.V, rs.S,
-                P, out, std, want_std,
-            )  # fmt: skip
+        lists = RFLists.current(lists, sets)
+        ok = kr.predict_direct_outputs(
+            X, U, norm_in, norm_u, norm_out, lists.counts(sets), lists.C, lists.MM,
+            lists.V, lists.S, P, out, std, want_std,
+        )  # fmt: skip
         return out, std, ok
     ok = kr.predict_compact(
         X, U, norm_in, norm_u, norm_out, cache.offs, cache.lead, cache.KX, cache.MT,

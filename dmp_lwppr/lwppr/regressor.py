@@ -56,7 +56,7 @@ from dmp_lwppr.lwppr import _inputs, _io, _params
 from dmp_lwppr.lwppr._estimator import EstimatorBase
 from dmp_lwppr.lwppr._io import LWPPR_SCHEMA_VERSION
 from dmp_lwppr.lwppr._metric import fit_metrics, metric_cost_and_gradient
-from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFSet
+from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFLists, RFSet, share_moments
 from dmp_lwppr.lwppr._params import METRIC_ERRORS
 from dmp_lwppr.recording import _h5
 
@@ -368,6 +368,8 @@ class LWPPR(EstimatorBase):
             du = dx if U is None else U.shape[1]
             self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None, (X, U, y))
             self._y1d = y.ndim == 1
+            if not self.update_D and float(self.w_prune) >= 1.0:
+                share_moments(self._sets)  # the RFs depend on the inputs only
         return self._partial_fit(*self._scaled(X, U, y))
 
     def _partial_fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
@@ -375,8 +377,10 @@ class LWPPR(EstimatorBase):
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
         blocked = np.zeros(1)
-        for o, rs in enumerate(self._sets):
-            rs.stream((Xn, Un, Yt[o]), self._P, self._M0, blocked)
+        lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
+        self._rflists = lists.stream(
+            self._sets, (Xn, Un, np.ascontiguousarray(Yt)), self._P, self._M0, blocked
+        )
         if blocked[0] > 0:
             self._warn_blocked(blocked[0])
         return self
