@@ -853,6 +853,8 @@ def test_multi_output_streaming_equals_one_model_per_output(update_D):
     assert all(shares) == (not update_D) and any(shares) == (not update_D)
     assert sets[0].C.shape[0] > 8  # the arrays grew
     Xq = np.random.default_rng(8).uniform(-1.0, 1.0, (50, 3))
+    mean, std = multi.predict(Xq, return_std=True)  # first after training: from the RFs
+    assert multi._pcache is None
     for o in range(Y.shape[1]):
         single = LWPPR(**kw)
         for i in range(300):
@@ -863,6 +865,9 @@ def test_multi_output_streaming_equals_one_model_per_output(update_D):
         for name in ("C", "MM", "V", "S", "CC"):
             np.testing.assert_array_equal(getattr(multi._sets[o], name)[:K],
                                           getattr(single._sets[0], name)[:K])  # fmt: skip
+        mean_o, std_o = single.predict(Xq, return_std=True)
+        np.testing.assert_array_equal(mean[:, o], mean_o)
+        np.testing.assert_array_equal(std[:, o], std_o)
         np.testing.assert_array_equal(multi.predict(Xq)[:, o], single.predict(Xq))
 
 

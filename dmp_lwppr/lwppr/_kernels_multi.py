@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from dmp_lwppr.lwppr._kernels_predict import predict_direct
+from dmp_lwppr.lwppr._kernels_predict import _finish_row, _scaled, predict_direct
 from dmp_lwppr.lwppr._kernels_update import (
     _init_rf,
     _quad_diag_all,
@@ -24,10 +24,22 @@ from dmp_lwppr.lwppr._kernels_update import (
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     P_DIAG_ONLY,
+    P_INTERCEPT,
     P_MAX_RFS,
+    P_MIN_DATA,
     P_W_CUTOFF,
     P_W_GEN,
+    S_B0,
+    S_E,
+    S_NDATA,
+    S_W,
+    SS_FLOOR,
+    V_BETA,
+    V_SSE,
+    V_UMEAN,
     _jit,
+    _qcut,
+    all_finite,
     quad_full,
 )
 
@@ -119,12 +131,17 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
 
 @_jit
 def predict_direct_outputs(X, U, norm_in, norm_u, norm_out, Ks, Cs, MMs, Vs, Ss, P, out, std,
-                           want_std):  # fmt: skip
+                           want_std, shared):  # fmt: skip
     """:func:`~dmp_lwppr.lwppr._kernels_predict.predict_direct` for every output in turn.
 
     Arguments as there, with the outputs' arrays as lists and ``norm_out`` (n_out,);
-    returns False (``out`` partly written) if ``X`` or ``U`` holds a non-finite value.
+    ``shared`` (the outputs share ``C``, diagonal metrics): the activations are computed
+    once for all outputs (:func:`_predict_direct_shared`). Returns False (``out`` partly
+    written) if ``X`` or ``U`` holds a non-finite value.
     """
+    if shared and P[P_DIAG_ONLY] > 0.5:
+        return _predict_direct_shared(X, U, norm_in, norm_u, norm_out, Ks[0], Cs[0], Vs, Ss,
+                                      P, out, std, want_std)  # fmt: skip
     for o in range(len(Cs)):
         ok = predict_direct(
             X, U, norm_in, norm_u, o, norm_out[o], Ks[o], Cs[o], MMs[o], Vs[o], Ss[o], P,
@@ -132,4 +149,74 @@ def predict_direct_outputs(X, U, norm_in, norm_u, norm_out, Ks, Cs, MMs, Vs, Ss,
         )  # fmt: skip
         if not ok:
             return False
+    return True
+
+
+@_jit
+def _rf_mean(k, Un, i, V, S, du, intercept, want_std):
+    """``(yhat_k, sigma_k^2 (1 + h_k))`` of RF ``k`` at row ``i`` (as ``predict_direct``)."""
+    yh = S[k, S_B0]
+    if not want_std:
+        for m in range(du):
+            yh += V[k, V_BETA, m] * (Un[i, m] - V[k, V_UMEAN, m])
+        return yh, 0.0
+    h = 1.0 / S[k, S_W] if intercept else 0.0
+    for m in range(du):
+        d = Un[i, m] - V[k, V_UMEAN, m]
+        yh += V[k, V_BETA, m] * d
+        ss = V[k, V_SSE, m]
+        h += d * d * (1.0 / ss if ss > SS_FLOOR else 0.0)
+    return yh, S[k, S_E] / S[k, S_W] * (1.0 + h)
+
+
+@_jit
+def _predict_direct_shared(X, U, norm_in, norm_u, norm_out, K, C, Vs, Ss, P, out, std,
+                           want_std):  # fmt: skip
+    """``predict_direct`` of all outputs sharing the centres and diagonal metrics ``C``.
+
+    The activation of each RF (the same for every output) is computed once per row;
+    each output's sums are those of ``predict_direct`` in the same order (same bits).
+    """
+    n_out = len(Vs)
+    du = U.shape[1]
+    if not all_finite(X, U, np.empty((0, 0))):
+        return False
+    qcut = _qcut(P[P_W_CUTOFF])
+    mind = P[P_MIN_DATA]
+    intercept = P[P_INTERCEPT] > 0.5
+    nb_ = K if want_std else 0
+    wk = np.empty(nb_)
+    yk = np.empty(nb_)
+    vk = np.empty(nb_)
+    act = np.empty(K)
+    Xn = _scaled(X, norm_in)
+    Un = _scaled(U, norm_u)
+    for i in range(X.shape[0]):
+        for k in range(K):
+            q = 0.0
+            for j in range(X.shape[1]):
+                a = C[k, 1, j] * (Xn[i, j] - C[k, 0, j])
+                q += a * a
+                if q >= qcut:
+                    break
+            act[k] = math.exp(-0.5 * q) if q < qcut else -1.0
+        for o in range(n_out):
+            V = Vs[o]
+            S = Ss[o]
+            sw = 0.0
+            sy = 0.0
+            for k in range(K):
+                if want_std:
+                    wk[k] = 0.0
+                if S[k, S_NDATA] <= mind or act[k] < 0.0:
+                    continue
+                w = act[k]
+                yh, vh = _rf_mean(k, Un, i, V, S, du, intercept, want_std)
+                if want_std:
+                    wk[k] = w
+                    yk[k] = yh
+                    vk[k] = vh
+                sw += w
+                sy += w * yh
+            _finish_row(i, o, sw, sy, K, wk, yk, vk, norm_out[o], out, std, want_std)
     return True

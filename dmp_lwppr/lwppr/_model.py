@@ -343,7 +343,7 @@ def predict_sets(
         lists = RFLists.current(lists, sets)
         ok = kr.predict_direct_outputs(
             X, U, norm_in, norm_u, norm_out, lists.counts(sets), lists.C, lists.MM,
-            lists.V, lists.S, P, out, std, want_std,
+            lists.V, lists.S, P, out, std, want_std, lists.shared,
         )  # fmt: skip
         return out, std, ok
     ok = kr.predict_compact(
