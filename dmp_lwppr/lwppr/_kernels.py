@@ -5,7 +5,8 @@ kr``): the array layout and shared helpers (:mod:`~dmp_lwppr.lwppr._layout`), th
 linear model (:mod:`~dmp_lwppr.lwppr._kernels_local`: PPLS EM, PLS), the metric step
 (:mod:`~dmp_lwppr.lwppr._kernels_metric`), streaming and batch training
 (:mod:`~dmp_lwppr.lwppr._kernels_update`, :mod:`~dmp_lwppr.lwppr._kernels_batch`) and
-prediction (:mod:`~dmp_lwppr.lwppr._kernels_predict`).
+prediction (:mod:`~dmp_lwppr.lwppr._kernels_predict`), and both over all outputs in one
+call (:mod:`~dmp_lwppr.lwppr._kernels_multi`).
 """
 
 from __future__ import annotations
