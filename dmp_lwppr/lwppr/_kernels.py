@@ -5,7 +5,8 @@ kr``): the array layout and shared helpers (:mod:`~dmp_lwppr.lwppr._layout`), th
 linear model (:mod:`~dmp_lwppr.lwppr._kernels_local`: PPLS EM, PLS), the metric step
 (:mod:`~dmp_lwppr.lwppr._kernels_metric`), streaming and batch training
 (:mod:`~dmp_lwppr.lwppr._kernels_update`, :mod:`~dmp_lwppr.lwppr._kernels_batch`) and
-prediction (:mod:`~dmp_lwppr.lwppr._kernels_predict`).
+prediction (:mod:`~dmp_lwppr.lwppr._kernels_predict`), and both over all outputs in one
+call (:mod:`~dmp_lwppr.lwppr._kernels_multi`).
 """
 
 from __future__ import annotations
@@ -26,6 +27,10 @@ from dmp_lwppr.lwppr._kernels_local import (
 from dmp_lwppr.lwppr._kernels_metric import (
     _update_metric,
     dJ1_dw,
+)
+from dmp_lwppr.lwppr._kernels_multi import (
+    partial_fit_outputs,
+    predict_direct_outputs,
 )
 from dmp_lwppr.lwppr._kernels_predict import (
     KS_B0,
@@ -217,6 +222,7 @@ __all__ = [
     "_init_rf",
     "_quad_diag_all",
     "partial_fit_rows",
+    "partial_fit_outputs",
     "update_rf",
     "allocate_batch",
     "batch_moments",
@@ -233,5 +239,6 @@ __all__ = [
     "gather_trusted",
     "predict_compact",
     "predict_direct",
+    "predict_direct_outputs",
     "share_kernels",
 ]
