@@ -604,6 +604,7 @@ def _documented_shapes(blocks: str, name: str) -> list[tuple[str, ...]]:
 )
 @example(row=1, col=0, cell="#")  # the row becomes a comment line
 @example(row=1, col=2, cell="0\x1e")  # str.splitlines would break the line after "0"
+@example(row=0, col=1, cell='"')  # an open quote swallows the line breaks after it
 def test_csv_with_one_cell_replaced(row, col, cell):
     """A replaced cell either parses as the number it spells, or the file is refused."""
     rows = [["time", "a", "b"]] + [[f"{0.1 * i:.1f}", f"{i}", f"{2 * i}"] for i in range(5)]

@@ -121,6 +121,14 @@ def _read_rows(label: str, delimiter: str | None) -> tuple[list[tuple[int, str]]
                                delimiter=delimiter))  # fmt: skip
     except csv.Error as exc:
         raise FileFormatError(f"{label}: not a valid CSV file: {exc}") from None
+    # the lines were joined with "\n": a record holds one only where a quote left open
+    # swallowed the line break, and then records and lines no longer pair up
+    for (line_no, _), row in zip(lines, rows, strict=False):  # rows may be fewer
+        if any("\n" in field for field in row):
+            raise FileFormatError(
+                f"{label}: line {line_no}: a quoted field runs over the line break "
+                "(an unbalanced '\"')"
+            )
     return lines, rows
 
 
