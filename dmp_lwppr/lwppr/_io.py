@@ -4,8 +4,10 @@ A group holds the parameters (attributes of ``params/``; arrays as datasets unde
 ``<name>_is_none`` for None), ``fitted``, and for a fitted model its dimensions, the
 normalisation in use (``state_norm_in``, ``state_norm_u``, ``state_norm_out``) and per
 output a group ``output_<o>`` with attribute ``K`` and the first K rows of ``C, MM, V, S,
-CC`` (:class:`~dmp_lwppr.lwppr._model.RFSet`), so a loaded model predicts and keeps
-training exactly as the saved one. Schema-1 files (no metric traces, no ``V_BLO`` row,
+CC`` (:class:`~dmp_lwppr.lwppr._model.RFSet`; with ``local_model="incremental_pls"``
+``CC`` has shape (K, 0, 0) and the projections ``PL`` (K, NPL, max(d_u, 8)) follow), so a
+loaded model predicts and keeps training exactly as the saved one. Files without the
+parameter ``local_model`` load with ``"moments"``. Schema-1 files (no metric traces, no ``V_BLO`` row,
 no state norms) load with the parameter values they were trained with.
 """
 
@@ -63,6 +65,8 @@ def write_group(model: LWPPR, group: h5py.Group) -> None:
         g = group.create_group(f"output_{o}")
         g.attrs["K"] = np.int64(rs.K)
         for name in RFSet.ARRAYS:
+            if name == "PL" and rs.PL.shape[1] == 0:
+                continue  # the moments model has no projection statistics
             g.create_dataset(name, data=getattr(rs, name)[: rs.K])
 
 
@@ -128,9 +132,11 @@ def _read_rfset(g: h5py.Group, rs: RFSet, dx: int, du: int) -> None:
     MM = _h5.read_array(g, "MM", shape=(K, 4, dx, dx))
     V = _read_padded(g, "V", (K, kr.NV, du), kr.NV_SCHEMA1)  # schema 1: no V_BLO
     S = _read_padded(g, "S", (K, kr.NS), kr.NS_SCHEMA1)  # schema 1: no metric traces
-    CC = _h5.read_array(g, "CC", shape=(K, du, du))
+    CC = _h5.read_array(g, "CC", shape=(K,) + rs.CC.shape[1:])
     rs.reserve(max(K, 1))
     rs.C[:K], rs.MM[:K], rs.V[:K], rs.S[:K], rs.CC[:K] = C, MM, V, S, CC
+    if rs.PL.shape[1] > 0:  # local_model="incremental_pls": its projections
+        rs.PL[:K] = _h5.read_array(g, "PL", shape=(K,) + rs.PL.shape[1:])
     rs.K = K
 
 

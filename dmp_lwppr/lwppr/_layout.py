@@ -18,6 +18,10 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
 - ``P``  (NP,): model parameters, indexed by the ``P_*`` constants; the last two,
   ``P_EENS`` and ``P_SWENS``, are run-time slots that streaming writes for each row (the
   RFs' joint error and activation sum of the cooperative metric rule, eq. D9).
+- ``CC`` (cap, d_u, d_u): the moments ``sum w ut ut^T`` (``local_model="moments"``;
+  (cap, 0, 0) with ``"incremental_pls"``) and ``PL`` (cap, NPL, max(d_u, MAX_PROJ)): the
+  per-projection statistics of the incremental PLS (rows in
+  :mod:`dmp_lwppr.lwppr._kernels_ipls`; (cap, 0, 0) with ``"moments"``).
 
 The activation of eq. (1) is ``w_k = exp(-q / 2)`` with the quadratic form ``q = (x -
 c_k)^T D_k (x - c_k)`` of :func:`quad`.
@@ -92,10 +96,11 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_ADD,
     P_METRIC_FLOOR,
     P_KEEP_RATE,
+    P_LOCAL,
     P_EENS,
     P_SWENS,
-) = range(30)
-NP = 30
+) = range(31)
+NP = 31
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

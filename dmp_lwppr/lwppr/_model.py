@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from dmp_lwppr.lwppr import _kernels as kr
+from dmp_lwppr.lwppr._kernels_ipls import new_pl
 
 
 @dataclass(frozen=True)
@@ -78,17 +79,23 @@ class LocalModels:
 
 
 class RFSet:
-    """Receptive fields of one output: contiguous arrays grown by doubling."""
+    """Receptive fields of one output: contiguous arrays grown by doubling.
 
-    __slots__ = ("C", "MM", "V", "S", "CC", "K")
-    ARRAYS = ("C", "MM", "V", "S", "CC")
+    ``ipls`` (``local_model="incremental_pls"``): the projections ``PL`` (cap, NPL,
+    max(d_u, MAX_PROJ)) replace the moments ``CC`` (then (cap, 0, 0)); else ``PL`` is
+    (cap, 0, 0).
+    """
 
-    def __init__(self, dx: int, du: int, cap: int = 8) -> None:
+    __slots__ = ("C", "MM", "V", "S", "CC", "PL", "K")
+    ARRAYS = ("C", "MM", "V", "S", "CC", "PL")
+
+    def __init__(self, dx: int, du: int, cap: int = 8, ipls: bool = False) -> None:
         self.C = np.zeros((cap, 2, dx))
         self.MM = np.zeros((cap, 4, dx, dx))
         self.V = np.zeros((cap, kr.NV, du))
         self.S = np.zeros((cap, kr.NS))
-        self.CC = np.zeros((cap, du, du))
+        self.CC = np.zeros((cap, 0, 0) if ipls else (cap, du, du))
+        self.PL = new_pl(cap, du, ipls)
         self.K = 0
 
     def reserve(self, cap: int, names: tuple[str, ...] = ARRAYS) -> None:
@@ -177,7 +184,7 @@ class RFLists:
     written back by :meth:`store_counts` after it.
     """
 
-    __slots__ = ("src", "C", "MM", "V", "S", "CC", "K", "shared")
+    __slots__ = ("src", "C", "MM", "V", "S", "CC", "PL", "K", "shared")
 
     def __init__(self, sets: list[RFSet]) -> None:
         from numba.typed import List
@@ -189,7 +196,7 @@ class RFLists:
             return lst
 
         self.src = [rs.C for rs in sets]
-        self.C, self.MM, self.V, self.S, self.CC = (typed(name) for name in RFSet.ARRAYS)
+        self.C, self.MM, self.V, self.S, self.CC, self.PL = (typed(name) for name in RFSet.ARRAYS)
         self.K = np.zeros(len(sets), dtype=np.int64)
         first = sets[0]
         self.shared = len(sets) > 1 and all(
@@ -234,8 +241,8 @@ class RFLists:
         while True:
             K = lists.counts(sets)
             o, i = kr.partial_fit_outputs(
-                Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.CC, P, M0,
-                blocked, lists.shared,
+                Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.CC, lists.PL,
+                P, M0, blocked, lists.shared,
             )  # fmt: skip
             lists.store_counts(sets)
             if o >= len(sets):

@@ -53,11 +53,12 @@ PARAM_NAMES = (
     "add_threshold",
     "metric_floor",
     "refused_step_keeps_rate",
+    "local_model",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
 INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections")
-STR_PARAMS = ("metric_error",)
+STR_PARAMS = ("metric_error", "local_model")
 #: The values a schema-1 file (which has no such attribute) was trained with.
 SCHEMA1_VALUES: dict[str, Any] = {
     "metric_error": "hat",
@@ -68,8 +69,13 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "add_threshold": 0.0,
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
+    "local_model": "moments",
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
+#: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
+#: ``"incremental_pls"``: LWPR's per-projection statistics (O(R d_u), docs/decisions.md
+#: LWPPR 5p, :mod:`dmp_lwppr.lwppr._kernels_ipls`).
+LOCAL_MODELS = ("moments", "incremental_pls")
 #: A scale estimated from data replaces the unit default only outside this range, so that
 #: data in natural units keep ``norm = 1`` (and the meaning of ``init_D``).
 AUTO_NORM_RANGE = (1e-6, 1e6)
@@ -103,6 +109,8 @@ def check_scalars(est: LWPPR) -> None:
         raise ValueError(
             f"metric_error: expected one of {METRIC_ERRORS}, got {est.metric_error!r}"
         )
+    if est.local_model not in LOCAL_MODELS:
+        raise ValueError(f"local_model: expected one of {LOCAL_MODELS}, got {est.local_model!r}")
     if not isinstance(est.max_rfs, (int, np.integer)) or int(est.max_rfs) < 1:
         raise ValueError(f"max_rfs: must be an integer >= 1, got {est.max_rfs!r}")
     positive("init_alpha", est.init_alpha)
@@ -260,6 +268,7 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
         raise ValueError(f"metric_floor: must be in [0, 1], got {est.metric_floor!r}")
     P[kr.P_METRIC_FLOOR] = mf
     P[kr.P_KEEP_RATE] = float(bool(est.refused_step_keeps_rate))
+    P[kr.P_LOCAL] = float(est.local_model == "incremental_pls")
     # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
     lam0 = float(est.init_lambda)
     P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

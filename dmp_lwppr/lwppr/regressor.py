@@ -167,6 +167,15 @@ class LWPPR(EstimatorBase):
         With ``meta``: a metric step refused by the safeguard halves its rate for that
         update only, the log-rate being kept (LWPR 1.2.6). False writes the halving into
         the log-rate (the rule of older files; ``docs/decisions.md`` 5k).
+    local_model : {"moments", "incremental_pls"}, default "moments"
+        ``"moments"``: each RF keeps its discounted moments ``sum w ut ut^T`` and fits
+        PPLS / PLS on them (O(d_u^2) per RF update). ``"incremental_pls"``: LWPR's
+        incremental PLS, per projection O(d_u) statistics (eqs. IP1-IP4 of
+        :mod:`~dmp_lwppr.lwppr._kernels_ipls`), starting with ``max(1, n_projections)``
+        projections and adding by ``add_threshold`` up to ``min(d_u, 8)``; the update is
+        O(R d_u) per RF for a diagonal metric (``docs/decisions.md`` LWPPR 5p). Batch
+        ``fit`` is then one streaming pass over the rows in order (``fit_metric_passes``,
+        ``max_iter``, ``tol`` and ``ard`` are unused).
 
     Attributes
     ----------
@@ -227,6 +236,7 @@ class LWPPR(EstimatorBase):
         add_threshold: float = 0.5,
         metric_floor: float = 0.5,
         refused_step_keeps_rate: bool = True,
+        local_model: str = "moments",
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -258,6 +268,7 @@ class LWPPR(EstimatorBase):
         self.add_threshold = add_threshold
         self.metric_floor = metric_floor
         self.refused_step_keeps_rate = refused_step_keeps_rate
+        self.local_model = local_model
 
     # ------------------------------------------------------------------ state
     def _init_model(
@@ -279,7 +290,8 @@ class LWPPR(EstimatorBase):
         norms = _params.scales(self, (dx, du, n_out), split, data)
         self._P = _params.kernel_params(self, _params.min_data(self, du))
         self._set_norms(*norms)
-        self._sets = [RFSet(dx, du) for _ in range(n_out)]
+        ipls = self.local_model == "incremental_pls"
+        self._sets = [RFSet(dx, du, ipls=ipls) for _ in range(n_out)]
         self._pcache = None
         self._n_uncached = 0
         self.n_features_in_ = dx
@@ -332,6 +344,10 @@ class LWPPR(EstimatorBase):
 
     def _fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
         """Batch training on checked, normalised data (``Yt`` (n_out, n))."""
+        if self.local_model == "incremental_pls":
+            if not self.update_D and float(self.w_prune) >= 1.0:
+                share_moments(self._sets)
+            return self._partial_fit(Xn, Un, Yt)  # one streaming pass (incremental PLS)
         P, M0 = self._P, self._M0
         for o, rs in enumerate(self._sets):
             data = (Xn, Un, Yt[o])
