@@ -137,4 +137,3 @@ def test_schema_2_file_loads_as_moments_model():
 def test_bad_local_model_is_refused():
     with pytest.raises(ValueError, match="local_model"):
         LWPPR(local_model="pls").fit(np.zeros((3, 1)), np.zeros(3))
-
