@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from dmp_lwppr.lwppr import _kernels as kr
-from dmp_lwppr.lwppr._kernels_ipls import NPL, PL_ND
+from dmp_lwppr.lwppr._kernels_ipls import NPL, PL_BETA, PL_ND, PL_SS, PL_SX, PL_U
 from dmp_lwppr.lwppr.regressor import LWPPR
 
 IPLS = {"local_model": "incremental_pls"}
@@ -137,3 +137,30 @@ def test_schema_2_file_loads_as_moments_model():
 def test_bad_local_model_is_refused():
     with pytest.raises(ValueError, match="local_model"):
         LWPPR(local_model="pls").fit(np.zeros((3, 1)), np.zeros(3))
+
+
+def test_exported_local_models_and_std_match_the_projections():
+    """The effective slopes (IP3) give ``local_models().predict`` the model's prediction,
+    each RF's slope-form prediction equals ``b0 + sum_j beta_j s_j`` from IP1, and the
+    predictive std is finite and positive where RFs are active."""
+    X, y = _linear(3000, d=3, noise=0.05)
+    y = y + np.sin(2 * X[:, 0])
+    m = LWPPR(init_D=1.0, n_projections=2, **IPLS).fit(X, y)
+    Xt = X[:50]
+    mean, std = m.predict(Xt, return_std=True)
+    np.testing.assert_allclose(m.local_models().predict(Xt), mean, rtol=0, atol=1e-9)
+    assert np.all(np.isfinite(std)) and np.all(std > 0)
+    rs = m._sets[0]
+    k = int(np.argmax(rs.S[: rs.K, kr.S_NDATA]))
+    R = int(rs.S[k, kr.S_NPROJ])
+    z = Xt[0] / m.norm_in_ - rs.V[k, kr.V_UMEAN]
+    yk = rs.S[k, kr.S_B0]
+    for j in range(R):
+        if j == R - 1 and R > 1 and rs.PL[k, PL_ND, j] <= m._P[kr.P_MIN_DATA]:
+            break
+        s = rs.PL[k, PL_U + j, :3] @ z
+        yk += rs.PL[k, PL_BETA, j] * s
+        z = z - s * rs.PL[k, PL_SX + j, :3] / rs.PL[k, PL_SS, j]
+    ubar = rs.V[k, kr.V_UMEAN]
+    slope_form = rs.S[k, kr.S_B0] + rs.V[k, kr.V_BETA] @ (Xt[0] / m.norm_in_ - ubar)
+    np.testing.assert_allclose(slope_form, yk, rtol=1e-12, atol=1e-12)
