@@ -121,35 +121,46 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     mr = P[P_META_RATE]
     if diag:
         D = np.empty((0, 0))
+        MDm = D
     else:
-        D = np.zeros((dx, dx))
-        for i in range(dx):
-            for j in range(i, dx):
-                sd = 0.0
-                for r in range(i + 1):
-                    sd += M[r, i] * M[r, j]
-                D[i, j] = sd
-                D[j, i] = sd
+        # D = M^T M and the penalty's M D (eq. D5), both from the metric before this step
+        # (as LWPR, which takes every derivative before it updates M), as two small BLAS
+        # products: the triple loops they replace were two thirds of the cost of a
+        # full-metric step in 20-D (docs/decisions.md, LWPPR 5q)
+        D = np.dot(M.T, M)
+        MDm = np.dot(M, D)
+    # per-RF constants and 2-D views, so that the loop over entries indexes little
+    dxv = np.empty(dx)
+    for j in range(dx):
+        dxv[j] = x[j] - C[k, 0, j]
+    Ma = MM[k, MM_ALPHA]
+    Mb = MM[k, MM_LOGA]
+    Mh = MM[k, MM_H]
+    pen = wW * 4.0 * gam
+    pen2 = 4.0 * gam
+    mtr = mr * trans
+    thr = P[P_MAX_STEP] * maxM
+    lower_rate = not (meta and P[P_KEEP_RATE] > 0.5)
+    fl = P[P_METRIC_FLOOR] * maxM
     for r in range(dx):
         # a_r = (M dx)_r and sum_j M_rj^2
         if diag:
-            ar = M[r, r] * (x[r] - C[k, 0, r])
+            ar = M[r, r] * dxv[r]
             sumM2 = M[r, r] * M[r, r]
         else:
             ar = 0.0
             sumM2 = 0.0
             for j in range(r, dx):
-                ar += M[r, j] * (x[j] - C[k, 0, j])
+                ar += M[r, j] * dxv[j]
                 sumM2 += M[r, j] * M[r, j]
         # metric_floor (eq. D8): the chain-rule factor of row r as if M_rr were at least
         # metric_floor * max|M|, so that an entry near 0 (an RF infinitely wide along
         # input r) still receives the gradient dJ/dD_rr, which does not vanish there
-        fl = P[P_METRIC_FLOOR] * maxM
         if M[r, r] < fl:
-            ar += (fl - M[r, r]) * (x[r] - C[k, 0, r])
+            ar += (fl - M[r, r]) * dxv[r]
         hi = r + 1 if diag else dx
         for col in range(r, hi):
-            dxc = x[col] - C[k, 0, col]
+            dxc = dxv[col]
             dwdM = -w * ar * dxc
             # (M D)_{r,col} and D_{col,col} with D = M^T M
             if diag:
@@ -157,41 +168,39 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
                 MD = M[r, col] * Dcc
             else:
                 Dcc = D[col, col]
-                MD = 0.0
-                for j in range(dx):
-                    MD += M[r, j] * D[j, col]
-            g = dJdw * dwdM + wW * 4.0 * gam * MD
+                MD = MDm[r, col]
+            g = dJdw * dwdM + pen * MD
             if meta:
                 d2wdM2 = w * dxc * dxc * (ar * ar - 1.0)
-                d2J2 = 4.0 * gam * (Dcc + sumM2 + M[r, col] * M[r, col])
+                d2J2 = pen2 * (Dcc + sumM2 + M[r, col] * M[r, col])
                 Hrc = wW * d2J2 + d2wdM2 * dJdw + dwdM * dwdM * d2Jdw2
                 # incremental delta-bar-delta (Sutton 1992), with LWPR's clamps
-                aux = mr * trans * g * MM[k, MM_H, r, col]
+                aux = mtr * g * Mh[r, col]
                 if aux > 0.1:
                     aux = 0.1
                 elif aux < -0.1:
                     aux = -0.1
-                b = MM[k, MM_LOGA, r, col] - aux
+                b = Mb[r, col] - aux
                 if b > 10.0:
                     b = 10.0
                 elif b < -10.0:
                     b = -10.0
-                MM[k, MM_LOGA, r, col] = b
-                MM[k, MM_ALPHA, r, col] = math.exp(b)
-                al = MM[k, MM_ALPHA, r, col]
+                Mb[r, col] = b
+                al = math.exp(b)
+                Ma[r, col] = al
                 f = 1.0 - al * Hrc * trans
                 if f < 0.0:
                     f = 0.0
-                MM[k, MM_H, r, col] = MM[k, MM_H, r, col] * f - al * trans * g
-            step = MM[k, MM_ALPHA, r, col] * trans * g
+                Mh[r, col] = Mh[r, col] * f - al * trans * g
+            step = Ma[r, col] * trans * g
             # LWPR's safeguard: a step that shrinks M (grows the RF) by more than a tenth
             # of M's largest entry halves the learning rate instead of being taken; with
             # meta learning the log-rate is kept (LWPR: alpha = exp(b) at the next step),
             # so repeated refusals do not freeze the metric
-            if step > P[P_MAX_STEP] * maxM:
-                MM[k, MM_ALPHA, r, col] *= 0.5
-                if not (meta and P[P_KEEP_RATE] > 0.5):
-                    MM[k, MM_LOGA, r, col] = math.log(MM[k, MM_ALPHA, r, col])
+            if step > thr:
+                Ma[r, col] *= 0.5
+                if lower_rate:
+                    Mb[r, col] = math.log(Ma[r, col])
             else:
                 M[r, col] -= step
     for r in range(dx):
@@ -201,3 +210,50 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
                 M[r, col] = -M[r, col]
     for j in range(dx):
         C[k, 1, j] = M[j, j]
+
+
+@_jit
+def _quad_full_all(X, i, C, MM, K, qv):
+    """``qv[k] = (x_i - c_k)^T M_k^T M_k (x_i - c_k)`` for ``k < K`` (full metrics).
+
+    The activations of the streaming update with ``diag_only=False``: four RFs at a
+    time, so that four independent running sums hide the latency of the additions; each
+    RF's sums are the same sequence of operations as :func:`~dmp_lwppr.lwppr._layout.quad_full`
+    (same bits). O(K d_x^2 / 2).
+    """
+    d = X.shape[1]
+    k = 0
+    while k + 4 <= K:
+        q0 = 0.0
+        q1 = 0.0
+        q2 = 0.0
+        q3 = 0.0
+        for r in range(d):
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            a3 = 0.0
+            for j in range(r, d):
+                xj = X[i, j]
+                a0 += MM[k, 0, r, j] * (xj - C[k, 0, j])
+                a1 += MM[k + 1, 0, r, j] * (xj - C[k + 1, 0, j])
+                a2 += MM[k + 2, 0, r, j] * (xj - C[k + 2, 0, j])
+                a3 += MM[k + 3, 0, r, j] * (xj - C[k + 3, 0, j])
+            q0 += a0 * a0
+            q1 += a1 * a1
+            q2 += a2 * a2
+            q3 += a3 * a3
+        qv[k] = q0
+        qv[k + 1] = q1
+        qv[k + 2] = q2
+        qv[k + 3] = q3
+        k += 4
+    while k < K:
+        q = 0.0
+        for r in range(d):
+            a = 0.0
+            for j in range(r, d):
+                a += MM[k, 0, r, j] * (X[i, j] - C[k, 0, j])
+            q += a * a
+        qv[k] = q
+        k += 1

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
-from dmp_lwppr.lwppr._kernels_metric import _update_metric
+from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     MM_ALPHA,
@@ -81,7 +81,6 @@ from dmp_lwppr.lwppr._layout import (
     V_UMEAN,
     _jit,
     quad_diag,
-    quad_full,
 )
 
 
@@ -349,8 +348,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
         if diag:
             _quad_diag_all(X, i, C, K, qv)
         else:
-            for k in range(K):
-                qv[k] = quad_full(X, i, C, MM, k)
+            _quad_full_all(X, i, C, MM, K, qv)
         if P[P_PREQ] > 2.5 and P[P_UPDATE_D] > 0.5:
             _ensemble_error(u, y, K, qv, V, S, P)
         for k in range(K):
