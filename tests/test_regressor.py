@@ -872,6 +872,29 @@ def test_cooperative_rule_touches_only_the_metric():
     np.testing.assert_array_equal(a.predict(X), b.predict(X))
 
 
+def test_full_metric_activations_four_at_a_time_equal_the_one_rf_form():
+    """The streaming kernel's activations with full metrics (``_quad_full_all``, four RFs
+    per pass) are bit-identical to the one-RF form and equal ``|M (x - c)|^2``, for a
+    count of RFs that is not a multiple of four."""
+    from dmp_lwppr.lwppr import _kernels as kr
+    from dmp_lwppr.lwppr._kernels_metric import _quad_full_all
+
+    rng = np.random.default_rng(3)
+    K, d = 7, 5
+    X = rng.normal(size=(4, d))
+    C = rng.normal(size=(K + 2, 2, d))
+    MM = np.zeros((K + 2, 4, d, d))
+    MM[:, 0] = np.triu(rng.normal(size=(K + 2, d, d)))
+    qv = np.full(K + 2, -1.0)
+    for i in range(X.shape[0]):
+        _quad_full_all(X, i, C, MM, K, qv)
+        one = np.array([kr.quad_full(X, i, C, MM, k) for k in range(K)])
+        np.testing.assert_array_equal(qv[:K], one)
+        a = np.einsum("krj,kj->kr", MM[:K, 0], X[i] - C[:K, 0])
+        np.testing.assert_allclose(qv[:K], np.sum(a * a, axis=1), rtol=1e-12)
+        assert np.all(qv[K:] == -1.0)  # RFs beyond K untouched
+
+
 def test_schema_2_file_written_before_the_cooperative_default_still_loads():
     """``tests/data/lwppr_schema2.h5`` was written by the code before decision 5n (commit
     c986387, default ``metric_error="prequential"``); it must load with that rule and
