@@ -666,8 +666,11 @@ def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
     assert np.max(np.abs(models[False].predict(xx) - truth)) > 0.3
 
 
-def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant():
-    rng = np.random.default_rng(1)
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant(seed):
+    """Issue 12 point 6. Data seed 3 failed (median ratio 0.135) with the curvature of
+    D7 before decision 5s, LWPR's curvature gives 0.006."""
+    rng = np.random.default_rng(seed)
     X = rng.uniform(-1.0, 1.0, (500, 2))
     y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
     m = LWPPR(init_D=10.0)

@@ -94,8 +94,11 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     meta = P[P_META] > 0.5
     d2Jdw2 = 0.0
     if meta and preq:
-        # own-sample second derivative of D7 (the W-dependence of its two terms)
-        d2Jdw2 = (2.0 * E / (W * W) - 2.0 * epre * epre / W) / W
+        # LWPR's own-sample curvature of the metric cost (lwpr_aux.c, ddJ1dwdw without its
+        # projection-space H terms): its e^2 h term is the change of the sample's
+        # leave-one-out factor (eq. D7 of _metric.py; docs/decisions.md, LWPPR 5s)
+        hs = h - (1.0 / S[k, S_W] if intercept else 0.0)
+        d2Jdw2 = (2.0 * (e * e * hs - epre * epre / W) + E / (W * W)) / W
         if P[P_PREQ] > 2.5 and P[P_SWENS] > 0.0:
             # Gauss-Newton curvature of the cooperative term of D9
             dee = epre - P[P_EENS]

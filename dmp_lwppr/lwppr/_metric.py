@@ -55,9 +55,14 @@ metric's own traces ``W_m = sum w``, ``E_m = sum w epre^2``, ``E2_m = sum w e^2`
 discounted by ``metric_lambda`` (0.99) instead of the regression's annealed lambda::
 
     dJ1/dw = (epre^2 - E_m / W_m) / W_m,
-    d2J1/dw2 = (2 E_m / W_m^2 - 2 epre^2 / W_m) / W_m   (meta),               (D7)
+    d2J1/dw2 = (2 (e^2 h' - epre^2 / W_m) + E_m / W_m^2) / W_m   (meta),       (D7)
 
-the penalty term uses ``w / W_m`` and the transient factor ``(E2_m / E_m)^4``.
+the penalty term uses ``w / W_m`` and the transient factor ``(E2_m / E_m)^4``. The
+curvature (it only enters the meta-learning trace) is LWPR's ``ddJ1dwdw`` without its
+projection-space ``H`` terms: ``e`` the fitted residual, ``h'`` its hat value without
+the intercept's share; its ``e^2 h'`` term is the change of the sample's leave-one-out
+factor. (Before decision 5s of docs/decisions.md: the derivative of ``dJ1/dw`` alone,
+``(2 E_m / W_m^2 - 2 epre^2 / W_m) / W_m``.)
 
 Metric floor (``metric_floor = f``, D8). With ``D = M^T M``, ``dw/dM_rl = -w a_r
 dx_l`` vanishes with row r of M, so an entry that reached ``M_rr ~ 0`` (an RF
