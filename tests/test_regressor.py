@@ -666,8 +666,11 @@ def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
     assert np.max(np.abs(models[False].predict(xx) - truth)) > 0.3
 
 
-def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant():
-    rng = np.random.default_rng(1)
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant(seed):
+    """Issue 12 point 6. Data seed 3 failed (median ratio 0.135) with the curvature of
+    D7 before decision 5s, LWPR's curvature gives 0.006."""
+    rng = np.random.default_rng(seed)
     X = rng.uniform(-1.0, 1.0, (500, 2))
     y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
     m = LWPPR(init_D=10.0)
@@ -870,6 +873,29 @@ def test_cooperative_rule_touches_only_the_metric():
     a = LWPPR(metric_error="cooperative", update_D=False).partial_fit(X, y)
     b = LWPPR(metric_error="prequential", update_D=False).partial_fit(X, y)
     np.testing.assert_array_equal(a.predict(X), b.predict(X))
+
+
+def test_full_metric_activations_four_at_a_time_equal_the_one_rf_form():
+    """The streaming kernel's activations with full metrics (``_quad_full_all``, four RFs
+    per pass) are bit-identical to the one-RF form and equal ``|M (x - c)|^2``, for a
+    count of RFs that is not a multiple of four."""
+    from dmp_lwppr.lwppr import _kernels as kr
+    from dmp_lwppr.lwppr._kernels_metric import _quad_full_all
+
+    rng = np.random.default_rng(3)
+    K, d = 7, 5
+    X = rng.normal(size=(4, d))
+    C = rng.normal(size=(K + 2, 2, d))
+    MM = np.zeros((K + 2, 4, d, d))
+    MM[:, 0] = np.triu(rng.normal(size=(K + 2, d, d)))
+    qv = np.full(K + 2, -1.0)
+    for i in range(X.shape[0]):
+        _quad_full_all(X, i, C, MM, K, qv)
+        one = np.array([kr.quad_full(X, i, C, MM, k) for k in range(K)])
+        np.testing.assert_array_equal(qv[:K], one)
+        a = np.einsum("krj,kj->kr", MM[:K, 0], X[i] - C[:K, 0])
+        np.testing.assert_allclose(qv[:K], np.sum(a * a, axis=1), rtol=1e-12)
+        assert np.all(qv[K:] == -1.0)  # RFs beyond K untouched
 
 
 def test_schema_2_file_written_before_the_cooperative_default_still_loads():
