@@ -495,3 +495,65 @@ def test_shared_fields_learn_the_inverse_in_the_forward_models_fields(arm):
     assert inverse_error(shared) < min(0.35, inverse_error(own) + 0.05)
     with pytest.raises(ValueError, match="shared_fields"):
         LearnedInverseKinematics(3, shared_fields=True, learn_forward=False)
+
+
+def test_affine_local_inverse_regression_input():
+    """``[u, (theta - theta_ref) (x) u]``: joint j's block is ``(theta_j - ref_j) u``."""
+    ref = np.array([0.1, -0.2, 0.3])
+    learner = LearnedInverseKinematics(3, posture=ref)
+    th = np.array([[0.5, 0.0, -0.1], [0.1, -0.2, 0.3]])
+    u = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
+    U = learner._regression_input(th, u)
+    d = th[0] - ref
+    np.testing.assert_allclose(U[0], np.concatenate([u[0], d[0] * u[0], d[1] * u[0], d[2] * u[0]]))
+    np.testing.assert_allclose(U[1], np.concatenate([u[1], np.zeros(9)]))  # at the reference
+    const = LearnedInverseKinematics(3, posture=ref, local_inverse="constant")
+    np.testing.assert_array_equal(const._regression_input(th, u), u)
+    learned = LearnedInverseKinematics(3, posture=ref, posture_mode="learned")
+    np.testing.assert_allclose(learned._regression_input(th, u)[:, 12:], ref - th)
+    with pytest.raises(ValueError, match="local_inverse"):
+        LearnedInverseKinematics(3, local_inverse="quadratic")
+
+
+def test_affine_local_inverse_follows_a_varying_jacobian():
+    """A Jacobian that varies within the field: the affine local inverse stays a right
+    inverse, J(theta) G(theta) = I + O(|theta|^2), where the constant one errs by O(|theta|).
+
+    x = A theta + 0.5 [theta^T Q_i theta]_i, J(theta) = A + [theta^T Q_i]_i; one wide
+    field (``init_D`` 1, no metric learning) sees isotropic joint velocities over
+    |theta_j| <= 0.2 rad.
+    """
+    rng = np.random.default_rng(3)
+    A = np.array(
+        [[0.3, -0.2, 0.1, 0.4, 0.0], [0.1, 0.5, -0.3, 0.0, 0.2], [-0.2, 0.1, 0.4, 0.1, -0.3]]
+    )
+    Q = rng.normal(size=(3, 5, 5)) * 0.2
+    Q = 0.5 * (Q + Q.transpose(0, 2, 1))
+
+    def jac(th):
+        return A + np.einsum("j,ijk->ik", th, Q)
+
+    n = 8000
+    theta = rng.uniform(-0.2, 0.2, (n, 5))
+    thetad = rng.normal(size=(n, 5)) * 0.5
+    xd = np.einsum("nij,nj->ni", np.stack([jac(t) for t in theta]), thetad)
+    x = theta @ A.T + 0.5 * np.einsum("nj,ijk,nk->ni", theta, Q, theta)
+    params = {"init_D": 1.0, "update_D": False}
+    errors = {}
+    for kind in ("affine", "constant"):
+        learner = LearnedInverseKinematics(
+            5, learn_forward=False, inverse_params=params, local_inverse=kind
+        )
+        for i in range(0, n, 1000):
+            s = slice(i, i + 1000)
+            learner.update(theta[s], thetad[s], xd[s], x[s])
+        probes = rng.uniform(-0.15, 0.15, (20, 5))
+        errors[kind] = max(
+            np.abs(
+                jac(p) @ np.column_stack([learner.joint_velocity(p, e) for e in np.eye(3)])
+                - np.eye(3)
+            ).max()
+            for p in probes
+        )
+    assert errors["constant"] > 0.05, errors
+    assert errors["affine"] < 0.25 * errors["constant"], errors

@@ -23,6 +23,19 @@ kernel input ``theta``,
   lookup ``G(theta) u = sum_k w_k G_k u / sum_k w_k`` is ``LWPPR.predict(theta, U=u)``
   (eq. 8, the prediction being linear in the regression input).
 
+With ``local_inverse="affine"`` (the default) each RF's inverse is affine in the
+posture, a first-order expansion of ``G`` over the field,
+
+    G_k(theta) = A_k + sum_j (theta_j - theta_ref,j) B_kj,
+
+learned by the same no-intercept regression on the extended input
+``[xdot, (theta - theta_ref) (x) xdot]`` (3 + 3 J,), ``(x)`` the Kronecker product
+(``theta_ref`` the preferred posture, else the first posture learned from; its choice only
+re-parametrises ``A_k``). A constant ``G_k`` (``"constant"``, the paper's local model)
+has the error ``J(theta) G_k - I = O(|dJ/dtheta| |theta - c_k|)`` inside a field, which
+closed-loop data cannot remove: every RF that a figure-8 posture activates is refitted to
+the postures of its whole path segment.
+
 An optional preferred posture ``theta_p`` (the criterion ``g = 0.5 |theta - theta_p|^2``)
 biases the local inverse with the null-space motion of the *learned* Jacobian,
 
@@ -215,6 +228,10 @@ class LearnedInverseKinematics:
         The posture shift grows linearly from 0 to ``alpha`` over the learner's first
         ``posture_warmup`` samples, while the learned Jacobian (hence ``N``) is still
         poor and the shift would not yet be a null-space motion.
+    local_inverse : {"affine", "constant"}, default "affine"
+        The local inverse of each RF: affine in the posture (module docstring; regression
+        input ``[xdot, (theta - theta_ref) (x) xdot]``) or a constant ``G_k`` (input
+        ``xdot``, the paper's). Measured in ``docs/decisions.md`` (3.2, decision 26).
     shared_fields : bool, default False
         Learn the inverse within the receptive fields of the forward model, as the paper
         does: both models get the forward model's kernel parameters (``init_D``,
@@ -239,6 +256,7 @@ class LearnedInverseKinematics:
         jacobian_refresh: int = 25,
         posture_warmup: int = 2000,
         shared_fields: bool = False,
+        local_inverse: str = "affine",
     ) -> None:
         from dmp_lwppr.lwppr.regressor import LWPPR
 
@@ -256,6 +274,12 @@ class LearnedInverseKinematics:
             raise ValueError(
                 f"posture_mode: must be 'null_space' or 'learned', got {posture_mode!r}"
             )
+        if local_inverse not in ("affine", "constant"):
+            raise ValueError(
+                f"local_inverse: must be 'affine' or 'constant', got {local_inverse!r}"
+            )
+        self.local_inverse = local_inverse
+        self._theta_ref: np.ndarray | None = None if posture is None else posture.copy()
         self.posture = posture
         self.posture_mode = posture_mode
         self.posture_gain = float(posture_gain)
@@ -285,10 +309,21 @@ class LearnedInverseKinematics:
 
     # -- inputs ------------------------------------------------------------------------
     def _regression_input(self, theta: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """``u`` (n, 3), or ``[u, theta_p - theta]`` (n, 3 + J) with a learned bias."""
-        if not self._learned_bias:
-            return u
-        return np.hstack([u, self.posture - theta])
+        """The inverse model's regression input for postures (n, J) and velocities (n, 3).
+
+        ``u`` (n, 3); with ``local_inverse="affine"`` followed by ``(theta - theta_ref)
+        (x) u`` (n, 3 J, row-major: joint j's block is ``(theta_j - theta_ref,j) u``);
+        with a learned bias followed by ``theta_p - theta`` (n, J).
+        """
+        parts = [u]
+        if self.local_inverse == "affine":
+            if self._theta_ref is None:
+                self._theta_ref = np.array(theta[0], dtype=float)
+            d = theta - self._theta_ref
+            parts.append((d[:, :, None] * u[:, None, :]).reshape(u.shape[0], -1))
+        if self._learned_bias:
+            parts.append(self.posture - theta)
+        return parts[0] if len(parts) == 1 else np.hstack(parts)
 
     # -- learning ----------------------------------------------------------------------
     def update(self, theta: Any, thetad: Any, xd: Any, x: Any) -> None:
