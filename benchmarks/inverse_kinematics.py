@@ -25,7 +25,12 @@ Prints a table, then one JSON object on the last line with ``rms_after_random_m`
 ``rms_after_figure8_m``, ``rms_from_scratch_by_minute_m`` (list), ``rfs`` and more.
 Targets: (b) <= 0.01 m and below (a); (c) after 3 minutes <= 0.02 m on every seed. Run with ``OMP_NUM_THREADS=1``.
 
-Usage: ``python benchmarks/inverse_kinematics.py [--quick] [--seed N]``
+The learners of (a)-(c) have a local inverse affine in the posture within each receptive
+field (``--local-inverse affine``, the default here); ``--local-inverse constant`` is the
+paper's constant local inverse (the library's default, the figures before decision 26 of
+``docs/decisions.md``). The posture experiment uses the constant one.
+
+Usage: ``python benchmarks/inverse_kinematics.py [--quick] [--seed N] [--local-inverse K]``
 """
 
 from __future__ import annotations
@@ -67,7 +72,9 @@ def _rows(label: str, s: dict) -> list[tuple[str, float]]:
     return rows
 
 
-def _scratch_by_seed(kin, theta0, path, phases: dict, seeds: list[int], sb: dict) -> dict:
+def _scratch_by_seed(
+    kin, theta0, path, phases: dict, seeds: list[int], sb: dict, local_inverse: str
+) -> dict:
     """(c) on several seeds (learner, exploration), the posture-biased learner, by minute."""
     out: dict[str, list[float]] = {}
     for sd in seeds:
@@ -76,7 +83,7 @@ def _scratch_by_seed(kin, theta0, path, phases: dict, seeds: list[int], sb: dict
             continue
         _, tests, _times = learn_from_scratch(
             kin,
-            LearnedInverseKinematics(kin.n_joints, posture=theta0),
+            LearnedInverseKinematics(kin.n_joints, posture=theta0, local_inverse=local_inverse),
             path,
             theta0=theta0,
             minutes=phases["scratch_minutes"],
@@ -159,7 +166,14 @@ def main() -> None:
     ap.add_argument(
         "--scratch-seeds", default="0,1,2,3,4", help="seeds of the from-scratch case (c)"
     )
+    ap.add_argument(
+        "--local-inverse",
+        default="affine",
+        choices=["affine", "constant"],
+        help="local inverse of each RF (constant: the paper's, the figures before issue 13)",
+    )
     args = ap.parse_args()
+    li = {"local_inverse": args.local_inverse}
     scratch_seeds = [int(x) for x in args.scratch_seeds.split(",") if x.strip()]
     scale = 0.2 if args.quick else 1.0
     phases = {
@@ -174,9 +188,10 @@ def main() -> None:
     kin, theta0, path = humanoid_right_arm()
     ref = track(kin, JacobianPseudoInverse(kin), path, theta0=theta0, duration=2 * path.period)
     biased = figure3_experiment(
-        kin, path, theta0=theta0, learner_params={"posture": theta0}, **phases
+        kin, path, theta0=theta0, learner_params={"posture": theta0, **li}, **phases
     )
-    unbiased = figure3_experiment(kin, path, theta0=theta0, **phases)
+    unbiased = figure3_experiment(kin, path, theta0=theta0, learner_params=li, **phases)
+    # the posture experiment keeps the constant local inverse (decision 26)
     post = posture_experiment(
         kin, path, theta0=theta0, random_minutes=phases["random_minutes"], seed=args.seed
     )
@@ -189,7 +204,9 @@ def main() -> None:
         learner_params={"posture_mode": "learned"},
     )
     sb, su = biased.summary(), unbiased.summary()
-    scratch_by_seed = _scratch_by_seed(kin, theta0, path, phases, scratch_seeds, sb)
+    scratch_by_seed = _scratch_by_seed(
+        kin, theta0, path, phases, scratch_seeds, sb, args.local_inverse
+    )
     total = time.perf_counter() - t_start
 
     _print_table(path, theta0, ref, sb, su, post, post_l)
@@ -206,6 +223,7 @@ def main() -> None:
         )
     )
     out = _summary(sb, su, ref, post, post_l, biased, total, scratch_by_seed)
+    out["local_inverse"] = args.local_inverse
     print(json.dumps(out, default=float))
 
 

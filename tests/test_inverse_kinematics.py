@@ -500,16 +500,18 @@ def test_shared_fields_learn_the_inverse_in_the_forward_models_fields(arm):
 def test_affine_local_inverse_regression_input():
     """``[u, (theta - theta_ref) (x) u]``: joint j's block is ``(theta_j - ref_j) u``."""
     ref = np.array([0.1, -0.2, 0.3])
-    learner = LearnedInverseKinematics(3, posture=ref)
+    learner = LearnedInverseKinematics(3, posture=ref, local_inverse="affine")
     th = np.array([[0.5, 0.0, -0.1], [0.1, -0.2, 0.3]])
     u = np.array([[1.0, 2.0, 3.0], [4.0, 5.0, 6.0]])
     U = learner._regression_input(th, u)
     d = th[0] - ref
     np.testing.assert_allclose(U[0], np.concatenate([u[0], d[0] * u[0], d[1] * u[0], d[2] * u[0]]))
     np.testing.assert_allclose(U[1], np.concatenate([u[1], np.zeros(9)]))  # at the reference
-    const = LearnedInverseKinematics(3, posture=ref, local_inverse="constant")
+    const = LearnedInverseKinematics(3, posture=ref)  # the default
     np.testing.assert_array_equal(const._regression_input(th, u), u)
-    learned = LearnedInverseKinematics(3, posture=ref, posture_mode="learned")
+    learned = LearnedInverseKinematics(
+        3, posture=ref, posture_mode="learned", local_inverse="affine"
+    )
     np.testing.assert_allclose(learned._regression_input(th, u)[:, 12:], ref - th)
     with pytest.raises(ValueError, match="local_inverse"):
         LearnedInverseKinematics(3, local_inverse="quadratic")

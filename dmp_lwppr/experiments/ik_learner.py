@@ -23,7 +23,7 @@ kernel input ``theta``,
   lookup ``G(theta) u = sum_k w_k G_k u / sum_k w_k`` is ``LWPPR.predict(theta, U=u)``
   (eq. 8, the prediction being linear in the regression input).
 
-With ``local_inverse="affine"`` (the default) each RF's inverse is affine in the
+With ``local_inverse="affine"`` (Figure 3's benchmark) each RF's inverse is affine in the
 posture, a first-order expansion of ``G`` over the field,
 
     G_k(theta) = A_k + sum_j (theta_j - theta_ref,j) B_kj,
@@ -71,6 +71,7 @@ __all__ = [
     "InverseModel",
     "JacobianPseudoInverse",
     "LearnedInverseKinematics",
+    "affine_inverse_params",
 ]
 
 
@@ -181,6 +182,18 @@ DEFAULT_INVERSE_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2, **_METR
 DEFAULT_FORWARD_PARAMS: dict[str, Any] = {"init_D": 100.0, "w_gen": 0.2, **_METRIC_RULE}
 
 
+def affine_inverse_params(n_joints: int) -> dict[str, Any]:
+    """Inverse-model parameters added with ``local_inverse="affine"`` (J = ``n_joints``).
+
+    ``min_data = 8 (d_u + 1)`` with ``d_u = 3 (J + 1)`` regression inputs (200 for the
+    7-DoF arm; LWPPR's default is ``2 d_u``): a field predicts once it has seen enough of
+    the path for its ``3 J`` posture terms, which a young field, seen along a short
+    stretch of path only, would otherwise extrapolate (measured: the arm driven into its
+    joint limits, ``docs/decisions.md``, 3.2, decision 26).
+    """
+    return {"min_data": 8.0 * (3 * (int(n_joints) + 1) + 1)}
+
+
 class LearnedInverseKinematics:
     """Inverse kinematics learned on line with LWPPR (the paper's "simple trick").
 
@@ -228,10 +241,11 @@ class LearnedInverseKinematics:
         The posture shift grows linearly from 0 to ``alpha`` over the learner's first
         ``posture_warmup`` samples, while the learned Jacobian (hence ``N``) is still
         poor and the shift would not yet be a null-space motion.
-    local_inverse : {"affine", "constant"}, default "affine"
+    local_inverse : {"constant", "affine"}, default "constant"
         The local inverse of each RF: affine in the posture (module docstring; regression
         input ``[xdot, (theta - theta_ref) (x) xdot]``) or a constant ``G_k`` (input
-        ``xdot``, the paper's). Measured in ``docs/decisions.md`` (3.2, decision 26).
+        ``xdot``, the paper's). ``"affine"`` adds :func:`affine_inverse_params` to the
+        inverse's defaults. Measured in ``docs/decisions.md`` (3.2, decision 26).
     shared_fields : bool, default False
         Learn the inverse within the receptive fields of the forward model, as the paper
         does: both models get the forward model's kernel parameters (``init_D``,
@@ -256,7 +270,7 @@ class LearnedInverseKinematics:
         jacobian_refresh: int = 25,
         posture_warmup: int = 2000,
         shared_fields: bool = False,
-        local_inverse: str = "affine",
+        local_inverse: str = "constant",
     ) -> None:
         from dmp_lwppr.lwppr.regressor import LWPPR
 
@@ -285,7 +299,11 @@ class LearnedInverseKinematics:
         self.posture_gain = float(posture_gain)
         self._learned_bias = posture is not None and posture_mode == "learned"
         self.jacobian_damping = float(jacobian_damping)
-        self.inverse_params = {**DEFAULT_INVERSE_PARAMS, **(inverse_params or {})}
+        self.inverse_params = {
+            **DEFAULT_INVERSE_PARAMS,
+            **(affine_inverse_params(self.n_joints) if local_inverse == "affine" else {}),
+            **(inverse_params or {}),
+        }
         self.forward_params = {**DEFAULT_FORWARD_PARAMS, **(forward_params or {})}
         self.shared_fields = bool(shared_fields)
         if self.shared_fields:
