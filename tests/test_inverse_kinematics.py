@@ -559,3 +559,20 @@ def test_affine_local_inverse_follows_a_varying_jacobian():
         )
     assert errors["constant"] > 0.05, errors
     assert errors["affine"] < 0.25 * errors["constant"], errors
+
+
+def test_figure8_minute_with_the_affine_local_inverse(arm):
+    """Figure 3b on the small arm: on-line learning on the figure-8 lowers the in-plane
+    error of the affine local inverse (5x or more here) and ends well below the constant
+    one's (0.16 vs 0.44 mm here)."""
+    path = small_figure8(arm)
+    runs = {}
+    for kind in ("affine", "constant"):
+        res = figure3_experiment(arm, path, theta0=THETA0, random_minutes=1.0,
+                                 extra_seconds=20.0, scratch_minutes=0.5, test_every=30.0,
+                                 test_cycles=1,
+                                 learner_params={"posture": THETA0, "local_inverse": kind})  # fmt: skip
+        runs[kind] = res.summary()
+    a = runs["affine"]
+    assert a["rms_after_figure8_in_plane_m"] < 0.2 * a["rms_after_random_in_plane_m"], a
+    assert a["rms_after_figure8_m"] < 0.6 * runs["constant"]["rms_after_figure8_m"], runs
