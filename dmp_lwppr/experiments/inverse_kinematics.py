@@ -15,7 +15,9 @@ arm tracks a path with
     G(theta) u = sum_k w_k G_k u / sum_k w_k                               (paper eq. 8)
 
 with the optional null-space motion towards a preferred posture ``theta_p``,
-``N = I - J^+ J`` from the learned Jacobian. The learner only sees measured ``theta`` and
+``N = I - J^+ J`` from the learned Jacobian. Figure 3's benchmark makes each local inverse
+affine in the posture, ``G_k(theta) = A_k + sum_j (theta_j - theta_ref,j) B_kj``
+(``local_inverse="affine"``, regression input ``[xdot, (theta - theta_ref) (x) xdot]``). The learner only sees measured ``theta`` and
 ``x`` (velocities by finite differences), never the model's Jacobian.
 
 The experiment lives in six modules, re-exported here:
@@ -60,6 +62,7 @@ from dmp_lwppr.experiments.ik_learner import (
     JacobianPseudoInverse,
     LearnedInverseKinematics,
 )
+from dmp_lwppr.experiments.ik_learner import affine_inverse_params as affine_inverse_params
 from dmp_lwppr.experiments.ik_posture import posture_experiment
 from dmp_lwppr.experiments.ik_tracking import TrackingRun, rmrc_command, track
 from dmp_lwppr.experiments.ik_training import (
