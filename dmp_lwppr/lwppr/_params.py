@@ -74,7 +74,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
 #: ``"incremental_pls"``: LWPR's per-projection statistics (O(R d_u), docs/decisions.md
-#: LWPPR 5p, :mod:`dmp_lwppr.lwppr._kernels_ipls`).
+#: LWPPR 5t, :mod:`dmp_lwppr.lwppr._kernels_ipls`).
 LOCAL_MODELS = ("moments", "incremental_pls")
 #: A scale estimated from data replaces the unit default only outside this range, so that
 #: data in natural units keep ``norm = 1`` (and the meaning of ``init_D``).

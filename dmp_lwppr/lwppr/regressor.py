@@ -173,7 +173,7 @@ class LWPPR(EstimatorBase):
         incremental PLS, per projection O(d_u) statistics (eqs. IP1-IP4 of
         :mod:`~dmp_lwppr.lwppr._kernels_ipls`), starting with ``max(1, n_projections)``
         projections and adding by ``add_threshold`` up to ``min(d_u, 8)``; the update is
-        O(R d_u) per RF for a diagonal metric (``docs/decisions.md`` LWPPR 5p). Batch
+        O(R d_u) per RF for a diagonal metric (``docs/decisions.md`` LWPPR 5t). Batch
         ``fit`` is then one streaming pass over the rows in order (``fit_metric_passes``,
         ``max_iter``, ``tol`` and ``ard`` are unused).
 
