@@ -168,6 +168,41 @@ def reserve_shared(sets: list[RFSet], cap: int) -> None:
             setattr(rs, name, getattr(sets[0], name))
 
 
+def stream_one(
+    rs: RFSet,
+    data: tuple[np.ndarray, np.ndarray, np.ndarray],
+    P: np.ndarray,
+    M0: np.ndarray,
+    blocked: np.ndarray,
+) -> None:
+    """Streaming training of one output's RFs on plain arrays (``data[2]`` Y (n,)).
+
+    :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` called directly: the
+    arithmetic of :meth:`RFLists.stream` for one output (the same bits) without its typed
+    lists, whose dispatch cost more than the kernel's work on one 2-D row
+    (``docs/decisions.md`` LWPPR 5t). Only for the RF moments ``CC`` (d_u, d_u) per RF
+    (:func:`moments_kernel`).
+    """
+    Xn, Un, Y = data
+    n = Xn.shape[0]
+    i = 0
+    while True:
+        i, K = kr.partial_fit_rows(
+            Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked
+        )
+        rs.K = int(K)
+        if i >= n:
+            return
+        rs.reserve(rs.K + 1)
+
+
+def moments_kernel(sets: list[RFSet], du: int) -> bool:
+    """Whether :func:`stream_one` serves ``sets``: one output whose RFs keep their moments
+    ``CC`` (cap, d_u, d_u) (another local model keeps other arrays: :meth:`RFLists.stream`).
+    """
+    return len(sets) == 1 and sets[0].CC.shape[1:] == (du, du)
+
+
 class RFLists:
     """The RF arrays of all outputs as numba typed lists, for the kernels of all outputs.
 

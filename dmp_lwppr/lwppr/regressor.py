@@ -57,7 +57,15 @@ from dmp_lwppr.lwppr import _inputs, _io, _params
 from dmp_lwppr.lwppr._estimator import EstimatorBase
 from dmp_lwppr.lwppr._io import LWPPR_SCHEMA_VERSION
 from dmp_lwppr.lwppr._metric import fit_metrics, metric_cost_and_gradient
-from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFLists, RFSet, share_moments
+from dmp_lwppr.lwppr._model import (
+    LocalModels,
+    PredictCache,
+    RFLists,
+    RFSet,
+    moments_kernel,
+    share_moments,
+    stream_one,
+)
 from dmp_lwppr.lwppr._params import METRIC_ERRORS
 from dmp_lwppr.recording import _h5
 
@@ -280,6 +288,9 @@ class LWPPR(EstimatorBase):
         self._P = _params.kernel_params(self, _params.min_data(self, du))
         self._set_norms(*norms)
         self._sets = [RFSet(dx, du) for _ in range(n_out)]
+        self._one = moments_kernel(self._sets, du)
+        self._fast = self._one and not split  # partial_fit's fast path (one output, no U)
+        self._blocked = np.zeros(1)
         self._pcache = None
         self._n_uncached = 0
         self.n_features_in_ = dx
@@ -364,6 +375,10 @@ class LWPPR(EstimatorBase):
         LWPPR
             ``self``.
         """
+        if U is None and getattr(self, "_fast", False):
+            data = _inputs.fast_rows(self, X, y)  # float64 rows: no conversion, no copy
+            if data is not None:
+                return self._partial_fit(*data)
         first = not hasattr(self, "_sets")
         X, y, U = _inputs.check_xy(self, X, y, U, first=first)
         if first:
@@ -377,16 +392,24 @@ class LWPPR(EstimatorBase):
         return self._partial_fit(*self._scaled(X, U, y))
 
     def _partial_fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
-        """Streaming training on checked, normalised data (``Yt`` (n_out, n))."""
+        """Streaming training on checked, normalised data (``Yt`` (n_out, n) or (n,)).
+
+        ``Yt`` (n,) (one output) from :func:`~dmp_lwppr.lwppr._inputs.fast_rows`.
+        """
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
-        blocked = np.zeros(1)
-        lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
-        self._rflists = lists.stream(
-            self._sets, (Xn, Un, np.ascontiguousarray(Yt)), self._P, self._M0, blocked
-        )
+        blocked = self._blocked
+        if self._one:  # one output: the kernel on plain arrays, no typed lists
+            Y = Yt if Yt.ndim == 1 else np.ascontiguousarray(Yt[0])
+            stream_one(self._sets[0], (Xn, Un, Y), self._P, self._M0, blocked)
+        else:
+            lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
+            self._rflists = lists.stream(
+                self._sets, (Xn, Un, np.ascontiguousarray(Yt)), self._P, self._M0, blocked
+            )
         if blocked[0] > 0:
             self._warn_blocked(blocked[0])
+            blocked[0] = 0.0
         return self
 
     # ------------------------------------------------------------------ files
