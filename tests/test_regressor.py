@@ -317,6 +317,39 @@ def test_row_by_row_equals_chunked_partial_fit():
         np.testing.assert_array_equal(getattr(a._sets[0], name)[:K], getattr(b._sets[0], name)[:K])
 
 
+@pytest.mark.filterwarnings("ignore:overflow encountered")
+def test_fast_row_path_equals_checked_path_and_keeps_its_errors():
+    """``partial_fit`` of C-contiguous float64 rows skips the conversions (``fast_rows``):
+    the model is bit for bit the one fed the same rows as lists (the checked path), with
+    non-unit scales, and bad rows still raise the checked path's errors, changing nothing."""
+    rng = np.random.default_rng(11)
+    X = rng.uniform(-1, 1, (300, 2)) * [1.7, 0.3]
+    y = 3.0 * np.sin(1.5 * X[:, 0]) + 0.1 * rng.standard_normal(300)
+    kw = dict(init_D=20.0, w_gen=0.3, norm_in=[1.7, 0.3], norm_out=2.9, diag_only=False)
+    a, b = LWPPR(**kw), LWPPR(**kw)
+    for i in range(len(X)):
+        a.partial_fit(X[i : i + 1], y[i : i + 1])
+        b.partial_fit(X[i : i + 1].tolist(), y[i : i + 1].tolist())
+    assert a._fast and a.n_receptive_fields_ == b.n_receptive_fields_ > 3
+    K = a._sets[0].K
+    for name in ("C", "MM", "V", "S", "CC"):
+        np.testing.assert_array_equal(getattr(a._sets[0], name)[:K], getattr(b._sets[0], name)[:K])
+    Xq = rng.uniform(-1, 1, (50, 2))
+    np.testing.assert_array_equal(a.predict(Xq), b.predict(Xq))
+    S = a._sets[0].S[:K].copy()
+    with pytest.raises(ValueError, match=r"X: non-finite value .*nan.* at index \(0, 1\)"):
+        a.partial_fit(np.array([[0.1, np.nan]]), np.array([0.0]))
+    with pytest.raises(ValueError, match=r"y: non-finite value .*inf.* at index \(0,\)"):
+        a.partial_fit(np.array([[0.1, 0.2]]), np.array([np.inf]))
+    with pytest.raises(ValueError, match="X: has 3 features, the model was trained with 2"):
+        a.partial_fit(np.zeros((1, 3)), np.zeros(1))
+    with pytest.raises(ValueError, match=r"y: expected shape \(1,\) or \(1, n_outputs\)"):
+        a.partial_fit(np.zeros((1, 2)), np.zeros(2))
+    with pytest.raises(ValueError, match="overflow after scaling"):
+        a.partial_fit(np.array([[0.0, 1e308]]), np.array([0.0]))  # 1e308 / 0.3 = inf
+    assert a._sets[0].K == K and np.array_equal(a._sets[0].S[:K], S)
+
+
 def test_allocation_and_pruning_counts():
     # allocation: points far apart each get an RF; a repeated point does not
     X = np.array([[0.0], [10.0], [20.0], [0.0], [10.0]])
