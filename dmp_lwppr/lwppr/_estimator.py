@@ -160,7 +160,7 @@ class EstimatorBase:
             )
         norms = (self._norm_in, self._norm_u, self._norm_out)
         lists = None
-        if cache is None:
+        if cache is None and len(self._sets) > 1:
             lists = self._rflists = RFLists.current(getattr(self, "_rflists", None), self._sets)
         out, std, ok = predict_sets(X, U, self._sets, cache, self._P, norms, want_std, lists)
         if not ok:

@@ -365,15 +365,22 @@ def predict_sets(
 
     From the RF arrays directly when ``cache`` is None (the first prediction after a
     change: building the compact copy would cost more; one kernel call over the outputs,
-    on ``lists`` when they hold the arrays of ``sets``), else from the compact copy (the
-    same arithmetic in the same order, so the same bits). ``norms = (norm_in, norm_u,
-    norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
+    on ``lists`` when they hold the arrays of ``sets``, on the plain arrays for one
+    output), else from the compact copy (the same arithmetic in the same order, so the
+    same bits). ``norms = (norm_in, norm_u, norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
     if X or U holds a non-finite value.
     """
     norm_in, norm_u, norm_out = norms
     n = X.shape[0]
     out = np.empty((n, len(sets)))
     std = np.empty((n, len(sets)) if want_std else (0, 0))
+    if cache is None and len(sets) == 1:  # one output: no typed lists (see stream_one)
+        rs = sets[0]
+        ok = kr.predict_direct(
+            X, U, norm_in, norm_u, 0, norm_out[0], rs.K, rs.C, rs.MM, rs.V, rs.S, P, out,
+            std, want_std,
+        )  # fmt: skip
+        return out, std, ok
     if cache is None:
         lists = RFLists.current(lists, sets)
         ok = kr.predict_direct_outputs(
