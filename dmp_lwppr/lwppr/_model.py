@@ -1,7 +1,9 @@
 """The state of a fitted LWPPR model: RF sets, the prediction's compact copy, exports.
 
 :class:`RFSet` holds the receptive fields of one output in the contiguous arrays of
-:mod:`dmp_lwppr.lwppr._layout` (normalised units); :class:`PredictCache` is the compact
+:mod:`dmp_lwppr.lwppr._layout` (normalised units), trained in streaming by
+:func:`stream_one` (one output) or :meth:`RFLists.stream` (all outputs in one kernel
+call over typed lists); :class:`PredictCache` is the compact
 copy of the trusted RFs that prediction reads; :func:`predict_sets` evaluates eq. (8)
 (and eq. P1) from either; :func:`local_models` exports one output's trusted RFs in raw
 units as :class:`LocalModels`, whose ``predict`` is a NumPy reference of eq. (8)::
