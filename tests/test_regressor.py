@@ -319,7 +319,7 @@ def test_row_by_row_equals_chunked_partial_fit():
 
 @pytest.mark.filterwarnings("ignore:overflow encountered")
 def test_fast_row_path_equals_checked_path_and_keeps_its_errors():
-    """``partial_fit`` of C-contiguous float64 rows skips the conversions (``fast_rows``):
+    """``partial_fit`` of C-contiguous float64 rows skips the conversions (``_stream_fast``):
     the model is bit for bit the one fed the same rows as lists (the checked path), with
     non-unit scales, and bad rows still raise the checked path's errors, changing nothing."""
     rng = np.random.default_rng(11)
@@ -348,6 +348,12 @@ def test_fast_row_path_equals_checked_path_and_keeps_its_errors():
     with pytest.raises(ValueError, match="overflow after scaling"):
         a.partial_fit(np.array([[0.0, 1e308]]), np.array([0.0]))  # 1e308 / 0.3 = inf
     assert a._sets[0].K == K and np.array_equal(a._sets[0].S[:K], S)
+    c = LWPPR(init_D=1e5, max_rfs=3).partial_fit(X[:1], y[:1])
+    with pytest.warns(RuntimeWarning, match="max_rfs=3") as rec:
+        for i in range(1, 20):
+            c.partial_fit(X[i : i + 1], y[i : i + 1])
+    assert c._fast and c.n_receptive_fields_ == 3 and len(rec) == 1
+    assert rec[0].filename == __file__  # the warning points at the caller
 
 
 def test_allocation_and_pruning_counts():

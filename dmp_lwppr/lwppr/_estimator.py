@@ -3,8 +3,9 @@
 :class:`EstimatorBase` gives the parameter protocol (``get_params``, ``set_params``, a
 ``repr`` of the non-default parameters) and everything that reads the fitted state:
 prediction (eq. 8, with the standard deviation of eq. P1), the export of the local
-models, the normalisation scales in use, the number of receptive fields, and the scaling
-of training data into the kernels' normalised units.
+models, the normalisation scales in use, the number of receptive fields, the scaling
+of training data into the kernels' normalised units, and the fast streaming path of a
+one-output model (``_stream_fast``: float64 rows without conversions).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dmp_lwppr.lwppr._model import (
 from dmp_lwppr.lwppr._params import PARAM_NAMES
 
 _E = TypeVar("_E", bound="EstimatorBase")
+_F8 = np.dtype(np.float64)
 
 
 class EstimatorBase:
@@ -43,6 +45,9 @@ class EstimatorBase:
     _rflists: RFLists | None
     _y1d: bool
     _warned_max_rfs: bool
+    _one: bool
+    _fast: bool
+    _blocked: np.ndarray
     n_features_in_: int
     n_regression_inputs_: int
     n_outputs_: int
@@ -110,6 +115,46 @@ class EstimatorBase:
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         norms = None if self._unit_norms else (self._norm_in, self._norm_u, self._norm_out)
         return _inputs.scaled(X, U, y, norms)
+
+    def _stream_fast(self, X: Any, y: Any) -> bool:
+        """``partial_fit`` of a fitted one-output standard model without conversions.
+
+        For the common streaming call, C-contiguous float64 ``X`` (n, d_x) of the trained
+        width and ``y`` (n,), finite after scaling: the values ``_inputs.check_xy`` and
+        ``_inputs.scaled`` would give (the same divisions, only when a scale is
+        not 1), so the same bits, and the kernel loop of ``_model.stream_one`` inlined (one
+        2-D row costs a few us: each call and copy counts, ``docs/decisions.md`` 5t).
+        Returns False, having changed nothing, for anything else (other types, dtypes,
+        shapes or layouts, non-finite values): the caller takes the checked path. The
+        samples ``max_rfs`` blocked are added to ``_blocked[0]`` for the caller to report.
+        """
+        if type(X) is not np.ndarray or type(y) is not np.ndarray:
+            return False
+        if X.dtype is not _F8 or y.dtype is not _F8 or X.ndim != 2 or y.ndim != 1:
+            return False
+        n = X.shape[0]
+        if n < 1 or X.shape[1] != self.n_features_in_ or y.shape[0] != n:
+            return False
+        if not (X.flags.c_contiguous and y.flags.c_contiguous):
+            return False
+        if self._unit_norms:
+            Xn = Un = X
+        else:
+            Xn, Un, y = X / self._norm_in, X / self._norm_u, y / self._norm_out
+        if not kr.all_finite(Xn, Un, y.reshape(1, n)):
+            return False
+        self._pcache = None  # the RFs change: the prediction's compact copy is stale
+        self._n_uncached = 0
+        rs, blocked, i = self._sets[0], self._blocked, 0
+        while True:
+            i, K = kr.partial_fit_rows(
+                Xn, Un, y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, self._P, self._M0, blocked
+            )
+            rs.K = int(K)
+            if i >= n:
+                break
+            rs.reserve(rs.K + 1)
+        return True
 
     @property
     def n_receptive_fields_(self) -> int | list[int]:

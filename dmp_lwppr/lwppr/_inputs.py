@@ -70,42 +70,6 @@ def check_xy(
     return X, y, U
 
 
-_F8 = np.dtype(np.float64)
-
-
-def fast_rows(
-    est: EstimatorBase, X: Any, y: Any
-) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """``(X / norm_in, X / norm_u, y / norm_out)`` for a fitted one-output standard model.
-
-    The common streaming call (``partial_fit`` of a row ``X`` (n, d_x) and ``y`` (n,),
-    C-contiguous float64 arrays of the trained width, finite after scaling) without the
-    conversions of :func:`check_xy` and :func:`scaled`: the same values, so the same bits
-    downstream. Returns None for anything else (other types, dtypes, shapes, layouts,
-    non-finite values): the caller then takes the checked path, which converts or raises
-    its error.
-    """
-    if type(X) is not np.ndarray or type(y) is not np.ndarray:
-        return None
-    if X.dtype is not _F8 or y.dtype is not _F8 or X.ndim != 2 or y.ndim != 1:
-        return None
-    n = X.shape[0]
-    if n < 1 or X.shape[1] != est.n_features_in_ or y.shape[0] != n:
-        return None
-    if not (X.flags.c_contiguous and y.flags.c_contiguous):
-        return None
-    if est._unit_norms:
-        Xn = Un = X
-        Y = y
-    else:
-        Xn = X / est._norm_in
-        Un = X / est._norm_u
-        Y = y / est._norm_out
-    if not kr.all_finite(Xn, Un, Y.reshape(1, n)):
-        return None
-    return Xn, Un, Y
-
-
 def check_query(est: EstimatorBase, X: Any, U: Any) -> tuple[np.ndarray, np.ndarray]:
     """Prediction inputs as C-contiguous float64 ``(X (n, d_x), U (n, d_u))`` (U = X if None)."""
     X = np.asarray(X, dtype=np.float64)

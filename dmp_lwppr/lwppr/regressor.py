@@ -301,7 +301,7 @@ class LWPPR(EstimatorBase):
         self._y1d = True
         self._warned_max_rfs = False
 
-    def _warn_blocked(self, blocked: float) -> None:
+    def _warn_blocked(self, blocked: float, stacklevel: int = 4) -> None:
         if blocked > 0 and not self._warned_max_rfs:
             self._warned_max_rfs = True
             warnings.warn(
@@ -309,7 +309,7 @@ class LWPPR(EstimatorBase):
                 f"and did not create more for {int(blocked)} sample(s); if the inputs are on "
                 f"a scale far from norm_in={self._norm_in.tolist()!r}, set norm_in",
                 RuntimeWarning,
-                stacklevel=4,
+                stacklevel=stacklevel,
             )
 
     # ------------------------------------------------------------------ training
@@ -375,10 +375,11 @@ class LWPPR(EstimatorBase):
         LWPPR
             ``self``.
         """
-        if U is None and getattr(self, "_fast", False):
-            data = _inputs.fast_rows(self, X, y)  # float64 rows: no conversion, no copy
-            if data is not None:
-                return self._partial_fit(*data)
+        if U is None and getattr(self, "_fast", False) and self._stream_fast(X, y):
+            if self._blocked[0] > 0:  # float64 rows, no conversion: _stream_fast
+                self._warn_blocked(self._blocked[0], stacklevel=3)
+                self._blocked[0] = 0.0
+            return self
         first = not hasattr(self, "_sets")
         X, y, U = _inputs.check_xy(self, X, y, U, first=first)
         if first:
@@ -392,15 +393,12 @@ class LWPPR(EstimatorBase):
         return self._partial_fit(*self._scaled(X, U, y))
 
     def _partial_fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
-        """Streaming training on checked, normalised data (``Yt`` (n_out, n) or (n,)).
-
-        ``Yt`` (n,) (one output) from :func:`~dmp_lwppr.lwppr._inputs.fast_rows`.
-        """
+        """Streaming training on checked, normalised data (``Yt`` (n_out, n))."""
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
         blocked = self._blocked
         if self._one:  # one output: the kernel on plain arrays, no typed lists
-            Y = Yt if Yt.ndim == 1 else np.ascontiguousarray(Yt[0])
+            Y = np.ascontiguousarray(Yt[0])
             stream_one(self._sets[0], (Xn, Un, Y), self._P, self._M0, blocked)
         else:
             lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
