@@ -1,7 +1,9 @@
 """The state of a fitted LWPPR model: RF sets, the prediction's compact copy, exports.
 
 :class:`RFSet` holds the receptive fields of one output in the contiguous arrays of
-:mod:`dmp_lwppr.lwppr._layout` (normalised units); :class:`PredictCache` is the compact
+:mod:`dmp_lwppr.lwppr._layout` (normalised units), trained in streaming by
+:func:`stream_one` (one output) or :meth:`RFLists.stream` (all outputs in one kernel
+call over typed lists); :class:`PredictCache` is the compact
 copy of the trusted RFs that prediction reads; :func:`predict_sets` evaluates eq. (8)
 (and eq. P1) from either; :func:`local_models` exports one output's trusted RFs in raw
 units as :class:`LocalModels`, whose ``predict`` is a NumPy reference of eq. (8)::
@@ -175,6 +177,41 @@ def reserve_shared(sets: list[RFSet], cap: int) -> None:
             setattr(rs, name, getattr(sets[0], name))
 
 
+def stream_one(
+    rs: RFSet,
+    data: tuple[np.ndarray, np.ndarray, np.ndarray],
+    P: np.ndarray,
+    M0: np.ndarray,
+    blocked: np.ndarray,
+) -> None:
+    """Streaming training of one output's RFs on plain arrays (``data[2]`` Y (n,)).
+
+    :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` called directly: the
+    arithmetic of :meth:`RFLists.stream` for one output (the same bits) without its typed
+    lists, whose dispatch cost more than the kernel's work on one 2-D row
+    (``docs/decisions.md`` LWPPR 5u). Only for the RF moments ``CC`` (d_u, d_u) per RF
+    (:func:`moments_kernel`).
+    """
+    Xn, Un, Y = data
+    n = Xn.shape[0]
+    i = 0
+    while True:
+        i, K = kr.partial_fit_rows(
+            Xn, Un, Y, i, rs.K, rs.C, rs.MM, rs.V, rs.S, rs.CC, P, M0, blocked
+        )
+        rs.K = int(K)
+        if i >= n:
+            return
+        rs.reserve(rs.K + 1)
+
+
+def moments_kernel(sets: list[RFSet], du: int) -> bool:
+    """Whether :func:`stream_one` serves ``sets``: one output whose RFs keep their moments
+    ``CC`` (cap, d_u, d_u) (another local model keeps other arrays: :meth:`RFLists.stream`).
+    """
+    return len(sets) == 1 and sets[0].CC.shape[1:] == (du, du)
+
+
 class RFLists:
     """The RF arrays of all outputs as numba typed lists, for the kernels of all outputs.
 
@@ -337,15 +374,22 @@ def predict_sets(
 
     From the RF arrays directly when ``cache`` is None (the first prediction after a
     change: building the compact copy would cost more; one kernel call over the outputs,
-    on ``lists`` when they hold the arrays of ``sets``), else from the compact copy (the
-    same arithmetic in the same order, so the same bits). ``norms = (norm_in, norm_u,
-    norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
+    on ``lists`` when they hold the arrays of ``sets``, on the plain arrays for one
+    output), else from the compact copy (the same arithmetic in the same order, so the
+    same bits). ``norms = (norm_in, norm_u, norm_out)``. Returns ``(y (n, n_out), std (n, n_out) or (0, 0), ok)``, ``ok`` False
     if X or U holds a non-finite value.
     """
     norm_in, norm_u, norm_out = norms
     n = X.shape[0]
     out = np.empty((n, len(sets)))
     std = np.empty((n, len(sets)) if want_std else (0, 0))
+    if cache is None and len(sets) == 1:  # one output: no typed lists (see stream_one)
+        rs = sets[0]
+        ok = kr.predict_direct(
+            X, U, norm_in, norm_u, 0, norm_out[0], rs.K, rs.C, rs.MM, rs.V, rs.S, P, out,
+            std, want_std,
+        )  # fmt: skip
+        return out, std, ok
     if cache is None:
         lists = RFLists.current(lists, sets)
         ok = kr.predict_direct_outputs(

@@ -57,7 +57,15 @@ from dmp_lwppr.lwppr import _inputs, _io, _params
 from dmp_lwppr.lwppr._estimator import EstimatorBase
 from dmp_lwppr.lwppr._io import LWPPR_SCHEMA_VERSION
 from dmp_lwppr.lwppr._metric import fit_metrics, metric_cost_and_gradient
-from dmp_lwppr.lwppr._model import LocalModels, PredictCache, RFLists, RFSet, share_moments
+from dmp_lwppr.lwppr._model import (
+    LocalModels,
+    PredictCache,
+    RFLists,
+    RFSet,
+    moments_kernel,
+    share_moments,
+    stream_one,
+)
 from dmp_lwppr.lwppr._params import METRIC_ERRORS
 from dmp_lwppr.recording import _h5
 
@@ -292,6 +300,9 @@ class LWPPR(EstimatorBase):
         self._set_norms(*norms)
         ipls = self.local_model == "incremental_pls"
         self._sets = [RFSet(dx, du, ipls=ipls) for _ in range(n_out)]
+        self._one = moments_kernel(self._sets, du)
+        self._fast = self._one and not split  # partial_fit's fast path (one output, no U)
+        self._blocked = np.zeros(1)
         self._pcache = None
         self._n_uncached = 0
         self.n_features_in_ = dx
@@ -302,7 +313,7 @@ class LWPPR(EstimatorBase):
         self._y1d = True
         self._warned_max_rfs = False
 
-    def _warn_blocked(self, blocked: float) -> None:
+    def _warn_blocked(self, blocked: float, stacklevel: int = 4) -> None:
         if blocked > 0 and not self._warned_max_rfs:
             self._warned_max_rfs = True
             warnings.warn(
@@ -310,7 +321,7 @@ class LWPPR(EstimatorBase):
                 f"and did not create more for {int(blocked)} sample(s); if the inputs are on "
                 f"a scale far from norm_in={self._norm_in.tolist()!r}, set norm_in",
                 RuntimeWarning,
-                stacklevel=4,
+                stacklevel=stacklevel,
             )
 
     # ------------------------------------------------------------------ training
@@ -380,6 +391,11 @@ class LWPPR(EstimatorBase):
         LWPPR
             ``self``.
         """
+        if U is None and getattr(self, "_fast", False) and self._stream_fast(X, y):
+            if self._blocked[0] > 0:  # float64 rows, no conversion: _stream_fast
+                self._warn_blocked(self._blocked[0], stacklevel=3)
+                self._blocked[0] = 0.0
+            return self
         first = not hasattr(self, "_sets")
         X, y, U = _inputs.check_xy(self, X, y, U, first=first)
         if first:
@@ -396,13 +412,18 @@ class LWPPR(EstimatorBase):
         """Streaming training on checked, normalised data (``Yt`` (n_out, n))."""
         self._pcache = None  # the RFs change: the prediction's compact copy is stale
         self._n_uncached = 0
-        blocked = np.zeros(1)
-        lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
-        self._rflists = lists.stream(
-            self._sets, (Xn, Un, np.ascontiguousarray(Yt)), self._P, self._M0, blocked
-        )
+        blocked = self._blocked
+        if self._one:  # one output: the kernel on plain arrays, no typed lists
+            Y = np.ascontiguousarray(Yt[0])
+            stream_one(self._sets[0], (Xn, Un, Y), self._P, self._M0, blocked)
+        else:
+            lists = RFLists.current(getattr(self, "_rflists", None), self._sets)
+            self._rflists = lists.stream(
+                self._sets, (Xn, Un, np.ascontiguousarray(Yt)), self._P, self._M0, blocked
+            )
         if blocked[0] > 0:
             self._warn_blocked(blocked[0])
+            blocked[0] = 0.0
         return self
 
     # ------------------------------------------------------------------ files
