@@ -224,6 +224,29 @@ def run_dscan(dims: tuple[int, ...] = (2, 10, 20, 50, 100), epochs: int = 5) -> 
     return out
 
 
+def run_rf_cost(dims: tuple[int, ...] = (10, 50, 100, 200), rows: int = 4000) -> dict:
+    """CPU us per update of one RF against the input dimension, per local model (point 5).
+
+    One RF covers the data (``init_D`` 1e-6, fixed metric), so each row is one RF
+    update; ``rows`` samples of a random linear map plus noise in one ``partial_fit``
+    call (kernel time, no per-call Python). Returns ``{model: {d: us}}``.
+    """
+    out: dict[str, dict[str, float]] = {}
+    for local in ("moments", "incremental_pls"):
+        out[local] = {}
+        for d in dims:
+            rng = np.random.default_rng(d)
+            X = rng.standard_normal((rows, d))
+            y = X @ rng.standard_normal(d) + 0.1 * rng.standard_normal(rows)
+            model = LWPPR(init_D=1e-6, update_D=False, local_model=local)
+            model.partial_fit(X[:10], y[:10])  # compile, allocate
+            c0 = time.process_time()
+            model.partial_fit(X[10:], y[10:])
+            out[local][str(d)] = (time.process_time() - c0) / (rows - 10) * 1e6
+            assert model.n_receptive_fields_ == 1
+    return out
+
+
 def run_batch(seed: int) -> dict:
     X, y, Xt, yt = make_data(seed, 0)
     model = LWPPR(**SETTINGS_BATCH).fit(X, y)
@@ -270,6 +293,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=5, help="seeds for the mean (default 5)")
     parser.add_argument("--dscan", action="store_true", help="also time d = 2 ... 100")
+    parser.add_argument(
+        "--rf-cost", action="store_true", help="also time one RF update, d = 10 ... 200"
+    )
     parser.add_argument(
         "--defaults",
         type=json.loads,
@@ -322,6 +348,14 @@ def main() -> None:
         for d, v in scan.items():
             print(f"  d={d:>3s} {v['us_update']:9.2f} {v['rfs']:6d} {v['nmse']:8.4f}")
         flat["dscan"] = {d: v["us_update"] for d, v in scan.items()}
+    if args.rf_cost:
+        cost = run_rf_cost()
+        print(
+            "\nCPU us per update of one RF (one call, fixed metric): d, moments, incremental PLS"
+        )
+        for d in cost["moments"]:
+            print(f"  d={d:>3s} {cost['moments'][d]:9.2f} {cost['incremental_pls'][d]:9.2f}")
+        flat["rf_cost"] = cost
     split = run_split_1d()
     print(f"{'split1d_batch.ms_fit (not in JSON)':34s} {split['ms_fit']:10.4g}")
     print(f"{'split1d_batch.rfs (not in JSON)':34s} {split['rfs']:10d}")
