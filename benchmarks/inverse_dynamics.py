@@ -31,8 +31,9 @@ on the samples of the last test run).
 
 Run: ``OMP_NUM_THREADS=1 python benchmarks/inverse_dynamics.py`` (about half an hour on a
 quiet 2-core machine; ``--task figure8`` or ``--task whole_body`` for one task,
-``--seeds 0`` for one seed, ``--quick`` for 20 s of learning and one seed). The last line
-printed is one JSON object.
+``--seeds 0`` for one seed, ``--quick`` for 20 s of learning and one seed; ``--learner
+'{"slope_interval": 8}'`` overrides keys of the task's preset). The last line printed is
+one JSON object.
 """
 
 from __future__ import annotations
@@ -224,6 +225,7 @@ def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
     """All figures of one task: baselines, then learning curve + identification per seed."""
     make = idn.humanoid_experiment if task == "figure8" else idn.whole_body_experiment
     settings = idn.HUMANOID_LEARNER if task == "figure8" else idn.WHOLE_BODY_LEARNER
+    settings = {**settings, **args.learner}
     T = args.train_seconds
     checkpoints = tuple(float(c) for c in np.arange(10.0, T + 1e-9, 10.0))
     scale, unit = 1.0, ""
@@ -244,6 +246,17 @@ def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
     return out
 
 
+def _learner_json(text: str) -> dict:
+    """``--learner``: a JSON object of preset keys (``make_learner`` keywords)."""
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise argparse.ArgumentTypeError(f"--learner: not JSON ({err}): {text!r}") from None
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"--learner: expected a JSON object, got {text!r}")
+    return value
+
+
 def main(argv: list[str] | None = None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--train-seconds", type=float, default=60.0)
@@ -252,6 +265,12 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--quick", action="store_true", help="20 s of learning, seed 0")
     ap.add_argument(
         "--no-chain-inputs", action="store_true", help="skip the 30-input, 10-output alternative"
+    )
+    ap.add_argument(
+        "--learner",
+        type=_learner_json,
+        default={},
+        help='JSON object of keys overriding the preset, e.g. \'{"slope_interval": 8}\'',
     )
     args = ap.parse_args(argv)
     args.seeds = [int(s) for s in str(args.seeds).split(",") if s.strip()]

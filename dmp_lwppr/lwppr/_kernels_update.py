@@ -4,9 +4,12 @@ Per sample and per RF with ``w > w_cutoff``, :func:`update_rf`: the RF's discoun
 weighted moments (``W``, means ``ubar, b0``, ``C = sum w ut ut^T``, ``b = sum w ut yt``,
 ``syy``; each ``Q <- lambda Q + w q``, exact for the discounted data set) are updated,
 then one EM iteration of eq. (5) whose E-step sums are exact functions of the moments
-(eq. B1, :mod:`dmp_lwppr.lwppr._kernels_local`); then the leave-one-out traces (D2) and,
-once the RF is trained (``n_data (1 - lambda) > 0.1`` as in LWPR), one metric step (D6,
-D7 by default); finally ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``.
+(eq. B1, :mod:`dmp_lwppr.lwppr._kernels_local`; with PLS, ``n_projections > 0``, the
+slopes are recomputed at every ``slope_interval``-th update of the RF, ``n_seen %
+slope_interval == 0``, and at every update while ``n_data <= min_data``, else kept: the
+prequential and leave-one-out errors below then use the kept slopes); then the
+leave-one-out traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1`` as
+in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``.
 
 :func:`partial_fit_rows` applies the paper's 2.4 rule: if no RF has ``w > w_gen`` a new
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
@@ -47,6 +50,7 @@ from dmp_lwppr.lwppr._layout import (
     P_NPROJ,
     P_PREQ,
     P_PRUNE,
+    P_SLOPE_INTERVAL,
     P_SWENS,
     P_TAU_LAMBDA,
     P_UPDATE_D,
@@ -191,7 +195,16 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     # one EM iteration on all (discounted) data: E-step sums with the current parameters,
     # then the M-step
     if P[P_NPROJ] > 0.5:
-        _pls_beta(k, V, S, CC, P, du, ws[3:])
+        # PLS slopes from the exact moments, every slope_interval-th update of the RF and
+        # at every update until it is trusted; in between the slopes are kept and only
+        # the hat values' sums diag C follow the moments
+        si = P[P_SLOPE_INTERVAL]
+        if si < 1.5 or S[k, S_NDATA] <= P[P_MIN_DATA] or S[k, S_NSEEN] % si == 0.0:
+            _pls_beta(k, V, S, CC, P, du, ws[3:])
+        else:
+            for m in range(du):
+                V[k, V_SUU, m] = CC[k, m, m]
+                V[k, V_SSE, m] = CC[k, m, m]
     else:
         _e_sums(k, V, S, CC, P, du, ws[2])
         _m_step(k, V, S, P, du)

@@ -97,10 +97,11 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_METRIC_FLOOR,
     P_KEEP_RATE,
     P_LOCAL,
+    P_SLOPE_INTERVAL,
     P_EENS,
     P_SWENS,
-) = range(31)
-NP = 31
+) = range(32)
+NP = 32
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

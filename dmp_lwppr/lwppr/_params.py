@@ -54,10 +54,11 @@ PARAM_NAMES = (
     "metric_floor",
     "refused_step_keeps_rate",
     "local_model",
+    "slope_interval",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
-INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections")
+INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections", "slope_interval")
 STR_PARAMS = ("metric_error", "local_model")
 #: The values a schema-1 file (which has no such attribute) was trained with.
 SCHEMA1_VALUES: dict[str, Any] = {
@@ -70,6 +71,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
     "local_model": "moments",
+    "slope_interval": 1,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
@@ -229,6 +231,8 @@ def _check_counts(est: LWPPR) -> None:
             f"n_projections: must be an integer in [0, {kr.MAX_PROJ}], got {est.n_projections!r}"
         )
     _in_range(est, ("metric_lambda",), lo_open=True)
+    if not isinstance(est.slope_interval, (int, np.integer)) or est.slope_interval < 1:
+        raise ValueError(f"slope_interval: must be an integer >= 1, got {est.slope_interval!r}")
 
 
 def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
@@ -269,6 +273,7 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_METRIC_FLOOR] = mf
     P[kr.P_KEEP_RATE] = float(bool(est.refused_step_keeps_rate))
     P[kr.P_LOCAL] = float(est.local_model == "incremental_pls")
+    P[kr.P_SLOPE_INTERVAL] = float(int(est.slope_interval))
     # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
     lam0 = float(est.init_lambda)
     P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

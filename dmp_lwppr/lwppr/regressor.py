@@ -176,6 +176,12 @@ class LWPPR(EstimatorBase):
         O(R d_u) per RF for a diagonal metric (``docs/decisions.md`` LWPPR 5p). Batch
         ``fit`` is then one streaming pass over the rows in order (``fit_metric_passes``,
         ``max_iter``, ``tol`` and ``ard`` are unused).
+    slope_interval : int, default 1
+        Streaming PLS (``local_model="moments"``, ``n_projections > 0``): an RF's slopes
+        are recomputed from its (exact, updated) moments at every ``slope_interval``-th
+        update of that RF (``n_seen % slope_interval == 0``) and at every update while
+        it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
+        recomputes them at every update (files without it). ``docs/decisions.md`` 16c.
 
     Attributes
     ----------
@@ -237,6 +243,7 @@ class LWPPR(EstimatorBase):
         metric_floor: float = 0.5,
         refused_step_keeps_rate: bool = True,
         local_model: str = "moments",
+        slope_interval: int = 1,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -269,6 +276,7 @@ class LWPPR(EstimatorBase):
         self.metric_floor = metric_floor
         self.refused_step_keeps_rate = refused_step_keeps_rate
         self.local_model = local_model
+        self.slope_interval = slope_interval
 
     # ------------------------------------------------------------------ state
     def _init_model(
