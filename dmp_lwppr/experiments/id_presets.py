@@ -57,13 +57,16 @@ HUMANOID_HOME_DEG = {
 }
 
 #: Learner of the figure-8 experiment: all inputs and outputs, ``init_D = 4 r_i`` from
-#: the task, relevance determination (``ard``), ``init_lambda = 0.99995``.
+#: the task, relevance determination (``ard``), ``init_lambda = 0.99995``, each RF's PLS
+#: slopes recomputed from its moments at every 16th update (``slope_interval``,
+#: docs/decisions.md 16c).
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
     "init_D": {"task": 4.0},
     "ard": True,
     "init_lambda": 0.99995,
+    "slope_interval": 16,
 }
 
 #: Learner of the whole-body experiment: the same rule as :data:`HUMANOID_LEARNER`.
