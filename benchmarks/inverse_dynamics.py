@@ -270,7 +270,7 @@ def main(argv: list[str] | None = None) -> dict:
         "--learner",
         type=_learner_json,
         default={},
-        help='JSON object of keys overriding the preset, e.g. \'{"slope_interval": 8}\'',
+        help="JSON object of keys overriding the preset, e.g. '{\"slope_interval\": 8}'",
     )
     args = ap.parse_args(argv)
     args.seeds = [int(s) for s in str(args.seeds).split(",") if s.strip()]

@@ -11,8 +11,9 @@
   ones learn all 32 torques from the 96 inputs ``(q, qd, qdd)`` with the task-derived
   initial metric ``init_D = 4 r_i`` (``r_i``:
   :meth:`~dmp_lwppr.experiments.id_experiment.Experiment.task_excitation`), relevance
-  determination and the forgetting factor starting at ``lambda_0 = 0.99995`` (a memory
-  of ``1 / (1 - lambda_0) = 20000`` updates, 40 s at 500 Hz).
+  determination, the forgetting factor starting at ``lambda_0 = 0.99995`` (a memory
+  of ``1 / (1 - lambda_0) = 20000`` updates, 40 s at 500 Hz) and each RF's PLS slopes
+  recomputed from its exact moments at every 16th update (``slope_interval``).
 
 Their measurements and the reasons for these settings are in ``docs/decisions.md``
 ("3.1 Inverse dynamics").
@@ -76,6 +77,7 @@ WHOLE_BODY_LEARNER: dict[str, Any] = {
     "init_D": {"task": 4.0},
     "ard": True,
     "init_lambda": 0.99995,
+    "slope_interval": 16,
 }
 
 #: The reduced alternative: inputs and outputs the 10 hand-chain joints (30 inputs).
