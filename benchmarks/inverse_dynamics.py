@@ -251,9 +251,9 @@ def _learner_json(text: str) -> dict:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as err:
-        raise argparse.ArgumentTypeError(f"--learner: not JSON ({err}): {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not JSON ({err}): {text!r}") from None
     if not isinstance(value, dict):
-        raise argparse.ArgumentTypeError(f"--learner: expected a JSON object, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a JSON object, got {text!r}")
     return value
 
 

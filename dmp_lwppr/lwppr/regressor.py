@@ -181,7 +181,7 @@ class LWPPR(EstimatorBase):
         are recomputed from its (exact, updated) moments at every ``slope_interval``-th
         update of that RF (``n_seen % slope_interval == 0``) and at every update while
         it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
-        recomputes them at every update (files without it). ``docs/decisions.md`` 16c.
+        recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
 
     Attributes
     ----------
