@@ -29,6 +29,7 @@ from dmp_lwppr.lwppr._kernels_metric import (
     dJ1_dw,
 )
 from dmp_lwppr.lwppr._kernels_multi import (
+    ipls_fit_outputs,
     partial_fit_outputs,
     predict_direct_outputs,
 )
@@ -226,6 +227,7 @@ __all__ = [
     "_init_rf",
     "_quad_diag_all",
     "partial_fit_rows",
+    "ipls_fit_outputs",
     "partial_fit_outputs",
     "update_rf",
     "allocate_batch",

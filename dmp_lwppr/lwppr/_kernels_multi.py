@@ -26,7 +26,6 @@ from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     P_DIAG_ONLY,
     P_INTERCEPT,
-    P_LOCAL,
     P_MAX_RFS,
     P_MIN_DATA,
     P_W_CUTOFF,
@@ -47,7 +46,7 @@ from dmp_lwppr.lwppr._layout import (
 
 
 @_jit
-def partial_fit_outputs(X, U, Yt, o0, start, Ks, Cs, MMs, Vs, Ss, CCs, PLs, P, M0, blocked,
+def partial_fit_outputs(X, U, Yt, o0, start, Ks, Cs, MMs, Vs, Ss, CCs, P, M0, blocked,
                         shared):  # fmt: skip
     """:func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` for outputs ``o0..``.
 
@@ -58,28 +57,43 @@ def partial_fit_outputs(X, U, Yt, o0, start, Ks, Cs, MMs, Vs, Ss, CCs, PLs, P, M
     caller grows them and calls again with ``o0, start = o, next_row``.
 
     ``shared``: the outputs share ``C, MM, CC`` (:func:`_partial_fit_shared`); a full
-    array returns ``(0, row)`` and the caller grows all outputs' arrays. ``PLs`` the
-    outputs' incremental-PLS statistics, used with ``local_model="incremental_pls"``
-    (``P_LOCAL``; :mod:`~dmp_lwppr.lwppr._kernels_ipls_rows`).
+    array returns ``(0, row)`` and the caller grows all outputs' arrays. The moments
+    model only: ``local_model="incremental_pls"`` has :func:`ipls_fit_outputs` (two
+    kernels, so that neither compiles the other's).
     """
     n = X.shape[0]
     n_out = Yt.shape[0]
-    ipls = P[P_LOCAL] > 0.5
-    if shared and ipls:
-        return ipls_fit_shared(X, U, Yt, start, Ks, Cs[0], MMs[0], Vs, Ss, PLs, P, M0, blocked)
     if shared:
         return _partial_fit_shared(X, U, Yt, start, Ks, Cs[0], MMs[0], Vs, Ss, CCs[0], P, M0,
                                    blocked)  # fmt: skip
     i = start
     for o in range(o0, n_out):
-        if ipls:
-            i, K = ipls_fit_rows(
-                X, U, Yt[o], i, Ks[o], Cs[o], MMs[o], Vs[o], Ss[o], PLs[o], P, M0, blocked
-            )
-        else:
-            i, K = partial_fit_rows(
-                X, U, Yt[o], i, Ks[o], Cs[o], MMs[o], Vs[o], Ss[o], CCs[o], P, M0, blocked
-            )
+        i, K = partial_fit_rows(
+            X, U, Yt[o], i, Ks[o], Cs[o], MMs[o], Vs[o], Ss[o], CCs[o], P, M0, blocked
+        )
+        Ks[o] = K
+        if i < n:
+            return o, i
+        i = 0
+    return n_out, 0
+
+
+@_jit
+def ipls_fit_outputs(X, U, Yt, o0, start, Ks, Cs, MMs, Vs, Ss, PLs, P, M0, blocked, shared):
+    """:func:`partial_fit_outputs` for ``local_model="incremental_pls"``.
+
+    The same arguments and returns, with ``PLs`` the outputs' incremental-PLS statistics
+    (:mod:`~dmp_lwppr.lwppr._kernels_ipls_rows`) in place of the moments ``CCs``.
+    """
+    n = X.shape[0]
+    n_out = Yt.shape[0]
+    if shared:
+        return ipls_fit_shared(X, U, Yt, start, Ks, Cs[0], MMs[0], Vs, Ss, PLs, P, M0, blocked)
+    i = start
+    for o in range(o0, n_out):
+        i, K = ipls_fit_rows(
+            X, U, Yt[o], i, Ks[o], Cs[o], MMs[o], Vs[o], Ss[o], PLs[o], P, M0, blocked
+        )
         Ks[o] = K
         if i < n:
             return o, i

@@ -277,10 +277,16 @@ class RFLists:
         lists, o, i = self, 0, 0
         while True:
             K = lists.counts(sets)
-            o, i = kr.partial_fit_outputs(
-                Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.CC, lists.PL,
-                P, M0, blocked, lists.shared,
-            )  # fmt: skip
+            if P[kr.P_LOCAL] > 0.5:
+                o, i = kr.ipls_fit_outputs(
+                    Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.PL,
+                    P, M0, blocked, lists.shared,
+                )  # fmt: skip
+            else:
+                o, i = kr.partial_fit_outputs(
+                    Xn, Un, Yt, o, i, K, lists.C, lists.MM, lists.V, lists.S, lists.CC,
+                    P, M0, blocked, lists.shared,
+                )  # fmt: skip
             lists.store_counts(sets)
             if o >= len(sets):
                 return lists
