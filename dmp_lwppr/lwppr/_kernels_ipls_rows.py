@@ -35,10 +35,14 @@ from dmp_lwppr.lwppr._kernels_ipls import (
     update_projections,
 )
 from dmp_lwppr.lwppr._kernels_ipls_metric import ipls_metric_step
-from dmp_lwppr.lwppr._kernels_update import _ensemble_error, _init_rf, _quad_diag_all
+from dmp_lwppr.lwppr._kernels_update import (
+    _ensemble_error,
+    _init_rf,
+    _quad_diag_all,
+    prune_choice,
+)
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
-    MM_M,
     P_DIAG_ONLY,
     P_FINAL_LAMBDA,
     P_INTERCEPT,
@@ -189,18 +193,7 @@ def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
             elif w > w2:
                 w2, k2 = w, k
         if P[P_PRUNE] > 0.5 and k2 >= 0 and w2 > P[P_W_PRUNE]:
-            n1 = S[k1, S_NDATA]
-            n2 = S[k2, S_NDATA]
-            if n1 != n2:
-                kill = k1 if n1 < n2 else k2
-            else:
-                t1 = 0.0
-                t2 = 0.0
-                for a in range(MM.shape[2]):
-                    for b in range(MM.shape[3]):
-                        t1 += MM[k1, MM_M, a, b] ** 2
-                        t2 += MM[k2, MM_M, a, b] ** 2
-                kill = k1 if t1 < t2 else k2
+            kill = prune_choice(k1, k2, S, MM)
             K -= 1
             if kill != K:
                 _copy(kill, K, C, MM, V, S, PL)

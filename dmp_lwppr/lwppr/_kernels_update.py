@@ -330,6 +330,28 @@ def _ensemble_error(u, y, K, qv, V, S, P):
 
 
 @_jit
+def prune_choice(k1, k2, S, MM):
+    """Which of RFs ``k1, k2`` (both above ``w_prune``) the 2.4 rule removes.
+
+    The less trained one (smaller ``n_data``); on a tie the larger one (smaller
+    ``sum M^2``, the trace of ``D = M^T M``).
+    """
+    n1 = S[k1, S_NDATA]
+    n2 = S[k2, S_NDATA]
+    if n1 < n2:
+        return k1
+    if n2 < n1:
+        return k2
+    t1 = 0.0
+    t2 = 0.0
+    for a in range(MM.shape[2]):
+        for b in range(MM.shape[3]):
+            t1 += MM[k1, MM_M, a, b] ** 2
+            t2 += MM[k2, MM_M, a, b] ** 2
+    return k1 if t1 < t2 else k2
+
+
+@_jit
 def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1, own_cc=True):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
@@ -380,21 +402,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
                 w2 = w
                 k2 = k
         if P[P_PRUNE] > 0.5 and k2 >= 0 and w2 > P[P_W_PRUNE]:
-            # remove the less trained of the two; on a tie the larger RF (smaller trace D)
-            n1 = S[k1, S_NDATA]
-            n2 = S[k2, S_NDATA]
-            if n1 < n2:
-                kill = k1
-            elif n2 < n1:
-                kill = k2
-            else:
-                t1 = 0.0
-                t2 = 0.0
-                for a in range(MM.shape[2]):
-                    for b in range(MM.shape[3]):
-                        t1 += MM[k1, MM_M, a, b] ** 2
-                        t2 += MM[k2, MM_M, a, b] ** 2
-                kill = k1 if t1 < t2 else k2
+            kill = prune_choice(k1, k2, S, MM)
             K -= 1
             if kill != K:
                 _copy_rf(kill, K, C, MM, V, S, CC)
