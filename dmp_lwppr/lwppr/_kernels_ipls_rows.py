@@ -36,9 +36,10 @@ from dmp_lwppr.lwppr._kernels_ipls import (
 )
 from dmp_lwppr.lwppr._kernels_ipls_metric import ipls_metric_step
 from dmp_lwppr.lwppr._kernels_update import (
+    _copy_rf,
     _ensemble_error,
     _init_rf,
-    _quad_diag_all,
+    activations,
     prune_choice,
 )
 from dmp_lwppr.lwppr._layout import (
@@ -73,7 +74,6 @@ from dmp_lwppr.lwppr._layout import (
     V_SUU,
     V_UMEAN,
     _jit,
-    quad_full,
 )
 
 
@@ -142,26 +142,6 @@ def ipls_init_rf(k, x, u, y, C, MM, V, S, PL, P, M0, src):
 
 
 @_jit
-def _copy(dst, src, C, MM, V, S, PL):
-    C[dst] = C[src]
-    MM[dst] = MM[src]
-    V[dst] = V[src]
-    S[dst] = S[src]
-    PL[dst] = PL[src]
-
-
-@_jit
-def _activations(X, i, C, MM, K, qv, diag):
-    """``qv[k]``, the quadratic form of eq. 1 of RF ``k < K`` at row ``i``."""
-    if diag:
-        _quad_diag_all(X, i, C, K, qv)
-    else:
-        for k in range(K):
-            qv[k] = quad_full(X, i, C, MM, k)
-    return qv
-
-
-@_jit
 def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
     """Rows ``start..`` one by one (paper 2.4) with incremental-PLS RFs.
 
@@ -179,7 +159,7 @@ def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
     for i in range(start, n):
         if K + 1 > cap:
             return i, K
-        _activations(X, i, C, MM, K, qv, diag)
+        activations(X, i, C, MM, K, qv, diag)
         if P[P_PREQ] > 2.5 and P[P_UPDATE_D] > 0.5:
             _ensemble_error(U[i], Y[i], K, qv, V, S, P)
         wmax, kmax, w2, k1, k2 = 0.0, -1, 0.0, -1, -1
@@ -196,7 +176,7 @@ def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
             kill = prune_choice(k1, k2, S, MM)
             K -= 1
             if kill != K:
-                _copy(kill, K, C, MM, V, S, PL)
+                _copy_rf(kill, K, C, MM, V, S, PL)
         elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
             blocked[0] += 1.0
         elif wmax <= P[P_W_GEN]:
@@ -224,7 +204,7 @@ def ipls_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, PLs, P, M0, blocked):
     for i in range(start, n):
         if K + 1 > cap:
             return 0, i
-        _activations(X, i, C, MM, K, qv, diag)
+        activations(X, i, C, MM, K, qv, diag)
         wmax = 0.0
         kmax = -1
         for k in range(K):

@@ -36,6 +36,7 @@ from dmp_lwppr.lwppr._layout import (
     V_R,
     V_SSE,
     _jit,
+    quad_full,
 )
 
 #: Weight of the cooperative term of eq. D9 (``metric_error="cooperative"``; 1, 2, 4
@@ -252,11 +253,5 @@ def _quad_full_all(X, i, C, MM, K, qv):
         qv[k + 3] = q3
         k += 4
     while k < K:
-        q = 0.0
-        for r in range(d):
-            a = 0.0
-            for j in range(r, d):
-                a += MM[k, 0, r, j] * (X[i, j] - C[k, 0, j])
-            q += a * a
-        qv[k] = q
+        qv[k] = quad_full(X, i, C, MM, k)
         k += 1

@@ -18,7 +18,7 @@ from dmp_lwppr.lwppr._kernels_ipls_rows import ipls_fit_rows, ipls_fit_shared
 from dmp_lwppr.lwppr._kernels_predict import _finish_row, _scaled, predict_direct
 from dmp_lwppr.lwppr._kernels_update import (
     _init_rf,
-    _quad_diag_all,
+    activations,
     partial_fit_rows,
     update_rf,
 )
@@ -41,7 +41,6 @@ from dmp_lwppr.lwppr._layout import (
     _jit,
     _qcut,
     all_finite,
-    quad_full,
 )
 
 
@@ -127,11 +126,7 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
             return 0, i
         x = X[i]
         u = U[i]
-        if diag:
-            _quad_diag_all(X, i, C, K, qv)
-        else:
-            for k in range(K):
-                qv[k] = quad_full(X, i, C, MM, k)
+        activations(X, i, C, MM, K, qv, diag)
         wmax = 0.0
         kmax = -1
         for k in range(K):

@@ -330,6 +330,18 @@ def _ensemble_error(u, y, K, qv, V, S, P):
 
 
 @_jit
+def activations(X, i, C, MM, K, qv, diag):
+    """``qv[k]``, the quadratic form of eq. 1 of RF ``k < K`` at row ``i`` (``diag``: the
+    metrics are diagonal), four RFs at a time (:func:`_quad_diag_all`,
+    :func:`~dmp_lwppr.lwppr._kernels_metric._quad_full_all`; the bits of the one-RF forms).
+    """
+    if diag:
+        _quad_diag_all(X, i, C, K, qv)
+    else:
+        _quad_full_all(X, i, C, MM, K, qv)
+
+
+@_jit
 def prune_choice(k1, k2, S, MM):
     """Which of RFs ``k1, k2`` (both above ``w_prune``) the 2.4 rule removes.
 
@@ -380,10 +392,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
         w2 = 0.0
         k2 = -1
         # all activations first: an update of RF k changes only RF k
-        if diag:
-            _quad_diag_all(X, i, C, K, qv)
-        else:
-            _quad_full_all(X, i, C, MM, K, qv)
+        activations(X, i, C, MM, K, qv, diag)
         if P[P_PREQ] > 2.5 and P[P_UPDATE_D] > 0.5:
             _ensemble_error(u, y, K, qv, V, S, P)
         for k in range(K):
