@@ -164,3 +164,65 @@ def test_exported_local_models_and_std_match_the_projections():
     ubar = rs.V[k, kr.V_UMEAN]
     slope_form = rs.S[k, kr.S_B0] + rs.V[k, kr.V_BETA] @ (Xt[0] / m.norm_in_ - ubar)
     np.testing.assert_allclose(slope_form, yk, rtol=1e-12, atol=1e-12)
+
+
+def _one_d(**kw):
+    """A 1-D incremental-PLS model with a fixed metric, unit scales (rules tests)."""
+    return LWPPR(init_D=25.0, update_D=False, norm_in=1.0, norm_out=1.0, **IPLS, **kw)
+
+
+def _row(m, x, y=0.0):
+    m.partial_fit(np.array([[x]]), np.array([y]))
+
+
+def test_new_rf_does_not_learn_its_creating_sample():
+    """As LWPR's ``lwpr_aux_init_rf``: the RF created at a sample starts with ``n_data = 0``
+    and ``b0 = y`` (the sample is not counted; before decision 5v it was, n_data = 1)."""
+    m = _one_d()
+    _row(m, 0.3, 0.7)
+    rs = m._sets[0]
+    assert rs.K == 1
+    assert rs.PL[0, PL_ND, 0] == 0.0 and rs.S[0, kr.S_NDATA] == 0.0
+    assert rs.S[0, kr.S_B0] == 0.7
+
+
+def test_new_rf_copies_the_metric_only_from_a_trusted_rf_above_a_tenth_of_w_gen():
+    """LWPR's template rule: a new RF copies ``M`` and ``alpha`` of the most activated RF
+    (restarting its meta learning) only if that RF is trusted and activated above
+    ``w_gen / 10``; otherwise it starts at ``init_D``."""
+    m = _one_d(w_gen=0.1)
+    rng = np.random.default_rng(0)
+    for x in 0.02 * rng.normal(size=100):
+        _row(m, x, 1.0 + x)
+    rs = m._sets[0]
+    assert rs.K == 1 and rs.S[0, kr.S_NDATA] > m._P[kr.P_MIN_DATA]
+    rs.MM[0, kr.MM_M, 0, 0] = 7.0  # a learned metric D = 49
+    rs.C[0, 1, 0] = 7.0
+    rs.MM[0, kr.MM_ALPHA, 0, 0] = 40.0
+    rs.MM[0, kr.MM_H, 0, 0] = 0.3
+    dx = np.sqrt(2.0 * np.log(1.0 / 0.05) / 49.0)  # w = 0.05: in (w_gen / 10, w_gen]
+    _row(m, dx)
+    assert rs.K == 2
+    assert rs.MM[1, kr.MM_M, 0, 0] == 7.0 and rs.MM[1, kr.MM_ALPHA, 0, 0] == 40.0
+    assert rs.MM[1, kr.MM_LOGA, 0, 0] == pytest.approx(np.log(40.0))
+    assert rs.MM[1, kr.MM_H, 0, 0] == 0.0
+    far = -np.sqrt(2.0 * np.log(1.0 / 0.005) / 49.0)  # w = 0.005 < w_gen / 10
+    _row(m, far)
+    assert rs.K == 3 and rs.MM[2, kr.MM_M, 0, 0] == pytest.approx(5.0)
+    _row(m, 2.0 * dx)  # most activated: RF 1 (w = 0.05), not yet trusted
+    assert rs.K == 4 and rs.MM[3, kr.MM_M, 0, 0] == pytest.approx(5.0)
+
+
+def test_pruning_removes_the_wider_of_two_rfs():
+    """LWPR's pruning: of two RFs both above ``w_prune`` the one with the smaller trace
+    of D goes, even when it is the more trained (the rule before decision 5v kept it)."""
+    m = _one_d(w_gen=0.1, w_prune=0.5)
+    _row(m, 0.0)
+    _row(m, 0.5)  # w = 0.044 under RF 0: a second RF
+    rs = m._sets[0]
+    assert rs.K == 2 and rs.S[0, kr.S_NDATA] > rs.S[1, kr.S_NDATA]
+    rs.MM[0, kr.MM_M, 0, 0] = 2.0  # RF 0 wider (D = 4 against 25)
+    rs.C[0, 1, 0] = 2.0
+    _row(m, 0.3)  # w = 0.84 and 0.61, both above w_prune
+    assert rs.K == 1
+    assert rs.C[0, 0, 0] == 0.5

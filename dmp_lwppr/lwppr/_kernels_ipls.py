@@ -22,7 +22,11 @@ Adding a projection (eq. IP4, LWPR's rule): when ``R < min(d_u, MAX_PROJ)``,
 ``E_R-1 / W_R-1 < add_threshold E_R-2 / W_R-2`` (``E_j = sum w (yt - sum_{i<=j} beta_i
 s_i)^2`` the prequential error of j+1 projections, ``E_-1 = sum w yt^2``), ``n_data_R-1 >
 0.99 n_data_0`` and ``n_data_R-1 (1 - lambda_R-1) > 0.5``; the new projection starts at
-``U = P = e_R``, ``SS = max(init_S2, 1e-10)``, ``lambda = init_lambda``.
+``U = e_R``, ``SX = 0``, ``SS = max(init_S2, 1e-10)``, ``lambda = init_lambda``. As in LWPR
+(whose stored ``P = SX / SS`` becomes ``~0`` after an RF's first update, where ``ut ~ 0``
+because the means start at that sample), ``P_j = SX_j / SS_j`` carries no prior towards
+``e_j``; with this start a model given LWPR's parameter values reproduces LWPR 1.2.6
+(docs/decisions.md LWPPR 5v).
 
 Layout of ``PL[k]`` (rows ``PL_*``): rows ``PL_SXY + j``, ``PL_U + j``, ``PL_SX + j``
 (``j < MAX_PROJ``, the first ``d_u`` columns) the vectors of projection j; the scalar
@@ -70,13 +74,13 @@ def pl_width(du: int) -> int:
 
 @_jit
 def _reset_projection(k, j, PL, P, du):
-    """Projection ``j`` of RF ``k`` as LWPR starts it: ``U = P = e_j`` (IP4)."""
+    """Projection ``j`` of RF ``k`` as LWPR starts it: ``U = e_j``, ``SX = 0`` (IP4)."""
     s0 = P[P_INIT_S2] if P[P_INIT_S2] > SS_MIN else SS_MIN
     for m in range(du):
         e = 1.0 if m == j else 0.0
         PL[k, PL_SXY + j, m] = 0.0
         PL[k, PL_U + j, m] = e
-        PL[k, PL_SX + j, m] = s0 * e
+        PL[k, PL_SX + j, m] = 0.0
     PL[k, PL_SS, j] = s0
     PL[k, PL_SY, j] = 0.0
     PL[k, PL_BETA, j] = 0.0

@@ -9,9 +9,18 @@ LWPR's projection-adding rule (IP4), then ``n_data`` and the forgetting factors.
 per RF (plus O(R^2 d_u) for the slopes and O(d_x) for a diagonal metric step).
 
 :func:`ipls_fit_rows` is :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` with
-this update (the same allocation and pruning rules, paper 2.4), :func:`ipls_fit_shared`
-its form for outputs sharing ``C, MM`` (a fixed metric, no pruning): each output keeps
-its own projections ``PL``, means and slopes.
+this update and LWPR 1.2.6's allocation and pruning (``lwpr_aux_update_one_add_prune``,
+``lwpr_aux_init_rf``): a sample whose largest activation ``w_max <= w_gen`` creates an RF
+at it, which does not learn that sample (``n_data = 0``, ``b0 = y``); its metric is copied
+from the most activated RF if ``w_max > w_gen / 10`` and that RF is trusted (``n_data >
+min_data``; ``M`` and ``alpha`` copied, ``log alpha = log(alpha)`` and the IDBD traces
+restarted), otherwise ``init_D``. When the two most activated RFs both exceed ``w_prune``
+the wider one (smaller ``trace D``) is removed. With LWPR's parameter values
+(``init_S2 = 1e-10, n_projections = 2, metric_floor = 0, min_data = 2 d``) and
+``metric_error="hat"`` the RFs follow LWPR 1.2.6's to ~1e-5 over the 2-D benchmark's
+10 000 updates (docs/decisions.md LWPPR 5v). :func:`ipls_fit_shared` is its form for
+outputs sharing ``C, MM`` (a fixed metric, no pruning): each output keeps its own
+projections ``PL``, means and slopes.
 """
 
 from __future__ import annotations
@@ -40,10 +49,13 @@ from dmp_lwppr.lwppr._kernels_update import (
     _ensemble_error,
     _init_rf,
     activations,
-    prune_choice,
 )
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
+    MM_ALPHA,
+    MM_H,
+    MM_LOGA,
+    MM_M,
     P_DIAG_ONLY,
     P_FINAL_LAMBDA,
     P_INTERCEPT,
@@ -135,10 +147,47 @@ def ipls_update_rf(k, x, u, y, w, C, MM, V, S, PL, P, do_metric, ws):
 
 
 @_jit
+def template(kmax, wmax, S, P):
+    """The RF whose metric a new RF copies (LWPR's ``lwpr_aux_update_one_add_prune``).
+
+    The most activated RF ``kmax`` if its activation exceeds ``w_gen / 10`` and it is
+    trusted (``n_data > min_data``); otherwise -1 (the new RF starts at ``init_D``).
+    """
+    if kmax >= 0 and wmax > 0.1 * P[P_W_GEN] and S[kmax, S_NDATA] > P[P_MIN_DATA]:
+        return kmax
+    return -1
+
+
+@_jit
 def ipls_init_rf(k, x, u, y, C, MM, V, S, PL, P, M0, src):
-    """Create RF ``k`` at ``x`` (metric copied from ``src`` or ``M0``), fresh projections."""
+    """Create RF ``k`` at ``x`` (metric copied from ``src`` or ``M0``), fresh projections.
+
+    As LWPR's ``lwpr_aux_init_rf``: a copied metric keeps ``M`` and the rates ``alpha``
+    but restarts the meta learning (``log alpha`` from ``alpha``, IDBD traces 0); the
+    creating sample is not learned (``n_data = 0``, ``b0 = y``).
+    """
     _init_rf(k, x, u, y, C, MM, V, S, PL, P, M0, src, False)
+    if src >= 0:
+        dx = x.shape[0]
+        for i in range(dx):
+            for j in range(dx):
+                a = MM[k, MM_ALPHA, i, j]
+                MM[k, MM_LOGA, i, j] = math.log(a) if j >= i and a > 0.0 else 0.0
+                MM[k, MM_H, i, j] = 0.0
     ipls_init(k, S, PL, P, u.shape[0])
+
+
+@_jit
+def prune_wider(k1, k2, MM):
+    """LWPR's pruning choice between two RFs above ``w_prune``: the wider one (the smaller
+    trace of ``D = M^T M``); on a tie ``k2``."""
+    t1 = 0.0
+    t2 = 0.0
+    for a in range(MM.shape[2]):
+        for b in range(MM.shape[3]):
+            t1 += MM[k1, MM_M, a, b] ** 2
+            t2 += MM[k2, MM_M, a, b] ** 2
+    return k1 if t1 < t2 else k2
 
 
 @_jit
@@ -147,8 +196,8 @@ def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
 
     As :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows`: returns ``(next_row,
     K)``, stopping early when the arrays are full; ``blocked[0]`` counts the samples
-    ``max_rfs`` kept from creating an RF. Pruning removes the less trained of the two
-    most activated RFs (on a tie the larger).
+    ``max_rfs`` kept from creating an RF. New RFs and pruning as in the module
+    docstring (LWPR's rules).
     """
     n = X.shape[0]
     cap = C.shape[0]
@@ -172,17 +221,17 @@ def ipls_fit_rows(X, U, Y, start, K, C, MM, V, S, PL, P, M0, blocked):
                 wmax, kmax, k1 = w, k, k
             elif w > w2:
                 w2, k2 = w, k
-        if P[P_PRUNE] > 0.5 and k2 >= 0 and w2 > P[P_W_PRUNE]:
-            kill = prune_choice(k1, k2, S, MM)
+        if wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
+            blocked[0] += 1.0
+        elif wmax <= P[P_W_GEN]:
+            src = template(kmax, wmax, S, P)
+            ipls_init_rf(K, X[i], U[i], Y[i], C, MM, V, S, PL, P, M0, src)
+            K += 1
+        elif P[P_PRUNE] > 0.5 and k2 >= 0 and w2 > P[P_W_PRUNE]:
+            kill = prune_wider(k1, k2, MM)
             K -= 1
             if kill != K:
                 _copy_rf(kill, K, C, MM, V, S, PL)
-        elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
-            blocked[0] += 1.0
-        elif wmax <= P[P_W_GEN]:
-            ipls_init_rf(K, X[i], U[i], Y[i], C, MM, V, S, PL, P, M0, kmax)
-            ipls_update_rf(K, X[i], U[i], Y[i], 1.0, C, MM, V, S, PL, P, False, ws)
-            K += 1
     return n, K
 
 
@@ -219,11 +268,9 @@ def ipls_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, PLs, P, M0, blocked):
         if wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
             blocked[0] += n_out
         elif wmax <= P[P_W_GEN]:
+            src = template(kmax, wmax, Ss[0], P)
             for o in range(n_out):
-                y = Yt[o, i]
-                ipls_init_rf(K, X[i], U[i], y, C, MM, Vs[o], Ss[o], PLs[o], P, M0, kmax)
-                ipls_update_rf(K, X[i], U[i], y, 1.0, C, MM, Vs[o], Ss[o], PLs[o], P, False,
-                               ws)  # fmt: skip
+                ipls_init_rf(K, X[i], U[i], Yt[o, i], C, MM, Vs[o], Ss[o], PLs[o], P, M0, src)
             K += 1
         for o in range(n_out):
             Ks[o] = K
