@@ -65,7 +65,16 @@ from dmp_lwppr.lwppr.regressor import LWPPR  # noqa: E402
 #: against 0.0245 (0.0027) / 90 (seeds 0-2), and 20D 0.058 (0.009) against 0.045 (0.003).
 #: Pinned to the rules they were tuned with (PPLS local models, no metric floor, refused
 #: steps lowering the log-rate: decisions 5j-5l changed those defaults).
-_TUNED_RULES = dict(n_projections=0, metric_floor=0.0, refused_step_keeps_rate=False)
+#: Also pinned to the forgetting factors, meta rate and metric start of their time
+#: (decision 5v changed those defaults; SETTINGS_20D sets its own lambdas).
+_TUNED_RULES = dict(
+    n_projections=0,
+    metric_floor=0.0,
+    refused_step_keeps_rate=False,
+    init_lambda=0.999,
+    metric_lambda=0.99,
+    metric_start=0.1,
+)
 SETTINGS_2D = dict(
     _TUNED_RULES,
     metric_error="hat",

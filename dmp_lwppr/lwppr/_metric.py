@@ -52,7 +52,7 @@ Prequential error (``metric_error="prequential"``, the default; D7). The LOO res
 of D1 is replaced by the RF's error on the sample *before* updating on it, ``epre = yt
 - beta_old^T ut_old`` (LWPR's ``e_cv``), and the mean error it is compared with by the
 metric's own traces ``W_m = sum w``, ``E_m = sum w epre^2``, ``E2_m = sum w e^2``,
-discounted by ``metric_lambda`` (0.99) instead of the regression's annealed lambda::
+discounted by ``metric_lambda`` (default 0.98) instead of the regression's annealed lambda::
 
     dJ1/dw = (epre^2 - E_m / W_m) / W_m,
     d2J1/dw2 = (2 (e^2 h' - epre^2 / W_m) + E_m / W_m^2) / W_m   (meta),       (D7)

@@ -55,6 +55,7 @@ PARAM_NAMES = (
     "refused_step_keeps_rate",
     "local_model",
     "slope_interval",
+    "metric_start",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
@@ -72,6 +73,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "refused_step_keeps_rate": False,
     "local_model": "moments",
     "slope_interval": 1,
+    "metric_start": 0.1,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
@@ -274,7 +276,10 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_KEEP_RATE] = float(bool(est.refused_step_keeps_rate))
     P[kr.P_LOCAL] = float(est.local_model == "incremental_pls")
     P[kr.P_SLOPE_INTERVAL] = float(int(est.slope_interval))
-    # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
+    # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
+    ms = float(est.metric_start)
+    if not 0.0 < ms < 1.0:
+        raise ValueError(f"metric_start: must be in (0, 1), got {est.metric_start!r}")
     lam0 = float(est.init_lambda)
-    P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
+    P[kr.P_N_METRIC] = min(max(ms / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
     return P

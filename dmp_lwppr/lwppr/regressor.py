@@ -98,20 +98,23 @@ class LWPPR(EstimatorBase):
         Initial distance metric of new RFs (scalar: ``init_D * I``; vector: diagonal).
     init_alpha : float, default 250.0
         Initial learning rate of the metric (eq. D6).
-    w_gen : float, default 0.1
+    w_gen : float, default 0.08
         A sample activating no RF above ``w_gen`` creates one (paper 2.4).
     w_prune : float, default 1.0
         Two RFs both activated above ``w_prune`` by a sample: the less trained is removed
         (1.0 disables pruning).
-    init_lambda, final_lambda, tau_lambda : float, default 0.999, 0.99999, 0.9999
-        Forgetting factor of the running sums and its annealing (paper 2.3).
+    init_lambda, final_lambda, tau_lambda : float, default 0.99, 0.99999, 0.9999
+        Forgetting factor of the running sums and its annealing (paper 2.3): ``lambda <-
+        tau_lambda lambda + (1 - tau_lambda) final_lambda`` at each update of an RF, so
+        a young RF remembers about ``1 / (1 - init_lambda)`` weighted samples (which
+        forgets the samples it took while its metric was still moving).
     diag_only : bool, default True
         Diagonal metric ``M`` (else full upper triangular).
     update_D : bool, default True
         Learn the metric in ``partial_fit`` (batch ``fit`` keeps ``init_D``).
     meta : bool, default True
         Incremental delta-bar-delta adaptation of the metric's learning rates.
-    meta_rate : float, default 250.0
+    meta_rate : float, default 100.0
         Meta learning rate.
     penalty : float, default 1e-6
         ``gamma`` of the metric cost (eq. D1): larger means smoother, larger RFs.
@@ -150,7 +153,7 @@ class LWPPR(EstimatorBase):
         value (eq. D1, the rule of schema-1 files).
     max_rfs : int, default 10000
         Largest number of RFs per output; reaching it gives one ``RuntimeWarning``.
-    metric_lambda : float, default 0.99
+    metric_lambda : float, default 0.98
         Forgetting factor of the metric's own traces ``W_m, E_m`` (eq. D7), separate
         from the regression's annealed ``lambda`` (``docs/decisions.md`` 5c).
     fit_metric_passes : int, default 0
@@ -190,6 +193,11 @@ class LWPPR(EstimatorBase):
         update of that RF (``n_seen % slope_interval == 0``) and at every update while
         it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
         recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
+    metric_start : float, default 0.5
+        An RF's metric learns once ``n_data (1 - init_lambda) > metric_start`` (and
+        ``n_data > min_data``), i.e. once it holds that fraction of its initial memory;
+        must be in (0, 1), since ``n_data`` stays below ``1 / (1 - lambda)``. LWPR's rule
+        is 0.1 (files without this parameter); ``docs/decisions.md`` LWPPR 5v.
 
     Attributes
     ----------
@@ -222,15 +230,15 @@ class LWPPR(EstimatorBase):
         self,
         init_D: float | np.ndarray = 25.0,
         init_alpha: float = 250.0,
-        w_gen: float = 0.1,
+        w_gen: float = 0.08,
         w_prune: float = 1.0,
-        init_lambda: float = 0.999,
+        init_lambda: float = 0.99,
         final_lambda: float = 0.99999,
         tau_lambda: float = 0.9999,
         diag_only: bool = True,
         update_D: bool = True,
         meta: bool = True,
-        meta_rate: float = 250.0,
+        meta_rate: float = 100.0,
         penalty: float = 1e-6,
         norm_in: float | np.ndarray | None = None,
         norm_u: float | np.ndarray | None = None,
@@ -244,7 +252,7 @@ class LWPPR(EstimatorBase):
         ard: bool = False,
         metric_error: str = "cooperative",
         max_rfs: int = 10_000,
-        metric_lambda: float = 0.99,
+        metric_lambda: float = 0.98,
         fit_metric_passes: int = 0,
         n_projections: int = 1,
         add_threshold: float = 0.5,
@@ -252,6 +260,7 @@ class LWPPR(EstimatorBase):
         refused_step_keeps_rate: bool = True,
         local_model: str = "moments",
         slope_interval: int = 1,
+        metric_start: float = 0.5,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -285,6 +294,7 @@ class LWPPR(EstimatorBase):
         self.refused_step_keeps_rate = refused_step_keeps_rate
         self.local_model = local_model
         self.slope_interval = slope_interval
+        self.metric_start = metric_start
 
     # ------------------------------------------------------------------ state
     def _init_model(
