@@ -871,7 +871,7 @@ def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
 
 
 # ---------------------------------------------------------------------- issue 12 / 5n
-def _cross_stream(metric_error, init_D, epochs=20):
+def _cross_stream(metric_error, init_D, epochs=20, **kw):
     """The 2-D cross of ``benchmarks/lwppr.py`` (seed 0): nMSE on its 41 x 41 grid."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-1.0, 1.0, (500, 2))
@@ -884,7 +884,7 @@ def _cross_stream(metric_error, init_D, epochs=20):
 
     y = cross(X) + rng.normal(0.0, 0.1, 500)
     order = np.random.default_rng(1000)
-    m = LWPPR(metric_error=metric_error, init_D=init_D)
+    m = LWPPR(metric_error=metric_error, init_D=init_D, **kw)
     for _ in range(epochs):
         for i in order.permutation(500):
             m.partial_fit(X[i : i + 1], y[i : i + 1])
@@ -897,9 +897,15 @@ def _cross_stream(metric_error, init_D, epochs=20):
 def test_cooperative_metric_rule_lets_too_wide_rfs_leave_the_diluted_minimum():
     """Decision 5n: from too-wide RFs (init_D 5) on the cross, the RF on the sharp ridge
     widens into the flat regions under D7 alone (its own mean error falls by dilution);
-    with the cooperative term of D9 it shrinks where its neighbours predict better."""
-    coop, m = _cross_stream("cooperative", 5.0)
-    alone, _ = _cross_stream("prequential", 5.0)
+    with the cooperative term of D9 it shrinks where its neighbours predict better.
+    Measured with the defaults of that decision (long memory from the start, metric from
+    n_data (1 - lambda) > 0.1): with those of decision 5v (short early memory) D7 alone
+    reaches 0.046 here, the dilution no longer trapping the ridge RF."""
+    before_5v = dict(
+        init_lambda=0.999, w_gen=0.1, meta_rate=250.0, metric_lambda=0.99, metric_start=0.1
+    )
+    coop, m = _cross_stream("cooperative", 5.0, **before_5v)
+    alone, _ = _cross_stream("prequential", 5.0, **before_5v)
     assert m.metric_error == "cooperative"
     assert alone > 0.2
     assert coop < 0.1
