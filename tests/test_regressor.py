@@ -1010,3 +1010,44 @@ def test_shared_moments_survive_save_and_load(tmp_path):
     m.partial_fit(X[200:], Y[200:])
     back.partial_fit(X[200:], Y[200:])
     np.testing.assert_array_equal(back.predict(X[:50]), m.predict(X[:50]))
+
+
+def test_metric_start_delays_the_metric_until_that_fraction_of_the_memory():
+    """Decision 5v: an RF's metric learns once ``n_data (1 - init_lambda) >
+    metric_start``. One RF covering the data (w ~ 1), ``init_lambda`` 0.99: after 30
+    updates ``n_data = (1 - 0.99^30) / 0.01 = 26``, past LWPR's 0.1 (10) but not the
+    default 0.5 (50); after 120 updates (70) past both."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.0, 1.0, (120, 1))
+    y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(120)
+    moved = {}
+    for start in (0.1, 0.5):
+        m = LWPPR(init_D=1e-2, init_lambda=0.99, tau_lambda=1.0, metric_start=start)
+        D0 = np.sqrt(1e-2) ** 2  # M0^2 (M0 the Cholesky factor), not exactly 1e-2
+        m.partial_fit(X[:30], y[:30])
+        assert m.n_receptive_fields_ == 1
+        early = m.local_models().D[0, 0, 0]
+        m.partial_fit(X[30:], y[30:])
+        moved[start] = (early != D0, m.local_models().D[0, 0, 0] != D0)
+    assert moved[0.1] == (True, True)
+    assert moved[0.5] == (False, True)
+    assert LWPPR().metric_start == 0.5
+    for bad in (0.0, 1.0):
+        with pytest.raises(ValueError, match="metric_start"):
+            LWPPR(metric_start=bad).fit(X, y)
+
+
+def test_file_written_before_metric_start_keeps_its_training_rule(tmp_path):
+    """A file without ``metric_start`` (``tests/data/lwppr_schema2.h5``) loads with LWPR's
+    0.1 and the forgetting factors it stored (0.999), not today's defaults; a file
+    written now keeps its ``metric_start``."""
+    data = Path(__file__).parent / "data"
+    m = LWPPR.load(data / "lwppr_schema2.h5")
+    assert m.metric_start == 0.1 and m.init_lambda == 0.999 and m.w_gen == 0.1
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1.0, 1.0, (200, 2))
+    new = LWPPR(metric_start=0.3).partial_fit(X, X[:, 0] ** 2)
+    new.save(tmp_path / "m.h5")
+    back = LWPPR.load(tmp_path / "m.h5")
+    assert back.metric_start == 0.3 and back.init_lambda == 0.99
+    np.testing.assert_array_equal(back.predict(X), new.predict(X))
