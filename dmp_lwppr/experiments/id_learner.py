@@ -87,11 +87,13 @@ class OnlineInverseDynamics:
     #: metric (``diag_only``, LWPPR's default), ``init_D = 4`` (an RF's half-width
     #: ``1 / sqrt(4) = 0.5`` normalised units, about one input standard deviation),
     #: ``w_gen = 0.01`` (a new RF only where no RF is activated above 0.01) and a fixed
-    #: metric (``update_D = False``). Measured in ``docs/decisions.md``.
+    #: metric (``update_D = False``). Measured in ``docs/decisions.md``, with the
+    #: forgetting factor LWPPR's default had then (``init_lambda`` 0.999; LWPPR 5v).
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
         "w_gen": 0.01,
         "update_D": False,
+        "init_lambda": 0.999,
     }
 
     def __init__(

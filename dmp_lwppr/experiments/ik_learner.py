@@ -164,7 +164,8 @@ def _blend_local_models(lm: LocalModels, X: np.ndarray) -> tuple[np.ndarray, np.
 #: (``docs/decisions.md``, 3.2): full regression (no PLS projections), the leave-one-out
 #: hat error, fixed rates ``init_alpha`` 50, no metric floor, refused steps halve the rate
 #: for good; unit input scales (the inputs are in rad and m/s; no data-derived scale from
-#: the first, possibly 4-row, call).
+#: the first, possibly 4-row, call); the forgetting factors and metric start of LWPPR's
+#: defaults before its decision 5v (``init_lambda`` 0.999, LWPR's ``metric_start`` 0.1).
 _METRIC_RULE: dict[str, Any] = {
     "n_projections": 0,
     "metric_error": "hat",
@@ -174,6 +175,9 @@ _METRIC_RULE: dict[str, Any] = {
     "refused_step_keeps_rate": False,
     "norm_in": 1.0,
     "norm_u": 1.0,
+    "init_lambda": 0.999,
+    "metric_lambda": 0.99,
+    "metric_start": 0.1,
 }
 #: LWPPR parameters of the inverse model (split mode; kernel on theta in rad, regression
 #: on xdot in m/s, output rad/s).
