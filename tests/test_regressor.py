@@ -708,7 +708,9 @@ def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant(seed):
     """Issue 12 point 6. Data seed 3 failed (median ratio 0.135) with the curvature of
-    D7 before decision 5s, LWPR's curvature gives 0.006."""
+    D7 before decision 5s, LWPR's curvature gives 0.006. With the defaults of decision
+    5v seeds 1 / 2 / 3 give 0.042 / 0.090 / 0.066; over data seeds 1-24 the property
+    holds on 18 (the defaults before 5v: 12; ``metric_floor=0``: 23, see 5v)."""
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1.0, 1.0, (500, 2))
     y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
