@@ -708,7 +708,9 @@ def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant(seed):
     """Issue 12 point 6. Data seed 3 failed (median ratio 0.135) with the curvature of
-    D7 before decision 5s, LWPR's curvature gives 0.006."""
+    D7 before decision 5s, LWPR's curvature gives 0.006. With the defaults of decision
+    5w seeds 1 / 2 / 3 give 0.042 / 0.090 / 0.066; over data seeds 1-24 the property
+    holds on 18 (the defaults before 5w: 12; ``metric_floor=0``: 23, see 5w)."""
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1.0, 1.0, (500, 2))
     y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
@@ -871,7 +873,7 @@ def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
 
 
 # ---------------------------------------------------------------------- issue 12 / 5n
-def _cross_stream(metric_error, init_D, epochs=20):
+def _cross_stream(metric_error, init_D, epochs=20, **kw):
     """The 2-D cross of ``benchmarks/lwppr.py`` (seed 0): nMSE on its 41 x 41 grid."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-1.0, 1.0, (500, 2))
@@ -884,7 +886,7 @@ def _cross_stream(metric_error, init_D, epochs=20):
 
     y = cross(X) + rng.normal(0.0, 0.1, 500)
     order = np.random.default_rng(1000)
-    m = LWPPR(metric_error=metric_error, init_D=init_D)
+    m = LWPPR(metric_error=metric_error, init_D=init_D, **kw)
     for _ in range(epochs):
         for i in order.permutation(500):
             m.partial_fit(X[i : i + 1], y[i : i + 1])
@@ -897,9 +899,15 @@ def _cross_stream(metric_error, init_D, epochs=20):
 def test_cooperative_metric_rule_lets_too_wide_rfs_leave_the_diluted_minimum():
     """Decision 5n: from too-wide RFs (init_D 5) on the cross, the RF on the sharp ridge
     widens into the flat regions under D7 alone (its own mean error falls by dilution);
-    with the cooperative term of D9 it shrinks where its neighbours predict better."""
-    coop, m = _cross_stream("cooperative", 5.0)
-    alone, _ = _cross_stream("prequential", 5.0)
+    with the cooperative term of D9 it shrinks where its neighbours predict better.
+    Measured with the defaults of that decision (long memory from the start, metric from
+    n_data (1 - lambda) > 0.1): with those of decision 5w (short early memory) D7 alone
+    reaches 0.046 here, the dilution no longer trapping the ridge RF."""
+    before_5w = dict(
+        init_lambda=0.999, w_gen=0.1, meta_rate=250.0, metric_lambda=0.99, metric_start=0.1
+    )
+    coop, m = _cross_stream("cooperative", 5.0, **before_5w)
+    alone, _ = _cross_stream("prequential", 5.0, **before_5w)
     assert m.metric_error == "cooperative"
     assert alone > 0.2
     assert coop < 0.1
@@ -1004,3 +1012,44 @@ def test_shared_moments_survive_save_and_load(tmp_path):
     m.partial_fit(X[200:], Y[200:])
     back.partial_fit(X[200:], Y[200:])
     np.testing.assert_array_equal(back.predict(X[:50]), m.predict(X[:50]))
+
+
+def test_metric_start_delays_the_metric_until_that_fraction_of_the_memory():
+    """Decision 5w: an RF's metric learns once ``n_data (1 - init_lambda) >
+    metric_start``. One RF covering the data (w ~ 1), ``init_lambda`` 0.99: after 30
+    updates ``n_data = (1 - 0.99^30) / 0.01 = 26``, past LWPR's 0.1 (10) but not the
+    default 0.5 (50); after 120 updates (70) past both."""
+    rng = np.random.default_rng(0)
+    X = rng.uniform(-1.0, 1.0, (120, 1))
+    y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(120)
+    moved = {}
+    for start in (0.1, 0.5):
+        m = LWPPR(init_D=1e-2, init_lambda=0.99, tau_lambda=1.0, metric_start=start)
+        D0 = np.sqrt(1e-2) ** 2  # M0^2 (M0 the Cholesky factor), not exactly 1e-2
+        m.partial_fit(X[:30], y[:30])
+        assert m.n_receptive_fields_ == 1
+        early = m.local_models().D[0, 0, 0]
+        m.partial_fit(X[30:], y[30:])
+        moved[start] = (early != D0, m.local_models().D[0, 0, 0] != D0)
+    assert moved[0.1] == (True, True)
+    assert moved[0.5] == (False, True)
+    assert LWPPR().metric_start == 0.5
+    for bad in (0.0, 1.0):
+        with pytest.raises(ValueError, match="metric_start"):
+            LWPPR(metric_start=bad).fit(X, y)
+
+
+def test_file_written_before_metric_start_keeps_its_training_rule(tmp_path):
+    """A file without ``metric_start`` (``tests/data/lwppr_schema2.h5``) loads with LWPR's
+    0.1 and the forgetting factors it stored (0.999), not today's defaults; a file
+    written now keeps its ``metric_start``."""
+    data = Path(__file__).parent / "data"
+    m = LWPPR.load(data / "lwppr_schema2.h5")
+    assert m.metric_start == 0.1 and m.init_lambda == 0.999 and m.w_gen == 0.1
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1.0, 1.0, (200, 2))
+    new = LWPPR(metric_start=0.3).partial_fit(X, X[:, 0] ** 2)
+    new.save(tmp_path / "m.h5")
+    back = LWPPR.load(tmp_path / "m.h5")
+    assert back.metric_start == 0.3 and back.init_lambda == 0.99
+    np.testing.assert_array_equal(back.predict(X), new.predict(X))
