@@ -20,7 +20,7 @@ import numpy as np
 
 from dmp_lwppr.lwppr import _kernels as kr
 from dmp_lwppr.lwppr import _params
-from dmp_lwppr.lwppr._model import RFSet
+from dmp_lwppr.lwppr._model import RFSet, share_equal
 from dmp_lwppr.recording import _h5
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -160,5 +160,10 @@ def read_state(model: LWPPR, group: h5py.Group) -> None:
         model._set_norms(*_read_norms(group, (dx, du, n_out)))
     for o, rs in enumerate(model._sets):
         _read_rfset(_h5.require_group(group, f"output_{o}"), rs, dx, du)
+    if model.shared_rfs and n_out > 1:  # one RF set, written once per output
+        try:
+            share_equal(model._sets)
+        except ValueError as exc:
+            raise _h5.FileFormatError(f"{label}: {group.name}: {exc}") from None
     model._pcache = None
     model._n_uncached = 0

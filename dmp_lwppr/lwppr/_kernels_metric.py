@@ -74,12 +74,16 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
     E_m / W_m) / W_m`` with the metric traces ``W_m = sum w``, ``E_m = sum w epre^2``
     discounted by ``metric_lambda``, as LWPR's ``e_cv``).
     """
-    dx = x.shape[0]
-    diag = P[P_DIAG_ONLY] > 0.5
+    W, dJdw, d2Jdw2 = metric_derivs(k, w, e, h, ut, intercept, V, S, P, epre)
+    metric_step(k, x, w, W, dJdw, d2Jdw2, trans, P[P_PENALTY] / x.shape[0], C, MM, P)
+
+
+@_jit
+def metric_derivs(k, w, e, h, ut, intercept, V, S, P, epre):
+    """``(W, dJ1/dw, d2J1/dw2)`` of RF ``k`` for the sample (eqs. D3, D7, D9; arguments as
+    :func:`_update_metric`); ``d2J1/dw2`` is 0 without ``meta``."""
     W = S[k, S_W]
     E = S[k, S_E]
-    gam = P[P_PENALTY] / dx
-    M = MM[k, MM_M]
     preq = P[P_PREQ] > 0.5
     if preq:
         # the metric's own traces (forgetting factor metric_lambda)
@@ -115,6 +119,20 @@ def _update_metric(k, x, w, e, h, ut, intercept, trans, C, MM, V, S, P, epre):
             + e2 * h * q**4 * (4.0 + 2.0 * wh)
             - e2 * q**3 * (1.0 + wh) / W
         ) / W
+    return W, dJdw, d2Jdw2
+
+
+@_jit
+def metric_step(k, x, w, W, dJdw, d2Jdw2, trans, gam, C, MM, P):
+    """The step of eq. D6 on ``M_k`` (and IDBD rates) from ``dJ1/dw``, ``d2J1/dw2``.
+
+    ``W`` the weight sum of :func:`metric_derivs`, ``gam`` the penalty's weight (``penalty
+    / d_x`` for one output's cost).
+    """
+    dx = x.shape[0]
+    diag = P[P_DIAG_ONLY] > 0.5
+    M = MM[k, MM_M]
+    meta = P[P_META] > 0.5
     maxM = 0.0
     for r in range(dx):
         hi = r + 1 if diag else dx

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from dmp_lwppr.lwppr._kernels_ipls_rows import ipls_fit_rows, ipls_fit_shared
+from dmp_lwppr.lwppr._kernels_metric import metric_derivs, metric_step
 from dmp_lwppr.lwppr._kernels_predict import _finish_row, _scaled, predict_direct
 from dmp_lwppr.lwppr._kernels_update import (
     _init_rf,
@@ -25,13 +26,22 @@ from dmp_lwppr.lwppr._kernels_update import (
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     P_DIAG_ONLY,
+    P_EENS,
     P_INTERCEPT,
     P_MAX_RFS,
     P_MIN_DATA,
+    P_N_METRIC,
+    P_PENALTY,
+    P_PREQ,
+    P_SWENS,
+    P_UPDATE_D,
     P_W_CUTOFF,
     P_W_GEN,
     S_B0,
     S_E,
+    S_E2,
+    S_E2M,
+    S_EM,
     S_NDATA,
     S_W,
     SS_FLOOR,
@@ -105,13 +115,15 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
     """Rows ``start..`` through all outputs whose RFs share ``C, MM, CC``.
 
     Valid when every output has the same RFs (``share_moments`` of
-    :mod:`~dmp_lwppr.lwppr._model`: a fixed metric, no pruning): the activations are
-    computed once per row, and each active RF is updated for every output in turn while
-    its moments are in cache, only the first output adding the sample to ``CC`` (the
-    others read them after that update, as they would their own copy). Each output's
+    :mod:`~dmp_lwppr.lwppr._model`, no pruning): the activations are computed once per
+    row, and each active RF is updated for every output in turn while its moments are in
+    cache, only the first output adding the sample to ``CC`` (the others read them after
+    that update, as they would their own copy). With a fixed metric each output's
     arithmetic and its order are those of
-    :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` (the same bits). Returns
-    ``(n_out, 0)`` when done, ``(0, row)`` when the arrays are full at ``row``.
+    :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` (the same bits); with
+    ``update_D`` the RF's one metric then takes one step on the outputs' summed cost
+    (:func:`_update_shared_rf`). Returns ``(n_out, 0)`` when done, ``(0, row)`` when
+    the arrays are full at ``row``.
     """
     n = X.shape[0]
     n_out = Yt.shape[0]
@@ -121,12 +133,17 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
     qv = np.empty(cap)
     diag = P[P_DIAG_ONLY] > 0.5
     wcut = P[P_W_CUTOFF]
+    metric = P[P_UPDATE_D] > 0.5
+    ees = np.zeros(n_out)
+    epre = np.empty(n_out)
     for i in range(start, n):
         if K + 1 > cap:
             return 0, i
         x = X[i]
         u = U[i]
         activations(X, i, C, MM, K, qv, diag)
+        if metric and P[P_PREQ] > 2.5:
+            _ensemble_errors(u, Yt, i, K, qv, Vs, Ss, P, ees)
         wmax = 0.0
         kmax = -1
         for k in range(K):
@@ -134,7 +151,9 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
             if w > wmax:
                 wmax = w
                 kmax = k
-            if w > wcut:
+            if w > wcut and metric:
+                _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre)
+            elif w > wcut:
                 for o in range(n_out):
                     update_rf(k, x, u, Yt[o, i], w, C, MM, Vs[o], Ss[o], CC, P, True, ws,
                               o == 0)  # fmt: skip
@@ -149,6 +168,103 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
         for o in range(n_out):
             Ks[o] = K
     return n_out, 0
+
+
+@_jit
+def _ensemble_errors(u, Yt, i, K, qv, Vs, Ss, P, ees):
+    """Each output's error of the joint prediction (eq. 8) before row ``i``, into ``ees``.
+
+    ``ees[o] = sum_k w_k (y_o - yhat_ok) / sum_k w_k`` over the trusted RFs with ``w_k >
+    w_cutoff`` (the same for every output), their sum of activations into ``P[P_SWENS]``
+    (0: none, and ``ees`` 0): the terms of eq. D9 for all outputs sharing the RFs.
+    """
+    n_out = Yt.shape[0]
+    intercept = P[P_INTERCEPT] > 0.5
+    S0 = Ss[0]
+    sw = 0.0
+    for o in range(n_out):
+        ees[o] = 0.0
+    for k in range(K):
+        w = math.exp(-0.5 * qv[k])
+        if w <= P[P_W_CUTOFF] or S0[k, S_NDATA] <= P[P_MIN_DATA]:
+            continue
+        sw += w
+        for o in range(n_out):
+            V = Vs[o]
+            ep = Yt[o, i] - (Ss[o][k, S_B0] if intercept else 0.0)
+            for m in range(u.shape[0]):
+                ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+            ees[o] += w * ep
+    if sw > 0.0:
+        for o in range(n_out):
+            ees[o] /= sw
+    P[P_SWENS] = sw
+
+
+@_jit
+def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
+    """RF ``k`` of all outputs updated by row ``i``, then one step of its shared metric.
+
+    Each output's local model is updated as by
+    :func:`~dmp_lwppr.lwppr._kernels_update.update_rf` without its metric step; then,
+    once the RF is trained (its gates), ``M_k`` takes one step of eq. D6 on the field's
+    cost ``J = sum_o J_o`` (each output's cost with its penalty)::
+
+        dJ/dw = sum_o dJ_o/dw,   d2J/dw2 = sum_o d2J_o/dw2,   gamma_J = n_out gamma,
+
+    (:func:`~dmp_lwppr.lwppr._kernels_metric.metric_derivs` per output with its
+    prequential error ``epre_o``, hat value, residual and ``ees[o]`` of eq. D9), the
+    transient factor that of the summed traces, ``min(1, (sum_o E2_o / sum_o E_o)^4)``,
+    and the IDBD rates (one per entry of ``M_k``) those of the one metric.
+    """
+    n_out = Yt.shape[0]
+    du = u.shape[0]
+    intercept = P[P_INTERCEPT] > 0.5
+    for o in range(n_out):
+        V = Vs[o]
+        S = Ss[o]
+        ep = Yt[o, i] - (S[k, S_B0] if intercept else 0.0)
+        for m in range(du):
+            ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+        epre[o] = ep
+        update_rf(k, x, u, Yt[o, i], w, C, MM, V, S, CC, P, False, ws, o == 0)
+    nd = Ss[0][k, S_NDATA]
+    if nd <= P[P_MIN_DATA] or nd <= P[P_N_METRIC]:
+        return
+    ut = ws[0]
+    for m in range(du):
+        ut[m] = u[m] - (Vs[0][k, V_UMEAN, m] if intercept else 0.0)
+    preq = P[P_PREQ] > 0.5
+    dJ = 0.0
+    d2J = 0.0
+    num = 0.0
+    den = 0.0
+    W = 1.0
+    for o in range(n_out):
+        V = Vs[o]
+        S = Ss[o]
+        e = Yt[o, i] - (S[k, S_B0] if intercept else 0.0)
+        h = 1.0 / S[k, S_W] if intercept else 0.0
+        for m in range(du):
+            e -= V[k, V_BETA, m] * ut[m]
+            ss = V[k, V_SSE, m]
+            if ss > SS_FLOOR:
+                h += ut[m] * ut[m] / ss
+        if w * h > 0.99:
+            h = 0.99 / w
+        P[P_EENS] = ees[o]
+        W, a, b = metric_derivs(k, w, e, h, ut, intercept, V, S, P, epre[o])
+        dJ += a
+        d2J += b
+        num += S[k, S_E2M] if preq else S[k, S_E2]
+        den += S[k, S_EM] if preq else S[k, S_E]
+    trans = num / (den + 1e-300)
+    trans = trans * trans
+    trans = trans * trans
+    if trans > 1.0:
+        trans = 1.0
+    gam = n_out * P[P_PENALTY] / x.shape[0]
+    metric_step(k, x, w, W, dJ, d2J, trans, gam, C, MM, P)
 
 
 @_jit

@@ -153,7 +153,9 @@ def share_moments(sets: list[RFSet]) -> None:
     """Let the empty RF sets of all outputs share ``C, MM, CC`` (one array each).
 
     Valid when the RFs of every output are the same, i.e. they depend on the inputs
-    only: a fixed metric (``update_D`` False) and no pruning (``w_prune >= 1``). Then
+    only: a fixed metric (``update_D`` False) and no pruning (``w_prune >= 1``), or one
+    metric per RF learned from all outputs (``shared_rfs``,
+    :func:`~dmp_lwppr.lwppr._kernels_multi._update_shared_rf`). Then
     one output keeps the moments ``sum w ut ut^T`` of an RF for all
     (:func:`~dmp_lwppr.lwppr._kernels_multi.partial_fit_outputs`): the O(d_u^2) update
     per RF and sample is done once instead of once per output, and the memory of
@@ -164,6 +166,26 @@ def share_moments(sets: list[RFSet]) -> None:
     for rs in sets[1:]:
         for name in SHARED_ARRAYS:
             setattr(rs, name, getattr(sets[0], name))
+
+
+def share_equal(sets: list[RFSet]) -> None:
+    """Let RF sets with the same RFs (batch ``fit``, a loaded file) share ``C, MM, CC``.
+
+    Raises
+    ------
+    ValueError
+        If an output's RF count, centres, metrics or moments differ from output 0's.
+    """
+    first = sets[0]
+    for o, rs in enumerate(sets[1:], start=1):
+        for name in SHARED_ARRAYS:
+            a, b = getattr(first, name)[: first.K], getattr(rs, name)[: rs.K]
+            if rs.K != first.K or not np.array_equal(a, b):
+                raise ValueError(f"shared_rfs: output {o}'s {name} differs from output 0's")
+    for rs in sets[1:]:
+        rs.reserve(first.C.shape[0])
+        for name in SHARED_ARRAYS:
+            setattr(rs, name, getattr(first, name))
 
 
 def reserve_shared(sets: list[RFSet], cap: int) -> None:

@@ -55,9 +55,18 @@ PARAM_NAMES = (
     "refused_step_keeps_rate",
     "local_model",
     "slope_interval",
+    "shared_rfs",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
-BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
+BOOL_PARAMS = (
+    "diag_only",
+    "update_D",
+    "meta",
+    "intercept",
+    "ard",
+    "refused_step_keeps_rate",
+    "shared_rfs",
+)
 INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections", "slope_interval")
 STR_PARAMS = ("metric_error", "local_model")
 #: The values a schema-1 file (which has no such attribute) was trained with.
@@ -72,6 +81,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "refused_step_keeps_rate": False,
     "local_model": "moments",
     "slope_interval": 1,
+    "shared_rfs": False,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
@@ -125,6 +135,22 @@ def check_scalars(est: LWPPR) -> None:
     if int(est.max_iter) < 1:
         raise ValueError(f"max_iter: must be >= 1, got {est.max_iter!r}")
     positive("tol", est.tol, allow_zero=True)
+    if (
+        est.shared_rfs
+        and est.update_D
+        and (float(est.w_prune) < 1.0 or est.local_model != "moments" or est.fit_metric_passes)
+    ):
+        raise ValueError(
+            "shared_rfs: a learned shared metric needs w_prune=1.0, local_model='moments' "
+            f"and fit_metric_passes=0, got w_prune={est.w_prune!r}, "
+            f"local_model={est.local_model!r}, fit_metric_passes={est.fit_metric_passes!r}"
+        )
+
+
+def shares_rfs(est: LWPPR) -> bool:
+    """Whether the outputs share one RF set (:func:`~dmp_lwppr.lwppr._model.share_moments`):
+    no pruning, and a fixed metric or ``shared_rfs``."""
+    return float(est.w_prune) >= 1.0 and (not est.update_D or bool(est.shared_rfs))
 
 
 def metric_factor(init_D: Any, dx: int, diag_only: bool) -> np.ndarray:

@@ -63,6 +63,7 @@ from dmp_lwppr.lwppr._model import (
     RFLists,
     RFSet,
     moments_kernel,
+    share_equal,
     share_moments,
     stream_one,
 )
@@ -190,6 +191,13 @@ class LWPPR(EstimatorBase):
         update of that RF (``n_seen % slope_interval == 0``) and at every update while
         it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
         recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
+    shared_rfs : bool, default False
+        Several outputs: one set of RFs (centres, metrics) for all of them, each metric
+        stepped once per sample on the sum of the outputs' costs (eq. D6 with ``dJ/dw =
+        sum_o dJ_o/dw``, :func:`~dmp_lwppr.lwppr._kernels_multi._update_shared_rf`);
+        with ``update_D`` needs ``w_prune=1``, ``local_model="moments"``,
+        ``fit_metric_passes=0``. Without ``update_D`` and pruning the RFs are shared in
+        any case. False (files without it): one RF set and metric per output.
 
     Attributes
     ----------
@@ -252,6 +260,7 @@ class LWPPR(EstimatorBase):
         refused_step_keeps_rate: bool = True,
         local_model: str = "moments",
         slope_interval: int = 1,
+        shared_rfs: bool = False,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -285,6 +294,7 @@ class LWPPR(EstimatorBase):
         self.refused_step_keeps_rate = refused_step_keeps_rate
         self.local_model = local_model
         self.slope_interval = slope_interval
+        self.shared_rfs = shared_rfs
 
     # ------------------------------------------------------------------ state
     def _init_model(
@@ -364,7 +374,7 @@ class LWPPR(EstimatorBase):
     def _fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
         """Batch training on checked, normalised data (``Yt`` (n_out, n))."""
         if self.local_model == "incremental_pls":
-            if not self.update_D and float(self.w_prune) >= 1.0:
+            if _params.shares_rfs(self):
                 share_moments(self._sets)
             return self._partial_fit(Xn, Un, Yt)  # one streaming pass (incremental PLS)
         P, M0 = self._P, self._M0
@@ -379,6 +389,8 @@ class LWPPR(EstimatorBase):
                 )  # fmt: skip
             it = rs.fit_moments(data, P, (int(self.max_iter), float(self.tol)))
             self.n_em_iter_ = max(self.n_em_iter_, it)
+        if self.shared_rfs and len(self._sets) > 1:
+            share_equal(self._sets)  # the batch RFs depend on the inputs only
         return self
 
     def partial_fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
@@ -412,7 +424,7 @@ class LWPPR(EstimatorBase):
             du = dx if U is None else U.shape[1]
             self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None, (X, U, y))
             self._y1d = y.ndim == 1
-            if not self.update_D and float(self.w_prune) >= 1.0:
+            if _params.shares_rfs(self):
                 share_moments(self._sets)  # the RFs depend on the inputs only
         return self._partial_fit(*self._scaled(X, U, y))
 
