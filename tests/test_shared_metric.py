@@ -1,10 +1,10 @@
-"""``shared_rfs``: one RF set for all outputs, its metric stepped on the summed costs.
+"""``shared_rfs``: one RF set for all outputs, its metric stepped on the mean cost.
 
 The kernel step (:func:`dmp_lwppr.lwppr._kernels_multi._update_shared_rf`) is compared
 with a NumPy reference written from the equations (D6, D7, D9 and LWPR's IDBD rates of
-:mod:`dmp_lwppr.lwppr._metric`, diagonal metric): the field's cost is the sum of the
-outputs' costs, so ``dJ/dw`` and ``d2J/dw2`` are the outputs' sums, the penalty weight
-``n_out gamma`` and the transient factor that of the summed traces.
+:mod:`dmp_lwppr.lwppr._metric`, diagonal metric): the field's cost is the mean of the
+outputs' costs, so ``dJ/dw`` and ``d2J/dw2`` are the outputs' means (the penalty's
+weight that of one output) and the transient factor that of the summed traces.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def _reference_step(before: SimpleNamespace, after: LWPPR, x: np.ndarray, y: np.
         ek = np.array([_epre(rs.V, rs.S, k, x, y[o]) for k in range(K)])
         if sw > 0:
             ee[o] = np.sum(w[trusted] * ek[trusted]) / sw
-    gam = n_out * P[L.P_PENALTY] / d
+    gam = P[L.P_PENALTY] / d
     out = {
         "M": Md.copy(),
         "alpha": np.einsum("kii->ki", MM[:, L.MM_ALPHA]),
@@ -97,6 +97,7 @@ def _reference_step(before: SimpleNamespace, after: LWPPR, x: np.ndarray, y: np.
             num += S[k, L.S_E2M]
             den += S[k, L.S_EM]
         trans = min(1.0, (num / den) ** 4)
+        dJ, d2J = dJ / n_out, d2J / n_out  # the mean of the outputs' costs
         M = Md[k]
         maxM = np.abs(M).max()
         dxv = x - c[k]

@@ -121,7 +121,7 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
     that update, as they would their own copy). With a fixed metric each output's
     arithmetic and its order are those of
     :func:`~dmp_lwppr.lwppr._kernels_update.partial_fit_rows` (the same bits); with
-    ``update_D`` the RF's one metric then takes one step on the outputs' summed cost
+    ``update_D`` the RF's one metric then takes one step on the outputs' mean cost
     (:func:`_update_shared_rf`). Returns ``(n_out, 0)`` when done, ``(0, row)`` when
     the arrays are full at ``row``.
     """
@@ -208,14 +208,18 @@ def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
     Each output's local model is updated as by
     :func:`~dmp_lwppr.lwppr._kernels_update.update_rf` without its metric step; then,
     once the RF is trained (its gates), ``M_k`` takes one step of eq. D6 on the field's
-    cost ``J = sum_o J_o`` (each output's cost with its penalty)::
+    cost, the mean of the outputs' costs ``J = (1/n_out) sum_o J_o`` (each with its
+    penalty; the minimiser of their sum, on the scale of one output's cost, so that
+    ``init_alpha`` and ``meta_rate`` keep their one-output meaning)::
 
-        dJ/dw = sum_o dJ_o/dw,   d2J/dw2 = sum_o d2J_o/dw2,   gamma_J = n_out gamma,
+        dJ/dw = (1/n_out) sum_o dJ_o/dw,   d2J/dw2 = (1/n_out) sum_o d2J_o/dw2,
 
     (:func:`~dmp_lwppr.lwppr._kernels_metric.metric_derivs` per output with its
     prequential error ``epre_o``, hat value, residual and ``ees[o]`` of eq. D9), the
-    transient factor that of the summed traces, ``min(1, (sum_o E2_o / sum_o E_o)^4)``,
-    and the IDBD rates (one per entry of ``M_k``) those of the one metric.
+    penalty ``gamma = penalty / d_x`` as for one output, the transient factor that of
+    the summed traces, ``min(1, (sum_o E2_o / sum_o E_o)^4)``, and the IDBD rates (one
+    per entry of ``M_k``) those of the one metric. The step on the sum (rates ``n_out``
+    times larger) shrank the RFs of the 32-output figure-8 (``docs/decisions.md`` 17a).
     """
     n_out = Yt.shape[0]
     du = u.shape[0]
@@ -263,8 +267,8 @@ def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
     trans = trans * trans
     if trans > 1.0:
         trans = 1.0
-    gam = n_out * P[P_PENALTY] / x.shape[0]
-    metric_step(k, x, w, W, dJ, d2J, trans, gam, C, MM, P)
+    metric_step(k, x, w, W, dJ / n_out, d2J / n_out, trans, P[P_PENALTY] / x.shape[0], C, MM,
+                P)  # fmt: skip
 
 
 @_jit

@@ -193,8 +193,8 @@ class LWPPR(EstimatorBase):
         recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
     shared_rfs : bool, default False
         Several outputs: one set of RFs (centres, metrics) for all of them, each metric
-        stepped once per sample on the sum of the outputs' costs (eq. D6 with ``dJ/dw =
-        sum_o dJ_o/dw``, :func:`~dmp_lwppr.lwppr._kernels_multi._update_shared_rf`);
+        stepped once per sample on the mean of the outputs' costs (eq. D6 with ``dJ/dw =
+        mean_o dJ_o/dw``, :func:`~dmp_lwppr.lwppr._kernels_multi._update_shared_rf`);
         with ``update_D`` needs ``w_prune=1``, ``local_model="moments"``,
         ``fit_metric_passes=0``. Without ``update_D`` and pruning the RFs are shared in
         any case. False (files without it): one RF set and metric per output.
