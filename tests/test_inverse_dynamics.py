@@ -387,6 +387,20 @@ def test_humanoid_experiment_learns_all_torques():
     full = ex.make_learner(**idn.HUMANOID_LEARNER)
     # the paper's full input and output: 96 inputs, the torques of all 32 joints
     assert full.n_inputs == 96 and full.outputs.size == 32
+    # metric learning on, in one RF set for the 32 outputs (docs/decisions.md 17a)
+    for preset in (idn.HUMANOID_LEARNER, idn.WHOLE_BODY_LEARNER):
+        assert preset["update_D"] is True and preset["shared_rfs"] is True
+    assert full.regressor_params["update_D"] is True
+    res = ex.baselines()["exact_model"]
+    run = idn.run_tracking(ex.model, ex.train, controller=res, gains=ex.gains)
+    for k in np.tile(np.arange(len(run.t)), 12):  # RFs past the metric's start (1000)
+        full.update(run.q[k], run.qd[k], run.qdd[k], run.tau[k])
+    sets = full.regressor._sets
+    assert all(rs.MM is sets[0].MM for rs in sets)
+    K = sets[0].K
+    M0 = np.sqrt(full.regressor_params["init_D"])
+    moved = np.abs(np.einsum("kii->ki", sets[0].MM[:K, 0]) - M0).max()
+    assert moved > 1e-3  # the metric of the shared RFs learned
     D = ex.make_learner(init_D={"chain": 4.0, "other": 1e-4}).regressor_params["init_D"]
     D = D.reshape(3, 32)
     on_chain = np.isin(np.arange(32), ex.hand_chain())

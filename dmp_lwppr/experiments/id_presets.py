@@ -8,12 +8,16 @@
   scored by the joint-space RMS over all joints;
 - :data:`HUMANOID_LEARNER`, :data:`WHOLE_BODY_LEARNER`, :data:`CHAIN_LEARNER`: keywords
   of :meth:`~dmp_lwppr.experiments.id_experiment.Experiment.make_learner`. The shipped
-  ones learn all 32 torques from the 96 inputs ``(q, qd, qdd)`` with the task-derived
-  initial metric ``init_D = 4 r_i`` (``r_i``:
-  :meth:`~dmp_lwppr.experiments.id_experiment.Experiment.task_excitation`), relevance
-  determination, the forgetting factor starting at ``lambda_0 = 0.99995`` (a memory
-  of ``1 / (1 - lambda_0) = 20000`` updates, 40 s at 500 Hz) and each RF's PLS slopes
-  recomputed from its exact moments at every 16th update (``slope_interval``).
+  ones learn all 32 torques from the 96 inputs ``(q, qd, qdd)`` in one set of RFs
+  shared by the outputs (``shared_rfs``) whose metrics are learned (``update_D``: one
+  step of eq. D6 per RF and sample on the mean of the 32 outputs' costs, meta-learned
+  rates starting at ``init_alpha = meta_rate = 25``), starting from the task-derived
+  metric ``init_D = 4 r_i`` (``r_i``:
+  :meth:`~dmp_lwppr.experiments.id_experiment.Experiment.task_excitation`, no input
+  named by hand), with relevance determination, the forgetting factor starting at
+  ``lambda_0 = 0.99995`` (a memory of ``1 / (1 - lambda_0) = 20000`` updates, 40 s at
+  500 Hz) and each RF's PLS slopes recomputed from its exact moments at every 16th
+  update (``slope_interval``).
 
 Their measurements and the reasons for these settings are in ``docs/decisions.md``
 ("3.1 Inverse dynamics").
@@ -57,14 +61,19 @@ HUMANOID_HOME_DEG = {
     "l_elbow": 60.0,
 }
 
-#: Learner of the figure-8 experiment: all inputs and outputs, ``init_D = 4 r_i`` from
-#: the task, relevance determination (``ard``), ``init_lambda = 0.99995``, each RF's PLS
-#: slopes recomputed from its moments at every 16th update (``slope_interval``,
-#: docs/decisions.md 16c).
+#: Learner of the figure-8 experiment: all inputs and outputs, the metric learned from
+#: ``init_D = 4 r_i`` (the task) in RFs shared by the outputs, its rates starting at 25
+#: (docs/decisions.md 17a), relevance determination (``ard``), ``init_lambda =
+#: 0.99995``, each RF's PLS slopes recomputed from its moments at every 16th update
+#: (``slope_interval``, 16c).
 HUMANOID_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
     "init_D": {"task": 4.0},
+    "update_D": True,
+    "shared_rfs": True,
+    "init_alpha": 25.0,
+    "meta_rate": 25.0,
     "ard": True,
     "init_lambda": 0.99995,
     "slope_interval": 16,
@@ -75,6 +84,10 @@ WHOLE_BODY_LEARNER: dict[str, Any] = {
     "inputs": "all",
     "outputs": "all",
     "init_D": {"task": 4.0},
+    "update_D": True,
+    "shared_rfs": True,
+    "init_alpha": 25.0,
+    "meta_rate": 25.0,
     "ard": True,
     "init_lambda": 0.99995,
     "slope_interval": 16,
