@@ -6,6 +6,14 @@ in the Python loop over the outputs and the dispatch of one kernel per output. T
 kernels take the per-output arrays as typed lists (:class:`~dmp_lwppr.lwppr._model.RFLists`)
 and run the single-output kernels over the outputs in order, so the arithmetic and its
 order are those of the per-output calls (the same bits).
+
+Outputs that share one RF set (``shared_rfs``, or a fixed metric without pruning) are
+updated by :func:`_partial_fit_shared`; with a learned metric each RF's one metric ``M_k``
+takes one step of eq. D6 per sample on the mean of the outputs' costs
+(:func:`_update_shared_rf`)::
+
+    dJ/dw = (1/n_out) sum_o dJ_o/dw,   d2J/dw2 = (1/n_out) sum_o d2J_o/dw2,
+    M_k <- M_k - alpha_k trans [dJ/dw dw/dM + (w/W) 4 gamma M D].
 """
 
 from __future__ import annotations
