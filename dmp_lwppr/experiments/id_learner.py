@@ -88,12 +88,16 @@ class OnlineInverseDynamics:
     #: ``1 / sqrt(4) = 0.5`` normalised units, about one input standard deviation),
     #: ``w_gen = 0.01`` (a new RF only where no RF is activated above 0.01) and a fixed
     #: metric (``update_D = False``). Measured in ``docs/decisions.md``, with the
-    #: forgetting factor LWPPR's default had then (``init_lambda`` 0.999; LWPPR 5w).
+    #: forgetting factor and metric rule LWPPR's defaults had then (``init_lambda`` 0.999,
+    #: ``metric_lambda`` 0.99, LWPR's ``metric_start`` 0.1; LWPPR 5w), which the presets
+    #: with metric learning on (3.1, 17a) were also measured with.
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
         "w_gen": 0.01,
         "update_D": False,
         "init_lambda": 0.999,
+        "metric_lambda": 0.99,
+        "metric_start": 0.1,
     }
 
     def __init__(

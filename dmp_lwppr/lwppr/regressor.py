@@ -46,15 +46,14 @@ Prediction (eq. 8)
 
 from __future__ import annotations
 
-import os
 import warnings
 from typing import Any
 
-import h5py
 import numpy as np
 
-from dmp_lwppr.lwppr import _inputs, _io, _params
+from dmp_lwppr.lwppr import _inputs, _params
 from dmp_lwppr.lwppr._estimator import EstimatorBase
+from dmp_lwppr.lwppr._files import ModelFiles
 from dmp_lwppr.lwppr._io import LWPPR_SCHEMA_VERSION
 from dmp_lwppr.lwppr._metric import fit_metrics, metric_cost_and_gradient
 from dmp_lwppr.lwppr._model import (
@@ -63,11 +62,11 @@ from dmp_lwppr.lwppr._model import (
     RFLists,
     RFSet,
     moments_kernel,
+    share_equal,
     share_moments,
     stream_one,
 )
 from dmp_lwppr.lwppr._params import METRIC_ERRORS
-from dmp_lwppr.recording import _h5
 
 __all__ = [
     "LWPPR",
@@ -84,7 +83,7 @@ _PARAM_NAMES = _params.PARAM_NAMES
 _auto_scale = _params.auto_scale
 
 
-class LWPPR(EstimatorBase):
+class LWPPR(ModelFiles, EstimatorBase):
     """Locally weighted probabilistic projection regression (scikit-learn conventions).
 
     Parameters are named as in the LWPR library (Klanke & Vijayakumar) where they mean
@@ -198,6 +197,13 @@ class LWPPR(EstimatorBase):
         ``n_data > min_data``), i.e. once it holds that fraction of its initial memory;
         must be in (0, 1), since ``n_data`` stays below ``1 / (1 - lambda)``. LWPR's rule
         is 0.1 (files without this parameter); ``docs/decisions.md`` LWPPR 5w.
+    shared_rfs : bool, default False
+        Several outputs: one set of RFs (centres, metrics) for all of them, each metric
+        stepped once per sample on the mean of the outputs' costs (eq. D6 with ``dJ/dw =
+        mean_o dJ_o/dw``, :func:`~dmp_lwppr.lwppr._kernels_multi._update_shared_rf`);
+        with ``update_D`` needs ``w_prune=1``, ``local_model="moments"``,
+        ``fit_metric_passes=0``. Without ``update_D`` and pruning the RFs are shared in
+        any case. False (files without it): one RF set and metric per output.
 
     Attributes
     ----------
@@ -261,6 +267,7 @@ class LWPPR(EstimatorBase):
         local_model: str = "moments",
         slope_interval: int = 1,
         metric_start: float = 0.5,
+        shared_rfs: bool = False,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -295,6 +302,7 @@ class LWPPR(EstimatorBase):
         self.local_model = local_model
         self.slope_interval = slope_interval
         self.metric_start = metric_start
+        self.shared_rfs = shared_rfs
 
     # ------------------------------------------------------------------ state
     def _init_model(
@@ -374,7 +382,7 @@ class LWPPR(EstimatorBase):
     def _fit(self, Xn: np.ndarray, Un: np.ndarray, Yt: np.ndarray) -> LWPPR:
         """Batch training on checked, normalised data (``Yt`` (n_out, n))."""
         if self.local_model == "incremental_pls":
-            if not self.update_D and float(self.w_prune) >= 1.0:
+            if _params.shares_rfs(self):
                 share_moments(self._sets)
             return self._partial_fit(Xn, Un, Yt)  # one streaming pass (incremental PLS)
         P, M0 = self._P, self._M0
@@ -389,6 +397,8 @@ class LWPPR(EstimatorBase):
                 )  # fmt: skip
             it = rs.fit_moments(data, P, (int(self.max_iter), float(self.tol)))
             self.n_em_iter_ = max(self.n_em_iter_, it)
+        if self.shared_rfs and len(self._sets) > 1:
+            share_equal(self._sets)  # the batch RFs depend on the inputs only
         return self
 
     def partial_fit(self, X: Any, y: Any, U: Any = None) -> LWPPR:
@@ -422,7 +432,7 @@ class LWPPR(EstimatorBase):
             du = dx if U is None else U.shape[1]
             self._init_model(dx, du, 1 if y.ndim == 1 else y.shape[1], U is not None, (X, U, y))
             self._y1d = y.ndim == 1
-            if not self.update_D and float(self.w_prune) >= 1.0:
+            if _params.shares_rfs(self):
                 share_moments(self._sets)  # the RFs depend on the inputs only
         return self._partial_fit(*self._scaled(X, U, y))
 
@@ -443,53 +453,3 @@ class LWPPR(EstimatorBase):
             self._warn_blocked(blocked[0])
             blocked[0] = 0.0
         return self
-
-    # ------------------------------------------------------------------ files
-    def write_group(self, group: h5py.Group) -> None:
-        """Write the whole model (parameters and training state) into an HDF5 group.
-
-        Layout in :mod:`dmp_lwppr.lwppr._io`: a loaded model predicts and keeps training
-        exactly as this one.
-
-        Parameters
-        ----------
-        group : h5py.Group
-            An empty group (or file root) open for writing.
-        """
-        _io.write_group(self, group)
-
-    @classmethod
-    def read_group(cls, group: h5py.Group) -> LWPPR:
-        """Rebuild a model written by :meth:`write_group`.
-
-        Raises
-        ------
-        FileFormatError
-            Naming the file, the field and the value.
-        """
-        model = cls(**_io.read_params(_h5.require_group(group, "params")))
-        if _h5.read_scalar(group, "fitted", bool):
-            _io.read_state(model, group)
-        return model
-
-    def save(self, path: str | os.PathLike[str]) -> None:
-        """Save to an HDF5 file of kind ``lwppr`` (written atomically).
-
-        Parameters
-        ----------
-        path : str or os.PathLike
-        """
-        with _h5.atomic_write(path, "lwppr", LWPPR_SCHEMA_VERSION) as f:
-            self.write_group(f)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> LWPPR:
-        """Load a model saved by :meth:`save`.
-
-        Raises
-        ------
-        FileFormatError
-            If the file is missing, of another kind, or inconsistent.
-        """
-        with _h5.open_for_reading(path, "lwppr", (1, LWPPR_SCHEMA_VERSION)) as f:
-            return cls.read_group(f)
