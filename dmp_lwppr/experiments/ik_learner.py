@@ -163,8 +163,8 @@ def _blend_local_models(lm: LocalModels, X: np.ndarray) -> tuple[np.ndarray, np.
 #: The local model and metric learning the IK settings were measured with
 #: (``docs/decisions.md``, 3.2): full regression (no PLS projections), the leave-one-out
 #: hat error, fixed rates ``init_alpha`` 50, no metric floor, refused steps halve the rate
-#: for good; unit input scales (the inputs are in rad and m/s; no data-derived scale from
-#: the first, possibly 4-row, call).
+#: for good, no RF splitting, LWPR's metric start; unit input scales (the inputs are in
+#: rad and m/s; no data-derived scale from the first, possibly 4-row, call).
 _METRIC_RULE: dict[str, Any] = {
     "n_projections": 0,
     "metric_error": "hat",
@@ -172,6 +172,8 @@ _METRIC_RULE: dict[str, Any] = {
     "meta": False,
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
+    "split_ratio": 0.0,
+    "metric_start": None,
     "norm_in": 1.0,
     "norm_u": 1.0,
 }

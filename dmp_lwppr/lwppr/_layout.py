@@ -98,10 +98,13 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_KEEP_RATE,
     P_LOCAL,
     P_SLOPE_INTERVAL,
+    P_SPLIT,
+    P_SPLIT_SHRINK,
+    P_SPLIT_DATA,
     P_EENS,
     P_SWENS,
-) = range(32)
-NP = 32
+) = range(35)
+NP = 35
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

@@ -55,6 +55,8 @@ PARAM_NAMES = (
     "refused_step_keeps_rate",
     "local_model",
     "slope_interval",
+    "split_ratio",
+    "metric_start",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = ("diag_only", "update_D", "meta", "intercept", "ard", "refused_step_keeps_rate")
@@ -72,6 +74,8 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "refused_step_keeps_rate": False,
     "local_model": "moments",
     "slope_interval": 1,
+    "split_ratio": 0.0,
+    "metric_start": None,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
@@ -88,6 +92,10 @@ INIT_PSI_Y = 1e-2
 INIT_PSI_Z = 1.0
 #: LWPR's safeguard on one metric step (normalised units).
 MAX_STEP = 0.1
+#: ``split_ratio`` (eq. SP1): a split RF's metric ``D`` times ``SPLIT_SHRINK``, and only
+#: from an RF with ``W > SPLIT_DATA (d_u + intercept)`` (docs/decisions.md LWPPR 5v).
+SPLIT_SHRINK = 4.0
+SPLIT_DATA = 10.0
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
@@ -235,10 +243,11 @@ def _check_counts(est: LWPPR) -> None:
         raise ValueError(f"slope_interval: must be an integer >= 1, got {est.slope_interval!r}")
 
 
-def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
+def kernel_params(est: LWPPR, min_data: float, du: int = 1) -> np.ndarray:
     """The parameter vector ``P`` (NP,) of the kernels, checking the remaining parameters.
 
-    Call after :func:`check_scalars`. ``min_data`` from :func:`min_data`.
+    Call after :func:`check_scalars`. ``min_data`` from :func:`min_data`; ``du`` the
+    regression inputs (for ``metric_start``).
     """
     P = np.zeros(kr.NP)
     P[kr.P_W_GEN] = est.w_gen
@@ -274,7 +283,15 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_KEEP_RATE] = float(bool(est.refused_step_keeps_rate))
     P[kr.P_LOCAL] = float(est.local_model == "incremental_pls")
     P[kr.P_SLOPE_INTERVAL] = float(int(est.slope_interval))
+    P[kr.P_SPLIT] = positive("split_ratio", est.split_ratio, allow_zero=True)
+    P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
+    P[kr.P_SPLIT_DATA] = SPLIT_DATA
     # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
     lam0 = float(est.init_lambda)
-    P[kr.P_N_METRIC] = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
+    n_metric = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)
+    if est.metric_start is not None:
+        # or sooner: metric_start samples per parameter of the local model
+        per = positive("metric_start", est.metric_start, allow_zero=True)
+        n_metric = min(n_metric, max(per * (du + bool(est.intercept)), min_data))
+    P[kr.P_N_METRIC] = n_metric
     return P

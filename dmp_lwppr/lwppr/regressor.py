@@ -190,6 +190,17 @@ class LWPPR(EstimatorBase):
         update of that RF (``n_seen % slope_interval == 0``) and at every update while
         it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
         recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
+    split_ratio : float, default 1.5
+        Streaming, ``local_model="moments"``: a sample covered above ``w_gen`` whose most
+        activated RF errs by more than its mean and whose mean prequential error exceeds
+        ``split_ratio`` times the trained RFs' mean gets a new RF at the sample with that
+        RF's metric times 4, when the RF has the data for it (eq. SP1 of
+        :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5v). 0: off
+        (files without it).
+    metric_start : float or None, default 5.0
+        An RF's metric learns once ``n_data > 0.1 / (1 - init_lambda)`` (LWPR's rule;
+        None, files without it) or, if sooner, ``> metric_start (d_u + intercept)``
+        (never before ``min_data``; ``docs/decisions.md`` LWPPR 5w).
 
     Attributes
     ----------
@@ -252,6 +263,8 @@ class LWPPR(EstimatorBase):
         refused_step_keeps_rate: bool = True,
         local_model: str = "moments",
         slope_interval: int = 1,
+        split_ratio: float = 1.5,
+        metric_start: float | None = 5.0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -285,6 +298,8 @@ class LWPPR(EstimatorBase):
         self.refused_step_keeps_rate = refused_step_keeps_rate
         self.local_model = local_model
         self.slope_interval = slope_interval
+        self.split_ratio = split_ratio
+        self.metric_start = metric_start
 
     # ------------------------------------------------------------------ state
     def _init_model(
@@ -304,7 +319,7 @@ class LWPPR(EstimatorBase):
         _params.check_scalars(self)
         self._M0 = _params.metric_factor(self.init_D, dx, bool(self.diag_only))
         norms = _params.scales(self, (dx, du, n_out), split, data)
-        self._P = _params.kernel_params(self, _params.min_data(self, du))
+        self._P = _params.kernel_params(self, _params.min_data(self, du), du)
         self._set_norms(*norms)
         ipls = self.local_model == "incremental_pls"
         self._sets = [RFSet(dx, du, ipls=ipls) for _ in range(n_out)]
