@@ -11,7 +11,8 @@ import pytest
 
 from dmp_lwppr.lwppr import _kernels as kr
 from dmp_lwppr.lwppr import _params
-from dmp_lwppr.lwppr._kernels_update import _split_rf, split_due
+from dmp_lwppr.lwppr._kernels_split import split_due
+from dmp_lwppr.lwppr._kernels_update import _split_rf
 from dmp_lwppr.lwppr.regressor import LWPPR
 
 
@@ -49,24 +50,24 @@ def test_split_due_only_for_a_mispredicted_sample_of_an_rf_that_errs_more_than_t
     u = np.array([0.1])
     ref = (0.06 + 0.01 + 0.01) / 3.0
     # the sample's error 0.1^2 is below the RF's mean error 0.06: no split
-    assert not split_due(0, u, 0.6, K, MM, V, S, P)
+    assert not split_due(0, u, 0.6, K, V, S, P)
     # an RF at the others' error level never splits
-    assert not split_due(1, u, 5.0, K, MM, V, S, P)
+    assert not split_due(1, u, 5.0, K, V, S, P)
     assert S[0, kr.S_EM] == 3.0
     # error 0.5^2 > 0.06 and 0.06 > 2 * ref: split, and the record restarts at the mean
-    assert split_due(0, u, 1.0, K, MM, V, S, P)
+    assert split_due(0, u, 1.0, K, V, S, P)
     assert S[0, kr.S_EM] == pytest.approx(ref * S[0, kr.S_WM])
     # then RF 0 is at the mean: no second split on the same sample
-    assert not split_due(0, u, 1.0, K, MM, V, S, P)
+    assert not split_due(0, u, 1.0, K, V, S, P)
 
 
 def test_split_needs_the_data_for_the_new_local_model():
     """``W_k > SPLIT_DATA (d_u + intercept)``: 10 * 2 = 20 here."""
     u = np.array([0.1])
     K, C, MM, V, S, CC, P = _three_rfs(W_bad=_params.SPLIT_DATA * 2.0 - 1.0)
-    assert not split_due(0, u, 1.0, K, MM, V, S, P)
+    assert not split_due(0, u, 1.0, K, V, S, P)
     K, C, MM, V, S, CC, P = _three_rfs(W_bad=_params.SPLIT_DATA * 2.0 + 1.0)
-    assert split_due(0, u, 1.0, K, MM, V, S, P)
+    assert split_due(0, u, 1.0, K, V, S, P)
 
 
 def test_split_rf_is_at_the_sample_with_the_parents_metric_times_split_shrink():
@@ -80,6 +81,22 @@ def test_split_rf_is_at_the_sample_with_the_parents_metric_times_split_shrink():
     assert S[K, kr.S_NDATA] == 1.0 and S[K, kr.S_B0] == 1.0
     # the rates and IDBD traces are the parent's, as for a new RF in the 2.4 rule
     assert MM[K, kr.MM_LOGA, 0, 0] == MM[0, kr.MM_LOGA, 0, 0]
+
+
+def test_split_rf_stays_wide_along_an_input_its_parent_grew_wide_along():
+    """D = diag(9, 0.01) (x2 irrelevant to the parent): the new RF narrows along x1 only."""
+    est = LWPPR()
+    _params.check_scalars(est)
+    P = _params.kernel_params(est, _params.min_data(est, 2), 2)
+    C = np.zeros((2, 2, 2))
+    MM = np.zeros((2, 4, 2, 2))
+    MM[0, kr.MM_M] = [[3.0, 0.0], [0.0, 0.1]]
+    V, S, CC = np.zeros((2, kr.NV, 2)), np.zeros((2, kr.NS)), np.zeros((2, 2, 2))
+    ws = np.empty((3 + 2 * kr.MAX_PROJ, 2))
+    x = np.array([0.2, -0.3])
+    _split_rf(1, 0, x, x, 0.5, C, MM, V, S, CC, P, np.eye(2), ws, True)
+    D = MM[1, kr.MM_M].T @ MM[1, kr.MM_M]
+    np.testing.assert_allclose(np.diag(D), [_params.SPLIT_SHRINK * 9.0, 0.01])
 
 
 def _cross(A: np.ndarray) -> np.ndarray:
@@ -107,11 +124,11 @@ def _cross_nmse(**kw) -> tuple[float, LWPPR]:
 
 def test_splitting_resolves_the_cross_from_too_wide_rfs():
     """Decision 5v: from init_D 5 the RFs on the ridge stay too wide (0.077 on seed 0);
-    splitting them gives 0.035."""
+    splitting them (the default ``split_ratio = 2``) gives 0.040."""
     without, m0 = _cross_nmse(init_D=5.0, split_ratio=0.0)
-    with_split, m1 = _cross_nmse(init_D=5.0, split_ratio=1.5)
+    with_split, m1 = _cross_nmse(init_D=5.0)
     assert without > 0.06
-    assert with_split < 0.045
+    assert with_split < 0.05
     assert m1.n_receptive_fields_ > m0.n_receptive_fields_
 
 
@@ -120,7 +137,7 @@ def test_files_written_before_load_without_splitting_and_with_lwprs_start():
     training by the rules it was trained with."""
     m = LWPPR.load(Path(__file__).parent / "data" / "lwppr_schema2.h5")
     assert m.split_ratio == 0.0 and m.metric_start is None
-    assert LWPPR().split_ratio == 1.5 and LWPPR().metric_start == 5.0
+    assert LWPPR().split_ratio == 2.0 and LWPPR().metric_start is None
     with pytest.raises(ValueError, match="split_ratio"):
         LWPPR(split_ratio=-1.0).partial_fit(np.zeros((1, 1)), np.zeros(1))
 

@@ -872,7 +872,8 @@ def test_a_held_input_beside_ordinary_ones_keeps_the_unit_scale():
 
 # ---------------------------------------------------------------------- issue 12 / 5n
 def _cross_stream(metric_error, init_D, epochs=20):
-    """The 2-D cross of ``benchmarks/lwppr.py`` (seed 0): nMSE on its 41 x 41 grid."""
+    """The 2-D cross of ``benchmarks/lwppr.py`` (seed 0): nMSE on its 41 x 41 grid, without
+    RF splitting (decision 5v), so that the metric rule alone is measured."""
     rng = np.random.default_rng(0)
     X = rng.uniform(-1.0, 1.0, (500, 2))
 
@@ -884,7 +885,7 @@ def _cross_stream(metric_error, init_D, epochs=20):
 
     y = cross(X) + rng.normal(0.0, 0.1, 500)
     order = np.random.default_rng(1000)
-    m = LWPPR(metric_error=metric_error, init_D=init_D)
+    m = LWPPR(metric_error=metric_error, init_D=init_D, split_ratio=0.0)
     for _ in range(epochs):
         for i in order.permutation(500):
             m.partial_fit(X[i : i + 1], y[i : i + 1])

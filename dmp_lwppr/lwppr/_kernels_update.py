@@ -26,10 +26,14 @@ on average while its mean error is well above the others'::
     W_k > SPLIT_DATA (d_u + intercept),   e_k > r ebar,   e^2 > e_k,              (SP1)
     e_k = E_m,k / W_m,k,   ebar = mean over trained RFs j of E_m,j / W_m,j,
 
-``e`` the RF's residual on the sample after its update. The new RF sits at ``x`` with
-``D = SPLIT_SHRINK D_k`` (``M = sqrt(SPLIT_SHRINK) M_k``; the rates and IDBD traces of
-RF ``k``), and RF ``k``'s record restarts at the mean, ``E_m,k = ebar W_m,k``, so
-that it splits again only once its error has built up anew.
+``e`` the RF's residual on the sample after its update (:func:`split_due` of
+:mod:`~dmp_lwppr.lwppr._kernels_split`). The new RF sits at ``x`` with the metric of RF
+``k`` narrowed along the inputs the metric learning found relevant: row r of ``M``
+times ``sqrt(SPLIT_SHRINK)`` where ``M_rr^2 >= SPLIT_REL max_j M_jj^2`` (so ``D_rr``
+times ``SPLIT_SHRINK``), the other rows kept (an input along which RF ``k`` grew wide
+stays wide); the rates and IDBD traces are RF ``k``'s. RF ``k``'s record restarts at
+the mean, ``E_m,k = ebar W_m,k``, so that it splits again only once its error has
+built up anew.
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ import numpy as np
 
 from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
+from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     MM_ALPHA,
@@ -67,7 +72,7 @@ from dmp_lwppr.lwppr._layout import (
     P_PRUNE,
     P_SLOPE_INTERVAL,
     P_SPLIT,
-    P_SPLIT_DATA,
+    P_SPLIT_REL,
     P_SPLIT_SHRINK,
     P_SWENS,
     P_TAU_LAMBDA,
@@ -382,52 +387,19 @@ def prune_choice(k1, k2, S, MM):
 
 
 @_jit
-def split_due(k, u, y, K, MM, V, S, P):
-    """Whether the sample ``(u, y)`` splits RF ``k``, its most activated RF (eq. SP1).
-
-    RF ``k`` is trained (``n_data`` above the metric's start), its prequential mean error
-    ``e_k = E_m / W_m`` exceeds ``split_ratio`` times the mean ``ebar`` of the trained
-    RFs' ``E_m / W_m``, and its error on the sample (after the update) exceeds ``e_k``.
-    On a split the parent's record restarts at the mean (``E_m = ebar W_m``), so that it
-    splits again only once its error has built up anew. O(K + d_u).
-    """
-    nmin = max(P[P_N_METRIC], P[P_MIN_DATA])
-    if S[k, S_NDATA] <= nmin or S[k, S_WM] <= 0.0:
-        return False
-    # enough data for the child's local model: W_k > split_data (d_u + intercept)
-    npar = u.shape[0] + (1.0 if P[P_INTERCEPT] > 0.5 else 0.0)
-    if S[k, S_W] <= P[P_SPLIT_DATA] * npar:
-        return False
-    ek = S[k, S_EM] / S[k, S_WM]
-    tot = 0.0
-    cnt = 0.0
-    for j in range(K):
-        if S[j, S_NDATA] > nmin and S[j, S_WM] > 0.0:
-            tot += S[j, S_EM] / S[j, S_WM]
-            cnt += 1.0
-    ref = tot / cnt
-    if ek <= P[P_SPLIT] * ref:
-        return False
-    intercept = P[P_INTERCEPT] > 0.5
-    e = y - (S[k, S_B0] if intercept else 0.0)
-    for m in range(u.shape[0]):
-        e -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
-    if e * e <= ek:
-        return False
-    S[k, S_EM] = ref * S[k, S_WM]
-    return True
-
-
-@_jit
 def _split_rf(K, k, x, u, y, C, MM, V, S, CC, P, M0, ws, own_cc):
-    """New RF ``K`` at ``x`` with the metric of RF ``k`` times ``split_shrink`` (eq. SP1:
-    ``D_K = s D_k``, ``M_K = sqrt(s) M_k``), trained on the sample."""
+    """New RF ``K`` at ``x`` with the metric of RF ``k`` narrowed by ``SPLIT_SHRINK`` along
+    its inputs with ``M_rr^2 >= SPLIT_REL max_j M_jj^2`` (eq. SP1), trained on the sample."""
     _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, k, own_cc)
     f = math.sqrt(P[P_SPLIT_SHRINK])
     dx = x.shape[0]
+    big = 0.0
     for i in range(dx):
-        for j in range(i, dx):
-            MM[K, MM_M, i, j] *= f
+        big = max(big, MM[K, MM_M, i, i] ** 2)
+    for i in range(dx):
+        if MM[K, MM_M, i, i] ** 2 >= P[P_SPLIT_REL] * big:
+            for j in range(i, dx):
+                MM[K, MM_M, i, j] *= f
         C[K, 1, i] = MM[K, MM_M, i, i]
     update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws, own_cc)
 
@@ -494,7 +466,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
             P[P_SPLIT] > 0.0
             and P[P_UPDATE_D] > 0.5
             and K < P[P_MAX_RFS]
-            and split_due(kmax, u, y, K, MM, V, S, P)
+            and split_due(kmax, u, y, K, V, S, P)
         ):
             _split_rf(K, kmax, x, u, y, C, MM, V, S, CC, P, M0, ws, own_cc)
             K += 1

@@ -101,10 +101,11 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_SPLIT,
     P_SPLIT_SHRINK,
     P_SPLIT_DATA,
+    P_SPLIT_REL,
     P_EENS,
     P_SWENS,
-) = range(35)
-NP = 35
+) = range(36)
+NP = 36
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

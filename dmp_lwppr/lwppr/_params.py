@@ -92,10 +92,12 @@ INIT_PSI_Y = 1e-2
 INIT_PSI_Z = 1.0
 #: LWPR's safeguard on one metric step (normalised units).
 MAX_STEP = 0.1
-#: ``split_ratio`` (eq. SP1): a split RF's metric ``D`` times ``SPLIT_SHRINK``, and only
-#: from an RF with ``W > SPLIT_DATA (d_u + intercept)`` (docs/decisions.md LWPPR 5v).
+#: ``split_ratio`` (eq. SP1): a split RF's ``D_rr`` times ``SPLIT_SHRINK`` along its inputs
+#: with ``D_rr >= SPLIT_REL max_j D_jj``, and only from an RF with ``W > SPLIT_DATA (d_u +
+#: intercept)`` (docs/decisions.md LWPPR 5v).
 SPLIT_SHRINK = 4.0
 SPLIT_DATA = 10.0
+SPLIT_REL = 0.5
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
@@ -286,6 +288,7 @@ def kernel_params(est: LWPPR, min_data: float, du: int = 1) -> np.ndarray:
     P[kr.P_SPLIT] = positive("split_ratio", est.split_ratio, allow_zero=True)
     P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
+    P[kr.P_SPLIT_REL] = SPLIT_REL
     # the metric starts learning once n_data (1 - lambda) > 0.1, as in LWPR
     lam0 = float(est.init_lambda)
     n_metric = min(max(0.1 / (1.0 - lam0), min_data) if lam0 < 1 else 100.0, 1e3)

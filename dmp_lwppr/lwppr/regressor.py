@@ -190,14 +190,14 @@ class LWPPR(EstimatorBase):
         update of that RF (``n_seen % slope_interval == 0``) and at every update while
         it is not yet trusted (``n_data <= min_data``); in between they are kept. 1
         recomputes them at every update (files without it); ``docs/decisions.md`` 3.1, 16c.
-    split_ratio : float, default 1.5
+    split_ratio : float, default 2.0
         Streaming, ``local_model="moments"``: a sample covered above ``w_gen`` whose most
         activated RF errs by more than its mean and whose mean prequential error exceeds
         ``split_ratio`` times the trained RFs' mean gets a new RF at the sample with that
-        RF's metric times 4, when the RF has the data for it (eq. SP1 of
+        RF's metric times 4 along its narrower inputs, when the RF has the data for it (eq. SP1 of
         :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5v). 0: off
         (files without it).
-    metric_start : float or None, default 5.0
+    metric_start : float or None, default None
         An RF's metric learns once ``n_data > 0.1 / (1 - init_lambda)`` (LWPR's rule;
         None, files without it) or, if sooner, ``> metric_start (d_u + intercept)``
         (never before ``min_data``; ``docs/decisions.md`` LWPPR 5w).
@@ -263,8 +263,8 @@ class LWPPR(EstimatorBase):
         refused_step_keeps_rate: bool = True,
         local_model: str = "moments",
         slope_interval: int = 1,
-        split_ratio: float = 1.5,
-        metric_start: float | None = 5.0,
+        split_ratio: float = 2.0,
+        metric_start: float | None = None,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
