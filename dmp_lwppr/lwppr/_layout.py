@@ -15,9 +15,12 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
   logarithms (meta learning), ``MM[k, 3]`` the IDBD traces ``h``.
 - ``V``  (cap, NV, d_u): per-input vectors, rows indexed by the ``V_*`` constants.
 - ``S``  (cap, NS): per-RF scalars, columns indexed by the ``S_*`` constants.
-- ``P``  (NP,): model parameters, indexed by the ``P_*`` constants; the last two,
-  ``P_EENS`` and ``P_SWENS``, are run-time slots that streaming writes for each row (the
-  RFs' joint error and activation sum of the cooperative metric rule, eq. D9).
+- ``P``  (NP,): model parameters, indexed by the ``P_*`` constants; ``P_EENS`` and
+  ``P_SWENS`` are run-time slots that streaming writes for each row (the RFs' joint
+  error and activation sum of the cooperative metric rule, eq. D9); the ``P_SPLIT*``
+  entries after them (RF splitting, eq. SP1 of :mod:`dmp_lwppr.lwppr._kernels_update`)
+  were appended so that the earlier indices, compiled into cached kernels of other
+  modules, did not move.
 - ``CC`` (cap, d_u, d_u): the moments ``sum w ut ut^T`` (``local_model="moments"``;
   (cap, 0, 0) with ``"incremental_pls"``) and ``PL`` (cap, NPL, max(d_u, MAX_PROJ)): the
   per-projection statistics of the incremental PLS (rows in
@@ -98,12 +101,12 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_KEEP_RATE,
     P_LOCAL,
     P_SLOPE_INTERVAL,
+    P_EENS,
+    P_SWENS,
     P_SPLIT,
     P_SPLIT_SHRINK,
     P_SPLIT_DATA,
     P_SPLIT_REL,
-    P_EENS,
-    P_SWENS,
 ) = range(36)
 NP = 36
 #: Largest number of PLS projections (``n_projections``).
