@@ -163,9 +163,10 @@ def _blend_local_models(lm: LocalModels, X: np.ndarray) -> tuple[np.ndarray, np.
 #: The local model and metric learning the IK settings were measured with
 #: (``docs/decisions.md``, 3.2): full regression (no PLS projections), the leave-one-out
 #: hat error, fixed rates ``init_alpha`` 50, no metric floor, refused steps halve the rate
-#: for good; unit input scales (the inputs are in rad and m/s; no data-derived scale from
-#: the first, possibly 4-row, call); the forgetting factors and metric start of LWPPR's
-#: defaults before its decision 5w (``init_lambda`` 0.999, LWPR's ``metric_start`` 0.1).
+#: for good, no RF splitting; unit input scales (the inputs are in rad and m/s; no
+#: data-derived scale from the first, possibly 4-row, call); the forgetting factors and
+#: metric start of LWPPR's defaults before its decision 5w (``init_lambda`` 0.999, LWPR's
+#: ``metric_start`` 0.1).
 _METRIC_RULE: dict[str, Any] = {
     "n_projections": 0,
     "metric_error": "hat",
@@ -173,6 +174,7 @@ _METRIC_RULE: dict[str, Any] = {
     "meta": False,
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
+    "split_ratio": 0.0,
     "norm_in": 1.0,
     "norm_u": 1.0,
     "init_lambda": 0.999,

@@ -15,6 +15,25 @@ in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda la
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
 LWPR does, else ``init_D``); if the two most activated RFs both exceed ``w_prune``, the
 less trained one (smaller ``n_data``; on a tie the larger RF) is removed.
+
+Splitting (``split_ratio = r > 0``, eq. SP1; only when the metric is learned, so that
+the RFs of several outputs sharing their moments stay the same). The 2.4 rule adds no
+RF where a too-wide RF already covers the sample above ``w_gen``. When no RF was added
+or pruned, the most activated RF ``k`` is split if it is trained (``n_data`` above the
+metric's start), has the data for a new local model and errs on this sample more than
+on average while its mean error is well above the others'::
+
+    W_k > SPLIT_DATA (d_u + intercept),   e_k > r ebar,   e^2 > e_k,              (SP1)
+    e_k = E_m,k / W_m,k,   ebar = mean over trained RFs j of E_m,j / W_m,j,
+
+``e`` the RF's residual on the sample after its update (:func:`split_due` of
+:mod:`~dmp_lwppr.lwppr._kernels_split`). The new RF sits at ``x`` with the metric of RF
+``k`` narrowed along the inputs the metric learning found relevant: row r of ``M``
+times ``sqrt(SPLIT_SHRINK)`` where ``M_rr^2 >= SPLIT_REL max_j M_jj^2`` (so ``D_rr``
+times ``SPLIT_SHRINK``), the other rows kept (an input along which RF ``k`` grew wide
+stays wide); the rates and IDBD traces are RF ``k``'s. RF ``k``'s record restarts at
+the mean, ``E_m,k = ebar W_m,k``, so that it splits again only once its error has
+built up anew.
 """
 
 from __future__ import annotations
@@ -25,6 +44,7 @@ import numpy as np
 
 from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
+from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     MM_ALPHA,
@@ -51,6 +71,9 @@ from dmp_lwppr.lwppr._layout import (
     P_PREQ,
     P_PRUNE,
     P_SLOPE_INTERVAL,
+    P_SPLIT,
+    P_SPLIT_REL,
+    P_SPLIT_SHRINK,
     P_SWENS,
     P_TAU_LAMBDA,
     P_UPDATE_D,
@@ -364,6 +387,24 @@ def prune_choice(k1, k2, S, MM):
 
 
 @_jit
+def _split_rf(K, k, x, u, y, C, MM, V, S, CC, P, M0, ws, own_cc):
+    """New RF ``K`` at ``x`` with the metric of RF ``k`` narrowed by ``SPLIT_SHRINK`` along
+    its inputs with ``M_rr^2 >= SPLIT_REL max_j M_jj^2`` (eq. SP1), trained on the sample."""
+    _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, k, own_cc)
+    f = math.sqrt(P[P_SPLIT_SHRINK])
+    dx = x.shape[0]
+    big = 0.0
+    for i in range(dx):
+        big = max(big, MM[K, MM_M, i, i] ** 2)
+    for i in range(dx):
+        if MM[K, MM_M, i, i] ** 2 >= P[P_SPLIT_REL] * big:
+            for j in range(i, dx):
+                MM[K, MM_M, i, j] *= f
+        C[K, 1, i] = MM[K, MM_M, i, i]
+    update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws, own_cc)
+
+
+@_jit
 def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1, own_cc=True):
     """Process rows ``start..`` of (X, U, Y) one by one (paper 2.4).
 
@@ -420,5 +461,13 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
         elif wmax <= P[P_W_GEN]:
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax, own_cc)
             update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws, own_cc)
+            K += 1
+        elif (
+            P[P_SPLIT] > 0.0
+            and P[P_UPDATE_D] > 0.5
+            and K < P[P_MAX_RFS]
+            and split_due(kmax, u, y, K, V, S, P)
+        ):
+            _split_rf(K, kmax, x, u, y, C, MM, V, S, CC, P, M0, ws, own_cc)
             K += 1
     return n, K

@@ -57,6 +57,7 @@ PARAM_NAMES = (
     "slope_interval",
     "metric_start",
     "shared_rfs",
+    "split_ratio",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = (
@@ -84,6 +85,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "slope_interval": 1,
     "metric_start": 0.1,
     "shared_rfs": False,
+    "split_ratio": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
@@ -100,6 +102,12 @@ INIT_PSI_Y = 1e-2
 INIT_PSI_Z = 1.0
 #: LWPR's safeguard on one metric step (normalised units).
 MAX_STEP = 0.1
+#: ``split_ratio`` (eq. SP1): a split RF's ``D_rr`` times ``SPLIT_SHRINK`` along its inputs
+#: with ``D_rr >= SPLIT_REL max_j D_jj``, and only from an RF with ``W > SPLIT_DATA (d_u +
+#: intercept)`` (docs/decisions.md LWPPR 5v).
+SPLIT_SHRINK = 4.0
+SPLIT_DATA = 10.0
+SPLIT_REL = 0.5
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
@@ -302,6 +310,10 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_KEEP_RATE] = float(bool(est.refused_step_keeps_rate))
     P[kr.P_LOCAL] = float(est.local_model == "incremental_pls")
     P[kr.P_SLOPE_INTERVAL] = float(int(est.slope_interval))
+    P[kr.P_SPLIT] = positive("split_ratio", est.split_ratio, allow_zero=True)
+    P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
+    P[kr.P_SPLIT_DATA] = SPLIT_DATA
+    P[kr.P_SPLIT_REL] = SPLIT_REL
     # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
     ms = float(est.metric_start)
     if not 0.0 < ms < 1.0:
