@@ -87,7 +87,7 @@ def test_split_rf_stays_wide_along_an_input_its_parent_grew_wide_along():
     """D = diag(9, 0.01) (x2 irrelevant to the parent): the new RF narrows along x1 only."""
     est = LWPPR()
     _params.check_scalars(est)
-    P = _params.kernel_params(est, _params.min_data(est, 2), 2)
+    P = _params.kernel_params(est, _params.min_data(est, 2))
     C = np.zeros((2, 2, 2))
     MM = np.zeros((2, 4, 2, 2))
     MM[0, kr.MM_M] = [[3.0, 0.0], [0.0, 0.1]]
@@ -122,11 +122,19 @@ def _cross_nmse(**kw) -> tuple[float, LWPPR]:
     return float(np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt)), m
 
 
+#: The forgetting, allocation and metric rule of the defaults before 5w, with which the
+#: RFs on the cross's ridge stay too wide from init_D 5 (with 5w's short early memory they
+#: narrow without splitting on this seed: 0.046 either way).
+_BEFORE_5W = dict(
+    init_lambda=0.999, w_gen=0.1, meta_rate=250.0, metric_lambda=0.99, metric_start=0.1
+)
+
+
 def test_splitting_resolves_the_cross_from_too_wide_rfs():
     """Decision 5x: from init_D 5 the RFs on the ridge stay too wide (0.077 on seed 0);
-    splitting them (the default ``split_ratio = 2``) gives 0.040."""
-    without, m0 = _cross_nmse(init_D=5.0, split_ratio=0.0)
-    with_split, m1 = _cross_nmse(init_D=5.0)
+    splitting them (``split_ratio = 2``) gives 0.040."""
+    without, m0 = _cross_nmse(init_D=5.0, split_ratio=0.0, **_BEFORE_5W)
+    with_split, m1 = _cross_nmse(init_D=5.0, **_BEFORE_5W)
     assert without > 0.06
     assert with_split < 0.05
     assert m1.n_receptive_fields_ > m0.n_receptive_fields_
