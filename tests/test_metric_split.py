@@ -85,7 +85,7 @@ def test_split_rf_is_at_the_sample_with_the_parents_metric_times_split_shrink():
 
 def test_split_rf_stays_wide_along_an_input_its_parent_grew_wide_along():
     """D = diag(9, 0.01) (x2 irrelevant to the parent): the new RF narrows along x1 only."""
-    est = LWPPR()
+    est = LWPPR(split_ratio=2.0)
     _params.check_scalars(est)
     P = _params.kernel_params(est, _params.min_data(est, 2))
     C = np.zeros((2, 2, 2))
@@ -134,7 +134,7 @@ def test_splitting_resolves_the_cross_from_too_wide_rfs():
     """Decision 5x: from init_D 5 the RFs on the ridge stay too wide (0.077 on seed 0);
     splitting them (``split_ratio = 2``) gives 0.040."""
     without, m0 = _cross_nmse(init_D=5.0, split_ratio=0.0, **_BEFORE_5W)
-    with_split, m1 = _cross_nmse(init_D=5.0, **_BEFORE_5W)
+    with_split, m1 = _cross_nmse(init_D=5.0, split_ratio=2.0, **_BEFORE_5W)
     assert without > 0.06
     assert with_split < 0.05
     assert m1.n_receptive_fields_ > m0.n_receptive_fields_
@@ -145,6 +145,6 @@ def test_files_written_before_load_without_splitting():
     was trained with."""
     m = LWPPR.load(Path(__file__).parent / "data" / "lwppr_schema2.h5")
     assert m.split_ratio == 0.0 and m.metric_start == 0.1
-    assert LWPPR().split_ratio == 2.0
+    assert LWPPR().split_ratio == 0.0  # off by default (5x: inert with 5w's defaults)
     with pytest.raises(ValueError, match="split_ratio"):
         LWPPR(split_ratio=-1.0).partial_fit(np.zeros((1, 1)), np.zeros(1))

@@ -204,13 +204,13 @@ class LWPPR(ModelFiles, EstimatorBase):
         with ``update_D`` needs ``w_prune=1``, ``local_model="moments"``,
         ``fit_metric_passes=0``. Without ``update_D`` and pruning the RFs are shared in
         any case. False (files without it): one RF set and metric per output.
-    split_ratio : float, default 2.0
+    split_ratio : float, default 0.0
         Streaming, ``local_model="moments"``: a sample covered above ``w_gen`` whose most
         activated RF errs by more than its mean and whose mean prequential error exceeds
         ``split_ratio`` times the trained RFs' mean gets a new RF at the sample with that
         RF's metric times 4 along its narrower inputs, when the RF has the data for it (eq. SP1 of
-        :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5v). 0: off
-        (files without it).
+        :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5x). 0: off
+        (the default, and files without it; 2 is the value measured in 5x).
 
     Attributes
     ----------
@@ -275,7 +275,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         slope_interval: int = 1,
         metric_start: float = 0.5,
         shared_rfs: bool = False,
-        split_ratio: float = 2.0,
+        split_ratio: float = 0.0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
