@@ -1,14 +1,30 @@
-"""Shared test configuration.
+"""Shared test configuration: hypothesis profiles and the parallel run.
 
 Hypothesis profiles: ``ci`` (selected by ``.ci/run`` through ``HYPOTHESIS_PROFILE=ci``)
 is derandomized, so every CI run tries the same examples and passes or fails the same
 way, and prints the reproduction blob of a failure; ``default`` (local runs) keeps
 exploring new random examples on every run. A test's own ``@settings`` (e.g.
-``max_examples``) still applies on top of the profile.
+``max_examples``) still applies on top of the profile. The profile is loaded in each
+pytest-xdist worker too (each imports this file), and the ``ci`` profile keeps no example
+database, so the workers share no state through it.
+
+Parallel run: when pytest-xdist is installed (the ``test`` and ``dev`` extras install it)
+and the command line chooses no distribution itself (no ``-n``, ``--dist``, ``--tx``, nor
+``--pdb``, ``--collect-only``, ``-p no:xdist``), :func:`pytest_cmdline_main` asks for
+``-n auto --maxprocesses 4 --dist loadgroup`` on a machine with two or more CPUs: the
+README's ``.venv/bin/pytest -q`` runs on 2 workers on CI's 2 cores. This cannot live in
+``addopts``: ``-n`` there is an error wherever xdist is missing, while this way a plain
+``pytest -q`` without xdist runs serially. ``-n 0`` runs serially with xdist installed.
+``loadgroup`` sends the tests in chunks to whichever worker is free, except that the
+tests marked ``xdist_group`` (the numba-compiling heavy ones, see the tests) stay
+together on one worker. Why these choices: ``docs/decisions.md``, "Tests and CI".
 """
+
+from __future__ import annotations
 
 import os
 
+import pytest
 from hypothesis import settings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -19,3 +35,48 @@ settings.register_profile(
 )
 settings.register_profile("default", settings.get_profile("default"))
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
+
+#: The most workers the automatic parallel run starts (each compiles the numba kernels it
+#: needs when the on-disk cache is cold, ~0.4 GB of memory each).
+MAX_WORKERS = 4
+
+
+def _cpus() -> int:
+    """CPUs this process may run on (the affinity mask where the platform has one)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def wants_auto_parallel(config: pytest.Config) -> bool:
+    """Whether to turn on the parallel run: xdist present, nothing chosen, >= 2 CPUs.
+
+    Never in an xdist worker (it has ``config.workerinput``): workers call
+    ``pytest_cmdline_main`` too, and one that asked for workers would start its own.
+    """
+    if not config.pluginmanager.hasplugin("xdist") or hasattr(config, "workerinput"):
+        return False
+    opt = config.option
+    chosen = (
+        opt.numprocesses is not None
+        or opt.dist != "no"
+        or bool(opt.tx)
+        or getattr(opt, "distload", False)
+        or opt.usepdb
+        or opt.collectonly
+    )
+    return not chosen and _cpus() >= 2
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_cmdline_main(config: pytest.Config) -> None:
+    """Set ``-n auto --maxprocesses 4 --dist loadgroup`` when :func:`wants_auto_parallel`.
+
+    Runs before xdist's own ``pytest_cmdline_main`` (both ``tryfirst``; this file is
+    registered later, so pluggy calls it first), which turns ``numprocesses`` into workers.
+    """
+    if wants_auto_parallel(config):
+        config.option.numprocesses = "auto"
+        if not config.option.maxprocesses:
+            config.option.maxprocesses = MAX_WORKERS
+        config.option.dist = "loadgroup"

@@ -103,7 +103,9 @@ def scaled(
     if norms is None:
         Xn = np.ascontiguousarray(X)
         Un = Xn if U is None else np.ascontiguousarray(U)
-        Yt = y.reshape(1, -1) if y.ndim == 1 else np.ascontiguousarray(y.T)
+        # contiguous also for a strided 1-D y (a column of a larger array): the kernels
+        # then see one layout and compile once (docs/decisions.md, Tests and CI)
+        Yt = np.ascontiguousarray(y.reshape(1, -1) if y.ndim == 1 else y.T)
     else:
         norm_in, norm_u, norm_out = norms
         Xn = np.ascontiguousarray(X / norm_in)
