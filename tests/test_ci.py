@@ -7,6 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from hypothesis import settings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,3 +52,43 @@ def test_ci_checks_lint_format_and_types_with_the_dev_pins():
     for command in ("ruff check", "ruff format --check", "bin/mypy"):
         assert command in script, command
     assert project["tool"]["mypy"]["files"] == ["dmp_lwppr", "viz"]
+
+
+def _pytest(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
+    """``python -m pytest -v ARGS`` on one quick test of this file, in the repository."""
+    quick = "tests/test_ci.py::test_the_ci_profile_is_derandomized_and_prints_the_blob"
+    return subprocess.run(
+        [sys.executable, "-m", "pytest", "-v", "-p", "no:cacheprovider", *args, quick],
+        cwd=ROOT, env=dict(os.environ, **(env or {})), capture_output=True, text=True,
+        timeout=300,
+    )  # fmt: skip
+
+
+def test_the_suite_runs_serially_without_xdist():
+    """``-p no:xdist`` stands for a venv without pytest-xdist: the plain command still runs."""
+    run = _pytest("-p", "no:xdist")
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert "1 passed" in run.stdout and "workers" not in run.stdout
+
+
+def test_the_suite_runs_on_workers_when_xdist_is_installed():
+    """No ``-n`` given: conftest asks for the workers, each runs tests and starts no more."""
+    pytest.importorskip("xdist")
+    import conftest
+
+    if conftest._cpus() < 2:
+        pytest.skip("one CPU: the suite runs serially")
+    run = _pytest(env={"PYTEST_XDIST_AUTO_NUM_WORKERS": "2"})
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    assert "created: 2/2 workers" in run.stdout and "[gw" in run.stdout
+    assert "1 passed" in run.stdout
+    serial = _pytest("-n", "0")  # an explicit choice wins
+    assert serial.returncode == 0 and "workers" not in serial.stdout
+
+
+def test_the_test_and_dev_extras_install_xdist():
+    import tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    for name in ("test", "dev"):
+        assert any(d.startswith("pytest-xdist") for d in extras["optional-dependencies"][name])
