@@ -6,7 +6,8 @@ the process and of the subprocesses it waited for (``resource.getrusage`` SELF +
 CHILDREN: the main process's include the workers), and the CPU seconds spent inside numba compilations (the ``numba:compile``
 events, outermost only, so a kernel compiled inside another's compilation counts once),
 with the functions whose compilations cost the most (exclusive CPU seconds, number of
-compilations). A cold run is one with an empty numba cache (no ``*.nbi``/``*.nbc``).
+compilations); and the tests that took the most CPU (setup, call and teardown, with the
+subprocesses they waited for). A cold run is one with an empty numba cache (no ``*.nbi``/``*.nbc``).
 
 Under other load the wall time says little; the largest per-process CPU figure is what
 the wall time of the parallel run tends to on an otherwise idle machine (each worker
@@ -29,6 +30,10 @@ _per_fn: collections.defaultdict[str, float] = collections.defaultdict(float)
 _count: collections.Counter[str] = collections.Counter()
 _outer = [0.0]
 _workers: dict[str, dict] = {}
+_per_test: dict[str, float] = {}
+
+#: Tests listed by CPU (their own process and the subprocesses they waited for).
+TOP_TESTS = 25
 
 
 def _listen() -> None:
@@ -53,11 +58,28 @@ def _listen() -> None:
     event.install_listener("numba:compile", _Compile())
 
 
+def _cpu_with_children() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    t0 = _cpu_with_children()
+    try:
+        return (yield)
+    finally:
+        _per_test[item.nodeid] = _cpu_with_children() - t0
+
+
 def _summary() -> dict:
     own = resource.getrusage(resource.RUSAGE_SELF)
     kids = resource.getrusage(resource.RUSAGE_CHILDREN)
     top = sorted(_per_fn.items(), key=lambda kv: -kv[1])[:TOP]
+    tests = sorted(_per_test.items(), key=lambda kv: -kv[1])[:TOP_TESTS]
     return {
+        "tests": [(nodeid, round(s, 2)) for nodeid, s in tests],
         "cpu": own.ru_utime + own.ru_stime,
         "children": kids.ru_utime + kids.ru_stime,
         "compile": _outer[0],
@@ -96,5 +118,12 @@ def pytest_terminal_summary(terminalreporter) -> None:
     reps = {"main": _summary(), **dict(sorted(_workers.items()))}
     for name, rep in reps.items():
         terminalreporter.write_line(_line(name, rep))
+    tests = sorted(
+        ((s, nodeid, name) for name, rep in reps.items() for nodeid, s in rep["tests"]),
+        reverse=True,
+    )[:TOP_TESTS]
+    terminalreporter.write_line(f"slowest {TOP_TESTS} tests by CPU (with their subprocesses):")
+    for s, nodeid, name in tests:
+        terminalreporter.write_line(f"{s:8.2f}s {name} {nodeid}")
     main = reps["main"]  # its subprocesses include the workers (and theirs), once ended
     terminalreporter.write_line(f"all processes: {main['cpu'] + main['children']:.1f} s CPU")
