@@ -80,3 +80,47 @@ def pytest_cmdline_main(config: pytest.Config) -> None:
         if not config.option.maxprocesses:
             config.option.maxprocesses = MAX_WORKERS
         config.option.dist = "loadgroup"
+
+
+#: Tests that share costly work, kept on one xdist worker (``--dist loadgroup``): a
+#: module-scoped fixture (computed once per worker that runs any of its tests) or the
+#: numba kernels a group of tests is the first to compile (cached on disk once compiled,
+#: so the rest of the group loads them). Node-id prefix -> group. ``loadgroup`` hands out
+#: the groups first, the largest first, then the other tests one at a time, so the
+#: workers finish close together.
+GROUPS: tuple[tuple[str, str], ...] = (
+    ("tests/test_ipls.py::", "ipls"),
+    ("tests/test_inverse_dynamics.py::", "inverse_dynamics"),
+    ("tests/test_demos.py::test_demo_prints_its_figure[inverse_dynamics.py]", "inverse_dynamics"),
+    ("tests/test_inverse_kinematics.py::", "inverse_kinematics"),
+    ("tests/test_demos.py::test_demo_prints_its_figure[inverse_kinematics.py]", "inverse_kinematics"),
+    ("tests/test_aim.py::", "aim"),
+    ("tests/test_hostile.py::", "hostile"),
+    ("tests/test_cli.py::", "cli"),
+    ("tests/test_primitive.py::", "primitive"),
+    ("tests/test_sim.py::", "sim"),
+    ("tests/test_viz.py::", "viz"),
+    ("tests/test_integrity.py::", "integrity"),
+)  # fmt: skip
+
+
+def group_of(nodeid: str) -> str | None:
+    """The :data:`GROUPS` group of a test's node id, or None (scheduled on its own)."""
+    for prefix, group in GROUPS:
+        if nodeid.startswith(prefix):
+            return group
+    return None
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    # registered here too, so that the marks are known without xdist installed
+    config.addinivalue_line("markers", "xdist_group(name): tests kept on one xdist worker")
+
+
+@pytest.hookimpl(tryfirst=True)
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark the :data:`GROUPS` tests ``xdist_group`` (before xdist reads the marks)."""
+    for item in items:
+        group = group_of(item.nodeid)
+        if group is not None and item.get_closest_marker("xdist_group") is None:
+            item.add_marker(pytest.mark.xdist_group(group))
