@@ -55,7 +55,7 @@ def _listen() -> None:
             _per_fn[name] += dt - inner
             _count[name] += 1
 
-    event.install_listener("numba:compile", _Compile())
+    event.register("numba:compile", _Compile())
 
 
 def _cpu_with_children() -> float:
