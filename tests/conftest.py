@@ -80,6 +80,16 @@ def pytest_cmdline_main(config: pytest.Config) -> None:
         if not config.option.maxprocesses:
             config.option.maxprocesses = MAX_WORKERS
         config.option.dist = "loadgroup"
+    elif hasattr(config, "workerinput") and config.workerinput.get("dist") == "loadgroup":
+        # a worker parses the command line anew, so without this it would not know the
+        # mode was set here, and would not send its tests' groups to the scheduler
+        config.option.loadgroup = True
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_configure_node(node) -> None:
+    """Tell each xdist worker the distribution mode (read by :func:`pytest_cmdline_main`)."""
+    node.workerinput["dist"] = node.config.option.dist
 
 
 #: Tests that share costly work, kept on one xdist worker (``--dist loadgroup``): a
