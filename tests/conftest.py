@@ -15,9 +15,9 @@ and the command line chooses no distribution itself (no ``-n``, ``--dist``, ``--
 README's ``.venv/bin/pytest -q`` runs on 2 workers on CI's 2 cores. This cannot live in
 ``addopts``: ``-n`` there is an error wherever xdist is missing, while this way a plain
 ``pytest -q`` without xdist runs serially. ``-n 0`` runs serially with xdist installed.
-``loadgroup`` sends the tests in chunks to whichever worker is free, except that the
-tests marked ``xdist_group`` (the numba-compiling heavy ones, see the tests) stay
-together on one worker. Why these choices: ``docs/decisions.md``, "Tests and CI".
+``loadgroup`` hands out the :data:`GROUPS` first (each kept on one worker, the largest
+first), then the other tests one at a time to whichever worker is free. Why these
+choices, and the figures: ``docs/decisions.md``, "Tests and CI".
 """
 
 from __future__ import annotations

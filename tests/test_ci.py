@@ -92,3 +92,22 @@ def test_the_test_and_dev_extras_install_xdist():
     extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     for name in ("test", "dev"):
         assert any(d.startswith("pytest-xdist") for d in extras["optional-dependencies"][name])
+
+
+def test_every_xdist_group_names_tests_that_exist():
+    """A renamed file or test would leave its group empty, silently: each prefix is found."""
+    import conftest
+
+    for prefix, group in conftest.GROUPS:
+        path, _, name = prefix.partition("::")
+        assert (ROOT / path).is_file(), prefix
+        if name:
+            func, _, param = name.partition("[")
+            assert f"def {func}(" in (ROOT / path).read_text(), prefix
+            assert not param or (ROOT / "demos" / param.rstrip("]")).is_file(), prefix
+        assert conftest.group_of(prefix + ("" if name else "test_x")) == group
+    assert conftest.group_of("tests/test_regressor.py::test_x") is None
+    assert (
+        conftest.group_of("tests/test_demos.py::test_demo_prints_its_figure[02_new_targets.py]")
+        is None
+    )
