@@ -49,13 +49,13 @@ from dmp_lwppr.lwppr._kernels_update import (
     _ensemble_error,
     _init_rf,
     activations,
+    prune_wider,
 )
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     MM_ALPHA,
     MM_H,
     MM_LOGA,
-    MM_M,
     P_DIAG_ONLY,
     P_FINAL_LAMBDA,
     P_INTERCEPT,
@@ -175,19 +175,6 @@ def ipls_init_rf(k, x, u, y, C, MM, V, S, PL, P, M0, src):
                 MM[k, MM_LOGA, i, j] = math.log(a) if j >= i and a > 0.0 else 0.0
                 MM[k, MM_H, i, j] = 0.0
     ipls_init(k, S, PL, P, u.shape[0])
-
-
-@_jit
-def prune_wider(k1, k2, MM):
-    """LWPR's pruning choice between two RFs above ``w_prune``: the wider one (the smaller
-    trace of ``D = M^T M``); on a tie ``k2``."""
-    t1 = 0.0
-    t2 = 0.0
-    for a in range(MM.shape[2]):
-        for b in range(MM.shape[3]):
-            t1 += MM[k1, MM_M, a, b] ** 2
-            t2 += MM[k2, MM_M, a, b] ** 2
-    return k1 if t1 < t2 else k2
 
 
 @_jit

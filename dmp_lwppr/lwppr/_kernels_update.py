@@ -377,6 +377,13 @@ def prune_choice(k1, k2, S, MM):
         return k1
     if n2 < n1:
         return k2
+    return prune_wider(k1, k2, MM)
+
+
+@_jit
+def prune_wider(k1, k2, MM):
+    """LWPR's pruning choice between two RFs above ``w_prune``: the wider one (the smaller
+    trace of ``D = M^T M``); on a tie ``k2``."""
     t1 = 0.0
     t2 = 0.0
     for a in range(MM.shape[2]):
