@@ -91,6 +91,17 @@ def _baselines(task: str, ex: idn.Experiment, out: dict, rows: list[tuple[str, f
         print(f"  {name:24s} {scale * out[name]:9.3f} {unit}", flush=True)
 
 
+def _warm_up(ex: idn.Experiment, settings: dict) -> None:
+    """Compile (or load from numba's cache) the learner's kernels before the first timed
+    loop, so that the first seed's in-loop rates do not include the compilation."""
+    warm = ex.make_learner(**settings)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q, qd, qdd, tau = (0.01 * rng.standard_normal(warm.n_joints) for _ in range(4))
+        warm.update(q, qd, qdd, tau)
+        warm.predict(q, qd, qdd)
+
+
 def _seed_run(
     ex: idn.Experiment, seed: int, settings: dict, checkpoints: tuple[float, ...], t_start: float
 ) -> tuple[dict, idn.OnlineInverseDynamics, idn.LearningCurve, idn.IdentifiedModel]:
@@ -236,6 +247,7 @@ def run_task(task: str, args: argparse.Namespace, t_start: float) -> dict:
         scale, unit = _unit(ex)
         if si == 0:
             _baselines(task, ex, out, rows)
+            _warm_up(ex, settings)
         s, learner, curve, ident = _seed_run(ex, seed, settings, checkpoints, t_start)
         if si == 0:
             _headline(out, s, learner, curve, ident, settings, ex.metric)
