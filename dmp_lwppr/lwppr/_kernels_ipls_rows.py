@@ -70,7 +70,6 @@ from dmp_lwppr.lwppr._layout import (
     P_W_CUTOFF,
     P_W_GEN,
     P_W_PRUNE,
-    S_B0,
     S_E,
     S_E2,
     S_E2M,
@@ -81,11 +80,10 @@ from dmp_lwppr.lwppr._layout import (
     S_NSEEN,
     S_W,
     S_WM,
-    V_BETA,
     V_SSE,
     V_SUU,
-    V_UMEAN,
     _jit,
+    rf_error,
 )
 
 
@@ -104,9 +102,7 @@ def ipls_update_rf(k, x, u, y, w, C, MM, V, S, PL, P, do_metric, ws):
     ecv = ws[2 + MAX_PROJ]
     a = ws[3 + MAX_PROJ : 3 + 2 * MAX_PROJ, :du]
     # D7: the error before the sample, with the slopes the prediction uses
-    epre = y - (S[k, S_B0] if intercept else 0.0)
-    for m in range(du):
-        epre -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+    epre = rf_error(k, u, y, V, S, intercept)
     yt = update_means(k, u, y, w, V, S, PL, P, ut)
     lam0 = PL[k, PL_LAM, 0]
     for m in range(du):

@@ -59,6 +59,7 @@ from dmp_lwppr.lwppr._layout import (
     _jit,
     _qcut,
     all_finite,
+    rf_error,
 )
 
 
@@ -198,11 +199,7 @@ def _ensemble_errors(u, Yt, i, K, qv, Vs, Ss, P, ees):
             continue
         sw += w
         for o in range(n_out):
-            V = Vs[o]
-            ep = Yt[o, i] - (Ss[o][k, S_B0] if intercept else 0.0)
-            for m in range(u.shape[0]):
-                ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
-            ees[o] += w * ep
+            ees[o] += w * rf_error(k, u, Yt[o, i], Vs[o], Ss[o], intercept)
     if sw > 0.0:
         for o in range(n_out):
             ees[o] /= sw
@@ -233,13 +230,8 @@ def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
     du = u.shape[0]
     intercept = P[P_INTERCEPT] > 0.5
     for o in range(n_out):
-        V = Vs[o]
-        S = Ss[o]
-        ep = Yt[o, i] - (S[k, S_B0] if intercept else 0.0)
-        for m in range(du):
-            ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
-        epre[o] = ep
-        update_rf(k, x, u, Yt[o, i], w, C, MM, V, S, CC, P, False, ws, o == 0)
+        epre[o] = rf_error(k, u, Yt[o, i], Vs[o], Ss[o], intercept)
+        update_rf(k, x, u, Yt[o, i], w, C, MM, Vs[o], Ss[o], CC, P, False, ws, o == 0)
     nd = Ss[0][k, S_NDATA]
     if nd <= P[P_MIN_DATA] or nd <= P[P_N_METRIC]:
         return

@@ -16,14 +16,12 @@ from dmp_lwppr.lwppr._layout import (
     P_N_METRIC,
     P_SPLIT,
     P_SPLIT_DATA,
-    S_B0,
     S_EM,
     S_NDATA,
     S_W,
     S_WM,
-    V_BETA,
-    V_UMEAN,
     _jit,
+    rf_error,
 )
 
 
@@ -55,9 +53,7 @@ def split_due(k, u, y, K, V, S, P):
     if ek <= P[P_SPLIT] * ref:
         return False
     intercept = P[P_INTERCEPT] > 0.5
-    e = y - (S[k, S_B0] if intercept else 0.0)
-    for m in range(u.shape[0]):
-        e -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+    e = rf_error(k, u, y, V, S, intercept)
     if e * e <= ek:
         return False
     S[k, S_EM] = ref * S[k, S_WM]

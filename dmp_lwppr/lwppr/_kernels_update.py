@@ -108,6 +108,7 @@ from dmp_lwppr.lwppr._layout import (
     V_UMEAN,
     _jit,
     quad_diag,
+    rf_error,
 )
 
 
@@ -343,10 +344,7 @@ def _ensemble_error(u, y, K, qv, V, S, P):
     for k in range(K):
         w = math.exp(-0.5 * qv[k])
         if w > P[P_W_CUTOFF] and S[k, S_NDATA] > P[P_MIN_DATA]:
-            ep = y - (S[k, S_B0] if intercept else 0.0)
-            for m in range(u.shape[0]):
-                ep -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
-            se += w * ep
+            se += w * rf_error(k, u, y, V, S, intercept)
             sw += w
     P[P_EENS] = se / sw if sw > 0.0 else 0.0
     P[P_SWENS] = sw

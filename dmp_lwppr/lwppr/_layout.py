@@ -178,3 +178,13 @@ def quad(X, i, C, MM, k, diag):
     if diag:
         return quad_diag(X, i, C, k)
     return quad_full(X, i, C, MM, k)
+
+
+@_inline
+def rf_error(k, u, y, V, S, intercept):
+    """``y - yhat_k(u)``, RF ``k``'s local model (eq. 2) error on ``(u, y)`` with its
+    current means and slopes: before its update, the prequential error of eq. D7."""
+    e = y - (S[k, S_B0] if intercept else 0.0)
+    for m in range(u.shape[0]):
+        e -= V[k, V_BETA, m] * (u[m] - (V[k, V_UMEAN, m] if intercept else 0.0))
+    return e
