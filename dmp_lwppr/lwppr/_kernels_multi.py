@@ -144,7 +144,7 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
     wcut = P[P_W_CUTOFF]
     metric = P[P_UPDATE_D] > 0.5
     ees = np.zeros(n_out)
-    epre = np.empty(n_out)
+    eh = np.empty((3, n_out))  # per output: (epre, e, h) of update_rf
     for i in range(start, n):
         if K + 1 > cap:
             return 0, i
@@ -161,7 +161,7 @@ def _partial_fit_shared(X, U, Yt, start, Ks, C, MM, Vs, Ss, CC, P, M0, blocked):
                 wmax = w
                 kmax = k
             if w > wcut and metric:
-                _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre)
+                _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, eh)
             elif w > wcut:
                 for o in range(n_out):
                     update_rf(k, x, u, Yt[o, i], w, C, MM, Vs[o], Ss[o], CC, P, True, ws,
@@ -207,11 +207,12 @@ def _ensemble_errors(u, Yt, i, K, qv, Vs, Ss, P, ees):
 
 
 @_jit
-def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
+def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, eh):
     """RF ``k`` of all outputs updated by row ``i``, then one step of its shared metric.
 
-    Each output's local model is updated as by
-    :func:`~dmp_lwppr.lwppr._kernels_update.update_rf` without its metric step; then,
+    Each output's local model is updated by
+    :func:`~dmp_lwppr.lwppr._kernels_update.update_rf` without its metric step, which
+    returns that output's ``(epre, e, h)`` into ``eh[:, o]`` (workspace (3, n_out)); then,
     once the RF is trained (its gates), ``M_k`` takes one step of eq. D6 on the field's
     cost, the mean of the outputs' costs ``J = (1/n_out) sum_o J_o`` (each with its
     penalty; the minimiser of their sum, on the scale of one output's cost, so that
@@ -227,17 +228,15 @@ def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
     times larger) shrank the RFs of the 32-output figure-8 (``docs/decisions.md`` 17a).
     """
     n_out = Yt.shape[0]
-    du = u.shape[0]
     intercept = P[P_INTERCEPT] > 0.5
     for o in range(n_out):
-        epre[o] = rf_error(k, u, Yt[o, i], Vs[o], Ss[o], intercept)
-        update_rf(k, x, u, Yt[o, i], w, C, MM, Vs[o], Ss[o], CC, P, False, ws, o == 0)
+        eh[0, o], eh[1, o], eh[2, o] = update_rf(
+            k, x, u, Yt[o, i], w, C, MM, Vs[o], Ss[o], CC, P, False, ws, o == 0
+        )
     nd = Ss[0][k, S_NDATA]
     if nd <= P[P_MIN_DATA] or nd <= P[P_N_METRIC]:
         return
-    ut = ws[0]
-    for m in range(du):
-        ut[m] = u[m] - (Vs[0][k, V_UMEAN, m] if intercept else 0.0)
+    ut = ws[0]  # u - ubar_k after the update, the same for every output
     preq = P[P_PREQ] > 0.5
     dJ = 0.0
     d2J = 0.0
@@ -245,19 +244,9 @@ def _update_shared_rf(k, x, u, Yt, i, w, C, MM, Vs, Ss, CC, P, ws, ees, epre):
     den = 0.0
     W = 1.0
     for o in range(n_out):
-        V = Vs[o]
         S = Ss[o]
-        e = Yt[o, i] - (S[k, S_B0] if intercept else 0.0)
-        h = 1.0 / S[k, S_W] if intercept else 0.0
-        for m in range(du):
-            e -= V[k, V_BETA, m] * ut[m]
-            ss = V[k, V_SSE, m]
-            if ss > SS_FLOOR:
-                h += ut[m] * ut[m] / ss
-        if w * h > 0.99:
-            h = 0.99 / w
         P[P_EENS] = ees[o]
-        W, a, b = metric_derivs(k, w, e, h, ut, intercept, V, S, P, epre[o])
+        W, a, b = metric_derivs(k, w, eh[1, o], eh[2, o], ut, intercept, Vs[o], S, P, eh[0, o])
         dJ += a
         d2J += b
         num += S[k, S_E2M] if preq else S[k, S_E2]

@@ -176,6 +176,9 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     ``do_metric``, one distance-metric step (D6); finally the forgetting factor anneals.
     ``own_cc`` False skips the update of ``CC[k]`` (``sum w ut ut^T``, O(d_u^2)): the
     moments are shared with an output that has already added this sample to them.
+    Returns ``(epre, e, h)``: the error before the update (D7), the residual of the
+    updated model and its hat value (clamped to ``w h <= 0.99`` once the RF has more
+    than ``min_data``), the terms of the metric step; ``ws[0]`` holds ``ut``.
     """
     du = u.shape[0]
     intercept = P[P_INTERCEPT] > 0.5
@@ -295,6 +298,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     # anneal the forgetting factor
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
+    return epre, e, h
 
 
 @_jit
