@@ -163,9 +163,7 @@ def share_moments(sets: list[RFSet]) -> None:
     """
     if any(rs.K for rs in sets):
         raise ValueError("share_moments: the RF sets must be empty")
-    for rs in sets[1:]:
-        for name in SHARED_ARRAYS:
-            setattr(rs, name, getattr(sets[0], name))
+    _alias_shared(sets)
 
 
 def share_equal(sets: list[RFSet]) -> None:
@@ -182,10 +180,7 @@ def share_equal(sets: list[RFSet]) -> None:
             a, b = getattr(first, name)[: first.K], getattr(rs, name)[: rs.K]
             if rs.K != first.K or not np.array_equal(a, b):
                 raise ValueError(f"shared_rfs: output {o}'s {name} differs from output 0's")
-    for rs in sets[1:]:
-        rs.reserve(first.C.shape[0])
-        for name in SHARED_ARRAYS:
-            setattr(rs, name, getattr(first, name))
+    reserve_shared(sets, first.C.shape[0])
 
 
 def reserve_shared(sets: list[RFSet], cap: int) -> None:
@@ -194,6 +189,11 @@ def reserve_shared(sets: list[RFSet], cap: int) -> None:
     for rs in sets[1:]:
         rs.reserve(cap, own)
     sets[0].reserve(cap)
+    _alias_shared(sets)
+
+
+def _alias_shared(sets: list[RFSet]) -> None:
+    """Point every output's ``C, MM, CC`` at output 0's arrays."""
     for rs in sets[1:]:
         for name in SHARED_ARRAYS:
             setattr(rs, name, getattr(sets[0], name))
