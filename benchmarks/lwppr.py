@@ -54,6 +54,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 
+from dmp_lwppr.lwppr._params import LONG_MEMORY_RULE  # noqa: E402
 from dmp_lwppr.lwppr.regressor import LWPPR  # noqa: E402
 
 #: Started from LWPR's cross example (init_D 50 I, init_alpha 250, w_gen 0.2, meta
@@ -71,9 +72,7 @@ _TUNED_RULES = dict(
     n_projections=0,
     metric_floor=0.0,
     refused_step_keeps_rate=False,
-    init_lambda=0.999,
-    metric_lambda=0.99,
-    metric_start=0.1,
+    **LONG_MEMORY_RULE,
 )
 SETTINGS_2D = dict(
     _TUNED_RULES,

@@ -122,12 +122,10 @@ def _cross_nmse(**kw) -> tuple[float, LWPPR]:
     return float(np.mean((m.predict(Xt) - yt) ** 2) / np.var(yt)), m
 
 
-#: The forgetting, allocation and metric rule of the defaults before 5w, with which the
-#: RFs on the cross's ridge stay too wide from init_D 5 (with 5w's short early memory they
-#: narrow without splitting on this seed: 0.046 either way).
-_BEFORE_5W = dict(
-    init_lambda=0.999, w_gen=0.1, meta_rate=250.0, metric_lambda=0.99, metric_start=0.1
-)
+#: The defaults before 5w, with which the RFs on the cross's ridge stay too wide from
+#: init_D 5 (with 5w's short early memory they narrow without splitting on this seed:
+#: 0.046 either way).
+_BEFORE_5W = _params.DEFAULTS_BEFORE_5W
 
 
 def test_splitting_resolves_the_cross_from_too_wide_rfs():

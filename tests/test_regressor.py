@@ -11,6 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dmp_lwppr import FileFormatError
+from dmp_lwppr.lwppr._params import DEFAULTS_BEFORE_5W
 from dmp_lwppr.lwppr.regressor import LWPPR, LocalModels, metric_cost_and_gradient
 
 
@@ -904,11 +905,8 @@ def test_cooperative_metric_rule_lets_too_wide_rfs_leave_the_diluted_minimum():
     Measured with the defaults of that decision (long memory from the start, metric from
     n_data (1 - lambda) > 0.1): with those of decision 5w (short early memory) D7 alone
     reaches 0.046 here, the dilution no longer trapping the ridge RF."""
-    before_5w = dict(
-        init_lambda=0.999, w_gen=0.1, meta_rate=250.0, metric_lambda=0.99, metric_start=0.1
-    )
-    coop, m = _cross_stream("cooperative", 5.0, **before_5w)
-    alone, _ = _cross_stream("prequential", 5.0, **before_5w)
+    coop, m = _cross_stream("cooperative", 5.0, **DEFAULTS_BEFORE_5W)
+    alone, _ = _cross_stream("prequential", 5.0, **DEFAULTS_BEFORE_5W)
     assert m.metric_error == "cooperative"
     assert alone > 0.2
     assert coop < 0.1

@@ -17,6 +17,7 @@ import pytest
 
 from dmp_lwppr import LWPPR
 from dmp_lwppr.lwppr import _layout as L
+from dmp_lwppr.lwppr._params import LONG_MEMORY_RULE
 
 
 def _data(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
@@ -30,7 +31,7 @@ def _model(**kw: object) -> LWPPR:
     # the forgetting and metric rule of the 3.1 learner (OnlineInverseDynamics), which
     # this mechanism serves: a long memory, the metric from n_data (1 - lambda) > 0.1
     args = dict(init_D=4.0, w_gen=0.2, norm_in=1.0, norm_out=1.0, shared_rfs=True)
-    args.update(init_lambda=0.999, metric_lambda=0.99, metric_start=0.1)
+    args.update(LONG_MEMORY_RULE)
     args.update(kw)
     return LWPPR(**args)
 

@@ -21,6 +21,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from dmp_lwppr._validation import positive_array
+from dmp_lwppr.lwppr._params import LONG_MEMORY_RULE
 
 __all__ = ["InverseDynamicsModel", "OnlineInverseDynamics", "LearnedFeedforward"]
 
@@ -95,9 +96,7 @@ class OnlineInverseDynamics:
         "init_D": 4.0,
         "w_gen": 0.01,
         "update_D": False,
-        "init_lambda": 0.999,
-        "metric_lambda": 0.99,
-        "metric_start": 0.1,
+        **LONG_MEMORY_RULE,
     }
 
     def __init__(

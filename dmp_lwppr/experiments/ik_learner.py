@@ -60,6 +60,7 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from dmp_lwppr._validation import as_float_array
+from dmp_lwppr.lwppr._params import LONG_MEMORY_RULE
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.experiments.ik_arm import ArmKinematics
@@ -177,9 +178,7 @@ _METRIC_RULE: dict[str, Any] = {
     "split_ratio": 0.0,
     "norm_in": 1.0,
     "norm_u": 1.0,
-    "init_lambda": 0.999,
-    "metric_lambda": 0.99,
-    "metric_start": 0.1,
+    **LONG_MEMORY_RULE,
 }
 #: LWPPR parameters of the inverse model (split mode; kernel on theta in rad, regression
 #: on xdot in m/s, output rad/s).

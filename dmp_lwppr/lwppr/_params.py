@@ -88,6 +88,17 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "split_ratio": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
+#: The forgetting factors and metric start of the defaults before decision 5w (a young
+#: RF's memory of ~1000 samples, LWPR's metric start n_data (1 - init_lambda) > 0.1): the
+#: rule the inverse kinematics and inverse dynamics learners and the benchmark's tuned
+#: settings were measured with, which they pin.
+LONG_MEMORY_RULE: dict[str, Any] = {
+    "init_lambda": 0.999,
+    "metric_lambda": 0.99,
+    "metric_start": 0.1,
+}
+#: Every default that decision 5w changed, at its value before 5w.
+DEFAULTS_BEFORE_5W: dict[str, Any] = {**LONG_MEMORY_RULE, "w_gen": 0.1, "meta_rate": 250.0}
 #: ``"moments"``: discounted moments, PPLS EM or PLS on them (O(d_u^2) per RF update);
 #: ``"incremental_pls"``: LWPR's per-projection statistics (O(R d_u), docs/decisions.md
 #: LWPPR 5t, :mod:`dmp_lwppr.lwppr._kernels_ipls`).
