@@ -47,6 +47,7 @@ import numpy as np
 from dmp_lwppr.lwppr._layout import (
     MAX_PROJ,
     P_ARD,
+    P_PLS_SHRINK,
     PSI_FLOOR,
     S_NPROJ,
     S_PSIY,
@@ -120,14 +121,24 @@ def _pls_beta(k, V, S, CC, P, du, ws):
         r = MAX_PROJ
     Q = ws[:MAX_PROJ]
     CQ = ws[MAX_PROJ : 2 * MAX_PROJ]
+    # the first direction: b, or with pls_shrink = kappa > 0 each entry shrunk by its
+    # significance (eq. PLS2), b_m t_m^2 / (t_m^2 + kappa), t_m^2 = W b_m^2 / (C_mm syy)
+    kap = P[P_PLS_SHRINK]
     bn = 0.0
     for m in range(du):
-        bn += V[k, V_B, m] * V[k, V_B, m]
+        bm = V[k, V_B, m]
+        if kap > 0.0:
+            t2 = S[k, S_W] * bm * bm
+            den = t2 + kap * CC[k, m, m] * S[k, S_SYY]
+            bm = bm * t2 / den if den > 0.0 else 0.0
+        Q[0, m] = bm
+        bn += bm * bm
     nq = 0
     if bn > 0.0:
         for j in range(r):
-            for m in range(du):
-                Q[j, m] = V[k, V_B, m] if j == 0 else CQ[j - 1, m]
+            if j > 0:
+                for m in range(du):
+                    Q[j, m] = CQ[j - 1, m]
             for _ in range(2):  # Gram-Schmidt, twice for stability
                 for i in range(j):
                     d = 0.0
@@ -183,6 +194,10 @@ def _pls_beta(k, V, S, CC, P, du, ws):
             sa -= A[i, t] * g[t]
         g[i] = sa / A[i, i]
     z = g.copy()
+    # keep L (overwrites CQ, no longer needed) for the hat value of _pls_hat
+    for i in range(nq):
+        for j in range(i + 1):
+            CQ[i, j] = A[i, j]
     for i in range(nq - 1, -1, -1):
         sa = g[i]
         for t in range(i + 1, nq):
@@ -205,6 +220,27 @@ def _pls_beta(k, V, S, CC, P, du, ws):
         V[k, V_BLO, m] = bl
         V[k, V_SUU, m] = CC[k, m, m]
         V[k, V_SSE, m] = CC[k, m, m]
+    return nq
+
+
+@_jit
+def _pls_hat(ws, nq, ut, z):
+    """Hat value ``ut^T Q^T (Q C Q^T)^-1 Q ut`` of the PLS slopes just fitted (eq. PLS1).
+
+    ``ws`` and ``nq`` as :func:`_pls_beta` left them (``Q`` in ``ws[:nq]``, the Cholesky
+    factor ``L`` of ``Q C Q^T`` in ``ws[MAX_PROJ:]``), ``ut`` (d_u,) the centred input;
+    the hat is ``|L^-1 Q ut|^2``. ``z`` (>= nq,) workspace. O(nq d_u).
+    """
+    hp = 0.0
+    for i in range(nq):
+        t = 0.0
+        for m in range(ut.shape[0]):
+            t += ws[i, m] * ut[m]
+        for j in range(i):
+            t -= ws[MAX_PROJ + i, j] * z[j]
+        z[i] = t / ws[MAX_PROJ + i, i]
+        hp += z[i] * z[i]
+    return hp
 
 
 @_jit

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
+from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta, _pls_hat
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
 from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
@@ -70,6 +70,7 @@ from dmp_lwppr.lwppr._layout import (
     P_NPROJ,
     P_PREQ,
     P_PRUNE,
+    P_RESEEN,
     P_SLOPE_INTERVAL,
     P_SPLIT,
     P_SPLIT_REL,
@@ -186,6 +187,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     Wold = S[k, S_W]
     Wn = lam * Wold + w
     ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
+    hp = -1.0  # hat value of the PLS slopes (eq. PLS1), when reseen_weight asks for it
     d0 = ws[1]
     # prequential error: the RF's prediction error before it sees the sample (eq. D7)
     epre = y - (S[k, S_B0] if intercept else 0.0)
@@ -227,7 +229,9 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
         # the hat values' sums diag C follow the moments
         si = P[P_SLOPE_INTERVAL]
         if si < 1.5 or S[k, S_NDATA] <= P[P_MIN_DATA] or S[k, S_NSEEN] % si == 0.0:
-            _pls_beta(k, V, S, CC, P, du, ws[3:])
+            nq = _pls_beta(k, V, S, CC, P, du, ws[3:])
+            if P[P_RESEEN] > 0.0:
+                hp = _pls_hat(ws[3:], nq, ut, ws[2])
         else:
             for m in range(du):
                 V[k, V_SUU, m] = CC[k, m, m]
@@ -254,6 +258,11 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             h = wh / w
         q = 1.0 / (1.0 - wh)
         e2 = e * e
+        rho = P[P_RESEEN]
+        fr = 1.0
+        if rho > 0.0:
+            fr = reseen_factor(w, h if hp < 0.0 else hp + (1.0 / Wn if intercept else 0.0), rho)
+            epre *= fr
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
         preq = P[P_PREQ] > 0.5
@@ -262,7 +271,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             lm = P[P_METRIC_LAMBDA]
             S[k, S_WM] = lm * S[k, S_WM] + w
             S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
-            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
+            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2 * fr * fr
         if P[P_NPROJ] > 0.5:
             # LWPR's rule: one more projection when the last one at least divided the
             # (prequential) error by 1 / add_threshold, with enough data since the last
@@ -299,6 +308,25 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
     return epre, e, h
+
+
+@_jit
+def reseen_factor(w, h, rho):
+    """Factor of the prequential error that takes earlier copies of the sample out (RS1).
+
+    An RF that saw the sample before with the discounted weight ``rho w`` predicts it in
+    sample; with ``h`` the hat value of the updated model (total weight ``(1 + rho) w``)
+    its leave-all-copies-out residual is ``e / (1 - (1 + rho) w h) = epre (1 - w h) / (1 -
+    (1 + rho) w h)``: the factor ``(1 - w h) / (1 - (1 + rho) w h)``, its denominator
+    kept >= 0.05.
+    """
+    a = w * h
+    if a > 0.95:
+        a = 0.95
+    den = 1.0 - (1.0 + rho) * a
+    if den < 0.05:
+        den = 0.05
+    return (1.0 - a) / den
 
 
 @_jit

@@ -107,8 +107,10 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_SPLIT_SHRINK,
     P_SPLIT_DATA,
     P_SPLIT_REL,
-) = range(36)
-NP = 36
+    P_RESEEN,
+    P_PLS_SHRINK,
+) = range(38)
+NP = 38
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, positive, positive_array
 from dmp_lwppr.lwppr import _kernels as kr
+from dmp_lwppr.lwppr._layout import P_PLS_SHRINK, P_RESEEN
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.lwppr.regressor import LWPPR
@@ -58,6 +59,8 @@ PARAM_NAMES = (
     "metric_start",
     "shared_rfs",
     "split_ratio",
+    "reseen_weight",
+    "pls_shrink",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = (
@@ -86,6 +89,8 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_start": 0.1,
     "shared_rfs": False,
     "split_ratio": 0.0,
+    "reseen_weight": 0.0,
+    "pls_shrink": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: The forgetting factors and metric start of the defaults before decision 5w (a young
@@ -325,6 +330,8 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
     P[kr.P_SPLIT_REL] = SPLIT_REL
+    P[P_RESEEN] = positive("reseen_weight", est.reseen_weight, allow_zero=True)
+    P[P_PLS_SHRINK] = positive("pls_shrink", est.pls_shrink, allow_zero=True)
     # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
     ms = float(est.metric_start)
     if not 0.0 < ms < 1.0:

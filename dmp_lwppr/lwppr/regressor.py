@@ -276,6 +276,8 @@ class LWPPR(ModelFiles, EstimatorBase):
         metric_start: float = 0.5,
         shared_rfs: bool = False,
         split_ratio: float = 0.0,
+        reseen_weight: float = 0.0,
+        pls_shrink: float = 0.0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -312,6 +314,8 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.metric_start = metric_start
         self.shared_rfs = shared_rfs
         self.split_ratio = split_ratio
+        self.reseen_weight = reseen_weight
+        self.pls_shrink = pls_shrink
 
     # ------------------------------------------------------------------ state
     def _init_model(
