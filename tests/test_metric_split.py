@@ -125,7 +125,8 @@ def _cross_nmse(**kw) -> tuple[float, LWPPR]:
 #: The defaults before 5w, with which the RFs on the cross's ridge stay too wide from
 #: init_D 5 (with 5w's short early memory they narrow without splitting on this seed:
 #: 0.046 either way).
-_BEFORE_5W = _params.DEFAULTS_BEFORE_5W
+#: The rules splitting was measured with (5x): before 5w, and plain PLS (before 5za).
+_BEFORE_5W = {**_params.DEFAULTS_BEFORE_5W, "pls_shrink": 0.0}
 
 
 def test_splitting_resolves_the_cross_from_too_wide_rfs():

@@ -811,8 +811,8 @@ def test_pls_projections_full_rank_is_least_squares_and_few_resist_noise_inputs(
         Aw = np.c_[X - um, np.ones(n)] * np.sqrt(w)[:, None]
         solw = np.linalg.lstsq(Aw, y * np.sqrt(w), rcond=None)[0]
         np.testing.assert_allclose(lm.beta[0], solw[:d], rtol=0, atol=1e-8)
-    # PLS1 with one direction is the regression on b = sum w ut yt
-    m1 = LWPPR(n_projections=1, add_threshold=0.0, **kw).fit(X, y)
+    # PLS1 with one direction is the regression on b = sum w ut yt (plain PLS, PLS2 off)
+    m1 = LWPPR(n_projections=1, add_threshold=0.0, pls_shrink=0.0, **kw).fit(X, y)
     b1 = m1.local_models().beta[0]
     Xc = X - X.mean(axis=0)
     bvec = Xc.T @ (y - y.mean())
@@ -904,9 +904,11 @@ def test_cooperative_metric_rule_lets_too_wide_rfs_leave_the_diluted_minimum():
     with the cooperative term of D9 it shrinks where its neighbours predict better.
     Measured with the defaults of that decision (long memory from the start, metric from
     n_data (1 - lambda) > 0.1): with those of decision 5w (short early memory) D7 alone
-    reaches 0.046 here, the dilution no longer trapping the ridge RF."""
-    coop, m = _cross_stream("cooperative", 5.0, **DEFAULTS_BEFORE_5W)
-    alone, _ = _cross_stream("prequential", 5.0, **DEFAULTS_BEFORE_5W)
+    reaches 0.046 here, the dilution no longer trapping the ridge RF. Plain PLS (the local
+    model of 5n; decision 5za's significance-shrunk direction changes the local fits)."""
+    rule = {**DEFAULTS_BEFORE_5W, "pls_shrink": 0.0}
+    coop, m = _cross_stream("cooperative", 5.0, **rule)
+    alone, _ = _cross_stream("prequential", 5.0, **rule)
     assert m.metric_error == "cooperative"
     assert alone > 0.2
     assert coop < 0.1
