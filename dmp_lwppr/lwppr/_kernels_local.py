@@ -36,6 +36,26 @@ Projections, eq. (PLS1) (``n_projections = r > 0``)
     With ``Q`` (r, d_u) an orthonormal basis of ``span{b, C b, ..., C^(r-1) b}`` (PLS1 is
     least squares on this Krylov space, Helland 1988), ``beta = Q^T (Q C Q^T)^-1 Q b``,
     O(r d_u^2); the hat values use ``SS_m = C_mm``.
+
+Significance-shrunk first direction, eq. (PLS2) (``pls_shrink = kappa > 0``, the default 8)
+    The Krylov space starts from ``bt`` instead of ``b``, each entry shrunk by its
+    significance (a Wiener-type factor of the squared weighted correlation of input m
+    with y, times ``W``)::
+
+        bt_m = b_m t_m^2 / (t_m^2 + kappa),   t_m^2 = W b_m^2 / (C_mm syy),
+
+    (``span{bt, C bt, ...}``, ``beta = Q^T (Q C Q^T)^-1 Q b`` as in PLS1). An RF with few
+    samples per input (20-D: ~6 distinct samples for 20 inputs) finds in ``b`` the chance
+    correlations of the inputs unrelated to y, and PLS1 regresses along them; PLS2 turns
+    the direction towards the inputs that explain y (docs/decisions.md, LWPPR 5za). With
+    ``r >= d_u`` projections it is least squares either way.
+
+Re-seen samples, eq. (RS1) (``reseen_weight = rho > 0``, an option)
+    On data repeated over epochs an RF has usually seen the sample before, so its
+    prequential error ``epre`` is in sample. If the earlier copies weigh ``rho w``, the
+    residual of the weighted least-squares fit with all copies left out is, with ``h``
+    the hat value of the updated fit (PLS: ``1/W + |L^-1 Q ut|^2``, ``L L^T = Q C
+    Q^T``, :func:`_pls_hat`), ``epre_rs = epre (1 - w h) / (1 - (1 + rho) w h)``.
 """
 
 from __future__ import annotations
@@ -337,3 +357,22 @@ def _m_step(k, V, S, P, du):
     py = (S[k, S_SYY] - 2.0 * S[k, S_SZY] + S[k, S_SZZ]) / W
     S[k, S_PSIY] = py if py > PSI_FLOOR else PSI_FLOOR
     return dmax / (1.0 + bmax)
+
+
+@_jit
+def reseen_factor(w, h, rho):
+    """Factor of the prequential error that takes earlier copies of the sample out (RS1).
+
+    An RF that saw the sample before with the discounted weight ``rho w`` predicts it in
+    sample; with ``h`` the hat value of the updated model (total weight ``(1 + rho) w``)
+    its leave-all-copies-out residual is ``e / (1 - (1 + rho) w h) = epre (1 - w h) / (1 -
+    (1 + rho) w h)``: the factor ``(1 - w h) / (1 - (1 + rho) w h)``, its denominator
+    kept >= 0.05.
+    """
+    a = w * h
+    if a > 0.95:
+        a = 0.95
+    den = 1.0 - (1.0 + rho) * a
+    if den < 0.05:
+        den = 0.05
+    return (1.0 - a) / den

@@ -11,6 +11,10 @@ prequential and leave-one-out errors below then use the kept slopes); then the
 leave-one-out traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1`` as
 in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``.
 
+Re-seen samples (``reseen_weight = rho > 0``, an option): ``epre`` is replaced by RS1 of
+:mod:`~dmp_lwppr.lwppr._kernels_local` (the residual with earlier copies of the sample
+left out) in the metric rule and the projection rule, ``sum w e^2`` scaled alike.
+
 :func:`partial_fit_rows` applies the paper's 2.4 rule: if no RF has ``w > w_gen`` a new
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
 LWPR does, else ``init_D``); if the two most activated RFs both exceed ``w_prune``, the
@@ -42,7 +46,7 @@ import math
 
 import numpy as np
 
-from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta, _pls_hat
+from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta, _pls_hat, reseen_factor
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
 from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
@@ -308,25 +312,6 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     tl = P[P_TAU_LAMBDA]
     S[k, S_LAM] = tl * lam + (1.0 - tl) * P[P_FINAL_LAMBDA]
     return epre, e, h
-
-
-@_jit
-def reseen_factor(w, h, rho):
-    """Factor of the prequential error that takes earlier copies of the sample out (RS1).
-
-    An RF that saw the sample before with the discounted weight ``rho w`` predicts it in
-    sample; with ``h`` the hat value of the updated model (total weight ``(1 + rho) w``)
-    its leave-all-copies-out residual is ``e / (1 - (1 + rho) w h) = epre (1 - w h) / (1 -
-    (1 + rho) w h)``: the factor ``(1 - w h) / (1 - (1 + rho) w h)``, its denominator
-    kept >= 0.05.
-    """
-    a = w * h
-    if a > 0.95:
-        a = 0.95
-    den = 1.0 - (1.0 + rho) * a
-    if den < 0.05:
-        den = 0.05
-    return (1.0 - a) / den
 
 
 @_jit
