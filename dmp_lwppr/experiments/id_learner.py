@@ -93,13 +93,15 @@ class OnlineInverseDynamics:
     #: ``metric_lambda`` 0.99, LWPR's ``metric_start`` 0.1; LWPPR 5w), which the presets
     #: with metric learning on (3.1, 17a) were also measured with; and plain PLS
     #: directions (``pls_shrink`` 0: LWPPR 5za's default 8 gave the figure-8 hand 3.2
-    #: against 1.0 mm after 60 s on seed 1).
+    #: against 1.0 mm after 60 s on seed 1); new RFs copy their neighbour's metric rates
+    #: (``fresh_rates`` False, the rule before LWPPR 5zc).
     DEFAULT_REGRESSOR_PARAMS: dict[str, Any] = {
         "init_D": 4.0,
         "w_gen": 0.01,
         "update_D": False,
         **LONG_MEMORY_RULE,
         "pls_shrink": 0.0,
+        "fresh_rates": False,
     }
 
     def __init__(

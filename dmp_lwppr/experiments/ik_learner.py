@@ -167,7 +167,7 @@ def _blend_local_models(lm: LocalModels, X: np.ndarray) -> tuple[np.ndarray, np.
 #: for good, no RF splitting; unit input scales (the inputs are in rad and m/s; no
 #: data-derived scale from the first, possibly 4-row, call); the forgetting factors and
 #: metric start of LWPPR's defaults before its decision 5w (``init_lambda`` 0.999, LWPR's
-#: ``metric_start`` 0.1).
+#: ``metric_start`` 0.1); new RFs copy their neighbour's rates (before LWPPR 5zc).
 _METRIC_RULE: dict[str, Any] = {
     "n_projections": 0,
     "metric_error": "hat",
@@ -176,6 +176,7 @@ _METRIC_RULE: dict[str, Any] = {
     "metric_floor": 0.0,
     "refused_step_keeps_rate": False,
     "split_ratio": 0.0,
+    "fresh_rates": False,
     "norm_in": 1.0,
     "norm_u": 1.0,
     **LONG_MEMORY_RULE,

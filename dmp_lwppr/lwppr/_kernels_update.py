@@ -61,6 +61,7 @@ from dmp_lwppr.lwppr._layout import (
     P_DIAG_ONLY,
     P_EENS,
     P_FINAL_LAMBDA,
+    P_FRESH,
     P_INIT_ALPHA,
     P_INIT_LAMBDA,
     P_INIT_PSI_Y,
@@ -121,26 +122,27 @@ from dmp_lwppr.lwppr._layout import (
 def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src, own_cc=True):
     """Create RF ``k`` at ``x``: metric copied from RF ``src`` (or ``M0`` if ``src < 0``).
 
-    ``own_cc`` False leaves ``CC[k]`` alone (moments shared with an output that has
-    already created and updated this RF, :func:`partial_fit_rows`).
+    With ``fresh_rates`` (``P_FRESH``) a copied metric starts its own learning rates
+    (``init_alpha``, IDBD traces 0), as an RF made from ``M0``; else it copies ``src``'s
+    rates, log-rates and traces. ``own_cc`` False leaves ``CC[k]`` alone (moments shared
+    with an output that has already created and updated this RF, :func:`partial_fit_rows`).
     """
     dx = x.shape[0]
     du = u.shape[0]
     for j in range(dx):
         C[k, 0, j] = x[j]
-    if src >= 0:
-        for p in range(4):
-            for i in range(dx):
-                for j in range(dx):
-                    MM[k, p, i, j] = MM[src, p, i, j]
-    else:
-        a0 = P[P_INIT_ALPHA]
-        for i in range(dx):
-            for j in range(dx):
-                MM[k, MM_M, i, j] = M0[i, j]
+    fresh = src < 0 or P[P_FRESH] > 0.5
+    a0 = P[P_INIT_ALPHA]
+    for i in range(dx):
+        for j in range(dx):
+            MM[k, MM_M, i, j] = M0[i, j] if src < 0 else MM[src, MM_M, i, j]
+            if fresh:
                 MM[k, MM_ALPHA, i, j] = a0 if j >= i else 0.0
                 MM[k, MM_LOGA, i, j] = math.log(a0) if j >= i else 0.0
                 MM[k, MM_H, i, j] = 0.0
+            else:
+                for p in range(1, 4):
+                    MM[k, p, i, j] = MM[src, p, i, j]
     for j in range(dx):
         C[k, 1, j] = MM[k, MM_M, j, j]
     for r in range(NV):

@@ -109,8 +109,9 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_SPLIT_REL,
     P_RESEEN,
     P_PLS_SHRINK,
-) = range(38)
-NP = 38
+    P_FRESH,
+) = range(39)
+NP = 39
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

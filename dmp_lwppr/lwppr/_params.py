@@ -18,7 +18,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, positive, positive_array
 from dmp_lwppr.lwppr import _kernels as kr
-from dmp_lwppr.lwppr._layout import P_PLS_SHRINK, P_RESEEN
+from dmp_lwppr.lwppr._layout import P_FRESH, P_PLS_SHRINK, P_RESEEN
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.lwppr.regressor import LWPPR
@@ -61,6 +61,7 @@ PARAM_NAMES = (
     "split_ratio",
     "reseen_weight",
     "pls_shrink",
+    "fresh_rates",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = (
@@ -71,6 +72,7 @@ BOOL_PARAMS = (
     "ard",
     "refused_step_keeps_rate",
     "shared_rfs",
+    "fresh_rates",
 )
 INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections", "slope_interval")
 STR_PARAMS = ("metric_error", "local_model")
@@ -91,6 +93,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "split_ratio": 0.0,
     "reseen_weight": 0.0,
     "pls_shrink": 0.0,
+    "fresh_rates": False,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: The forgetting factors and metric start of the defaults before decision 5w (a young
@@ -332,6 +335,8 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_REL] = SPLIT_REL
     P[P_RESEEN] = positive("reseen_weight", est.reseen_weight, allow_zero=True)
     P[P_PLS_SHRINK] = positive("pls_shrink", est.pls_shrink, allow_zero=True)
+    # a copied metric starts its own rates (LWPPR 5zc); incremental PLS keeps LWPR's rule
+    P[P_FRESH] = float(bool(est.fresh_rates) and est.local_model != "incremental_pls")
     # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
     ms = float(est.metric_start)
     if not 0.0 < ms < 1.0:

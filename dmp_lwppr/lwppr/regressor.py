@@ -225,6 +225,13 @@ class LWPPR(ModelFiles, EstimatorBase):
         :mod:`~dmp_lwppr.lwppr._kernels_local`), so that an RF with few samples per input
         does not regress on the noise of inputs unrelated to ``y``. 0: plain PLS (files
         without it); ``docs/decisions.md`` LWPPR 5za.
+    fresh_rates : bool, default True
+        An RF created from a neighbour's metric (the 2.4 rule copies the most activated
+        RF's) starts its own metric learning: rates ``init_alpha``, meta-learning traces
+        0, as an RF created from ``init_D``. False (files without it): it also copies the
+        neighbour's rates and traces, so that a rate the neighbour learned down stays
+        down along a lineage of copies (``docs/decisions.md`` LWPPR 5zc). Inert with
+        ``local_model="incremental_pls"``, which keeps LWPR's rule (rates copied).
 
     Attributes
     ----------
@@ -292,6 +299,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         split_ratio: float = 0.0,
         reseen_weight: float = 0.0,
         pls_shrink: float = 8.0,
+        fresh_rates: bool = True,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -330,6 +338,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.split_ratio = split_ratio
         self.reseen_weight = reseen_weight
         self.pls_shrink = pls_shrink
+        self.fresh_rates = fresh_rates
 
     # ------------------------------------------------------------------ state
     def _init_model(
