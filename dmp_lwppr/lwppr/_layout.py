@@ -20,7 +20,8 @@ doubling on the Python side, so that the kernels loop over RFs without Python ov
   error and activation sum of the cooperative metric rule, eq. D9); the ``P_SPLIT*``
   entries after them (RF splitting, eq. SP1 of :mod:`dmp_lwppr.lwppr._kernels_update`)
   were appended so that the earlier indices, compiled into cached kernels of other
-  modules, did not move.
+  modules, did not move; so were the ``P_ALLOC*`` entries (error-driven allocation,
+  eq. AL1 of :mod:`dmp_lwppr.lwppr._kernels_alloc`).
 - ``CC`` (cap, d_u, d_u): the moments ``sum w ut ut^T`` (``local_model="moments"``;
   (cap, 0, 0) with ``"incremental_pls"``) and ``PL`` (cap, NPL, max(d_u, MAX_PROJ)): the
   per-projection statistics of the incremental PLS (rows in
@@ -107,8 +108,12 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_SPLIT_SHRINK,
     P_SPLIT_DATA,
     P_SPLIT_REL,
-) = range(36)
-NP = 36
+    P_ALLOC,
+    P_ALLOC_W,
+    P_ALLOC_WIDE,
+    P_ALLOC_REL,
+) = range(40)
+NP = 40
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

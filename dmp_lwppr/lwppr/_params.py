@@ -58,6 +58,7 @@ PARAM_NAMES = (
     "metric_start",
     "shared_rfs",
     "split_ratio",
+    "alloc_ratio",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = (
@@ -86,6 +87,7 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_start": 0.1,
     "shared_rfs": False,
     "split_ratio": 0.0,
+    "alloc_ratio": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: The forgetting factors and metric start of the defaults before decision 5w (a young
@@ -119,6 +121,14 @@ MAX_STEP = 0.1
 SPLIT_SHRINK = 4.0
 SPLIT_DATA = 10.0
 SPLIT_REL = 0.5
+#: ``alloc_ratio`` (eq. AL1 of :mod:`~dmp_lwppr.lwppr._kernels_alloc`): no new RF where an
+#: RF centre has an activation above ``ALLOC_W`` in the new RF's metric, nor where the
+#: most activated RF is not ``ALLOC_WIDE`` times wider (in ``M_ii^2``) than the trusted
+#: RFs' median along some input whose median is at least ``ALLOC_REL`` times the largest
+#: (docs/decisions.md LWPPR 5z).
+ALLOC_W = 0.3
+ALLOC_WIDE = 4.0
+ALLOC_REL = 0.1
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
@@ -325,6 +335,10 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
     P[kr.P_SPLIT_REL] = SPLIT_REL
+    P[kr.P_ALLOC] = positive("alloc_ratio", est.alloc_ratio, allow_zero=True)
+    P[kr.P_ALLOC_W] = ALLOC_W
+    P[kr.P_ALLOC_WIDE] = ALLOC_WIDE
+    P[kr.P_ALLOC_REL] = ALLOC_REL
     # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
     ms = float(est.metric_start)
     if not 0.0 < ms < 1.0:

@@ -211,6 +211,15 @@ class LWPPR(ModelFiles, EstimatorBase):
         RF's metric times 4 along its narrower inputs, when the RF has the data for it (eq. SP1 of
         :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5x). 0: off
         (the default, and files without it; 2 is the value measured in 5x).
+    alloc_ratio : float, default 0.0
+        Streaming, ``local_model="moments"``, ``metric_error="cooperative"``: a sample
+        covered above ``w_gen`` whose squared joint prequential error (eq. D9) exceeds
+        ``alloc_ratio`` times the trusted RFs' mean ``E_m / W_m``, where the most
+        activated RF is over 4 times wider than the trusted RFs' median along a relevant
+        input, gets a new RF with that RF's metric narrowed to the median, unless an RF
+        centre is near it in that metric (eq. AL1, AL2 of
+        :mod:`~dmp_lwppr.lwppr._kernels_alloc`, ``docs/decisions.md`` LWPPR 5z). 0: off
+        (the default, and files without it; 1.5 is the value measured in 5z).
 
     Attributes
     ----------
@@ -276,6 +285,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         metric_start: float = 0.5,
         shared_rfs: bool = False,
         split_ratio: float = 0.0,
+        alloc_ratio: float = 0.0,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -312,6 +322,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.metric_start = metric_start
         self.shared_rfs = shared_rfs
         self.split_ratio = split_ratio
+        self.alloc_ratio = alloc_ratio
 
     # ------------------------------------------------------------------ state
     def _init_model(
