@@ -45,7 +45,9 @@ from dmp_lwppr.lwppr._layout import (
     P_EENS,
     P_MIN_DATA,
     P_N_METRIC,
+    P_PREQ,
     P_SWENS,
+    P_UPDATE_D,
     S_EM,
     S_NDATA,
     S_WM,
@@ -108,12 +110,14 @@ def narrow_metric(Mn, t):
 def alloc_due(x, K, kmax, C, MM, S, P):
     """Whether the sample at ``x`` gets a new RF by AL1 (``kmax`` its most activated RF).
 
-    Off when ``alloc_ratio = 0`` or no trusted RF was active (``P[P_SWENS] = 0``). The
+    Off when ``alloc_ratio = 0``, without the cooperative rule's joint error (``metric_error
+    = "cooperative"`` and ``update_D``) or when no trusted RF was active (``P[P_SWENS] =
+    0``). The
     O(K) error test first; the metric of AL2 and the distances to the K centres only
     when it passes.
     """
     r = P[P_ALLOC]
-    if r <= 0.0 or P[P_SWENS] <= 0.0 or kmax < 0:
+    if r <= 0.0 or P[P_PREQ] < 2.5 or P[P_UPDATE_D] < 0.5 or P[P_SWENS] <= 0.0 or kmax < 0:
         return False
     tot = 0.0
     cnt = 0
