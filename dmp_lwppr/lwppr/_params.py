@@ -336,14 +336,6 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
     P[kr.P_SPLIT_REL] = SPLIT_REL
     P[kr.P_ALLOC] = positive("alloc_ratio", est.alloc_ratio, allow_zero=True)
-    if P[kr.P_ALLOC] > 0.0 and not (
-        est.metric_error == "cooperative" and bool(est.update_D) and est.local_model == "moments"
-    ):
-        raise ValueError(
-            "alloc_ratio: needs metric_error='cooperative', update_D=True and "
-            f"local_model='moments', got {est.metric_error!r}, {est.update_D!r}, "
-            f"{est.local_model!r}"
-        )
     P[kr.P_ALLOC_W] = ALLOC_W
     P[kr.P_ALLOC_WIDE] = ALLOC_WIDE
     P[kr.P_ALLOC_REL] = ALLOC_REL

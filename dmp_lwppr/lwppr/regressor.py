@@ -219,7 +219,8 @@ class LWPPR(ModelFiles, EstimatorBase):
         input, gets a new RF with that RF's metric narrowed to the median, unless an RF
         centre is near it in that metric (eq. AL1, AL2 of
         :mod:`~dmp_lwppr.lwppr._kernels_alloc`, ``docs/decisions.md`` LWPPR 5z). 0: off
-        (the default, and files without it; 1.5 is the value measured in 5z).
+        (the default, and files without it; 1.5 is the value measured in 5z). Inert with
+        the other metric rules, without ``update_D`` and with ``"incremental_pls"``.
 
     Attributes
     ----------
