@@ -88,14 +88,14 @@ def test_alloc_due_needs_a_large_joint_error():
     K, C, MM, V, S, CC, P = _four_rfs()
     x = np.array([0.0, 0.5])  # on RF 0's wide axis, far from every centre in D = 100
     P[kr.P_EENS] = np.sqrt(0.014)
-    assert not alloc_due(x, K, 0, C, MM, S, P)
+    assert not alloc_due(x, K, 0, 0.5, C, MM, S, P)
     P[kr.P_EENS] = -np.sqrt(0.016)
-    assert alloc_due(x, K, 0, C, MM, S, P)
+    assert alloc_due(x, K, 0, 0.5, C, MM, S, P)
     P[kr.P_SWENS] = 0.0  # no trusted RF active: no joint error
-    assert not alloc_due(x, K, 0, C, MM, S, P)
+    assert not alloc_due(x, K, 0, 0.5, C, MM, S, P)
     P[kr.P_SWENS] = 1.0
     P[kr.P_ALLOC] = 0.0  # off
-    assert not alloc_due(x, K, 0, C, MM, S, P)
+    assert not alloc_due(x, K, 0, 0.5, C, MM, S, P)
 
 
 def test_alloc_due_not_near_a_centre_in_the_new_rfs_metric():
@@ -103,10 +103,21 @@ def test_alloc_due_not_near_a_centre_in_the_new_rfs_metric():
     distance d along x2: 0.88 at 0.05 (> ALLOC_W = 0.3), 0.29 at 0.157."""
     K, C, MM, V, S, CC, P = _four_rfs()
     P[kr.P_EENS] = 1.0
-    assert not alloc_due(np.array([0.0, 0.05]), K, 0, C, MM, S, P)
+    assert not alloc_due(np.array([0.0, 0.05]), K, 0, 0.5, C, MM, S, P)
     d = np.sqrt(-2.0 * np.log(_params.ALLOC_W) / 100.0)
-    assert not alloc_due(np.array([0.0, 0.99 * d]), K, 0, C, MM, S, P)
-    assert alloc_due(np.array([0.0, 1.01 * d]), K, 0, C, MM, S, P)
+    assert not alloc_due(np.array([0.0, 0.99 * d]), K, 0, 0.5, C, MM, S, P)
+    assert alloc_due(np.array([0.0, 1.01 * d]), K, 0, 0.5, C, MM, S, P)
+
+
+def test_alloc_due_not_where_the_24_rule_would_prune_the_new_rf():
+    """With pruning (``w_prune < 1``) no RF is added where ``kmax`` is above ``w_prune``."""
+    K, C, MM, V, S, CC, P = _four_rfs()
+    P[kr.P_EENS] = 1.0
+    P[kr.P_PRUNE] = 1.0
+    P[kr.P_W_PRUNE] = 0.7
+    x = np.array([0.0, 0.5])
+    assert alloc_due(x, K, 0, 0.69, C, MM, S, P)
+    assert not alloc_due(x, K, 0, 0.71, C, MM, S, P)
 
 
 def test_alloc_due_only_where_the_most_activated_rf_is_much_wider_than_the_median():
@@ -116,20 +127,20 @@ def test_alloc_due_only_where_the_most_activated_rf_is_much_wider_than_the_media
     for m22, due in ((6.0, False), (4.9, True)):
         K, C, MM, V, S, CC, P = _four_rfs(m0=(10.0, m22))
         P[kr.P_EENS] = 1.0
-        assert alloc_due(x, K, 0, C, MM, S, P) == due
+        assert alloc_due(x, K, 0, 0.5, C, MM, S, P) == due
 
 
 def test_alloc_due_ignores_how_wide_an_rf_is_along_an_irrelevant_input():
     """Inputs whose median ``M_ii^2`` is below ``ALLOC_REL`` times the largest do not count:
-    x2 median 0.25 against 100 along x1 (the spread of widths along irrelevant inputs
+    x2 median 0.25 against 100 along x1, below ALLOC_REL = 0.5 times it (the spread of widths along irrelevant inputs
     would trigger everywhere in 20-D)."""
     K, C, MM, V, S, CC, P = _four_rfs(m0=(10.0, 0.01), m_other=(10.0, 0.5))
     P[kr.P_EENS] = 1.0
-    assert not alloc_due(np.array([0.5, 0.0]), K, 0, C, MM, S, P)
+    assert not alloc_due(np.array([0.5, 0.0]), K, 0, 0.5, C, MM, S, P)
     # the same RF 0 is relieved when x2 is relevant to the others
     K, C, MM, V, S, CC, P = _four_rfs(m0=(10.0, 0.01), m_other=(10.0, 10.0))
     P[kr.P_EENS] = 1.0
-    assert alloc_due(np.array([0.0, 0.5]), K, 0, C, MM, S, P)
+    assert alloc_due(np.array([0.0, 0.5]), K, 0, 0.5, C, MM, S, P)
 
 
 def test_new_rf_has_the_wide_rfs_metric_narrowed_to_the_median():

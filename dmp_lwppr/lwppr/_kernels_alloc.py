@@ -15,18 +15,21 @@ metric ``Mn`` (AL1)::
 
 ``ebar`` the joint prequential error of eq. D9 (``P[P_EENS]``, over the trusted RFs above
 ``w_cutoff``, before the sample), trusted RFs those whose metric learns (``n_data``
-above the metric's start), ``t`` below. ``Mn`` is ``kmax``'s ``M`` narrowed to the
-trusted RFs' median along every input (AL2)::
+above the metric's start), ``t`` below, and with pruning ``wmax <= w_prune``. ``Mn`` is
+``kmax``'s ``M`` narrowed to the trusted RFs' median along the relevant inputs (AL2)::
 
     t_i = median over trusted j of M_j,ii^2,
-    row i of Mn = row i of M_kmax * sqrt(t_i) / M_kmax,ii   where M_kmax,ii^2 < t_i,   (AL2)
+    row i of Mn = row i of M_kmax * sqrt(t_i) / M_kmax,ii
+                  where M_kmax,ii^2 < t_i and t_i >= ALLOC_REL max_l t_l,          (AL2)
 
 (``M_ii^2`` is ``D_ii`` for a diagonal metric; for a full one the diagonal of the factor
-stands for it), so that the new RF is not the wide RF it relieves; its rates and IDBD
-traces are ``kmax``'s. The relevance condition (``ALLOC_REL``) keeps the spread of the
-widths along irrelevant inputs from triggering (20-D cross: 114 RFs without it).
-``ALLOC_W``, ``ALLOC_WIDE``, ``ALLOC_REL`` in :mod:`dmp_lwppr.lwppr._params`. Normalised
-units. Off (``alloc_ratio = 0``) the test costs one comparison per sample.
+stands for it), so that the new RF is not the wide RF it relieves; along an input the
+trusted RFs grew wide it stays as wide as ``kmax``; its rates and IDBD traces are
+``kmax``'s, as in the 2.4 rule. The relevance condition keeps the spread of the widths
+along irrelevant inputs from triggering and from being narrowed (the point-6 protocol of
+issue 12 fails on 14 of 24 data seeds with ``ALLOC_REL`` 0.1, on 6 with 0.5 as without
+allocation). ``ALLOC_W``, ``ALLOC_WIDE``, ``ALLOC_REL`` in :mod:`dmp_lwppr.lwppr._params`.
+Normalised units. Off (``alloc_ratio = 0``) the test costs one comparison per sample.
 """
 
 from __future__ import annotations
@@ -46,8 +49,10 @@ from dmp_lwppr.lwppr._layout import (
     P_MIN_DATA,
     P_N_METRIC,
     P_PREQ,
+    P_PRUNE,
     P_SWENS,
     P_UPDATE_D,
+    P_W_PRUNE,
     S_EM,
     S_NDATA,
     S_WM,
@@ -90,6 +95,18 @@ def median_metric(K, MM, S, P, t):
 
 
 @_jit
+def relevant_targets(t, P):
+    """``t_i = 0`` (no narrowing, AL2) along the inputs with ``t_i < ALLOC_REL max_l t_l``,
+    in place: an input along which the trusted RFs grew wide stays as wide as ``kmax``."""
+    tmax = 0.0
+    for i in range(t.shape[0]):
+        tmax = max(tmax, t[i])
+    for i in range(t.shape[0]):
+        if t[i] < P[P_ALLOC_REL] * tmax:
+            t[i] = 0.0
+
+
+@_jit
 def narrow_metric(Mn, t):
     """Rows of the upper-triangular factor ``Mn`` (d_x, d_x) scaled up where ``Mn_ii^2 <
     t_i`` so that ``Mn_ii^2 = t_i`` (AL2), in place; a zero row gets ``Mn_ii = sqrt(t_i)``."""
@@ -107,18 +124,22 @@ def narrow_metric(Mn, t):
 
 
 @_jit
-def alloc_due(x, K, kmax, C, MM, S, P):
-    """Whether the sample at ``x`` gets a new RF by AL1 (``kmax`` its most activated RF).
+def alloc_due(x, K, kmax, wmax, C, MM, S, P):
+    """Whether the sample at ``x`` gets a new RF by AL1 (``kmax`` its most activated RF,
+    ``wmax`` its activation).
 
     Off when ``alloc_ratio = 0``, without the cooperative rule's joint error (``metric_error
     = "cooperative"`` and ``update_D``) or when no trusted RF was active (``P[P_SWENS] =
-    0``). The
+    0``), and, with pruning, where ``wmax > w_prune`` (the 2.4 rule would remove the new
+    RF or ``kmax`` at the next sample there). The
     O(K) error test first; the metric of AL2 and the distances to the K centres only
     when it passes.
     """
     r = P[P_ALLOC]
     if r <= 0.0 or P[P_PREQ] < 2.5 or P[P_UPDATE_D] < 0.5 or P[P_SWENS] <= 0.0 or kmax < 0:
         return False
+    if P[P_PRUNE] > 0.5 and wmax > P[P_W_PRUNE]:
+        return False  # the 2.4 rule would prune the new RF or kmax at the next sample
     tot = 0.0
     cnt = 0
     for j in range(K):
@@ -135,12 +156,10 @@ def alloc_due(x, K, kmax, C, MM, S, P):
     median_metric(K, MM, S, P, t)
     Mn = MM[kmax, MM_M].copy()
     # how much wider than the median RF kmax is, along the inputs the RFs found relevant
-    tmax = 0.0
-    for i in range(dx):
-        tmax = max(tmax, t[i])
+    relevant_targets(t, P)
     wide = 0.0
     for i in range(dx):
-        if t[i] >= P[P_ALLOC_REL] * tmax:
+        if t[i] > 0.0:
             wide = max(wide, t[i] / max(Mn[i, i] ** 2, 1e-300))
     if wide < P[P_ALLOC_WIDE]:
         return False
@@ -171,6 +190,7 @@ def narrow_new_rf(k, C, MM, S, P):
     dx = C.shape[2]
     t = np.zeros(dx)
     median_metric(k, MM, S, P, t)
+    relevant_targets(t, P)
     narrow_metric(MM[k, MM_M], t)
     for i in range(dx):
         C[k, 1, i] = MM[k, MM_M, i, i]

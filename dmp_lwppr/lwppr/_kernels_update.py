@@ -15,7 +15,8 @@ in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda la
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
 LWPR does, else ``init_D``); if the two most activated RFs both exceed ``w_prune``, the
 less trained one (smaller ``n_data``; on a tie the larger RF) is removed. With
-``alloc_ratio`` a covered sample may also get an RF by eq. AL1 (:mod:`~dmp_lwppr.lwppr._kernels_alloc`).
+``alloc_ratio`` a covered sample may also get an RF (eq. AL1 of
+:mod:`~dmp_lwppr.lwppr._kernels_alloc`).
 
 Splitting (``split_ratio = r > 0``, eq. SP1; only when the metric is learned, so that
 the RFs of several outputs sharing their moments stay the same). The 2.4 rule adds no
@@ -469,7 +470,7 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
                 _copy_rf(kill, K, C, MM, V, S, CC)
         elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
             blocked[0] += 1.0
-        elif wmax <= P[P_W_GEN] or (K < P[P_MAX_RFS] and alloc_due(x, K, kmax, C, MM, S, P)):
+        elif wmax <= P[P_W_GEN] or (K < P[P_MAX_RFS] and alloc_due(x, K, kmax, wmax, C, MM, S, P)):
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax, own_cc)
             if wmax > P[P_W_GEN]:
                 narrow_new_rf(K, C, MM, S, P)  # eq. AL2 of _kernels_alloc

@@ -128,7 +128,7 @@ SPLIT_REL = 0.5
 #: (docs/decisions.md LWPPR 5z).
 ALLOC_W = 0.3
 ALLOC_WIDE = 4.0
-ALLOC_REL = 0.1
+ALLOC_REL = 0.5
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
