@@ -232,6 +232,16 @@ class LWPPR(ModelFiles, EstimatorBase):
         neighbour's rates and traces, so that a rate the neighbour learned down stays
         down along a lineage of copies (``docs/decisions.md`` LWPPR 5zc). Inert with
         ``local_model="incremental_pls"``, which keeps LWPR's rule (rates copied).
+    alloc_ratio : float, default 1.5
+        Streaming, ``local_model="moments"``, ``metric_error="cooperative"``: a sample
+        covered above ``w_gen`` whose squared joint prequential error (eq. D9) exceeds
+        ``alloc_ratio`` times the trusted RFs' mean ``E_m / W_m``, where the most
+        activated RF is over 4 times wider than the trusted RFs' median along a relevant
+        input, gets a new RF with that RF's metric narrowed to the median, unless an RF
+        centre is near it in that metric (eq. AL1, AL2 of
+        :mod:`~dmp_lwppr.lwppr._kernels_alloc`, ``docs/decisions.md`` LWPPR 5z, 5zc). 0:
+        off (files without it). Inert with the other metric rules, without ``update_D``
+        and with ``"incremental_pls"``.
 
     Attributes
     ----------
@@ -300,6 +310,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         reseen_weight: float = 0.0,
         pls_shrink: float = 8.0,
         fresh_rates: bool = True,
+        alloc_ratio: float = 1.5,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -339,6 +350,7 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.reseen_weight = reseen_weight
         self.pls_shrink = pls_shrink
         self.fresh_rates = fresh_rates
+        self.alloc_ratio = alloc_ratio
 
     # ------------------------------------------------------------------ state
     def _init_model(
