@@ -1,8 +1,7 @@
 """LWPPR in many dimensions with few samples per RF (docs/decisions.md, LWPPR 5za).
 
 The significance-shrunk first PLS direction (``pls_shrink``, eq. PLS2 of
-``dmp_lwppr/lwppr/_kernels_local.py``) and the prequential error with earlier copies of
-a sample taken out (``reseen_weight``, eq. RS1 of ``_kernels_update.py``).
+``dmp_lwppr/lwppr/_kernels_local.py``).
 """
 
 from __future__ import annotations
@@ -13,7 +12,6 @@ import numpy as np
 import pytest
 
 from dmp_lwppr import LWPPR
-from dmp_lwppr.lwppr._kernels_local import reseen_factor
 
 
 def _one_rf(**kw) -> dict:
@@ -82,40 +80,11 @@ def test_shrunk_direction_generalises_better_with_few_samples_and_many_noise_inp
     assert mse[1] < 0.8 * mse[0], mse
 
 
-def test_reseen_factor_gives_the_leave_all_copies_out_residual():
-    """Weighted least squares where one sample carries the weight ``rho w`` of earlier
-    copies before an update of weight ``w``: the prequential residual (fit with ``rho
-    w``) times RS1's factor, with the hat value ``h`` of the updated fit, equals the
-    residual of the fit without the sample (closed form, any ``rho``)."""
-    rng = np.random.default_rng(7)
-    n, p = 25, 4
-    A = np.c_[np.ones(n), rng.standard_normal((n, p - 1))]
-    y = A @ rng.standard_normal(p) + 0.3 * rng.standard_normal(n)
-    wts = rng.uniform(0.2, 1.0, n)
-    a, ya = rng.standard_normal(p), 1.7
-    a[0] = 1.0
-
-    def fit(weight):
-        G = A.T @ (wts[:, None] * A) + weight * np.outer(a, a)
-        return np.linalg.solve(G, A.T @ (wts * y) + weight * a * ya), G
-
-    beta_out, _ = fit(0.0)
-    loo = ya - a @ beta_out
-    for w, rho in ((0.8, 1.0), (0.3, 2.5), (1.0, 0.0)):
-        beta_pre, _ = fit(rho * w)
-        beta_new, G = fit((1.0 + rho) * w)
-        h = a @ np.linalg.solve(G, a)
-        epre = ya - a @ beta_pre
-        assert reseen_factor(w, h, rho) * epre == pytest.approx(loo, rel=1e-9)
-    assert reseen_factor(0.5, 0.4, 0.0) == 1.0
-
-
-def test_files_without_the_new_parameters_keep_their_rules_and_bad_values_fail():
-    """A schema-2 file written before 5za loads with plain PLS and no re-seen factor;
-    negative values are refused by name."""
+def test_files_without_pls_shrink_keep_plain_pls_and_bad_values_fail():
+    """A schema-2 file written before 5za loads with plain PLS; a negative value is
+    refused by name."""
     m = LWPPR.load(Path(__file__).parent / "data" / "lwppr_schema2.h5")
-    assert m.pls_shrink == 0.0 and m.reseen_weight == 0.0
-    assert LWPPR().pls_shrink == 8.0 and LWPPR().reseen_weight == 0.0
-    for name in ("pls_shrink", "reseen_weight"):
-        with pytest.raises(ValueError, match=name):
-            LWPPR(**{name: -1.0}).partial_fit(np.zeros((1, 1)), np.zeros(1))
+    assert m.pls_shrink == 0.0
+    assert LWPPR().pls_shrink == 8.0
+    with pytest.raises(ValueError, match="pls_shrink"):
+        LWPPR(pls_shrink=-1.0).partial_fit(np.zeros((1, 1)), np.zeros(1))

@@ -180,6 +180,11 @@ def _cross(A: np.ndarray) -> np.ndarray:
     )
 
 
+#: The rules allocation was measured with in 5z: plain PLS (before 5za) and new RFs
+#: copying their neighbour's rates (before 5zc).
+_RULES_5Z = {"pls_shrink": 0.0, "fresh_rates": False}
+
+
 def _cross_nmse(seed: int, **kw) -> tuple[float, int]:
     """The 2-D cross of ``benchmarks/lwppr.py`` (its data and order for ``seed``, 20
     epochs row by row); returns nMSE and how many RFs were added at covered samples."""
@@ -209,8 +214,8 @@ def test_allocation_relieves_the_wide_rf_at_the_origin_of_the_cross():
     """Decision 5z, data seed 1 from ``init_D`` 5: without allocation an RF wide along x2
     (D_22 ~ 2.6) dominates the origin, nMSE 0.047; with ``alloc_ratio = 1.5`` 0.036
     (16 RFs added at covered samples). The 2.4 rule alone never adds at a covered sample."""
-    without, n0 = _cross_nmse(1, init_D=5.0)
-    with_alloc, n1 = _cross_nmse(1, init_D=5.0, alloc_ratio=1.5)
+    without, n0 = _cross_nmse(1, init_D=5.0, alloc_ratio=0.0, **_RULES_5Z)
+    with_alloc, n1 = _cross_nmse(1, init_D=5.0, alloc_ratio=1.5, **_RULES_5Z)
     assert n0 == 0 and n1 > 0
     assert without > 0.042
     assert with_alloc < 0.04
@@ -219,6 +224,6 @@ def test_allocation_relieves_the_wide_rf_at_the_origin_of_the_cross():
 def test_files_written_before_load_without_allocation():
     m = LWPPR.load(Path(__file__).parent / "data" / "lwppr_schema2.h5")
     assert m.alloc_ratio == 0.0
-    assert LWPPR().alloc_ratio == 0.0  # off by default (5z: not better on every row)
+    assert LWPPR().alloc_ratio == 1.5  # the default since 5zc
     with pytest.raises(ValueError, match="alloc_ratio"):
         LWPPR(alloc_ratio=-1.0).partial_fit(np.zeros((1, 1)), np.zeros(1))

@@ -50,12 +50,6 @@ Significance-shrunk first direction, eq. (PLS2) (``pls_shrink = kappa > 0``, the
     the direction towards the inputs that explain y (docs/decisions.md, LWPPR 5za). With
     ``r >= d_u`` projections it is least squares either way.
 
-Re-seen samples, eq. (RS1) (``reseen_weight = rho > 0``, an option)
-    On data repeated over epochs an RF has usually seen the sample before, so its
-    prequential error ``epre`` is in sample. If the earlier copies weigh ``rho w``, the
-    residual of the weighted least-squares fit with all copies left out is, with ``h``
-    the hat value of the updated fit (PLS: ``1/W + |L^-1 Q ut|^2``, ``L L^T = Q C
-    Q^T``, :func:`_pls_hat`), ``epre_rs = epre (1 - w h) / (1 - (1 + rho) w h)``.
 """
 
 from __future__ import annotations
@@ -214,10 +208,6 @@ def _pls_beta(k, V, S, CC, P, du, ws):
             sa -= A[i, t] * g[t]
         g[i] = sa / A[i, i]
     z = g.copy()
-    # keep L (overwrites CQ, no longer needed) for the hat value of _pls_hat
-    for i in range(nq):
-        for j in range(i + 1):
-            CQ[i, j] = A[i, j]
     for i in range(nq - 1, -1, -1):
         sa = g[i]
         for t in range(i + 1, nq):
@@ -240,27 +230,6 @@ def _pls_beta(k, V, S, CC, P, du, ws):
         V[k, V_BLO, m] = bl
         V[k, V_SUU, m] = CC[k, m, m]
         V[k, V_SSE, m] = CC[k, m, m]
-    return nq
-
-
-@_jit
-def _pls_hat(ws, nq, ut, z):
-    """Hat value ``ut^T Q^T (Q C Q^T)^-1 Q ut`` of the PLS slopes just fitted (eq. PLS1).
-
-    ``ws`` and ``nq`` as :func:`_pls_beta` left them (``Q`` in ``ws[:nq]``, the Cholesky
-    factor ``L`` of ``Q C Q^T`` in ``ws[MAX_PROJ:]``), ``ut`` (d_u,) the centred input;
-    the hat is ``|L^-1 Q ut|^2``. ``z`` (>= nq,) workspace. O(nq d_u).
-    """
-    hp = 0.0
-    for i in range(nq):
-        t = 0.0
-        for m in range(ut.shape[0]):
-            t += ws[i, m] * ut[m]
-        for j in range(i):
-            t -= ws[MAX_PROJ + i, j] * z[j]
-        z[i] = t / ws[MAX_PROJ + i, i]
-        hp += z[i] * z[i]
-    return hp
 
 
 @_jit
@@ -357,22 +326,3 @@ def _m_step(k, V, S, P, du):
     py = (S[k, S_SYY] - 2.0 * S[k, S_SZY] + S[k, S_SZZ]) / W
     S[k, S_PSIY] = py if py > PSI_FLOOR else PSI_FLOOR
     return dmax / (1.0 + bmax)
-
-
-@_jit
-def reseen_factor(w, h, rho):
-    """Factor of the prequential error that takes earlier copies of the sample out (RS1).
-
-    An RF that saw the sample before with the discounted weight ``rho w`` predicts it in
-    sample; with ``h`` the hat value of the updated model (total weight ``(1 + rho) w``)
-    its leave-all-copies-out residual is ``e / (1 - (1 + rho) w h) = epre (1 - w h) / (1 -
-    (1 + rho) w h)``: the factor ``(1 - w h) / (1 - (1 + rho) w h)``, its denominator
-    kept >= 0.05.
-    """
-    a = w * h
-    if a > 0.95:
-        a = 0.95
-    den = 1.0 - (1.0 + rho) * a
-    if den < 0.05:
-        den = 0.05
-    return (1.0 - a) / den

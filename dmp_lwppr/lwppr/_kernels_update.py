@@ -11,10 +11,6 @@ prequential and leave-one-out errors below then use the kept slopes); then the
 leave-one-out traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1`` as
 in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``.
 
-Re-seen samples (``reseen_weight = rho > 0``, an option): ``epre`` is replaced by RS1 of
-:mod:`~dmp_lwppr.lwppr._kernels_local` (the residual with earlier copies of the sample
-left out) in the metric rule and the projection rule, ``sum w e^2`` scaled alike.
-
 :func:`partial_fit_rows` applies the paper's 2.4 rule: if no RF has ``w > w_gen`` a new
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
 LWPR does, else ``init_D``); if the two most activated RFs both exceed ``w_prune``, the
@@ -49,7 +45,7 @@ import math
 import numpy as np
 
 from dmp_lwppr.lwppr._kernels_alloc import alloc_due, narrow_new_rf
-from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta, _pls_hat, reseen_factor
+from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
 from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
@@ -78,7 +74,6 @@ from dmp_lwppr.lwppr._layout import (
     P_NPROJ,
     P_PREQ,
     P_PRUNE,
-    P_RESEEN,
     P_SLOPE_INTERVAL,
     P_SPLIT,
     P_SPLIT_REL,
@@ -196,7 +191,6 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     Wold = S[k, S_W]
     Wn = lam * Wold + w
     ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
-    hp = -1.0  # hat value of the PLS slopes (eq. PLS1), when reseen_weight asks for it
     d0 = ws[1]
     # prequential error: the RF's prediction error before it sees the sample (eq. D7)
     epre = y - (S[k, S_B0] if intercept else 0.0)
@@ -238,9 +232,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
         # the hat values' sums diag C follow the moments
         si = P[P_SLOPE_INTERVAL]
         if si < 1.5 or S[k, S_NDATA] <= P[P_MIN_DATA] or S[k, S_NSEEN] % si == 0.0:
-            nq = _pls_beta(k, V, S, CC, P, du, ws[3:])
-            if P[P_RESEEN] > 0.0:
-                hp = _pls_hat(ws[3:], nq, ut, ws[2])
+            _pls_beta(k, V, S, CC, P, du, ws[3:])
         else:
             for m in range(du):
                 V[k, V_SUU, m] = CC[k, m, m]
@@ -267,11 +259,6 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             h = wh / w
         q = 1.0 / (1.0 - wh)
         e2 = e * e
-        rho = P[P_RESEEN]
-        fr = 1.0
-        if rho > 0.0:
-            fr = reseen_factor(w, h if hp < 0.0 else hp + (1.0 / Wn if intercept else 0.0), rho)
-            epre *= fr
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
         preq = P[P_PREQ] > 0.5
@@ -280,7 +267,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             lm = P[P_METRIC_LAMBDA]
             S[k, S_WM] = lm * S[k, S_WM] + w
             S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
-            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2 * fr * fr
+            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
         if P[P_NPROJ] > 0.5:
             # LWPR's rule: one more projection when the last one at least divided the
             # (prequential) error by 1 / add_threshold, with enough data since the last

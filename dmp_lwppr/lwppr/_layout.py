@@ -108,15 +108,14 @@ MM_M, MM_ALPHA, MM_LOGA, MM_H = range(4)
     P_SPLIT_SHRINK,
     P_SPLIT_DATA,
     P_SPLIT_REL,
-    P_RESEEN,
     P_PLS_SHRINK,
     P_FRESH,
     P_ALLOC,
     P_ALLOC_W,
     P_ALLOC_WIDE,
     P_ALLOC_REL,
-) = range(43)
-NP = 43
+) = range(42)
+NP = 42
 #: Largest number of PLS projections (``n_projections``).
 MAX_PROJ = 8
 

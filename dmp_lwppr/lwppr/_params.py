@@ -18,7 +18,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, positive, positive_array
 from dmp_lwppr.lwppr import _kernels as kr
-from dmp_lwppr.lwppr._layout import P_FRESH, P_PLS_SHRINK, P_RESEEN
+from dmp_lwppr.lwppr._layout import P_FRESH, P_PLS_SHRINK
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.lwppr.regressor import LWPPR
@@ -59,7 +59,6 @@ PARAM_NAMES = (
     "metric_start",
     "shared_rfs",
     "split_ratio",
-    "reseen_weight",
     "pls_shrink",
     "fresh_rates",
     "alloc_ratio",
@@ -92,7 +91,6 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_start": 0.1,
     "shared_rfs": False,
     "split_ratio": 0.0,
-    "reseen_weight": 0.0,
     "pls_shrink": 0.0,
     "fresh_rates": False,
     "alloc_ratio": 0.0,
@@ -343,7 +341,6 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
     P[kr.P_SPLIT_REL] = SPLIT_REL
-    P[P_RESEEN] = positive("reseen_weight", est.reseen_weight, allow_zero=True)
     P[P_PLS_SHRINK] = positive("pls_shrink", est.pls_shrink, allow_zero=True)
     # a copied metric starts its own rates (LWPPR 5zc); incremental PLS keeps LWPR's rule
     P[P_FRESH] = float(bool(est.fresh_rates) and est.local_model != "incremental_pls")

@@ -211,13 +211,6 @@ class LWPPR(ModelFiles, EstimatorBase):
         RF's metric times 4 along its narrower inputs, when the RF has the data for it (eq. SP1 of
         :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5x). 0: off
         (the default, and files without it; 2 is the value measured in 5x).
-    reseen_weight : float, default 0.0
-        ``local_model="moments"``: the prequential error of the metric rule (D7, D9) and
-        of the projection rule taken as if the RF had seen the sample before with weight
-        ``reseen_weight * w`` (data repeated over epochs): times ``(1 - w h) / (1 - (1 +
-        rho) w h)``, ``h`` the hat value of the updated local model (eq. RS1 of
-        :mod:`~dmp_lwppr.lwppr._kernels_update`). 0: off (the default, and files without
-        it; ``docs/decisions.md`` LWPPR 5za: it did not help).
     pls_shrink : float, default 8.0
         ``local_model="moments"`` with ``n_projections > 0``: the first PLS direction
         ``b = sum w ut yt`` with each entry shrunk by its significance, ``b_m t_m^2 /
@@ -307,7 +300,6 @@ class LWPPR(ModelFiles, EstimatorBase):
         metric_start: float = 0.5,
         shared_rfs: bool = False,
         split_ratio: float = 0.0,
-        reseen_weight: float = 0.0,
         pls_shrink: float = 8.0,
         fresh_rates: bool = True,
         alloc_ratio: float = 1.5,
@@ -347,7 +339,6 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.metric_start = metric_start
         self.shared_rfs = shared_rfs
         self.split_ratio = split_ratio
-        self.reseen_weight = reseen_weight
         self.pls_shrink = pls_shrink
         self.fresh_rates = fresh_rates
         self.alloc_ratio = alloc_ratio
