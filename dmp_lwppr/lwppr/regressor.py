@@ -233,8 +233,8 @@ class LWPPR(ModelFiles, EstimatorBase):
         input, gets a new RF with that RF's metric narrowed to the median, unless an RF
         centre is near it in that metric (eq. AL1, AL2 of
         :mod:`~dmp_lwppr.lwppr._kernels_alloc`, ``docs/decisions.md`` LWPPR 5z, 5zc). 0:
-        off (files without it). Inert with the other metric rules, without ``update_D``
-        and with ``"incremental_pls"``.
+        off (files without it). Inert with the other metric rules, without ``update_D``,
+        with ``shared_rfs`` and with ``"incremental_pls"``.
 
     Attributes
     ----------
