@@ -710,8 +710,10 @@ def test_too_wide_rf_shrinks_until_a_sharp_feature_is_resolved():
 def test_metric_shrinks_along_the_relevant_input_and_widens_along_the_irrelevant(seed):
     """Issue 12 point 6. Data seed 3 failed (median ratio 0.135) with the curvature of
     D7 before decision 5s, LWPR's curvature gives 0.006. With the defaults of decision
-    5w seeds 1 / 2 / 3 give 0.042 / 0.090 / 0.066; over data seeds 1-24 the property
-    holds on 18 (the defaults before 5w: 12; ``metric_floor=0``: 23, see 5w)."""
+    5w seeds 1 / 2 / 3 gave 0.042 / 0.090 / 0.066 and the property held on 18 of data
+    seeds 1-24 (the defaults before 5w: 12; ``metric_floor=0``: 23, see 5w); with those
+    of 5zc 0.018 / 0.064 / 0.028, on 22 of seeds 1-24 and 19 of 25-48 (5zb: a rate cap
+    in the floor's region makes it 48 of 48, at a cost elsewhere)."""
     rng = np.random.default_rng(seed)
     X = rng.uniform(-1.0, 1.0, (500, 2))
     y = np.sin(3.0 * X[:, 0]) + 0.05 * rng.standard_normal(500)
