@@ -11,14 +11,12 @@ prequential and leave-one-out errors below then use the kept slopes); then the
 leave-one-out traces (D2) and, once the RF is trained (``n_data (1 - lambda) > 0.1`` as
 in LWPR), one metric step (D6, D7 by default); finally ``lambda <- tau_lambda lambda + (1 - tau_lambda) final_lambda``.
 
-Re-seen samples (``reseen_weight = rho > 0``, an option): ``epre`` is replaced by RS1 of
-:mod:`~dmp_lwppr.lwppr._kernels_local` (the residual with earlier copies of the sample
-left out) in the metric rule and the projection rule, ``sum w e^2`` scaled alike.
-
 :func:`partial_fit_rows` applies the paper's 2.4 rule: if no RF has ``w > w_gen`` a new
 RF is created at ``x`` (metric copied from the most activated RF when one exists, as
 LWPR does, else ``init_D``); if the two most activated RFs both exceed ``w_prune``, the
-less trained one (smaller ``n_data``; on a tie the larger RF) is removed.
+less trained one (smaller ``n_data``; on a tie the larger RF) is removed. With
+``alloc_ratio`` a covered sample may also get an RF (eq. AL1 of
+:mod:`~dmp_lwppr.lwppr._kernels_alloc`).
 
 Splitting (``split_ratio = r > 0``, eq. SP1; only when the metric is learned, so that
 the RFs of several outputs sharing their moments stay the same). The 2.4 rule adds no
@@ -46,7 +44,8 @@ import math
 
 import numpy as np
 
-from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta, _pls_hat, reseen_factor
+from dmp_lwppr.lwppr._kernels_alloc import alloc_due, narrow_new_rf
+from dmp_lwppr.lwppr._kernels_local import _e_sums, _m_step, _pls_beta
 from dmp_lwppr.lwppr._kernels_metric import _quad_full_all, _update_metric
 from dmp_lwppr.lwppr._kernels_split import split_due
 from dmp_lwppr.lwppr._layout import (
@@ -61,6 +60,7 @@ from dmp_lwppr.lwppr._layout import (
     P_DIAG_ONLY,
     P_EENS,
     P_FINAL_LAMBDA,
+    P_FRESH,
     P_INIT_ALPHA,
     P_INIT_LAMBDA,
     P_INIT_PSI_Y,
@@ -74,7 +74,6 @@ from dmp_lwppr.lwppr._layout import (
     P_NPROJ,
     P_PREQ,
     P_PRUNE,
-    P_RESEEN,
     P_SLOPE_INTERVAL,
     P_SPLIT,
     P_SPLIT_REL,
@@ -121,26 +120,27 @@ from dmp_lwppr.lwppr._layout import (
 def _init_rf(k, x, u, y, C, MM, V, S, CC, P, M0, src, own_cc=True):
     """Create RF ``k`` at ``x``: metric copied from RF ``src`` (or ``M0`` if ``src < 0``).
 
-    ``own_cc`` False leaves ``CC[k]`` alone (moments shared with an output that has
-    already created and updated this RF, :func:`partial_fit_rows`).
+    With ``fresh_rates`` (``P_FRESH``) a copied metric starts its own learning rates
+    (``init_alpha``, IDBD traces 0), as an RF made from ``M0``; else it copies ``src``'s
+    rates, log-rates and traces. ``own_cc`` False leaves ``CC[k]`` alone (moments shared
+    with an output that has already created and updated this RF, :func:`partial_fit_rows`).
     """
     dx = x.shape[0]
     du = u.shape[0]
     for j in range(dx):
         C[k, 0, j] = x[j]
-    if src >= 0:
-        for p in range(4):
-            for i in range(dx):
-                for j in range(dx):
-                    MM[k, p, i, j] = MM[src, p, i, j]
-    else:
-        a0 = P[P_INIT_ALPHA]
-        for i in range(dx):
-            for j in range(dx):
-                MM[k, MM_M, i, j] = M0[i, j]
+    fresh = src < 0 or P[P_FRESH] > 0.5
+    a0 = P[P_INIT_ALPHA]
+    for i in range(dx):
+        for j in range(dx):
+            MM[k, MM_M, i, j] = M0[i, j] if src < 0 else MM[src, MM_M, i, j]
+            if fresh:
                 MM[k, MM_ALPHA, i, j] = a0 if j >= i else 0.0
                 MM[k, MM_LOGA, i, j] = math.log(a0) if j >= i else 0.0
                 MM[k, MM_H, i, j] = 0.0
+            else:
+                for p in range(1, 4):
+                    MM[k, p, i, j] = MM[src, p, i, j]
     for j in range(dx):
         C[k, 1, j] = MM[k, MM_M, j, j]
     for r in range(NV):
@@ -191,7 +191,6 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
     Wold = S[k, S_W]
     Wn = lam * Wold + w
     ut = ws[0]  # workspace rows (3, d_u), allocated once per call of the caller
-    hp = -1.0  # hat value of the PLS slopes (eq. PLS1), when reseen_weight asks for it
     d0 = ws[1]
     # prequential error: the RF's prediction error before it sees the sample (eq. D7)
     epre = y - (S[k, S_B0] if intercept else 0.0)
@@ -233,9 +232,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
         # the hat values' sums diag C follow the moments
         si = P[P_SLOPE_INTERVAL]
         if si < 1.5 or S[k, S_NDATA] <= P[P_MIN_DATA] or S[k, S_NSEEN] % si == 0.0:
-            nq = _pls_beta(k, V, S, CC, P, du, ws[3:])
-            if P[P_RESEEN] > 0.0:
-                hp = _pls_hat(ws[3:], nq, ut, ws[2])
+            _pls_beta(k, V, S, CC, P, du, ws[3:])
         else:
             for m in range(du):
                 V[k, V_SUU, m] = CC[k, m, m]
@@ -262,11 +259,6 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             h = wh / w
         q = 1.0 / (1.0 - wh)
         e2 = e * e
-        rho = P[P_RESEEN]
-        fr = 1.0
-        if rho > 0.0:
-            fr = reseen_factor(w, h if hp < 0.0 else hp + (1.0 / Wn if intercept else 0.0), rho)
-            epre *= fr
         S[k, S_E2] = lam * S[k, S_E2] + w * e2
         S[k, S_E] = lam * S[k, S_E] + w * e2 * q * q
         preq = P[P_PREQ] > 0.5
@@ -275,7 +267,7 @@ def update_rf(k, x, u, y, w, C, MM, V, S, CC, P, do_metric, ws, own_cc=True):
             lm = P[P_METRIC_LAMBDA]
             S[k, S_WM] = lm * S[k, S_WM] + w
             S[k, S_EM] = lm * S[k, S_EM] + w * epre * epre
-            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2 * fr * fr
+            S[k, S_E2M] = lm * S[k, S_E2M] + w * e2
         if P[P_NPROJ] > 0.5:
             # LWPR's rule: one more projection when the last one at least divided the
             # (prequential) error by 1 / add_threshold, with enough data since the last
@@ -480,8 +472,10 @@ def partial_fit_rows(X, U, Y, start, K, C, MM, V, S, CC, P, M0, blocked, stop=-1
                 _copy_rf(kill, K, C, MM, V, S, CC)
         elif wmax <= P[P_W_GEN] and K >= P[P_MAX_RFS]:
             blocked[0] += 1.0
-        elif wmax <= P[P_W_GEN]:
+        elif wmax <= P[P_W_GEN] or (K < P[P_MAX_RFS] and alloc_due(x, K, kmax, wmax, C, MM, S, P)):
             _init_rf(K, x, u, y, C, MM, V, S, CC, P, M0, kmax, own_cc)
+            if wmax > P[P_W_GEN]:
+                narrow_new_rf(K, C, MM, S, P)  # eq. AL2 of _kernels_alloc
             update_rf(K, x, u, y, 1.0, C, MM, V, S, CC, P, False, ws, own_cc)
             K += 1
         elif (

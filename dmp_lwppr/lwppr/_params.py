@@ -18,7 +18,7 @@ import numpy as np
 
 from dmp_lwppr._validation import as_float_array, positive, positive_array
 from dmp_lwppr.lwppr import _kernels as kr
-from dmp_lwppr.lwppr._layout import P_PLS_SHRINK, P_RESEEN
+from dmp_lwppr.lwppr._layout import P_FRESH, P_PLS_SHRINK
 
 if TYPE_CHECKING:  # pragma: no cover
     from dmp_lwppr.lwppr.regressor import LWPPR
@@ -59,8 +59,9 @@ PARAM_NAMES = (
     "metric_start",
     "shared_rfs",
     "split_ratio",
-    "reseen_weight",
     "pls_shrink",
+    "fresh_rates",
+    "alloc_ratio",
 )
 ARRAY_PARAMS = ("init_D", "norm_in", "norm_u", "norm_out")
 BOOL_PARAMS = (
@@ -71,6 +72,7 @@ BOOL_PARAMS = (
     "ard",
     "refused_step_keeps_rate",
     "shared_rfs",
+    "fresh_rates",
 )
 INT_PARAMS = ("max_iter", "max_rfs", "fit_metric_passes", "n_projections", "slope_interval")
 STR_PARAMS = ("metric_error", "local_model")
@@ -89,8 +91,9 @@ SCHEMA1_VALUES: dict[str, Any] = {
     "metric_start": 0.1,
     "shared_rfs": False,
     "split_ratio": 0.0,
-    "reseen_weight": 0.0,
     "pls_shrink": 0.0,
+    "fresh_rates": False,
+    "alloc_ratio": 0.0,
 }
 METRIC_ERRORS = ("prequential", "hat", "cooperative")
 #: The forgetting factors and metric start of the defaults before decision 5w (a young
@@ -124,6 +127,14 @@ MAX_STEP = 0.1
 SPLIT_SHRINK = 4.0
 SPLIT_DATA = 10.0
 SPLIT_REL = 0.5
+#: ``alloc_ratio`` (eq. AL1 of :mod:`~dmp_lwppr.lwppr._kernels_alloc`): no new RF where an
+#: RF centre has an activation above ``ALLOC_W`` in the new RF's metric, nor where the
+#: most activated RF is not ``ALLOC_WIDE`` times wider (in ``M_ii^2``) than the trusted
+#: RFs' median along some input whose median is at least ``ALLOC_REL`` times the largest
+#: (docs/decisions.md LWPPR 5z).
+ALLOC_W = 0.3
+ALLOC_WIDE = 4.0
+ALLOC_REL = 0.5
 
 
 def _in_range(est: LWPPR, names: tuple[str, ...], lo_open: bool) -> None:
@@ -330,8 +341,13 @@ def kernel_params(est: LWPPR, min_data: float) -> np.ndarray:
     P[kr.P_SPLIT_SHRINK] = SPLIT_SHRINK
     P[kr.P_SPLIT_DATA] = SPLIT_DATA
     P[kr.P_SPLIT_REL] = SPLIT_REL
-    P[P_RESEEN] = positive("reseen_weight", est.reseen_weight, allow_zero=True)
     P[P_PLS_SHRINK] = positive("pls_shrink", est.pls_shrink, allow_zero=True)
+    # a copied metric starts its own rates (LWPPR 5zc); incremental PLS keeps LWPR's rule
+    P[P_FRESH] = float(bool(est.fresh_rates) and est.local_model != "incremental_pls")
+    P[kr.P_ALLOC] = positive("alloc_ratio", est.alloc_ratio, allow_zero=True)
+    P[kr.P_ALLOC_W] = ALLOC_W
+    P[kr.P_ALLOC_WIDE] = ALLOC_WIDE
+    P[kr.P_ALLOC_REL] = ALLOC_REL
     # the metric starts learning once n_data (1 - init_lambda) > metric_start (LWPR: 0.1)
     ms = float(est.metric_start)
     if not 0.0 < ms < 1.0:

@@ -211,13 +211,6 @@ class LWPPR(ModelFiles, EstimatorBase):
         RF's metric times 4 along its narrower inputs, when the RF has the data for it (eq. SP1 of
         :mod:`~dmp_lwppr.lwppr._kernels_update`, ``docs/decisions.md`` LWPPR 5x). 0: off
         (the default, and files without it; 2 is the value measured in 5x).
-    reseen_weight : float, default 0.0
-        ``local_model="moments"``: the prequential error of the metric rule (D7, D9) and
-        of the projection rule taken as if the RF had seen the sample before with weight
-        ``reseen_weight * w`` (data repeated over epochs): times ``(1 - w h) / (1 - (1 +
-        rho) w h)``, ``h`` the hat value of the updated local model (eq. RS1 of
-        :mod:`~dmp_lwppr.lwppr._kernels_update`). 0: off (the default, and files without
-        it; ``docs/decisions.md`` LWPPR 5za: it did not help).
     pls_shrink : float, default 8.0
         ``local_model="moments"`` with ``n_projections > 0``: the first PLS direction
         ``b = sum w ut yt`` with each entry shrunk by its significance, ``b_m t_m^2 /
@@ -225,6 +218,23 @@ class LWPPR(ModelFiles, EstimatorBase):
         :mod:`~dmp_lwppr.lwppr._kernels_local`), so that an RF with few samples per input
         does not regress on the noise of inputs unrelated to ``y``. 0: plain PLS (files
         without it); ``docs/decisions.md`` LWPPR 5za.
+    fresh_rates : bool, default True
+        An RF created from a neighbour's metric (the 2.4 rule copies the most activated
+        RF's) starts its own metric learning: rates ``init_alpha``, meta-learning traces
+        0, as an RF created from ``init_D``. False (files without it): it also copies the
+        neighbour's rates and traces, so that a rate the neighbour learned down stays
+        down along a lineage of copies (``docs/decisions.md`` LWPPR 5zc). Inert with
+        ``local_model="incremental_pls"``, which keeps LWPR's rule (rates copied).
+    alloc_ratio : float, default 1.5
+        Streaming, ``local_model="moments"``, ``metric_error="cooperative"``: a sample
+        covered above ``w_gen`` whose squared joint prequential error (eq. D9) exceeds
+        ``alloc_ratio`` times the trusted RFs' mean ``E_m / W_m``, where the most
+        activated RF is over 4 times wider than the trusted RFs' median along a relevant
+        input, gets a new RF with that RF's metric narrowed to the median, unless an RF
+        centre is near it in that metric (eq. AL1, AL2 of
+        :mod:`~dmp_lwppr.lwppr._kernels_alloc`, ``docs/decisions.md`` LWPPR 5z, 5zc). 0:
+        off (files without it). Inert with the other metric rules, without ``update_D``,
+        with ``shared_rfs`` and with ``"incremental_pls"``.
 
     Attributes
     ----------
@@ -290,8 +300,9 @@ class LWPPR(ModelFiles, EstimatorBase):
         metric_start: float = 0.5,
         shared_rfs: bool = False,
         split_ratio: float = 0.0,
-        reseen_weight: float = 0.0,
         pls_shrink: float = 8.0,
+        fresh_rates: bool = True,
+        alloc_ratio: float = 1.5,
     ) -> None:
         self.init_D = init_D
         self.init_alpha = init_alpha
@@ -328,8 +339,9 @@ class LWPPR(ModelFiles, EstimatorBase):
         self.metric_start = metric_start
         self.shared_rfs = shared_rfs
         self.split_ratio = split_ratio
-        self.reseen_weight = reseen_weight
         self.pls_shrink = pls_shrink
+        self.fresh_rates = fresh_rates
+        self.alloc_ratio = alloc_ratio
 
     # ------------------------------------------------------------------ state
     def _init_model(
