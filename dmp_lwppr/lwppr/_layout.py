@@ -38,6 +38,8 @@ import math
 import numba as nb
 import numpy as np
 
+from dmp_lwppr.lwppr._cache import sync_package_cache
+
 # rows of V (per regression input m)
 V_UMEAN, V_BETA, V_PSIZ, V_SZU, V_SUU, V_SZM2, V_R, V_B, V_ARD, V_SSE, V_BLO = range(11)
 NV = 11
@@ -122,6 +124,8 @@ MAX_PROJ = 8
 PSI_FLOOR = 1e-12
 SS_FLOOR = 1e-300
 
+# drop cached kernels compiled from other sources before any kernel is loaded
+sync_package_cache()
 _jit = nb.njit(cache=True, fastmath=False, nogil=True)
 
 
