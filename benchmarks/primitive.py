@@ -31,7 +31,11 @@ candidate canonical constants and RF widths over the suite (seeds 0-2, forehand3
 suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timings`` only
 the timings (to repeat them when the machine is quiet).
 ``--regressor JSON`` passes LWPPR parameters to every ``Primitive.fit`` (e.g.
-``--regressor '{"fit_metric_passes": 10}'``).
+``--regressor '{"fit_metric_passes": 10}'``), ``--primitive JSON`` primitive constants
+(e.g. ``--primitive '{"rf_width": "loo"}'``, the RF width by the forcing term's block
+leave-out error, :mod:`dmp_lwppr.primitive.width`), ``--loo-block X`` that block's
+half-width in smoothing bandwidths (``width.LOO_BLOCK``). The ``init_D`` in
+``--regressor`` is then the centre of the width search.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ import numpy as np  # noqa: E402
 from scipy.interpolate import make_interp_spline  # noqa: E402
 
 from dmp_lwppr.experiments import synthetic  # noqa: E402
+from dmp_lwppr.primitive import width  # noqa: E402
 from dmp_lwppr.primitive.dmp import Primitive  # noqa: E402
 
 
@@ -88,6 +93,15 @@ REGRESSOR = (
     json.loads(sys.argv[sys.argv.index("--regressor") + 1]) if "--regressor" in sys.argv else None
 )
 
+#: Primitive constants given with ``--primitive JSON`` (applied to every fit but the
+#: previous defaults').
+PRIMITIVE = (
+    json.loads(sys.argv[sys.argv.index("--primitive") + 1]) if "--primitive" in sys.argv else {}
+)
+if "--loo-block" in sys.argv:
+    width.LOO_BLOCK = float(sys.argv[sys.argv.index("--loo-block") + 1])
+FIT = {**PRIMITIVE, **({} if REGRESSOR is None else {"regressor": REGRESSOR})}
+
 
 def reproduction_table(seed: int) -> float:
     print(f"Reproduction on the synthetic suite (seed {seed}), RMS error / range of motion")
@@ -96,7 +110,7 @@ def reproduction_table(seed: int) -> float:
     )
     worst = 0.0
     for name, (t, Y, names) in synthetic.suite(seed=seed).items():
-        prim = Primitive.fit(t, Y, names, regressor=REGRESSOR)
+        prim = Primitive.fit(t, Y, names, **FIT)
         tr = prim.rollout(dt=prim.tau / 4000)
         err = repro_error(tr.y, tr.t, t, Y)
         worst = max(worst, float(err.max()))
@@ -132,7 +146,7 @@ def submovement_table(seeds: tuple[int, ...] = (0, 1, 2, 3, 4)) -> dict[str, flo
     print(f"{'demo':8s} {'samples':>7s} {'worst':>8s} {'mean':>8s} {'start':>8s} {'RFs':>5s}")
     out: dict[str, list[float]] = {"worst": [], "start": [], "prev_worst": [], "prev_start": []}
     for seed in seeds:
-        w, st, rows = submovement_figures(seed)
+        w, st, rows = submovement_figures(seed, **FIT)
         if seed == seeds[0]:
             for name, (shape, ew, em, es, nrf) in rows.items():
                 print(f"{name:8s} {shape[0]:7d} {ew * 100:7.3f}% {em * 100:7.3f}% "
@@ -178,7 +192,7 @@ def smooth_table(seeds: tuple[int, ...] = (0, 1, 2, 3, 4)) -> dict[str, float]:
     ours, prev, mp = [], [], []
     for seed in seeds:
         t, Y, clean, names = synthetic.smooth_demo(seed=seed)
-        for params, acc in (({}, ours), (PREVIOUS_DEFAULTS, prev)):
+        for params, acc in ((FIT, ours), (PREVIOUS_DEFAULTS, prev)):
             acc.append(rmse(Primitive.fit(t, Y, names, **params), t, clean) * 1e3)
         r = _mp_rmse(t, Y, clean)
         mp.append(np.nan if r is None else r * 1e3)
@@ -317,9 +331,9 @@ def main() -> int:
         print()
     t, Y, names = synthetic.make_demo("forehand30", seed=0)
     assert Y.shape == (1001, 30)
-    Primitive.fit(t, Y, names)  # compile and warm up
-    fit_s, fit_cpu = best_of_both(lambda: Primitive.fit(t, Y, names), 5)
-    prim = Primitive.fit(t, Y, names)
+    Primitive.fit(t, Y, names, **FIT)  # compile and warm up
+    fit_s, fit_cpu = best_of_both(lambda: Primitive.fit(t, Y, names, **FIT), 5)
+    prim = Primitive.fit(t, Y, names, **FIT)
     dt = prim.tau / 1000
     prim.rollout(dt=dt)
     roll_s, roll_cpu = best_of_both(lambda: prim.rollout(dt=dt), 20)
@@ -354,6 +368,7 @@ def main() -> int:
         **{k: round(v, 6) for k, v in sub.items()},
         **{k: round(v, 4) for k, v in smooth7.items()},
         "fit_ms_30x1000": round(fit_s * 1e3, 2),
+        "fit_cpu_ms_30x1000": round(fit_cpu * 1e3, 2),
         "rollout_ms_30x1000": round(roll_s * 1e3, 2),
         "us_step_30": round(step_us, 2),
     }))  # fmt: skip

@@ -579,7 +579,7 @@ def test_every_constant_round_trips_through_a_file(suite, tmp_path):
     kw = {"a_z": 20.0, "b_z": 5.0, "a_y": 1.5, "a_s": 15.0, "a_r": 2.0, "b": 6.0, "a_v": 10.0,
           "b_v": 2.5, "max_step": 0.003, "amplitude_threshold": 0.3, "opposite_goal": "mirror",
           "bandwidth": 0.004, "ends": "free", "phase_input": "time", "rf_density": 0.3,
-          "time_scale": None}  # fmt: skip
+          "time_scale": None, "rf_width": "loo"}  # fmt: skip
     assert set(kw) == {c.name for c in CONSTANTS}
     assert all(kw[c.name] != c.default for c in CONSTANTS if c.name != "phase_input")
     prim = Primitive.fit(t, Y, names, **kw)

@@ -45,6 +45,11 @@ OPPOSITE_GOAL = ("fixed", "mirror", "raise")
 #: movement; ``"s"``, the phase itself (schema-1 files), whose RFs are wide in time where
 #: ``s`` moves slowly (both ends).
 PHASE_INPUTS = ("time", "s")
+#: Width of the forcing terms' RFs: ``"fixed"`` (the regressor's ``init_D``, default) or
+#: ``"loo"`` (``init_D`` scaled per joint to minimise the block leave-out error of the
+#: forcing term's prediction, :func:`~dmp_lwppr.primitive.width.fit_width`; ``init_D``
+#: is the centre of the search).
+RF_WIDTHS = ("fixed", "loo")
 
 #: Default transformation constants (per unit of tau); a_z = 4 a_y b_z unless given.
 DEFAULT_A_Y = 1.0
@@ -231,6 +236,10 @@ class PrimitiveConstants:
                                   "and the RF widths are absolute, or none (always relative "
                                   "to the duration)", "optional_positive", unit="s",
                                   legacy=None)  # fmt: skip
+    rf_width: str = _c("fixed", "width of the forcing terms' RFs: fixed (the regressor's "
+                       "init_D) or loo (init_D scaled per joint by the block leave-out error "
+                       "of the forcing term)", "choice", choices=RF_WIDTHS,
+                       legacy="fixed")  # fmt: skip
     regressor: Mapping[str, Any] = field(default_factory=dict)
 
     @classmethod

@@ -86,6 +86,7 @@ from dmp_lwppr.primitive.state import (
 )
 from dmp_lwppr.primitive.storage import PRIMITIVE_SCHEMA_VERSION, read_primitive, save_primitive
 from dmp_lwppr.primitive.trajectory import Trajectory
+from dmp_lwppr.primitive.width import block_half_width, fit_width
 from dmp_lwppr.recording import _files
 
 __all__ = [
@@ -237,7 +238,9 @@ class Primitive:
             ``phase_input="time"``, and defaults to None with ``"s"``), ``time_scale``
             (s, default 2: a longer demonstration gets the bandwidth and RF widths of
             ``time_scale`` seconds in absolute time; None: always relative to the
-            duration), ``regressor`` (dict of LWPPR parameters).
+            duration), ``rf_width`` (``"fixed"``: the regressor's ``init_D``, the default;
+            ``"loo"``: ``init_D`` scaled per joint to minimise the block leave-out error of
+            the forcing term, see :mod:`.width`), ``regressor`` (dict of LWPPR parameters).
 
         Returns
         -------
@@ -255,12 +258,16 @@ class Primitive:
         tg = _targets(t, Y, p, params.get("policies"), names)
         from dmp_lwppr.lwppr.regressor import LWPPR
 
+        bw, reg_params = _scaled(p, tg["_tau"])
+        half = block_half_width(bw, tg["t"].shape[0])
         regressors = []
         for j in range(Y.shape[1]):
-            v, f = tg["v"][:, j : j + 1], tg["f_target"][:, j]
-            reg = LWPPR(**{**_joint_scales(v, f), **_scaled(p, tg["_tau"])[1]})
-            reg.fit(tg["kernel_input"][:, j : j + 1], f, U=v)
-            regressors.append(reg)
+            x, v, f = tg["kernel_input"][:, j : j + 1], tg["v"][:, j : j + 1], tg["f_target"][:, j]
+            kw = {**_joint_scales(v, f), **reg_params}
+            if p["rf_width"] == "loo":
+                regressors.append(fit_width(x, v, f, kw, half)[0])
+            else:
+                regressors.append(LWPPR(**kw).fit(x, f, U=v))
         return cls(
             joint_names=names, y0=tg["_y0"], goal=tg["_g"], canonical_goal=tg["_gc"],
             range_of_motion=tg["_rom"], policies=tg["_policies"], demo_t=t, params=p,
