@@ -32,10 +32,11 @@ suites (seeds 0-2), the measurement behind the forcing-term defaults; ``--timing
 the timings (to repeat them when the machine is quiet).
 ``--regressor JSON`` passes LWPPR parameters to every ``Primitive.fit`` (e.g.
 ``--regressor '{"fit_metric_passes": 10}'``), ``--primitive JSON`` primitive constants
-(e.g. ``--primitive '{"rf_width": "loo"}'``, the RF width by the forcing term's block
-leave-out error, :mod:`dmp_lwppr.primitive.width`), ``--loo-block X`` that block's
-half-width in smoothing bandwidths (``width.LOO_BLOCK``). The ``init_D`` in
-``--regressor`` is then the centre of the width search.
+(e.g. ``--primitive '{"rf_width": "fixed"}'``, the hand-set RF width of before issue 12
+instead of the default, the width by the forcing term's block leave-out error,
+:mod:`dmp_lwppr.primitive.width`), ``--loo-block X`` that block's half-width in
+smoothing bandwidths (``width.LOO_BLOCK``). With the default ``rf_width`` the
+``init_D`` in ``--regressor`` is the centre of the width search.
 """
 
 from __future__ import annotations
@@ -123,6 +124,7 @@ def reproduction_table(seed: int) -> float:
 #: one width, LWPPR's init_S2. (The smoother itself is now the quintic; the cubic of
 #: before measured a little worse: docs/decisions.md, decision 18.)
 PREVIOUS_DEFAULTS = {"bandwidth": 0.01, "ends": "free", "phase_input": "s", "rf_density": None,
+                     "rf_width": "fixed",
                      "regressor": {"init_D": 20000.0, "init_S2": 1e-3}}  # fmt: skip
 
 

@@ -485,7 +485,7 @@ def test_fit_options_reach_the_primitive(fitted, capsys):
     out = fitted / "opts.h5"
     code, _, err = run(["fit", fitted / "demo.h5", "-o", out, "--joints", "elbow,shoulder",
                         "--a-y", "2", "--b-z", "5", "--b", "8", "--amplitude-threshold", "0.1",
-                        "--init-d", "30"], capsys)  # fmt: skip
+                        "--rf-width", "fixed", "--init-d", "30"], capsys)  # fmt: skip
     assert code == 0, err
     prim = Primitive.load(out)
     assert prim.joint_names == ("elbow", "shoulder")

@@ -67,8 +67,11 @@ def test_fast_segments_are_resolved():
         return max(np.sqrt(np.mean(e[fast[:, j], j] ** 2)) for j in range(Y.shape[1]))
 
     assert fast_part_error() <= 0.01
-    # RFs of one width along the movement, as many as the density map makes: 3 % off
-    assert fast_part_error(rf_density=None) > 0.02
+    # RFs of one hand-set width along the movement, as many as the density map makes:
+    # 3 % off; the leave-out width (the default) narrows them until the segments are
+    # resolved even without the map
+    assert fast_part_error(rf_density=None, rf_width="fixed") > 0.02
+    assert fast_part_error(rf_density=None) <= 0.01
 
 
 def test_a_long_recording_keeps_its_fast_segments_and_its_start():
@@ -579,7 +582,7 @@ def test_every_constant_round_trips_through_a_file(suite, tmp_path):
     kw = {"a_z": 20.0, "b_z": 5.0, "a_y": 1.5, "a_s": 15.0, "a_r": 2.0, "b": 6.0, "a_v": 10.0,
           "b_v": 2.5, "max_step": 0.003, "amplitude_threshold": 0.3, "opposite_goal": "mirror",
           "bandwidth": 0.004, "ends": "free", "phase_input": "time", "rf_density": 0.3,
-          "time_scale": None, "rf_width": "loo"}  # fmt: skip
+          "time_scale": None, "rf_width": "fixed"}  # fmt: skip
     assert set(kw) == {c.name for c in CONSTANTS}
     assert all(kw[c.name] != c.default for c in CONSTANTS if c.name != "phase_input")
     prim = Primitive.fit(t, Y, names, **kw)

@@ -28,7 +28,8 @@ from dmp_lwppr.primitive.constants import CONSTANTS, POLICIES, Constant
 
 #: ``fit`` options passed to each joint's LWPPR (``Primitive.fit(regressor={...})``).
 FIT_REGRESSOR: tuple[tuple[str, str, str], ...] = (
-    ("--init-d", "init_D", "initial distance metric D_def of new receptive fields"),
+    ("--init-d", "init_D", "initial distance metric D_def of new receptive fields (with "
+                "--rf-width loo, the centre of the width search)"),
     ("--w-gen", "w_gen", "activation below which a new receptive field is created"),
     ("--w-prune", "w_prune", "activation above which overlapping receptive fields are pruned"),
     ("--init-lambda", "init_lambda", "initial forgetting factor of the LWPPR updates"),

@@ -45,10 +45,10 @@ OPPOSITE_GOAL = ("fixed", "mirror", "raise")
 #: movement; ``"s"``, the phase itself (schema-1 files), whose RFs are wide in time where
 #: ``s`` moves slowly (both ends).
 PHASE_INPUTS = ("time", "s")
-#: Width of the forcing terms' RFs: ``"fixed"`` (the regressor's ``init_D``, default) or
-#: ``"loo"`` (``init_D`` scaled per joint to minimise the block leave-out error of the
-#: forcing term's prediction, :func:`~dmp_lwppr.primitive.width.fit_width`; ``init_D``
-#: is the centre of the search).
+#: Width of the forcing terms' RFs: ``"loo"`` (default: ``init_D`` scaled per joint to
+#: minimise the block leave-out error of the forcing term's prediction,
+#: :func:`~dmp_lwppr.primitive.width.fit_width`; ``init_D`` is the centre of the search)
+#: or ``"fixed"`` (the regressor's ``init_D``, and files written before the choice).
 RF_WIDTHS = ("fixed", "loo")
 
 #: Default transformation constants (per unit of tau); a_z = 4 a_y b_z unless given.
@@ -236,7 +236,7 @@ class PrimitiveConstants:
                                   "and the RF widths are absolute, or none (always relative "
                                   "to the duration)", "optional_positive", unit="s",
                                   legacy=None)  # fmt: skip
-    rf_width: str = _c("fixed", "width of the forcing terms' RFs: fixed (the regressor's "
+    rf_width: str = _c("loo", "width of the forcing terms' RFs: fixed (the regressor's "
                        "init_D) or loo (init_D scaled per joint by the block leave-out error "
                        "of the forcing term)", "choice", choices=RF_WIDTHS,
                        legacy="fixed")  # fmt: skip

@@ -238,9 +238,9 @@ class Primitive:
             ``phase_input="time"``, and defaults to None with ``"s"``), ``time_scale``
             (s, default 2: a longer demonstration gets the bandwidth and RF widths of
             ``time_scale`` seconds in absolute time; None: always relative to the
-            duration), ``rf_width`` (``"fixed"``: the regressor's ``init_D``, the default;
-            ``"loo"``: ``init_D`` scaled per joint to minimise the block leave-out error of
-            the forcing term, see :mod:`.width`), ``regressor`` (dict of LWPPR parameters).
+            duration), ``rf_width`` (``"loo"``, the default: ``init_D`` scaled per joint to
+            minimise the block leave-out error of the forcing term, see :mod:`.width`;
+            ``"fixed"``: the regressor's ``init_D``), ``regressor`` (dict of LWPPR parameters).
 
         Returns
         -------

@@ -15,10 +15,10 @@ Refitting RF ``k`` without the block ``B_i = {j : |j - i| <= m}`` of samples aro
 
 (``m = 0``: ``e_ki / (1 - h_ki)``, ``h_ki = w_ki u_i^2 / S_k``, exact leave-one-out).
 With the RFs themselves held fixed, the leave-out residual of the blended prediction
-(eq. 8) is ``r_i = sum_k w_ki r_ki / sum_k w_ki`` over the RFs with ``w_ki > w_cutoff``
-(:func:`combined_loo_residuals`). Unlike the per-RF cost of the batch metric passes
-(``docs/decisions.md``, LWPPR decision 4) an RF that spreads into the phase where
-``v ~ 0`` gains nothing from the small errors there: only the blend's error counts.
+(eq. 8) is ``r_i = sum_k w_ki r_ki / sum_k w_ki`` over the RFs with ``w_ki > w_cutoff``.
+Unlike the per-RF cost of the batch metric passes (``docs/decisions.md``, LWPPR
+decision 4) an RF that spreads into the phase where ``v ~ 0`` gains nothing from the
+small errors there: only the blend's error counts.
 
 Why a block: ``f_target`` comes from the smoothed demonstration, so its errors are
 correlated over the smoother's span and plain leave-one-out (``m = 0``) keeps preferring
@@ -27,9 +27,11 @@ narrower RFs down to the sample spacing (h-block cross-validation, Burman, Chow 
 
 :func:`fit_width` minimises ``PRESS(c) = sum_i r_i^2`` over a scale ``c`` of
 ``init_D`` (bounded Brent search on ``ln c`` in ``+-ln 100``,
-:func:`scipy.optimize.minimize_scalar`); each trial is a full :meth:`LWPPR.fit
-<dmp_lwppr.lwppr.regressor.LWPPR.fit>` (allocation by ``w_gen`` depends on the metric),
-and the fit of the best trial is returned.
+:func:`scipy.optimize.minimize_scalar`). Each trial allocates the RFs the batch fit would
+for that metric (the allocation by ``w_gen`` depends on it) and evaluates PRESS in one
+``O(n)`` pass (:func:`dmp_lwppr.primitive._kernels_width.block_press`), without building
+a regressor; the joint's :meth:`LWPPR.fit <dmp_lwppr.lwppr.regressor.LWPPR.fit>` then
+runs once, with ``init_D * c``.
 """
 
 from __future__ import annotations
@@ -39,6 +41,10 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+
+from dmp_lwppr.lwppr._layout import _qcut
+from dmp_lwppr.lwppr._params import scales
+from dmp_lwppr.primitive._kernels_width import block_press
 
 #: Bounds of ``ln c`` (the scale of ``init_D``): a factor 100 either way.
 LOG_SCALE_BOUND = math.log(100.0)
@@ -61,81 +67,6 @@ def block_half_width(bandwidth: float | str, n: int) -> int:
     return int(round(LOO_BLOCK * bw * (n - 1)))
 
 
-def _window_sums(A: np.ndarray, half: int) -> np.ndarray:
-    """``out[:, i] = sum_{|j - i| <= half} A[:, j]`` (rows (K, n), the window clipped)."""
-    n = A.shape[1]
-    c = np.concatenate([np.zeros((A.shape[0], 1)), np.cumsum(A, axis=1)], axis=1)
-    idx = np.arange(n)
-    return c[:, np.minimum(idx + half + 1, n)] - c[:, np.maximum(idx - half, 0)]
-
-
-def combined_loo_residuals(
-    x: np.ndarray,
-    u: np.ndarray,
-    y: np.ndarray,
-    centers: np.ndarray,
-    D: np.ndarray,
-    ridge: float,
-    w_cutoff: float,
-    half: int = 0,
-) -> np.ndarray:
-    """Exact leave-out residuals of the blended prediction (eq. 8), RFs held fixed.
-
-    Parameters
-    ----------
-    x : ndarray, shape (n,)
-        Kernel input of the samples (in their time order).
-    u : ndarray, shape (n,)
-        Regression input (normalised).
-    y : ndarray, shape (n,)
-        Targets (normalised).
-    centers : ndarray, shape (K,)
-        RF centres, kernel-input units.
-    D : ndarray, shape (K,)
-        RF metrics, 1 / kernel-input unit^2.
-    ridge : float
-        Ridge ``init_S2`` of each local fit (normalised units), >= 0.
-    w_cutoff : float
-        Activations at or below it are left out of the blend.
-    half : int, default 0
-        Half-width (samples) of the block left out around each sample: 0 is
-        leave-one-out, ``m`` leaves out samples ``i - m .. i + m`` (h-block
-        cross-validation, for targets whose errors are correlated over ``m`` samples).
-
-    Returns
-    -------
-    ndarray, shape (n,)
-        ``r_i = sum_k w_ki r_ki / sum_k w_ki`` with ``r_ki`` the residual at ``i`` of RF
-        ``k`` refitted without the block ``B_i``: by Sherman-Morrison on the rank-one
-        local fit, ``r_ki = e_ki + u_i sum_{B_i} w_kj u_j e_kj / (S_k - sum_{B_i} w_kj
-        u_j^2)``, ``S_k = sum_j w_kj u_j^2 + ridge`` (``e_ki / (1 - h_ki)`` for ``half =
-        0``). NaN where no RF is active, ``inf`` where an active RF has no sample left.
-    """
-    W = np.exp(-0.5 * D[:, None] * (x[None, :] - centers[:, None]) ** 2)  # (K, n)
-    W = np.where(W > w_cutoff, W, 0.0)
-    S = W @ (u * u) + ridge
-    beta = (W @ (u * y)) / S
-    E = y[None, :] - beta[:, None] * u[None, :]
-    num = _window_sums(W * E * u[None, :], half)
-    den = S[:, None] - _window_sums(W * (u * u)[None, :], half)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        R = E + u[None, :] * num / den
-        loo = np.where(W > 0, W * R, 0.0)
-        return loo.sum(axis=0) / W.sum(axis=0)
-
-
-def _press(reg: Any, x: np.ndarray, v: np.ndarray, f: np.ndarray, half: int = 0) -> float:
-    """``sum_i r_i^2`` of a fitted one-output LWPPR, normalised units (inf if undefined)."""
-    lm = reg.local_models()
-    nu, no = float(reg.norm_u_[0]), float(reg.norm_out_[0])
-    ridge = float(reg.init_S2)
-    r = combined_loo_residuals(x, v / nu, f / no, lm.centers[:, 0], lm.D[:, 0, 0],
-                               ridge, float(lm.w_cutoff), half)  # fmt: skip
-    r = r[~np.isnan(r)]  # samples with no active RF: predicted 0 with or without them
-    total = float(np.sum(r * r))
-    return total if math.isfinite(total) else math.inf
-
-
 def fit_width(
     x: np.ndarray, v: np.ndarray, f: np.ndarray, params: Mapping[str, Any], half: int = 0
 ) -> tuple[Any, float]:
@@ -144,7 +75,7 @@ def fit_width(
     Parameters
     ----------
     x : ndarray, shape (n, 1)
-        Kernel input of the RFs.
+        Kernel input of the RFs, in time order (monotone).
     v : ndarray, shape (n, 1)
         Regression input (joint units per unit of tau).
     f : ndarray, shape (n,)
@@ -161,22 +92,39 @@ def fit_width(
         Fitted with ``init_D * c``.
     c : float
         The chosen scale.
+
+    Raises
+    ------
+    ValueError
+        If ``x`` is not monotone or ``init_D`` is not a positive scalar.
     """
     from scipy.optimize import minimize_scalar
 
     from dmp_lwppr.lwppr.regressor import LWPPR
 
-    d0 = float(params["init_D"])
-    xs, vs = x[:, 0], v[:, 0]
-    fits: dict[float, tuple[float, Any]] = {}
+    est = LWPPR(**params)
+    xs, (nx, nu, no) = x[:, 0], _norms(est, x, v, f)
+    steps = np.diff(xs)
+    if not (np.all(steps >= 0) or np.all(steps <= 0)):
+        raise ValueError("fit_width: x must be monotone (the learning samples in time order)")
+    d0 = params.get("init_D")
+    if isinstance(d0, bool) or not isinstance(d0, (int, float)) or not d0 > 0:
+        raise ValueError(f"init_D: rf_width='loo' needs a positive scalar, got {d0!r}")
+    args = (xs / nx, v[:, 0] / nu, f / no)
+    cuts = (_qcut(float(est.w_gen)), _qcut(float(est.w_cutoff)), float(est.init_S2), int(half))
+    trials: dict[float, float] = {}
 
     def cost(log_c: float) -> float:
-        reg = LWPPR(**{**params, "init_D": d0 * math.exp(log_c)})
-        reg.fit(x, f, U=v)
-        fits[log_c] = (_press(reg, xs, vs, f, half), reg)
-        return fits[log_c][0]
+        trials[log_c] = float(block_press(*args, math.sqrt(d0 * math.exp(log_c)), *cuts))
+        return trials[log_c]
 
     minimize_scalar(cost, bounds=(-LOG_SCALE_BOUND, LOG_SCALE_BOUND), method="bounded",
                     options={"xatol": LOG_SCALE_TOL})  # fmt: skip
-    best = min(fits, key=lambda k: fits[k][0])  # the search's last trial need not be best
-    return fits[best][1], math.exp(best)
+    c = math.exp(min(trials, key=trials.__getitem__))  # the last trial need not be best
+    return LWPPR(**{**params, "init_D": d0 * c}).fit(x, f, U=v), c
+
+
+def _norms(est: Any, x: np.ndarray, v: np.ndarray, f: np.ndarray) -> tuple[float, float, float]:
+    """``norm_in``, ``norm_u``, ``norm_out`` the batch fit of ``est`` will use (scalars)."""
+    n_in, n_u, n_out = scales(est, (1, 1, 1), True, (x, v, f))
+    return float(n_in[0]), float(n_u[0]), float(n_out[0])
