@@ -12,6 +12,7 @@ the column is constant); the default 1 is replaced by ``s`` when ``s > 1e6``, or
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -241,10 +242,14 @@ def auto_scale(A: np.ndarray | None, n: int) -> np.ndarray:
     return out
 
 
-def scale(name: str, value: Any, n: int, default: np.ndarray) -> np.ndarray:
-    """The scales (n,) of parameter ``name``: ``value`` (scalar or (n,)), else ``default``."""
+def scale(name: str, value: Any, n: int, default: Callable[[], np.ndarray]) -> np.ndarray:
+    """The scales (n,) of parameter ``name``: ``value`` (scalar or (n,)), else ``default()``.
+
+    ``default`` is called only when ``value`` is None: the automatic scales cost a pass
+    over the data (:func:`auto_scale`), which a user-given scale does not need.
+    """
     if value is None:
-        return default
+        return default()
     a = as_float_array(name, value)
     if a.ndim == 0:
         a = np.full(n, float(a))
@@ -266,11 +271,11 @@ def scales(
     """
     dx, du, n_out = dims
     X0, U0, y0 = data if data is not None else (None, None, None)
-    norm_in = scale("norm_in", est.norm_in, dx, auto_scale(X0, dx))
-    norm_u_default = auto_scale(U0, du) if split else norm_in.copy()
-    norm_u = scale("norm_u", est.norm_u, du, norm_u_default)
+    norm_in = scale("norm_in", est.norm_in, dx, lambda: auto_scale(X0, dx))
+    norm_u = scale("norm_u", est.norm_u, du,
+                   (lambda: auto_scale(U0, du)) if split else norm_in.copy)  # fmt: skip
     y2 = None if y0 is None else (y0.reshape(-1, 1) if y0.ndim == 1 else y0)
-    norm_out = scale("norm_out", est.norm_out, n_out, auto_scale(y2, n_out))
+    norm_out = scale("norm_out", est.norm_out, n_out, lambda: auto_scale(y2, n_out))
     return norm_in, norm_u, norm_out
 
 
