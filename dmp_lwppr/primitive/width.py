@@ -42,9 +42,7 @@ from typing import Any
 
 import numpy as np
 
-from dmp_lwppr.lwppr._layout import _qcut
-from dmp_lwppr.lwppr._params import scales
-from dmp_lwppr.primitive._kernels_width import block_press
+from dmp_lwppr.primitive.constants import DEFAULT_BANDWIDTH
 
 #: Bounds of ``ln c`` (the scale of ``init_D``): a factor 100 either way.
 LOG_SCALE_BOUND = math.log(100.0)
@@ -61,8 +59,6 @@ def block_half_width(bandwidth: float | str, n: int) -> int:
     bandwidth as a fraction of the duration (``"gcv"``: the default bandwidth), the
     learning samples spanning the duration about evenly.
     """
-    from dmp_lwppr.primitive.constants import DEFAULT_BANDWIDTH
-
     bw = DEFAULT_BANDWIDTH if bandwidth == "gcv" else float(bandwidth)
     return int(round(LOO_BLOCK * bw * (n - 1)))
 
@@ -98,9 +94,12 @@ def fit_width(
     ValueError
         If ``x`` is not monotone or ``init_D`` is not a positive scalar.
     """
+    # the regressor and its kernels load with the first fit, as in Primitive.fit
     from scipy.optimize import minimize_scalar
 
+    from dmp_lwppr.lwppr._layout import _qcut
     from dmp_lwppr.lwppr.regressor import LWPPR
+    from dmp_lwppr.primitive._kernels_width import block_press
 
     est = LWPPR(**params)
     xs, (nx, nu, no) = x[:, 0], _norms(est, x, v, f)
@@ -126,5 +125,7 @@ def fit_width(
 
 def _norms(est: Any, x: np.ndarray, v: np.ndarray, f: np.ndarray) -> tuple[float, float, float]:
     """``norm_in``, ``norm_u``, ``norm_out`` the batch fit of ``est`` will use (scalars)."""
+    from dmp_lwppr.lwppr._params import scales
+
     n_in, n_u, n_out = scales(est, (1, 1, 1), True, (x, v, f))
     return float(n_in[0]), float(n_u[0]), float(n_out[0])
